@@ -13,6 +13,7 @@ import importlib
 import sys
 
 from embevo import __version__
+from embevo.errors import EmbevoError
 
 # Subcommand modules, in the order `embevo --help` lists them.
 COMMAND_MODULES = [
@@ -21,10 +22,6 @@ COMMAND_MODULES = [
     "embevo.cli.experiment_commands",
     "embevo.cli.hil_commands",
 ]
-
-
-class UserError(Exception):
-    """An error caused by the user's input: printed as one clear line, never a traceback."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -53,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except UserError as error:
+    except EmbevoError as error:
         print(f"embevo {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
