@@ -1,0 +1,97 @@
+"""The on-board driver: turns a robot's control loop into evaluation slots.
+
+A robot's main loop is: read sensors, ``outputs = adapter.step(readings, v, w)``, write
+motors. Each call first scores the move that has just happened (if it was made in an
+evaluation period): the measured speeds of that move and the readings it led to. Then,
+when a slot is complete, it tells the algorithm the slot's fitness and asks for the next
+genome. Finally it runs the controller on the readings and returns the motor outputs.
+
+A slot is `recovery_steps` unscored steps (the candidate drives the robot out of wherever
+the previous one left it) followed by `evaluation_steps` scored steps.
+"""
+
+from embevo.core.fitness import obstacle_avoidance
+from embevo.core.online import REEVALUATION, check_choice, check_int
+
+RECOVERY = "recovery"
+EVALUATION = "evaluation"
+
+
+class OnlineAdapter:
+    """Drive `algorithm` (ask/tell) with `controller` (set_weights/forward), one step per call.
+
+    recovery: "always" (a recovery period before every candidate, the default) or
+      "reevaluation" (only before re-evaluations of the champion; SPEC section 3 option).
+    """
+
+    def __init__(
+        self, algorithm, controller, *, recovery_steps=60, evaluation_steps=60, recovery="always"
+    ):
+        self.algorithm = algorithm
+        self.controller = controller
+        self.recovery_steps = check_int("recovery_steps", recovery_steps, 0)
+        self.evaluation_steps = check_int("evaluation_steps", evaluation_steps, 1)
+        self.recovery = check_choice("recovery", recovery, ("always", "reevaluation"))
+        if controller.n_weights != algorithm.n_genes:
+            raise ValueError(
+                "controller needs %d weights but the algorithm has n_genes=%d"
+                % (controller.n_weights, algorithm.n_genes)
+            )
+        self.phase = None  # "recovery" or "evaluation": the period of the last command
+        self.last_event = None  # the event of the last completed slot
+        self.last_fitness = None  # the fitness of the last completed slot
+        self.slot_ended = False  # True when the last call completed a slot
+        self.fitness = 0.0  # the running fitness of the current slot
+        self.steps = 0  # calls so far
+        self._slot_step = -1  # steps commanded in the current slot (-1: no slot yet)
+        self._recovery_len = 0
+        self._scoring = False  # was the last command an evaluation command?
+
+    def step(self, readings, translational=0.0, rotational=0.0):
+        """One control step: score the last move, close/open slots, return the motor outputs.
+
+        readings: the normalised distance readings now (1 = nothing in range, 0 = touching).
+        translational, rotational: the speeds actually moved since the last call,
+          normalised by their maxima (their magnitude counts).
+        """
+        self.slot_ended = False
+        if self._scoring:
+            self.fitness += obstacle_avoidance(translational, rotational, readings)
+            self._scoring = False
+        if self._slot_step < 0:
+            self._start_slot()
+        elif self._slot_step == self._recovery_len + self.evaluation_steps:
+            self.last_fitness = self.fitness
+            self.last_event = self.algorithm.tell(self.fitness)
+            self.slot_ended = True
+            self._start_slot()
+        if self._slot_step < self._recovery_len:
+            self.phase = RECOVERY
+        else:
+            self.phase = EVALUATION
+            self._scoring = True
+        self._slot_step += 1
+        self.steps += 1
+        return self.controller.forward(readings)
+
+    def _start_slot(self):
+        self.controller.set_weights(self.algorithm.ask())
+        if self.recovery == "always" or self.algorithm.candidate_kind == REEVALUATION:
+            self._recovery_len = self.recovery_steps
+        else:
+            self._recovery_len = 0
+        self.fitness = 0.0
+        self._slot_step = 0
+
+    def state_dict(self):
+        """The adapter's and its algorithm's state as plain data (valid after any step)."""
+        from embevo.core.checkpoint import adapter_state
+
+        return adapter_state(self)
+
+    @classmethod
+    def from_state_dict(cls, state, controller, algorithm_classes):
+        """Rebuild an adapter driving `controller`; `algorithm_classes` maps names to classes."""
+        from embevo.core.checkpoint import rebuild_adapter
+
+        return rebuild_adapter(cls, state, controller, algorithm_classes)

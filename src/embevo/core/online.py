@@ -1,0 +1,304 @@
+"""(1+1)-online (SPEC section 2) and (1+1)-restart-online (SPEC section 3), slot by slot.
+
+The algorithm is driven one evaluation slot at a time: `ask()` gives the genome to run in
+the next slot, `tell(fitness)` gives back what that slot scored and returns what happened:
+"initial" (a fresh champion's first evaluation), "adopted" (the challenger was strictly
+better), "rejected", "reevaluated" (the champion was re-evaluated and kept) or "restart".
+Every random number comes from the algorithm's own `Rng`, so a seed gives the same run on
+CPython and MicroPython; `state_dict()` / `from_state_dict()` (in `checkpoint`, loaded only
+when used, to spare a board's heap) let a run stop after any slot and go on exactly.
+"""
+
+from array import array
+
+from embevo.core.hall_of_fame import HallOfFame
+from embevo.core.rng import Rng
+
+# What the pending slot evaluates (exposed as `candidate_kind`).
+INITIAL = "initial"  # a fresh champion's first evaluation
+REEVALUATION = "reevaluation"  # the champion, again
+CHALLENGER = "challenger"  # a mutated copy of the champion
+
+
+def is_finite(x):
+    return x == x and x - x == 0.0  # false for NaN and for +-inf (inf - inf is NaN)
+
+
+def check_number(name, value, low=None, high=None):
+    """`value` as a float, or a ValueError naming `name` and the range expected."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not is_finite(value):
+        raise ValueError("%s must be a finite number, got %r" % (name, value))
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise ValueError("%s must be in [%r, %r], got %r" % (name, low, high, value))
+    return float(value)
+
+
+def check_int(name, value, low):
+    if not isinstance(value, int) or isinstance(value, bool) or value < low:
+        raise ValueError("%s must be an int >= %d, got %r" % (name, low, value))
+    return value
+
+
+def check_choice(name, value, choices):
+    if value not in choices:
+        raise ValueError("%s must be one of %r, got %r" % (name, choices, value))
+    return value
+
+
+class OnePlusOneOnline:
+    """(1+1)-online: a champion, a challenger per slot, re-evaluations against noise.
+
+    Parameters (SPEC section 2; all keywords):
+      n_genes: genome length (18 = 8 sensors + bias -> 2 outputs).
+      seed: int >= 0 seeding the algorithm's own generator.
+      gene_min, gene_max: the gene range; the first champion is uniform in it.
+      sigma_init, sigma_min, sigma_max: mutation step size at start, after an adoption,
+        and its bound when it doubles after a rejection.
+      p_reevaluate: probability that a slot re-evaluates the champion.
+      reevaluation: "overwrite" (the new fitness replaces the champion's) or "average"
+        (the champion's fitness is the mean of all its evaluations as champion).
+      bounds: "bounce" (reflect an out-of-range gene back into the range) or "clip".
+      hall_of_fame_size: None (keep every entry) or K (keep the best K by score).
+    """
+
+    algorithm_name = "online"
+    param_names = (
+        "n_genes",
+        "seed",
+        "gene_min",
+        "gene_max",
+        "sigma_init",
+        "sigma_min",
+        "sigma_max",
+        "p_reevaluate",
+        "reevaluation",
+        "bounds",
+        "hall_of_fame_size",
+    )
+
+    def __init__(
+        self,
+        *,
+        n_genes=18,
+        seed=0,
+        gene_min=-4.0,
+        gene_max=4.0,
+        sigma_init=1.0,
+        sigma_min=0.01,
+        sigma_max=4.0,
+        p_reevaluate=0.2,
+        reevaluation="overwrite",
+        bounds="bounce",
+        hall_of_fame_size=None,
+    ):
+        self.n_genes = check_int("n_genes", n_genes, 1)
+        self.seed = check_int("seed", seed, 0)
+        self.gene_min = check_number("gene_min", gene_min)
+        self.gene_max = check_number("gene_max", gene_max)
+        if not self.gene_max > self.gene_min:
+            raise ValueError("gene_max must be > gene_min, got %r <= %r" % (gene_max, gene_min))
+        self.sigma_min = check_number("sigma_min", sigma_min, 1e-300)
+        self.sigma_max = check_number("sigma_max", sigma_max, self.sigma_min)
+        self.sigma_init = check_number("sigma_init", sigma_init, self.sigma_min, self.sigma_max)
+        self.p_reevaluate = check_number("p_reevaluate", p_reevaluate, 0.0, 1.0)
+        self.reevaluation = check_choice("reevaluation", reevaluation, ("overwrite", "average"))
+        self.bounds = check_choice("bounds", bounds, ("bounce", "clip"))
+        if hall_of_fame_size is not None:
+            check_int("hall_of_fame_size", hall_of_fame_size, 1)
+        self.hall_of_fame_size = hall_of_fame_size
+
+        self._rng = Rng(self.seed)
+        self._hall = HallOfFame(hall_of_fame_size)
+        self._champion = self._random_genome()
+        self._champion_fitness = None
+        self._sigma = self.sigma_init
+        self._reevaluations = 0
+        self._slots = 0
+        self._restarts = 0
+        self._pending_kind = None
+        self._pending = None
+
+    def get_params(self):
+        """Every constructor keyword with its value: ``type(a)(**a.get_params())`` rebuilds `a` fresh."""
+        params = {}
+        for name in self.param_names:
+            params[name] = getattr(self, name)
+        return params
+
+    # -- read-only state ---------------------------------------------------------
+
+    @property
+    def champion(self):
+        return list(self._champion)
+
+    @property
+    def champion_fitness(self):
+        """The champion's fitness; None before a fresh champion's first evaluation."""
+        return self._champion_fitness
+
+    @property
+    def sigma(self):
+        return self._sigma
+
+    @property
+    def reevaluations(self):
+        """Re-evaluations of the current champion since it was adopted."""
+        return self._reevaluations
+
+    @property
+    def slots(self):
+        """Slots told so far."""
+        return self._slots
+
+    @property
+    def restarts(self):
+        return self._restarts
+
+    @property
+    def hall_of_fame(self):
+        """The entries (reigning one included), best score first."""
+        return self._hall.entries()
+
+    @property
+    def candidate_kind(self):
+        """What the pending slot evaluates: "initial", "reevaluation", "challenger", or None."""
+        return self._pending_kind
+
+    # -- the loop ------------------------------------------------------------------
+
+    def ask(self):
+        """The genome to run in the next slot (the same one until `tell`)."""
+        if self._pending is None:
+            if self._champion_fitness is None:
+                self._pending_kind = INITIAL
+                self._pending = self._champion
+            elif self._rng.random() < self.p_reevaluate:
+                self._pending_kind = REEVALUATION
+                self._pending = self._champion
+            else:
+                self._pending_kind = CHALLENGER
+                self._pending = self._mutate(self._champion)
+        return list(self._pending)
+
+    def tell(self, fitness):
+        """Report the pending slot's fitness; returns the event (see the module docstring)."""
+        if self._pending is None:
+            raise RuntimeError("tell() called without a pending ask()")
+        fitness = check_number("fitness", fitness)
+        kind = self._pending_kind
+        candidate = self._pending
+        self._pending = None
+        self._pending_kind = None
+        slot = self._slots
+        self._slots += 1
+        hall = self._hall
+
+        if kind == INITIAL:
+            self._champion_fitness = fitness
+            hall.crown(candidate, fitness, slot)
+            return "initial"
+        if kind == REEVALUATION:
+            reign = hall.reigning
+            reign.score += fitness
+            reign.evaluations += 1
+            if self.reevaluation == "overwrite":
+                self._champion_fitness = fitness
+            else:
+                self._champion_fitness = reign.score / reign.evaluations
+            self._reevaluations += 1
+            if self._should_restart():
+                self._restart()
+                return "restart"
+            return "reevaluated"
+        if fitness > self._champion_fitness:
+            hall.close("replaced")
+            self._champion = candidate
+            self._champion_fitness = fitness
+            hall.crown(candidate, fitness, slot)
+            self._sigma = self.sigma_min
+            self._reevaluations = 0
+            return "adopted"
+        self._sigma = min(2.0 * self._sigma, self.sigma_max)
+        return "rejected"
+
+    def finish(self):
+        """End the run: close the reigning hall-of-fame entry with "end"."""
+        self._hall.close("end")
+
+    # -- variation -----------------------------------------------------------------
+
+    def _random_genome(self):
+        rng = self._rng
+        genome = array("d")
+        for _ in range(self.n_genes):
+            genome.append(rng.uniform(self.gene_min, self.gene_max))
+        return genome
+
+    def _mutate(self, genome):
+        rng = self._rng
+        sigma = self._sigma
+        low = self.gene_min
+        high = self.gene_max
+        bounce = self.bounds == "bounce"
+        child = array("d")
+        for gene in genome:
+            x = gene + rng.gauss(0.0, sigma)
+            if bounce:
+                while x < low or x > high:  # reflect, as often as needed
+                    x = 2.0 * high - x if x > high else 2.0 * low - x
+            else:
+                x = low if x < low else (high if x > high else x)
+            child.append(x)
+        return child
+
+    # -- restarts (none in plain (1+1)-online) --------------------------------------
+
+    def _should_restart(self):
+        return False
+
+    # -- checkpoints -----------------------------------------------------------------
+
+    def state_dict(self):
+        """The whole state as JSON-serialisable plain data (format version included)."""
+        from embevo.core.checkpoint import algorithm_state
+
+        return algorithm_state(self)
+
+    @classmethod
+    def from_state_dict(cls, state):
+        """Rebuild from `state_dict()`: the rebuilt run goes on exactly as the original would."""
+        from embevo.core.checkpoint import rebuild_algorithm
+
+        return rebuild_algorithm(cls, state)
+
+
+class RestartOnline(OnePlusOneOnline):
+    """(1+1)-restart-online: (1+1)-online that restarts from a random genome when stalled.
+
+    When the champion has been re-evaluated `restart_after` times without being replaced,
+    its reign ends ("restart") and a new uniformly random genome becomes the champion, to
+    be evaluated in the next slot. `restart_sigma` is the step size after a restart:
+    "init" (sigma_init, the default) or "min" (sigma_min). Other parameters as
+    OnePlusOneOnline.
+    """
+
+    algorithm_name = "restart"
+    param_names = OnePlusOneOnline.param_names + ("restart_after", "restart_sigma")
+
+    # The shared parameters pass through to OnePlusOneOnline (a second copy of its
+    # signature would cost a board's heap); `get_params()` lists them all.
+    def __init__(self, *, restart_after=7, restart_sigma="init", **params):
+        self.restart_after = check_int("restart_after", restart_after, 1)
+        self.restart_sigma = check_choice("restart_sigma", restart_sigma, ("init", "min"))
+        OnePlusOneOnline.__init__(self, **params)
+
+    def _should_restart(self):
+        return self._reevaluations >= self.restart_after
+
+    def _restart(self):
+        self._hall.close("restart")
+        self._champion = self._random_genome()
+        self._champion_fitness = None
+        self._sigma = self.sigma_init if self.restart_sigma == "init" else self.sigma_min
+        self._reevaluations = 0
+        self._restarts += 1

@@ -1,0 +1,98 @@
+"""A small deterministic random generator for the on-board core.
+
+xoshiro128** (Blackman & Vigna) on 32-bit integer arithmetic, seeded through splitmix32,
+with uniform floats of 53 bits and Gaussians by the Marsaglia polar method. It exists
+because MicroPython's `random` has no `gauss`, no independent instances, and another
+stream than CPython's for the same seed: this one gives the same numbers, bit for bit,
+on both (floats only go through +, -, *, /, `math.log` and `math.sqrt`).
+"""
+
+import math
+
+_MASK = 0xFFFFFFFF
+_TWO_POW_53 = 9007199254740992.0
+
+
+def _rotl(x, k):
+    return ((x << k) | (x >> (32 - k))) & _MASK
+
+
+def _splitmix32(state):
+    """One splitmix32 step: returns (new_state, output)."""
+    state = (state + 0x9E3779B9) & _MASK
+    z = state
+    z = ((z ^ (z >> 16)) * 0x85EBCA6B) & _MASK
+    z = ((z ^ (z >> 13)) * 0xC2B2AE35) & _MASK
+    return state, z ^ (z >> 16)
+
+
+class Rng:
+    """xoshiro128** generator; `seed` is any int >= 0 (all of its bits count)."""
+
+    def __init__(self, seed=0):
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise ValueError("seed must be an int >= 0, got %r" % (seed,))
+        # Fold every 32-bit word of the seed into the splitmix32 state.
+        mix = 0
+        word = seed
+        while True:
+            mix, out = _splitmix32(mix ^ (word & _MASK))
+            word >>= 32
+            if word == 0:
+                break
+        state = [0, 0, 0, 0]
+        for k in range(4):
+            mix, state[k] = _splitmix32(mix ^ out)
+            out = state[k]
+        if state == [0, 0, 0, 0]:  # the one state xoshiro cannot leave
+            state[0] = 1
+        self._s = state
+        self._spare = None  # the second Gaussian of the last polar pair
+
+    def next_u32(self):
+        """The next 32-bit unsigned integer."""
+        s = self._s
+        result = (_rotl((s[1] * 5) & _MASK, 7) * 9) & _MASK
+        t = (s[1] << 9) & _MASK
+        s[2] ^= s[0]
+        s[3] ^= s[1]
+        s[1] ^= s[2]
+        s[0] ^= s[3]
+        s[2] ^= t
+        s[3] = _rotl(s[3], 11)
+        return result
+
+    def random(self):
+        """A uniform float in [0, 1) with 53 random bits."""
+        high = self.next_u32() >> 6  # 26 bits
+        low = self.next_u32() >> 5  # 27 bits
+        return (high * 134217728.0 + low) / _TWO_POW_53
+
+    def uniform(self, low, high):
+        """A uniform float in [low, high)."""
+        return low + (high - low) * self.random()
+
+    def gauss(self, mu=0.0, sigma=1.0):
+        """A normal deviate N(mu, sigma^2), by the polar method (pairs, the second one cached)."""
+        spare = self._spare
+        if spare is not None:
+            self._spare = None
+            return mu + sigma * spare
+        while True:
+            u = 2.0 * self.random() - 1.0
+            v = 2.0 * self.random() - 1.0
+            s = u * u + v * v
+            if 0.0 < s < 1.0:
+                break
+        factor = math.sqrt(-2.0 * math.log(s) / s)
+        self._spare = v * factor
+        return mu + sigma * (u * factor)
+
+    def get_state(self):
+        """The state as plain data: ``[s0, s1, s2, s3, spare]`` (spare a float or None)."""
+        return [self._s[0], self._s[1], self._s[2], self._s[3], self._spare]
+
+    def set_state(self, state):
+        """Restore a state from `get_state` (checked by `checkpoint`)."""
+        self._s = [state[0], state[1], state[2], state[3]]
+        self._spare = state[4]
