@@ -1,0 +1,55 @@
+"""embevo.sim: a fast batched 2D world of round wheeled robots with ray-cast distance sensors.
+
+Arenas (:mod:`.arena`), robot presets (:mod:`.robot`), the batched world (:mod:`.world`, on
+the numba kernels of :mod:`.kernels`), a Gymnasium environment (``embevo/Maze-v0``, registered
+on import) and pictures (:mod:`.render`). ``BatchWorld`` loads numba lazily, so that reading
+arenas stays quick.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from embevo.sim.arena import DEFAULT_ARENA, Arena, ArenaError, Pose, list_arenas, load_arena
+from embevo.sim.robot import PRESETS, RobotSpec, get_robot, list_robots
+
+if TYPE_CHECKING:
+    from embevo.sim.world import BatchWorld
+
+__all__ = [
+    "DEFAULT_ARENA",
+    "PRESETS",
+    "Arena",
+    "ArenaError",
+    "BatchWorld",
+    "Pose",
+    "RobotSpec",
+    "get_robot",
+    "list_arenas",
+    "list_robots",
+    "load_arena",
+]
+
+GYM_ID = "embevo/Maze-v0"
+
+
+def __getattr__(name: str) -> Any:
+    """Import the numba-backed world only when it is first used."""
+    if name == "BatchWorld":
+        from embevo.sim.world import BatchWorld
+
+        return BatchWorld
+    raise AttributeError(f"module 'embevo.sim' has no attribute {name!r}")
+
+
+def _register_gym() -> None:
+    """Register ``embevo/Maze-v0`` with Gymnasium once (importing embevo.sim twice is harmless)."""
+    try:
+        import gymnasium
+    except ImportError:  # pragma: no cover - gymnasium is a dependency
+        return
+    if GYM_ID not in gymnasium.registry:
+        gymnasium.register(id=GYM_ID, entry_point="embevo.sim.gym_env:MazeEnv")
+
+
+_register_gym()

@@ -1,0 +1,591 @@
+"""Arenas: wall segments, round obstacles and named start poses, loaded from TOML or ASCII.
+
+An arena is grid-free geometry in metres: ``walls`` is a ``(W, 4)`` array of segments
+``x0, y0, x1, y1`` (the outer boundary included), ``obstacles`` a ``(K, 3)`` array of discs
+``x, y, r``. Two file formats (see docs/sim.md):
+
+* TOML: ``boundary`` (a closed polyline), ``walls`` (polylines), ``obstacles`` (``[x, y, r]``),
+  ``[poses]`` (``name = [x, y, heading_deg]``), optional ``name``, ``description``, ``clearance``.
+* ASCII grid: header lines ``key = value`` (``cell`` in metres is required; ``name``,
+  ``clearance`` and ``heading N`` in degrees are optional), then rows of ``#`` wall, ``.`` free,
+  ``o`` round obstacle, ``1``-``9`` start pose. Lines starting with ``;`` are comments.
+
+Every malformed file raises :class:`ArenaError` naming the file, the line or key, and what was
+expected.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from embevo.errors import EmbevoError
+
+DEFAULT_ARENA = "maze"
+DEFAULT_CLEARANCE = 0.05  # metres: the paper-sim robot's radius
+ASCII_OBSTACLE_FRACTION = 0.4  # an ASCII 'o' is a disc of radius 0.4 cells, centred in its cell
+_TOML_KEYS = ("name", "description", "boundary", "walls", "obstacles", "poses", "clearance")
+_ASCII_CHARS = "#.o123456789"
+
+
+class ArenaError(EmbevoError):
+    """A malformed arena file or an unknown arena name; the message says where and what."""
+
+
+class Pose(NamedTuple):
+    """A robot pose: position in metres, heading in radians (counter-clockwise from +x)."""
+
+    x: float
+    y: float
+    heading: float
+
+
+@dataclass(frozen=True, eq=False)
+class Arena:
+    """Walls, obstacles and named start poses of one world, in metres.
+
+    ``solid_polygons`` are closed interior polylines (their inside is not free space);
+    ``solid_mask`` marks the wall cells of an ASCII arena (row 0 at the top), with ``cell``
+    its cell size. Both only matter for :meth:`is_free`; collisions use ``walls``.
+    """
+
+    name: str
+    walls: np.ndarray
+    obstacles: np.ndarray
+    poses: list[Pose]
+    pose_names: list[str]
+    boundary: np.ndarray
+    source: str = ""
+    description: str = ""
+    clearance: float = DEFAULT_CLEARANCE
+    solid_polygons: list[np.ndarray] = field(default_factory=list)
+    solid_mask: np.ndarray | None = None
+    cell: float = 0.0
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """The bounding box ``(xmin, ymin, xmax, ymax)`` of the outer boundary."""
+        lo = self.boundary.min(axis=0)
+        hi = self.boundary.max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    @property
+    def n_walls(self) -> int:
+        """The number of wall segments."""
+        return int(self.walls.shape[0])
+
+    def pose(self, name: str | int) -> Pose:
+        """The start pose called ``name`` (``arena.pose(4)`` is pose ``"4"``)."""
+        key = str(name)
+        if key not in self.pose_names:
+            raise ArenaError(
+                f"arena {self.name!r}: no pose {key!r} (expected one of {', '.join(self.pose_names)})"
+            )
+        return self.poses[self.pose_names.index(key)]
+
+    def clearance_at(self, x: float, y: float) -> float:
+        """The distance from point ``(x, y)`` to the nearest wall segment or obstacle edge."""
+        d = float(_point_segments_distance(x, y, self.walls).min()) if self.n_walls else math.inf
+        if self.obstacles.shape[0]:
+            o = self.obstacles
+            d = min(d, float((np.hypot(o[:, 0] - x, o[:, 1] - y) - o[:, 2]).min()))
+        return d
+
+    def is_free(self, x: float, y: float, radius: float) -> bool:
+        """Whether a disc of ``radius`` centred at ``(x, y)`` fits without touching a wall."""
+        if not _point_in_polygon(x, y, self.boundary):
+            return False
+        if self.solid_mask is not None:
+            xmin, _, _, ymax = self.bounds
+            col = int((x - xmin) // self.cell)
+            row = int((ymax - y) // self.cell)
+            rows, cols = self.solid_mask.shape
+            if not (0 <= row < rows and 0 <= col < cols) or self.solid_mask[row, col]:
+                return False
+        for polygon in self.solid_polygons:
+            if _point_in_polygon(x, y, polygon):
+                return False
+        return self.clearance_at(x, y) > radius
+
+    def random_free_pose(self, rng: np.random.Generator, radius: float) -> Pose:
+        """A pose drawn uniformly over the free space for a disc of ``radius`` (rejection sampling)."""
+        xmin, ymin, xmax, ymax = self.bounds
+        for _ in range(100_000):
+            x = float(rng.uniform(xmin, xmax))
+            y = float(rng.uniform(ymin, ymax))
+            heading = float(rng.uniform(-math.pi, math.pi))
+            if self.is_free(x, y, radius):
+                return Pose(x, y, heading)
+        raise ArenaError(
+            f"arena {self.name!r}: found no free space for a robot of radius {radius} m"
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# Geometry helpers (numpy, used for validation and placement, not in the stepping kernels)
+
+
+def _point_segments_distance(x: float, y: float, segs: np.ndarray) -> np.ndarray:
+    """Distances from a point to each segment of ``segs`` ``(W, 4)``."""
+    ax, ay, bx, by = segs[:, 0], segs[:, 1], segs[:, 2], segs[:, 3]
+    ex, ey = bx - ax, by - ay
+    len2 = ex * ex + ey * ey
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(len2 > 0, ((x - ax) * ex + (y - ay) * ey) / np.where(len2 > 0, len2, 1), 0)
+    u = np.clip(u, 0.0, 1.0)
+    return np.hypot(ax + u * ex - x, ay + u * ey - y)
+
+
+def _point_in_polygon(x: float, y: float, polygon: np.ndarray) -> bool:
+    """Even-odd test; points on an edge count as inside."""
+    px, py = polygon[:, 0], polygon[:, 1]
+    segs = np.column_stack([px[:-1], py[:-1], px[1:], py[1:]])
+    if segs.shape[0] and _point_segments_distance(x, y, segs).min() < 1e-9:
+        return True
+    inside = False
+    for i in range(len(polygon) - 1):
+        x0, y0, x1, y1 = px[i], py[i], px[i + 1], py[i + 1]
+        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+            inside = not inside
+    return inside
+
+
+def _polyline_segments(points: np.ndarray) -> np.ndarray:
+    """The segments ``(n-1, 4)`` of a polyline ``(n, 2)``."""
+    return np.column_stack([points[:-1, 0], points[:-1, 1], points[1:, 0], points[1:, 1]])
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading
+
+
+def list_arenas() -> list[str]:
+    """The names of the arenas shipped with embevo, sorted."""
+    folder = resources.files("embevo.sim") / "arenas"
+    names = {
+        Path(entry.name).stem
+        for entry in folder.iterdir()
+        if entry.name.endswith((".toml", ".txt"))
+    }
+    return sorted(names)
+
+
+def load_arena(name_or_path: str | Path | Arena = DEFAULT_ARENA) -> Arena:
+    """An arena by shipped name (see :func:`list_arenas`) or from a ``.toml`` or ``.txt`` file."""
+    if isinstance(name_or_path, Arena):
+        return name_or_path
+    text_name = str(name_or_path)
+    path = Path(text_name)
+    if path.suffix in (".toml", ".txt") or path.exists():
+        if not path.is_file():
+            raise ArenaError(f"{text_name}: no such arena file")
+        return _load_file(path, display=text_name)
+    folder = resources.files("embevo.sim") / "arenas"
+    for suffix in (".toml", ".txt"):
+        entry = folder / f"{text_name}{suffix}"
+        if entry.is_file():
+            return _load_text(entry.read_text(encoding="utf-8"), suffix, display=entry.name)
+    raise ArenaError(
+        f"unknown arena {text_name!r} (expected a shipped name: {', '.join(list_arenas())};"
+        " or a path to a .toml or .txt file)"
+    )
+
+
+def _load_file(path: Path, display: str) -> Arena:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise ArenaError(f"{display}: not UTF-8 text ({error.reason})") from None
+    except OSError as error:
+        raise ArenaError(f"{display}: cannot read ({error.strerror})") from None
+    suffix = path.suffix if path.suffix in (".toml", ".txt") else ".txt"
+    return _load_text(text, suffix, display=display)
+
+
+def _load_text(text: str, suffix: str, display: str) -> Arena:
+    if suffix == ".toml":
+        return parse_toml_arena(text, display=display)
+    return parse_ascii_arena(text, display=display)
+
+
+# ---------------------------------------------------------------------------------------------
+# TOML
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _key_line(text: str, key: str) -> str:
+    """`` (line N)`` for the first line assigning ``key`` or opening table ``[key]``, else ``''``."""
+    pattern = re.compile(
+        rf"^\s*(\[\[?\s*{re.escape(key)}\s*\]\]?|[\"']?{re.escape(key)}[\"']?\s*=)", re.M
+    )
+    match = pattern.search(text)
+    if not match:
+        return ""
+    return f" (line {text.count(chr(10), 0, match.start()) + 1})"
+
+
+class _TomlContext:
+    """Formats error messages for one TOML file: file name, key, line when it can be found."""
+
+    def __init__(self, text: str, display: str) -> None:
+        self.text = text
+        self.display = display
+
+    def error(self, key: str, message: str, line_key: str | None = None) -> ArenaError:
+        where = _key_line(self.text, line_key or key.split("[")[0].split(".")[-1])
+        return ArenaError(f"{self.display}: key '{key}'{where}: {message}")
+
+    def points(self, value: object, key: str, min_points: int) -> np.ndarray:
+        if not isinstance(value, list) or len(value) < min_points:
+            raise self.error(
+                key, f"expected a list of at least {min_points} points [x, y], got {value!r}"
+            )
+        for k, point in enumerate(value):
+            if not (isinstance(point, list) and len(point) == 2 and all(map(_is_number, point))):
+                raise self.error(
+                    f"{key}[{k}]", f"expected a point [x, y] of two numbers, got {point!r}", key
+                )
+        return np.asarray(value, dtype=np.float64)
+
+
+def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
+    """An arena from the text of a TOML arena file; ``display`` names the file in errors."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        message = str(error)
+        match = re.search(r"\(at line (\d+), column (\d+)\)", message)
+        where = f"line {match.group(1)}, column {match.group(2)}: " if match else ""
+        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", message)
+        raise ArenaError(f"{display}: {where}invalid TOML: {message}") from None
+    ctx = _TomlContext(text, display)
+    for key in data:
+        if key not in _TOML_KEYS:
+            raise ctx.error(key, f"unknown key (expected one of: {', '.join(_TOML_KEYS)})")
+    stem = Path(display).stem
+    name = data.get("name", stem)
+    if not isinstance(name, str) or not name:
+        raise ctx.error("name", f"expected a non-empty string, got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ctx.error("description", f"expected a string, got {description!r}")
+    clearance = data.get("clearance", DEFAULT_CLEARANCE)
+    if not _is_number(clearance) or clearance <= 0:
+        raise ctx.error("clearance", f"expected a positive number in metres, got {clearance!r}")
+    clearance = float(clearance)
+
+    if "boundary" not in data:
+        raise ArenaError(
+            f"{display}: missing key 'boundary' (expected a closed polyline [[x, y], ...])"
+        )
+    boundary = ctx.points(data["boundary"], "boundary", 4)
+    if not np.array_equal(boundary[0], boundary[-1]):
+        raise ctx.error(
+            "boundary",
+            f"open outer boundary: the last point {tuple(boundary[-1])} must repeat the first"
+            f" {tuple(boundary[0])} to close it",
+        )
+    area = 0.5 * abs(
+        float(np.sum(boundary[:-1, 0] * boundary[1:, 1] - boundary[1:, 0] * boundary[:-1, 1]))
+    )
+    if area <= 0.0:
+        raise ctx.error("boundary", "expected a polygon enclosing a positive area")
+    segments = [_polyline_segments(boundary)]
+
+    walls = data.get("walls", [])
+    if not isinstance(walls, list):
+        raise ctx.error("walls", f"expected a list of polylines [[x, y], ...], got {walls!r}")
+    solids: list[np.ndarray] = []
+    for w, polyline in enumerate(walls):
+        key = f"walls[{w}]"
+        points = ctx.points(polyline, key, 2)
+        for k, (x, y) in enumerate(points):
+            if not _point_in_polygon(float(x), float(y), boundary):
+                raise ctx.error(
+                    f"{key}[{k}]",
+                    f"wall point ({x:g}, {y:g}) is outside the bounds (the outer boundary)",
+                    "walls",
+                )
+        lengths = np.hypot(np.diff(points[:, 0]), np.diff(points[:, 1]))
+        if np.any(lengths == 0):
+            raise ctx.error(key, "expected consecutive points to differ (a zero-length wall)")
+        if len(points) >= 4 and np.array_equal(points[0], points[-1]):
+            solids.append(points)
+        segments.append(_polyline_segments(points))
+
+    obstacles_value = data.get("obstacles", [])
+    if not isinstance(obstacles_value, list):
+        raise ctx.error("obstacles", f"expected a list of [x, y, r], got {obstacles_value!r}")
+    obstacles = np.zeros((len(obstacles_value), 3))
+    for k, item in enumerate(obstacles_value):
+        key = f"obstacles[{k}]"
+        if not (isinstance(item, list) and len(item) == 3 and all(map(_is_number, item))):
+            raise ctx.error(key, f"expected [x, y, r] of three numbers, got {item!r}", "obstacles")
+        x, y, r = (float(v) for v in item)
+        if r <= 0:
+            raise ctx.error(key, f"expected a positive radius, got {r:g}", "obstacles")
+        if not _point_in_polygon(x, y, boundary):
+            raise ctx.error(
+                key, f"obstacle centre ({x:g}, {y:g}) is outside the bounds", "obstacles"
+            )
+        obstacles[k] = (x, y, r)
+
+    poses_value = data.get("poses")
+    if poses_value is None:
+        raise ArenaError(f"{display}: missing table [poses] (expected name = [x, y, heading_deg])")
+    if not isinstance(poses_value, dict) or not poses_value:
+        raise ctx.error("poses", "expected a table of at least one name = [x, y, heading_deg]")
+    poses: list[Pose] = []
+    names: list[str] = []
+    for pose_name, value in poses_value.items():
+        key = f"poses.{pose_name}"
+        if not (isinstance(value, list) and len(value) == 3 and all(map(_is_number, value))):
+            raise ctx.error(
+                key, f"expected [x, y, heading_deg] of three numbers, got {value!r}", pose_name
+            )
+        poses.append(Pose(float(value[0]), float(value[1]), math.radians(float(value[2]))))
+        names.append(str(pose_name))
+
+    arena = Arena(
+        name=name,
+        walls=np.ascontiguousarray(np.concatenate(segments), dtype=np.float64),
+        obstacles=obstacles,
+        poses=poses,
+        pose_names=names,
+        boundary=boundary,
+        source=display,
+        description=description,
+        clearance=clearance,
+        solid_polygons=solids,
+    )
+    for pose_name, pose in zip(names, poses, strict=True):
+        problem = _pose_problem(arena, pose)
+        if problem:
+            raise ctx.error(f"poses.{pose_name}", problem, pose_name)
+    return arena
+
+
+def _pose_problem(arena: Arena, pose: Pose) -> str:
+    """Why ``pose`` is not a valid start pose of ``arena`` (empty string when it is)."""
+    x, y = pose.x, pose.y
+    where = f"pose at ({x:g}, {y:g})"
+    if not _point_in_polygon(x, y, arena.boundary):
+        return f"{where} is outside the outer boundary"
+    if arena.solid_mask is not None and not arena.is_free(x, y, 0.0):
+        return f"{where} is inside a wall"
+    for polygon in arena.solid_polygons:
+        if _point_in_polygon(x, y, polygon):
+            return f"{where} is inside a wall (a closed wall polyline)"
+    for ox, oy, r in arena.obstacles:
+        if math.hypot(x - ox, y - oy) < r:
+            return f"{where} is inside the obstacle at ({ox:g}, {oy:g})"
+    gap = arena.clearance_at(x, y)
+    if gap < arena.clearance:
+        return (
+            f"{where} overlaps a wall: it is {gap:.3g} m from the nearest wall,"
+            f" expected at least the clearance {arena.clearance:g} m"
+        )
+    return ""
+
+
+# ---------------------------------------------------------------------------------------------
+# ASCII
+
+
+def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
+    """An arena from the text of an ASCII grid file; ``display`` names the file in errors."""
+    header: dict[str, tuple[str, int]] = {}
+    headings: dict[str, tuple[float, int]] = {}
+    rows: list[tuple[str, int]] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith(";"):
+            continue
+        if not rows and "=" in line:
+            key, _, value = (part.strip() for part in line.partition("="))
+            heading = re.fullmatch(r"heading\s+([1-9])", key)
+            if heading:
+                try:
+                    headings[heading.group(1)] = (float(value), number)
+                except ValueError:
+                    raise ArenaError(
+                        f"{display}: line {number}: key '{key}': expected a heading in degrees,"
+                        f" got {value!r}"
+                    ) from None
+            elif key in ("name", "cell", "clearance"):
+                header[key] = (value, number)
+            else:
+                raise ArenaError(
+                    f"{display}: line {number}: unknown key {key!r} (expected one of: name, cell,"
+                    " clearance, heading N)"
+                )
+            continue
+        rows.append((raw.rstrip(), number))
+
+    def number_key(key: str, default: float | None) -> float:
+        if key not in header:
+            if default is None:
+                raise ArenaError(
+                    f"{display}: missing key '{key}' (expected a header line '{key} = 0.25',"
+                    " the cell size in metres)"
+                )
+            return default
+        value, number = header[key]
+        try:
+            result = float(value)
+        except ValueError:
+            result = math.nan
+        if not math.isfinite(result) or result <= 0:
+            raise ArenaError(
+                f"{display}: line {number}: key '{key}': expected a positive number in metres,"
+                f" got {value!r}"
+            )
+        return result
+
+    cell = number_key("cell", None)
+    clearance = number_key("clearance", DEFAULT_CLEARANCE)
+    name = header.get("name", (Path(display).stem, 0))[0]
+    if not rows:
+        raise ArenaError(f"{display}: no grid rows (expected rows of '#', '.', 'o', '1'-'9')")
+    width = len(rows[0][0].strip())
+    grid: list[str] = []
+    for raw, number in rows:
+        row = raw.strip()
+        for column, char in enumerate(raw, start=1):
+            if char not in _ASCII_CHARS and not char.isspace():
+                raise ArenaError(
+                    f"{display}: line {number}, column {column}: unknown character {char!r}"
+                    " (expected '#' wall, '.' free, 'o' round obstacle, '1'-'9' start pose)"
+                )
+        if " " in row or "\t" in row:
+            column = raw.index(row) + max(row.find(" "), row.find("\t")) + 1
+            raise ArenaError(
+                f"{display}: line {number}, column {column}: unknown character ' '"
+                " (expected '#' wall, '.' free, 'o' round obstacle, '1'-'9' start pose)"
+            )
+        if len(row) != width:
+            raise ArenaError(
+                f"{display}: line {number}: row has {len(row)} cells, expected {width} like the"
+                f" first row (line {rows[0][1]})"
+            )
+        grid.append(row)
+    n_rows, n_cols = len(grid), width
+    for r, row in enumerate(grid):
+        for c, char in enumerate(row):
+            on_border = r in (0, n_rows - 1) or c in (0, n_cols - 1)
+            if on_border and char != "#":
+                raise ArenaError(
+                    f"{display}: line {rows[r][1]}, column {c + 1}: open outer boundary: border"
+                    f" cell is {char!r}, expected '#' all around the grid"
+                )
+    mask = np.array([[char == "#" for char in row] for row in grid], dtype=bool)
+    ymax = n_rows * cell
+
+    def centre(r: int, c: int) -> tuple[float, float]:
+        return (c + 0.5) * cell, ymax - (r + 0.5) * cell
+
+    found: dict[str, tuple[int, int]] = {}
+    obstacles: list[tuple[float, float, float]] = []
+    for r, row in enumerate(grid):
+        for c, char in enumerate(row):
+            if char.isdigit():
+                if char in found:
+                    raise ArenaError(
+                        f"{display}: line {rows[r][1]}, column {c + 1}: pose {char!r} appears twice"
+                        f" (first at line {rows[found[char][0]][1]}), expected each digit once"
+                    )
+                found[char] = (r, c)
+            elif char == "o":
+                x, y = centre(r, c)
+                obstacles.append((x, y, ASCII_OBSTACLE_FRACTION * cell))
+    if not found:
+        raise ArenaError(f"{display}: no start pose (expected at least one digit '1'-'9')")
+    for digit, (_, number) in headings.items():
+        if digit not in found:
+            raise ArenaError(
+                f"{display}: line {number}: key 'heading {digit}': there is no pose {digit!r}"
+                " in the grid"
+            )
+    names = sorted(found)
+    poses = []
+    for digit in names:
+        x, y = centre(*found[digit])
+        poses.append(Pose(x, y, math.radians(headings.get(digit, (0.0, 0))[0])))
+    boundary = np.array(
+        [[0.0, 0.0], [n_cols * cell, 0.0], [n_cols * cell, ymax], [0.0, ymax], [0.0, 0.0]]
+    )
+    arena = Arena(
+        name=name,
+        walls=_grid_segments(mask, cell),
+        obstacles=np.array(obstacles, dtype=np.float64).reshape(-1, 3),
+        poses=poses,
+        pose_names=names,
+        boundary=boundary,
+        source=display,
+        clearance=clearance,
+        solid_mask=mask,
+        cell=cell,
+    )
+    for digit, pose in zip(names, poses, strict=True):
+        problem = _pose_problem(arena, pose)
+        if problem:
+            r, c = found[digit]
+            raise ArenaError(
+                f"{display}: line {rows[r][1]}, column {c + 1}: pose {digit}: {problem}"
+            )
+    return arena
+
+
+def _grid_segments(mask: np.ndarray, cell: float) -> np.ndarray:
+    """The edges between wall and free cells, merged into maximal straight segments."""
+    n_rows, n_cols = mask.shape
+    ymax = n_rows * cell
+    segments: list[tuple[float, float, float, float]] = []
+
+    def wall(r: int, c: int) -> bool:
+        return 0 <= r < n_rows and 0 <= c < n_cols and bool(mask[r, c])
+
+    def inside(r: int, c: int) -> bool:
+        return 0 <= r < n_rows and 0 <= c < n_cols
+
+    # Horizontal edges: the line below row r (between rows r and r + 1), for both facings.
+    for r in range(-1, n_rows):
+        for facing in (0, 1):
+            start = None
+            for c in range(n_cols + 1):
+                edge = False
+                if c < n_cols and inside(r, c) and inside(r + 1, c):
+                    upper, lower = wall(r, c), wall(r + 1, c)
+                    edge = (upper and not lower) if facing == 0 else (lower and not upper)
+                if edge and start is None:
+                    start = c
+                elif not edge and start is not None:
+                    y = ymax - (r + 1) * cell
+                    segments.append((start * cell, y, c * cell, y))
+                    start = None
+    # Vertical edges: the line right of column c.
+    for c in range(-1, n_cols):
+        for facing in (0, 1):
+            start = None
+            for r in range(n_rows + 1):
+                edge = False
+                if r < n_rows and inside(r, c) and inside(r, c + 1):
+                    left, right = wall(r, c), wall(r, c + 1)
+                    edge = (left and not right) if facing == 0 else (right and not left)
+                if edge and start is None:
+                    start = r
+                elif not edge and start is not None:
+                    x = (c + 1) * cell
+                    segments.append((x, ymax - start * cell, x, ymax - r * cell))
+                    start = None
+    return np.array(segments, dtype=np.float64).reshape(-1, 4)

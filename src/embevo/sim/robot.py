@@ -1,0 +1,171 @@
+"""Round differential-drive robots with ray-cast distance sensors, and the shipped presets.
+
+A sensor is a ray from the robot's centre at ``sensor_angles[k]`` (radians, relative to the
+heading, counter-clockwise) that sees up to ``sensor_ranges[k]`` metres beyond the robot's
+rim; its reading is the free distance divided by the range: 1 = nothing in range, 0 = touching.
+
+Two drives: ``"vw"`` (outputs are the translational and rotational velocity in [-1, 1] times
+``v_max`` and ``w_max``; the paper's simulated robot) and ``"wheels"`` (outputs are the left and
+right wheel speeds in [-1, 1] times ``v_max``, the top wheel speed; then ``v = (l + r) / 2`` and
+``w = (r - l) / axle``, so ``w_max = 2 v_max / axle``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from embevo.errors import EmbevoError
+
+N_OUTPUTS = 2
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """A robot's body, sensors and drive; all lengths in metres, angles in radians, dt in s."""
+
+    name: str
+    radius: float
+    sensor_angles: tuple[float, ...]
+    sensor_ranges: tuple[float, ...]
+    v_max: float
+    w_max: float
+    dt: float
+    drive: str = "vw"
+    axle: float = 0.0
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.drive not in ("vw", "wheels"):
+            raise EmbevoError(
+                f"robot {self.name!r}: drive must be 'vw' or 'wheels', got {self.drive!r}"
+            )
+        if len(self.sensor_angles) != len(self.sensor_ranges) or not self.sensor_angles:
+            raise EmbevoError(
+                f"robot {self.name!r}: expected one range per sensor angle, got"
+                f" {len(self.sensor_angles)} angles and {len(self.sensor_ranges)} ranges"
+            )
+        for label, value in (("radius", self.radius), ("v_max", self.v_max), ("dt", self.dt)):
+            if not (value > 0 and math.isfinite(value)):
+                raise EmbevoError(f"robot {self.name!r}: {label} must be positive, got {value!r}")
+        if not (self.w_max > 0) or any(not (r > 0) for r in self.sensor_ranges):
+            raise EmbevoError(f"robot {self.name!r}: w_max and sensor ranges must be positive")
+        if self.drive == "wheels" and not (self.axle > 0):
+            raise EmbevoError(f"robot {self.name!r}: a wheel drive needs a positive axle")
+
+    @property
+    def n_sensors(self) -> int:
+        """The number of distance sensors (= perceptron inputs without the bias)."""
+        return len(self.sensor_angles)
+
+    @property
+    def n_outputs(self) -> int:
+        """The number of perceptron outputs: always 2 (v, w or left, right)."""
+        return N_OUTPUTS
+
+    @property
+    def n_genes(self) -> int:
+        """The genome length ``(n_sensors + 1) * n_outputs`` (a bias weight per output)."""
+        return (self.n_sensors + 1) * self.n_outputs
+
+
+def _deg(*angles: float) -> tuple[float, ...]:
+    return tuple(math.radians(a) for a in angles)
+
+
+def _wheels(name: str, *, radius: float, angles: tuple[float, ...], sensor_range: float,
+            wheel_max: float, axle: float, dt: float, description: str) -> RobotSpec:  # fmt: skip
+    return RobotSpec(
+        name=name,
+        radius=radius,
+        sensor_angles=angles,
+        sensor_ranges=(sensor_range,) * len(angles),
+        v_max=wheel_max,
+        w_max=2.0 * wheel_max / axle,
+        dt=dt,
+        drive="wheels",
+        axle=axle,
+        description=description,
+    )
+
+
+PAPER_SIM = RobotSpec(
+    name="paper-sim",
+    radius=0.05,
+    # Two per side, counter-clockwise from front-right: front -20/+20, left 70/110,
+    # back 160/-160, right -110/-70 degrees.
+    sensor_angles=_deg(-20, 20, 70, 110, 160, -160, -110, -70),
+    sensor_ranges=(0.20,) * 8,
+    v_max=0.20,
+    w_max=math.pi / 2,
+    dt=0.1,
+    drive="vw",
+    axle=0.08,  # informative only: the vw drive commands v and w directly
+    description=(
+        "The paper's simulated robot (section 3.1): radius 5 cm, 8 sensors (two per side) seeing"
+        " 20 cm beyond the rim, outputs translational (v_max 0.2 m/s) and rotational (w_max"
+        " pi/2 rad/s) velocity, dt 0.1 s: a 60-step evaluation covers up to 1.2 m."
+    ),
+)
+
+BIOLOID = _wheels(
+    "bioloid",
+    radius=0.10,
+    angles=_deg(-90, -60, -30, 0, 30, 60, 90),
+    sensor_range=0.30,
+    wheel_max=0.25,
+    axle=0.16,
+    dt=7.0 / 60.0,
+    description=(
+        "The paper's real robot (section 3.5): a four-wheel Bioloid car, radius 10 cm, 7 front"
+        " sensors (-90..90 degrees every 30) of 30 cm range, left and right wheel speeds up to"
+        " 0.25 m/s, axle 16 cm, dt 7/60 s (60 steps = 7 s as in the paper)."
+    ),
+)
+
+EPUCK = _wheels(
+    "epuck",
+    radius=0.037,
+    # ps0..ps7 as on the e-puck: front-right first, clockwise then back up the left side.
+    angles=_deg(-17, -50, -90, -148, 148, 90, 50, 17),
+    sensor_range=0.07,
+    wheel_max=0.128,
+    axle=0.053,
+    dt=0.1,
+    description=(
+        "e-puck: radius 3.7 cm, 8 IR sensors ps0..ps7 at -17, -50, -90, -148, 148, 90, 50, 17"
+        " degrees with 7 cm range, wheel speed up to 0.128 m/s, axle 5.3 cm, dt 0.1 s."
+    ),
+)
+
+THYMIO = _wheels(
+    "thymio",
+    radius=0.056,
+    # prox.horizontal[0..4] front, left to right; [5], [6] rear left and rear right.
+    angles=_deg(40, 20, 0, -20, -40, 165, -165),
+    sensor_range=0.10,
+    wheel_max=0.20,
+    axle=0.095,
+    dt=0.1,
+    description=(
+        "Thymio II: radius 5.6 cm, 5 front sensors (40, 20, 0, -20, -40 degrees) and 2 rear"
+        " (165, -165), 10 cm range, wheel speed up to 0.2 m/s, axle 9.5 cm, dt 0.1 s."
+    ),
+)
+
+PRESETS: dict[str, RobotSpec] = {r.name: r for r in (PAPER_SIM, BIOLOID, EPUCK, THYMIO)}
+DEFAULT_ROBOT = "paper-sim"
+
+
+def list_robots() -> list[str]:
+    """The preset names, in a fixed order."""
+    return list(PRESETS)
+
+
+def get_robot(name: str | RobotSpec = DEFAULT_ROBOT) -> RobotSpec:
+    """A preset by name (``paper-sim``, ``bioloid``, ``epuck``, ``thymio``); a spec passes through."""
+    if isinstance(name, RobotSpec):
+        return name
+    if name not in PRESETS:
+        raise EmbevoError(f"unknown robot {name!r} (expected one of: {', '.join(PRESETS)})")
+    return PRESETS[name]

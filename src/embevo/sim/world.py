@@ -1,0 +1,334 @@
+"""BatchWorld: N robots stepped together, either each in its own arena copy or sharing one.
+
+The state lives in numpy arrays that the compiled kernels of :mod:`embevo.sim.kernels` update
+in place; Python only validates inputs and hands arrays over, once per step (:meth:`step`) or
+once per evaluation slot (:meth:`run_slot`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from embevo.errors import EmbevoError
+from embevo.sim import kernels as K
+from embevo.sim.arena import Arena, Pose, load_arena
+from embevo.sim.robot import RobotSpec, get_robot
+
+PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking numba's pool
+_GRID_MAX_CELLS = 40_000
+
+
+def _segment_rect_distance(
+    segs: np.ndarray, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray
+) -> np.ndarray:
+    """Distances ``(cells, W)`` between segments and axis-aligned rectangles (0 if they cross)."""
+    ax, ay = segs[None, :, 0], segs[None, :, 1]
+    bx, by = segs[None, :, 2], segs[None, :, 3]
+    x0, y0, x1, y1 = (v[:, None] for v in (x0, y0, x1, y1))
+
+    def point_rect(px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        return np.hypot(
+            np.maximum(np.maximum(x0 - px, px - x1), 0.0),
+            np.maximum(np.maximum(y0 - py, py - y1), 0.0),
+        )
+
+    def corner_seg(cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+        ex, ey = bx - ax, by - ay
+        len2 = ex * ex + ey * ey
+        u = np.clip(((cx - ax) * ex + (cy - ay) * ey) / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
+        return np.hypot(ax + u * ex - cx, ay + u * ey - cy)
+
+    d = np.minimum(point_rect(ax, ay), point_rect(bx, by))
+    for cx, cy in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
+        d = np.minimum(d, corner_seg(cx, cy))
+    # A segment crossing the rectangle without an endpoint inside: Liang-Barsky clip.
+    ex, ey = bx - ax, by - ay
+    t0 = np.zeros(d.shape)
+    t1 = np.ones(d.shape)
+    for p, q in ((-ex, ax - x0), (ex, x1 - ax), (-ey, ay - y0), (ey, y1 - ay)):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = q / p
+        parallel_out = (p == 0) & (q < 0)
+        t0 = np.where((p < 0) & ~parallel_out, np.maximum(t0, r), t0)
+        t1 = np.where((p > 0) & ~parallel_out, np.minimum(t1, r), t1)
+        t1 = np.where(parallel_out, -1.0, t1)
+    return np.where(t0 <= t1, 0.0, d)
+
+
+class BatchWorld:
+    """``n_robots`` robots of one spec in an arena, stepped together by compiled code.
+
+    ``shared=False``: each robot lives in its own copy of the arena (independent runs; robots
+    never see nor touch each other). ``shared=True``: all robots in one arena; they see each
+    other with their sensors and collide (moves are resolved in index order within a step).
+    ``noise_seeds``: one int or ``numpy.random.SeedSequence`` per robot, giving each robot its
+    own noise stream, so that a robot's results never depend on its batch; by default robot
+    ``i`` gets ``SeedSequence(0).spawn(n)[i]``.
+    """
+
+    def __init__(
+        self,
+        arena: Arena | str,
+        robot: RobotSpec | str,
+        n_robots: int,
+        shared: bool = False,
+        sensor_noise: float = 0.0,
+        motor_noise: float = 0.0,
+        noise_seeds: Sequence[int | np.random.SeedSequence] | None = None,
+    ) -> None:
+        self.arena = load_arena(arena) if not isinstance(arena, Arena) else arena
+        self.robot = get_robot(robot)
+        if isinstance(n_robots, bool) or not isinstance(n_robots, int | np.integer) or n_robots < 1:
+            raise EmbevoError(f"n_robots must be a positive int, got {n_robots!r}")
+        for label, value in (("sensor_noise", sensor_noise), ("motor_noise", motor_noise)):
+            if not (value >= 0 and math.isfinite(value)):
+                raise EmbevoError(f"{label} must be a finite number >= 0, got {value!r}")
+        self.n_robots = int(n_robots)
+        self.shared = bool(shared)
+        self.sensor_noise = float(sensor_noise)
+        self.motor_noise = float(motor_noise)
+        robot_spec = self.robot
+        self._sensors = np.ascontiguousarray(
+            np.column_stack(
+                [
+                    np.cos(robot_spec.sensor_angles),
+                    np.sin(robot_spec.sensor_angles),
+                    robot_spec.sensor_ranges,
+                ]
+            ),
+            dtype=np.float64,
+        )
+        walls = self.arena.walls
+        self._segs = np.ascontiguousarray(
+            np.column_stack(
+                [walls[:, 0], walls[:, 1], walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]]
+            ),
+            dtype=np.float64,
+        ).reshape(-1, 4)
+        self._circs = np.ascontiguousarray(self.arena.obstacles, dtype=np.float64).reshape(-1, 3)
+        self._params = np.zeros(K.N_PARAMS)
+        p = self._params
+        p[K.P_RADIUS] = robot_spec.radius
+        p[K.P_VMAX] = robot_spec.v_max
+        p[K.P_WMAX] = robot_spec.w_max
+        p[K.P_DT] = robot_spec.dt
+        p[K.P_WHEELS] = 1.0 if robot_spec.drive == "wheels" else 0.0
+        p[K.P_AXLE] = robot_spec.axle
+        p[K.P_SENSOR_NOISE] = self.sensor_noise
+        p[K.P_MOTOR_NOISE] = self.motor_noise
+        p[K.P_SKIN] = K.SKIN
+        p[K.P_SHARED] = 1.0 if self.shared else 0.0
+        self._build_grid()
+        self._rng = np.zeros(self.n_robots, dtype=np.uint64)
+        self.seed_noise(noise_seeds)
+        self._pos = np.zeros((self.n_robots, 3))
+        self._readings = np.ones((self.n_robots, robot_spec.n_sensors))
+        self._speeds = np.zeros((self.n_robots, 2))
+        self._rewards = np.zeros(self.n_robots)
+        self._fit = np.zeros(self.n_robots)
+        self._no_traj = np.zeros((1, 1, 3))
+        self._is_reset = False
+
+    # -- set-up --------------------------------------------------------------------------------
+
+    def _build_grid(self) -> None:
+        """The broad phase: per grid cell, the walls and obstacles within reach of the cell."""
+        robot = self.robot
+        reach = robot.radius + max(max(robot.sensor_ranges), robot.v_max * robot.dt) + 1e-6
+        xmin, ymin, xmax, ymax = self.arena.bounds
+        width, height = xmax - xmin, ymax - ymin
+        h = max(reach / 2.0, math.sqrt(width * height / _GRID_MAX_CELLS))
+        nx = max(1, math.ceil(width / h))
+        ny = max(1, math.ceil(height / h))
+        iy, ix = np.divmod(np.arange(nx * ny), nx)
+        x0 = xmin + ix * h
+        y0 = ymin + iy * h
+        x1, y1 = x0 + h, y0 + h
+        if self.arena.n_walls:
+            near = _segment_rect_distance(self.arena.walls, x0, y0, x1, y1) <= reach
+        else:
+            near = np.zeros((nx * ny, 0), dtype=bool)
+        obs = self._circs
+        if obs.shape[0]:
+            dx = np.maximum(
+                np.maximum(x0[:, None] - obs[None, :, 0], obs[None, :, 0] - x1[:, None]), 0
+            )
+            dy = np.maximum(
+                np.maximum(y0[:, None] - obs[None, :, 1], obs[None, :, 1] - y1[:, None]), 0
+            )
+            near_obs = np.hypot(dx, dy) - obs[None, :, 2] <= reach
+        else:
+            near_obs = np.zeros((nx * ny, 0), dtype=bool)
+        self._seg_start = np.concatenate([[0], np.cumsum(near.sum(axis=1))]).astype(np.int64)
+        self._seg_idx = np.nonzero(near)[1].astype(np.int64)
+        self._circ_start = np.concatenate([[0], np.cumsum(near_obs.sum(axis=1))]).astype(np.int64)
+        self._circ_idx = np.nonzero(near_obs)[1].astype(np.int64)
+        p = self._params
+        p[K.P_GRID_X0] = xmin
+        p[K.P_GRID_Y0] = ymin
+        p[K.P_GRID_INV_H] = 1.0 / h
+        p[K.P_GRID_NX] = nx
+        p[K.P_GRID_NY] = ny
+        self.grid_cell = h
+        self.grid_shape = (ny, nx)
+
+    @property
+    def mean_walls_per_cell(self) -> float:
+        """How many walls a step tests on average (the broad phase's effect)."""
+        return float(len(self._seg_idx)) / max(1, len(self._seg_start) - 1)
+
+    def seed_noise(self, noise_seeds: Sequence[int | np.random.SeedSequence] | None) -> None:
+        """(Re)start the per-robot noise streams from one seed per robot."""
+        if noise_seeds is None:
+            seqs = np.random.SeedSequence(0).spawn(self.n_robots)
+        else:
+            if len(noise_seeds) != self.n_robots:
+                raise EmbevoError(
+                    f"noise_seeds: expected {self.n_robots} seeds (one per robot), got {len(noise_seeds)}"
+                )
+            seqs = []
+            for k, seed in enumerate(noise_seeds):
+                if isinstance(seed, np.random.SeedSequence):
+                    seqs.append(seed)
+                elif (
+                    isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
+                ):
+                    seqs.append(np.random.SeedSequence(int(seed)))
+                else:
+                    raise EmbevoError(
+                        f"noise_seeds[{k}]: expected an int >= 0 or a numpy SeedSequence, got {seed!r}"
+                    )
+        for i, seq in enumerate(seqs):
+            self._rng[i] = seq.generate_state(1, dtype=np.uint64)[0]
+
+    # -- state ---------------------------------------------------------------------------------
+
+    @property
+    def poses(self) -> np.ndarray:
+        """A copy of the poses ``(n, 3)``: x, y in metres, heading in radians."""
+        return self._pos.copy()
+
+    @property
+    def readings(self) -> np.ndarray:
+        """A copy of the current observation ``(n, S)``: the readings at the current poses."""
+        return self._readings.copy()
+
+    def _geometry(self) -> tuple[np.ndarray, ...]:
+        return (
+            self._segs, self._circs, self._seg_start, self._seg_idx, self._circ_start,
+            self._circ_idx,
+        )  # fmt: skip
+
+    def reset(self, poses: np.ndarray | Sequence[Pose] | Sequence[Sequence[float]]) -> np.ndarray:
+        """Place the robots (``(n, 3)`` x, y, heading in radians, or Poses); return the readings."""
+        try:
+            array = np.array(poses, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise EmbevoError(
+                "poses: expected an (n, 3) array of x, y, heading or a list of Pose"
+            ) from None
+        if array.shape != (self.n_robots, 3):
+            raise EmbevoError(f"poses: expected shape ({self.n_robots}, 3), got {array.shape}")
+        if not np.all(np.isfinite(array)):
+            raise EmbevoError("poses: expected finite numbers")
+        array[:, 2] = np.remainder(array[:, 2] + math.pi, 2 * math.pi) - math.pi
+        radius = self.robot.radius
+        for i, (x, y, _) in enumerate(array):
+            if not self.arena.is_free(float(x), float(y), radius - 1e-9):
+                raise EmbevoError(
+                    f"poses[{i}]: ({x:g}, {y:g}) is not free space in arena {self.arena.name!r}"
+                    f" for a robot of radius {radius} m"
+                )
+        if self.shared and self.n_robots > 1:
+            diff = array[:, None, :2] - array[None, :, :2]
+            dist = np.hypot(diff[..., 0], diff[..., 1]) + np.eye(self.n_robots) * 1e9
+            i, j = np.unravel_index(np.argmin(dist), dist.shape)
+            if dist[i, j] < 2 * radius:
+                raise EmbevoError(
+                    f"poses[{i}] and poses[{j}] overlap: {dist[i, j]:.3g} m apart, robots of"
+                    f" radius {radius} m need {2 * radius:g} m in a shared arena"
+                )
+        self._pos[:] = array
+        K.sense_all(
+            self._pos, self._readings, self._rng, *self._geometry(), self._sensors, self._params
+        )
+        self._speeds[:] = 0.0
+        self._is_reset = True
+        return self._readings.copy()
+
+    def _require_reset(self) -> None:
+        if not self._is_reset:
+            raise EmbevoError("BatchWorld: call reset(poses) before stepping")
+
+    def step(self, outputs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Move every robot by its two outputs in [-1, 1] (``(n, 2)``) for one dt.
+
+        Returns the new readings ``(n, S)``, the measured normalised speeds ``(n, 2)``
+        (``|v| / v_max``, ``|w| / w_max`` of the move actually made) and the rewards ``(n,)``
+        (the obstacle-avoidance fitness of this step).
+        """
+        self._require_reset()
+        out = np.asarray(outputs, dtype=np.float64)
+        if out.shape != (self.n_robots, 2):
+            raise EmbevoError(f"outputs: expected shape ({self.n_robots}, 2), got {out.shape}")
+        if not np.all(np.isfinite(out)):
+            raise EmbevoError("outputs: expected finite numbers in [-1, 1]")
+        out = np.ascontiguousarray(np.clip(out, -1.0, 1.0))
+        K.step_batch(
+            out, self._pos, self._readings, self._speeds, self._rewards, self._rng,
+            *self._geometry(), self._sensors, self._params,
+        )  # fmt: skip
+        return self._readings.copy(), self._speeds.copy(), self._rewards.copy()
+
+    def run_slot(
+        self,
+        genomes: np.ndarray,
+        recovery_steps: int,
+        evaluation_steps: int,
+        trajectory: bool = False,
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Run one evaluation slot in compiled code, each robot driven by its own genome.
+
+        Every robot continues from where it is for ``recovery_steps`` (unscored) then
+        ``evaluation_steps`` (scored) steps; returns the fitness ``(n,)`` (the sum of the
+        evaluation steps' rewards) and, with ``trajectory=True``, also the poses
+        ``(n, steps + 1, 3)`` from the start pose on.
+        """
+        self._require_reset()
+        g = np.ascontiguousarray(genomes, dtype=np.float64)
+        if g.shape != (self.n_robots, self.robot.n_genes):
+            raise EmbevoError(
+                f"genomes: expected shape ({self.n_robots}, {self.robot.n_genes}), got {g.shape}"
+            )
+        for label, value in (
+            ("recovery_steps", recovery_steps),
+            ("evaluation_steps", evaluation_steps),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+                raise EmbevoError(f"{label}: expected an int >= 0, got {value!r}")
+        steps = int(recovery_steps) + int(evaluation_steps)
+        traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
+        if self.shared:
+            kernel = K.slot_shared
+        elif self.n_robots >= PARALLEL_MIN_ROBOTS:
+            kernel = K.slot_independent_parallel
+        else:
+            kernel = K.slot_independent
+        kernel(
+            g, int(recovery_steps), int(evaluation_steps), self._pos, self._readings, self._speeds,
+            self._rng, *self._geometry(), self._sensors, self._params, traj, bool(trajectory), self._fit,
+        )  # fmt: skip
+        fit = self._fit.copy()
+        return (fit, traj) if trajectory else fit
+
+    def perceptron_outputs(self, genomes: np.ndarray) -> np.ndarray:
+        """The compiled perceptron's outputs ``(n, 2)`` for the current readings."""
+        g = np.ascontiguousarray(genomes, dtype=np.float64)
+        if g.shape != (self.n_robots, self.robot.n_genes):
+            raise EmbevoError(
+                f"genomes: expected shape ({self.n_robots}, {self.robot.n_genes}), got {g.shape}"
+            )
+        return K.perceptron_batch(g, self._readings)
