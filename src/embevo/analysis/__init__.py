@@ -1,0 +1,1 @@
+"""Analysis of an experiment's results: reigns, statistics, figures, reports, export."""

@@ -1,0 +1,173 @@
+"""Subcommands `run`, `validate`, `plot`, `export` and `reproduce`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from embevo.errors import EmbevoError
+
+
+def _default_folder(name: str) -> Path:
+    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _say(args: argparse.Namespace, text: str) -> None:
+    if not getattr(args, "quiet", False) and sys.stderr.isatty():
+        print(text, file=sys.stderr)
+
+
+def _execute(store, args: argparse.Namespace) -> None:
+    from embevo.experiment.runner import Progress, execute
+
+    progress = Progress(store.get_meta("config")["name"], len(store.runs()), quiet=args.quiet)
+    try:
+        execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
+    finally:
+        progress.close()
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from embevo.experiment.config import load_config
+    from embevo.experiment.runner import new_experiment
+    from embevo.experiment.store import Store
+
+    if args.resume:
+        store = Store(args.resume)
+        if args.config or args.set:
+            raise EmbevoError(
+                "--resume takes the config from the experiment's database; give no CONFIG or --set"
+            )
+    else:
+        if not args.config:
+            raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
+        config = load_config(args.config, args.set)
+        if args.out is None:
+            # Nothing is written unless asked: without --out, results live in a temporary folder.
+            import tempfile
+
+            folder = Path(tempfile.mkdtemp(prefix="embevo-"))
+        else:
+            folder = Path(args.out)
+        store = new_experiment(folder, config)
+    with store:
+        _execute(store, args)
+        runs = store.runs()
+        _say(args, f"{len(runs)} runs done in {store.folder}")
+        if args.out is None and not args.resume:
+            from embevo.analysis.report import build_report
+
+            report = build_report(store)
+            for label, algo in report["algorithms"].items():
+                print(
+                    f"{label}: hall of fame {algo['hall_of_fame_size']}, longest reign {algo['longest_reign']}"
+                )
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from embevo.experiment.store import Store
+    from embevo.experiment.validate import validate_experiment
+
+    with Store(args.dir) as store:
+        counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
+        for label, n in counts.items():
+            values = [v for _, v in store.validation(label)]
+            median = sorted(values)[len(values) // 2] if values else float("nan")
+            print(f"{label}: {n} entries validated, median validation fitness {median:.3f}")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from embevo.analysis.plots import all_figures
+    from embevo.experiment.store import Store
+
+    with Store(args.dir) as store:
+        for path in all_figures(store, Path(args.out or args.dir)):
+            print(path)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from embevo.experiment.export import export
+    from embevo.experiment.store import Store
+
+    with Store(args.dir) as store:
+        for path in export(store, Path(args.out or Path(args.dir) / "export"), args.format):
+            print(path)
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from embevo.analysis.plots import all_figures
+    from embevo.analysis.report import write_report
+    from embevo.experiment.config import paper_config
+    from embevo.experiment.runner import new_experiment
+    from embevo.experiment.validate import validate_experiment
+
+    start = time.perf_counter()
+    if args.quick:
+        config = paper_config(name="paper-quick", runs=3, slots=60, validation={"top": 50})
+    else:
+        config = paper_config()
+    folder = Path(args.out) if args.out else _default_folder(config["name"])
+    with new_experiment(folder, config) as store:
+        _execute(store, args)
+        validate_experiment(store, progress=lambda t: _say(args, t))
+        figures = all_figures(store, folder)
+        report = write_report(store, folder, figures, wall_seconds=time.perf_counter() - start)
+    print(f"report: {folder / 'report.md'} ({report['wall_seconds']:.1f} s)")
+    for label, algo in report["algorithms"].items():
+        v = algo["validation"]
+        print(
+            f"  {label}: hall of fame {algo['hall_of_fame_size']}, validation median {v['median']}"
+        )
+    print(f"  hall-of-fame ratio restart/online: {report.get('hall_of_fame_ratio')}")
+    return 0
+
+
+def _add_execution(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--jobs", type=int, default=1, help="processes (or Ray CPUs) to use (default 1)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("run", help="run the experiment a config describes")
+    p.add_argument("config", nargs="?", help="the experiment's TOML config")
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key"
+    )
+    p.add_argument("--out", help="the experiment's folder (its database goes there)")
+    p.add_argument(
+        "--resume", metavar="DIR", help="continue the unfinished runs of the experiment in DIR"
+    )
+    _add_execution(p)
+    p.set_defaults(func=cmd_run)
+
+    p = subparsers.add_parser(
+        "validate", help="validate hall-of-fame entries from the reference poses"
+    )
+    p.add_argument("dir")
+    p.add_argument("--top", type=int, help="validate the best K entries of each algorithm (0: all)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_validate)
+
+    p = subparsers.add_parser("plot", help="draw the paper's figures of an experiment")
+    p.add_argument("dir")
+    p.add_argument("--out", help="folder for the PNG files (default: the experiment's folder)")
+    p.set_defaults(func=cmd_plot)
+
+    p = subparsers.add_parser("export", help="export an experiment's tables to CSV or Parquet")
+    p.add_argument("dir")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    p.add_argument("--out", help="folder for the tables (default: DIR/export)")
+    p.set_defaults(func=cmd_export)
+
+    p = subparsers.add_parser("reproduce", help="reproduce the paper end to end, with a report")
+    p.add_argument("--out", help="the report's folder (default runs/paper-<timestamp>)")
+    p.add_argument("--quick", action="store_true", help="a reduced protocol for smoke tests")
+    _add_execution(p)
+    p.set_defaults(func=cmd_reproduce)

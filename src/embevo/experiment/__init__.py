@@ -1,0 +1,1 @@
+"""Experiments: configs, seeding, running (locally or on Ray), results in SQLite, validation."""

@@ -1,0 +1,332 @@
+"""Run an experiment: every run of every algorithm, in chunks of `checkpoint_every` slots.
+
+A *task* advances a group of runs by one chunk: it rebuilds each run's algorithm from its
+checkpoint, puts the robots at their poses in one `BatchWorld` (each in its own copy of
+the arena), runs the chunk's slots (ask, one compiled `run_slot` for the whole batch,
+tell) and returns the slot rows and the new checkpoints. The driver writes each task's
+result to the database in one transaction. Tasks run in this process, in a process pool
+(`--jobs N`) or as Ray tasks (`--backend ray`); as the runs are independent and every
+random stream is spawned from the root seed, the results are the same in every case.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from embevo.core.registry import ALGORITHMS
+from embevo.errors import EmbevoError
+from embevo.experiment import seeding
+from embevo.experiment.config import ExperimentConfig, validate
+from embevo.experiment.store import Store
+
+
+@dataclass
+class RunChunk:
+    """What a task needs to advance one run by one chunk."""
+
+    run_id: int
+    label: str
+    run_index: int
+    slot: int  # slots done so far (a multiple of checkpoint_every, or the end)
+    state: dict[str, Any]
+    pose: list[float]
+
+
+@dataclass
+class ChunkResult:
+    run_id: int
+    slot_rows: list[tuple]
+    slot: int
+    state: dict[str, Any]
+    pose: list[float]
+    hall_of_fame: list[dict[str, Any]] | None  # set when the run ended
+
+
+@lru_cache(maxsize=8)
+def _arena_and_robot(arena: str, robot: str) -> tuple[Any, Any]:
+    from embevo.sim import get_robot, load_arena
+
+    return load_arena(arena), get_robot(robot)
+
+
+def make_algorithm(config: ExperimentConfig, label: str, run_index: int, n_genes: int) -> Any:
+    spec = dict(config.algorithms[label])
+    cls = ALGORITHMS[spec.pop("type")]
+    return cls(
+        n_genes=n_genes, seed=seeding.algorithm_seed(config["seed"], label, run_index), **spec
+    )
+
+
+def advance(config_data: dict[str, Any], chunks: list[RunChunk]) -> list[ChunkResult]:
+    """Advance each run in `chunks` (all at the same slot) by one checkpoint interval."""
+    from embevo.sim import BatchWorld
+
+    config = validate(config_data)
+    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    root = config["seed"]
+    start = chunks[0].slot
+    end = min(start + config["checkpoint_every"], config["slots"])
+    chunk_index = start // config["checkpoint_every"]
+    algorithms = [ALGORITHMS[c.state["algorithm"]].from_state_dict(c.state) for c in chunks]
+    world = BatchWorld(
+        arena,
+        robot,
+        len(chunks),
+        sensor_noise=config["sensor_noise"],
+        motor_noise=config["motor_noise"],
+        noise_seeds=[
+            seeding.noise_sequence(root, c.label, c.run_index, chunk_index) for c in chunks
+        ],
+    )
+    world.reset(np.array([c.pose for c in chunks], dtype=np.float64))
+    rows: list[list[tuple]] = [[] for _ in chunks]
+    genomes = np.empty((len(chunks), robot.n_genes))
+    for slot in range(start, end):
+        kinds = []
+        for i, algo in enumerate(algorithms):
+            genomes[i] = algo.ask()
+            kinds.append(algo.candidate_kind)
+        fitness = world.run_slot(genomes, config["recovery_steps"], config["evaluation_steps"])
+        for i, algo in enumerate(algorithms):
+            event = algo.tell(float(fitness[i]))
+            rows[i].append(
+                (
+                    chunks[i].run_id,
+                    slot,
+                    kinds[i],
+                    float(fitness[i]),
+                    event,
+                    algo.champion_fitness,
+                    algo.sigma,
+                    algo.reevaluations,
+                )
+            )
+    poses = world.poses
+    results = []
+    for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True)):
+        hall = None
+        if end == config["slots"]:
+            algo.finish()
+            hall = [
+                {
+                    "genome": list(e.genome),
+                    "score": e.score,
+                    "evaluations": e.evaluations,
+                    "adopted_at": e.adopted_at,
+                    "ended_by": e.ended_by,
+                }
+                for e in algo.hall_of_fame
+            ]
+        results.append(
+            ChunkResult(
+                chunk.run_id, rows[i], end, algo.state_dict(), [float(x) for x in poses[i]], hall
+            )
+        )
+    return results
+
+
+# -- setting up and resuming ------------------------------------------------------------
+
+
+def create_runs(store: Store, config: ExperimentConfig) -> None:
+    """Register every run with its seed, start pose and initial checkpoint."""
+    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    root = config["seed"]
+    for label in config.algorithms:
+        for index in range(config["runs"]):
+            algo = make_algorithm(config, label, index, robot.n_genes)
+            if config["start"] == "random":
+                pose = arena.random_free_pose(
+                    seeding.start_pose_rng(root, label, index), robot.radius
+                )
+            else:
+                if config["start"] not in arena.pose_names:
+                    raise EmbevoError(
+                        f"config key 'start': arena '{arena.name}' has no pose {config['start']!r} "
+                        f"(it has {', '.join(arena.pose_names)}, or use 'random')"
+                    )
+                pose = arena.poses[arena.pose_names.index(config["start"])]
+            start = (float(pose.x), float(pose.y), float(pose.heading))
+            run_id = store.add_run(label, index, algo.seed, start)
+            store.save_chunk(run_id, [], 0, algo.state_dict(), list(start), None)
+
+
+def pending_chunks(store: Store) -> list[RunChunk]:
+    chunks = []
+    for run in store.runs():
+        if run["finished"]:
+            continue
+        slot, state, pose = store.checkpoint(run["run_id"])
+        chunks.append(
+            RunChunk(run["run_id"], run["algorithm"], run["run_index"], slot, state, pose)
+        )
+    return chunks
+
+
+def _groups(chunks: list[RunChunk], jobs: int) -> list[list[RunChunk]]:
+    """Split runs at the same slot into about `jobs` groups of similar size."""
+    by_slot: dict[int, list[RunChunk]] = {}
+    for c in chunks:
+        by_slot.setdefault(c.slot, []).append(c)
+    groups = []
+    for same in by_slot.values():
+        n = max(1, min(jobs, len(same)))
+        groups.extend(same[i::n] for i in range(n))
+    return groups
+
+
+# -- executing tasks ----------------------------------------------------------------------
+
+
+def _local_map(
+    config_data: dict[str, Any], groups: list[list[RunChunk]], jobs: int, pool: Any
+) -> Iterator[list[ChunkResult]]:
+    if pool is None:
+        for group in groups:
+            yield advance(config_data, group)
+    else:
+        futures = [pool.submit(advance, config_data, g) for g in groups]
+        for f in futures:
+            yield f.result()
+
+
+def _ray_map(
+    config_data: dict[str, Any], groups: list[list[RunChunk]]
+) -> Iterator[list[ChunkResult]]:
+    import ray
+
+    remote = ray.remote(advance)
+    refs = [remote.remote(config_data, g) for g in groups]
+    for ref in refs:
+        yield ray.get(ref)
+
+
+def execute(
+    store: Store,
+    *,
+    jobs: int = 1,
+    backend: str = "local",
+    progress: Callable[[int, int, int], None] | None = None,
+) -> None:
+    """Run every unfinished run of the experiment in `store` to its end."""
+    config = validate(store.get_meta("config"))
+    config_data = config.to_dict()
+    total_slots = len(store.runs()) * config["slots"]
+    pool = None
+    if backend == "ray":
+        try:
+            import ray
+        except ImportError:
+            raise EmbevoError("--backend ray needs Ray: pip install 'embevo[ray]'") from None
+        if not ray.is_initialized():
+            ray.init(
+                address="auto" if _ray_address_given() else None,
+                num_cpus=None if _ray_address_given() else jobs,
+            )
+    elif jobs > 1:
+        import multiprocessing
+
+        pool = ProcessPoolExecutor(
+            max_workers=jobs, mp_context=multiprocessing.get_context("spawn")
+        )
+    try:
+        while True:
+            chunks = pending_chunks(store)
+            if not chunks:
+                break
+            groups = _groups(chunks, jobs)
+            results = (
+                _ray_map(config_data, groups)
+                if backend == "ray"
+                else _local_map(config_data, groups, jobs, pool)
+            )
+            for group_results in results:
+                for r in group_results:
+                    store.save_chunk(r.run_id, r.slot_rows, r.slot, r.state, r.pose, r.hall_of_fame)
+                if progress is not None:
+                    runs = store.runs()
+                    progress(
+                        sum(r["slots_done"] for r in runs),
+                        total_slots,
+                        sum(r["finished"] for r in runs),
+                    )
+    finally:
+        if pool is not None:
+            pool.shutdown()
+
+
+def _ray_address_given() -> bool:
+    import os
+
+    return bool(os.environ.get("RAY_ADDRESS"))
+
+
+# -- progress on a terminal -----------------------------------------------------------------
+
+
+class Progress:
+    """A rich progress bar (runs done, slots per second, time left) when stderr is a terminal."""
+
+    def __init__(self, title: str, n_runs: int, *, quiet: bool = False) -> None:
+        self.enabled = not quiet and sys.stderr.isatty()
+        self.n_runs = n_runs
+        self.start = time.perf_counter()
+        self._bar = None
+        if self.enabled:
+            from rich.progress import (
+                BarColumn,
+                TextColumn,
+                TimeRemainingColumn,
+            )
+            from rich.progress import Progress as RichProgress
+
+            self._bar = RichProgress(
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                TextColumn("{task.fields[runs]}"),
+                TextColumn("{task.fields[rate]}"),
+                TimeRemainingColumn(),
+                transient=False,
+            )
+            self._task = self._bar.add_task(title, total=1, runs="", rate="")
+            self._bar.start()
+
+    def __call__(self, slots_done: int, total_slots: int, runs_done: int) -> None:
+        if self._bar is None:
+            return
+        rate = slots_done / max(time.perf_counter() - self.start, 1e-9)
+        self._bar.update(
+            self._task,
+            total=total_slots,
+            completed=slots_done,
+            runs=f"runs {runs_done}/{self.n_runs}",
+            rate=f"{rate:,.0f} slots/s",
+        )
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
+    """Create the experiment's folder and database and register its runs."""
+    from embevo import __version__
+
+    if (folder / "results.sqlite").exists():
+        raise EmbevoError(
+            f"{folder}: already holds an experiment (use `embevo run --resume {folder}`)"
+        )
+    store = Store(folder, create=True)
+    store.set_meta("config", config.to_dict())
+    store.set_meta("embevo_version", __version__)
+    create_runs(store, config)
+    return store

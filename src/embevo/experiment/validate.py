@@ -1,0 +1,96 @@
+"""The validation protocol of SPEC section 3: hall-of-fame entries from the reference poses.
+
+Each validated entry runs from every reference start pose of the arena for `steps` scored
+steps (no recovery); its validation fitness is the mean over the poses of the summed
+fitness. All entries x poses are stepped together as one batch of independent robots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from embevo.experiment import seeding
+from embevo.experiment.config import validate
+from embevo.experiment.store import Store
+
+BATCH = 4096  # robots stepped at once
+
+
+def validation_fitness(
+    arena,
+    robot,
+    genomes: np.ndarray,
+    *,
+    steps: int,
+    sensor_noise: float = 0.0,
+    motor_noise: float = 0.0,
+    noise_seeds: list | None = None,
+) -> np.ndarray:
+    """(entries, poses) summed fitness of each genome from each of the arena's poses."""
+    from embevo.sim import BatchWorld
+
+    poses = np.array([[p.x, p.y, p.heading] for p in arena.poses], dtype=np.float64)
+    n, k = len(genomes), len(poses)
+    out = np.empty(n * k)
+    all_genomes = np.repeat(genomes, k, axis=0)
+    all_poses = np.tile(poses, (n, 1))
+    for lo in range(0, n * k, BATCH):
+        hi = min(lo + BATCH, n * k)
+        world = BatchWorld(
+            arena,
+            robot,
+            hi - lo,
+            sensor_noise=sensor_noise,
+            motor_noise=motor_noise,
+            noise_seeds=None if noise_seeds is None else noise_seeds[lo:hi],
+        )
+        world.reset(all_poses[lo:hi])
+        out[lo:hi] = world.run_slot(all_genomes[lo:hi], 0, steps)
+    return out.reshape(n, k)
+
+
+def validate_experiment(
+    store: Store, *, top: int | None = None, progress: Callable[[str], None] | None = None
+) -> dict[str, int]:
+    """Validate the best `top` entries of each algorithm (config's `validation.top` if None; 0: all)."""
+    from embevo.experiment.runner import _arena_and_robot
+
+    config = validate(store.get_meta("config"))
+    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    top = config["validation"]["top"] if top is None else top
+    steps = config["validation"]["steps"]
+    counts = {}
+    for label in config.algorithms:
+        entries = store.hall_of_fame(label)
+        if top:
+            entries = entries[:top]
+        counts[label] = len(entries)
+        if not entries:
+            continue
+        if progress:
+            progress(f"validating {len(entries)} entries of {label} from {len(arena.poses)} poses")
+        genomes = np.array([e["genome"] for e in entries], dtype=np.float64)
+        seeds = [
+            seeding.run_sequence(config["seed"], seeding.VALIDATION_STREAM, label, e["entry_id"], p)
+            for e in entries
+            for p in range(len(arena.poses))
+        ]
+        fitness = validation_fitness(
+            arena,
+            robot,
+            genomes,
+            steps=steps,
+            sensor_noise=config["sensor_noise"],
+            motor_noise=config["motor_noise"],
+            noise_seeds=seeds,
+        )
+        rows = [
+            (e["entry_id"], name, float(fitness[i, j]))
+            for i, e in enumerate(entries)
+            for j, name in enumerate(arena.pose_names)
+        ]
+        store.save_validation(rows)
+    store.set_meta("validation", {"top": top, "steps": steps, "counts": counts})
+    return counts
