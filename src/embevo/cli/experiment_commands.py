@@ -44,26 +44,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
         config = load_config(args.config, args.set)
-        if args.out is None:
-            # Nothing is written unless asked: without --out, results live in a temporary folder.
-            import tempfile
-
-            folder = Path(tempfile.mkdtemp(prefix="embevo-"))
-        else:
-            folder = Path(args.out)
+        folder = Path(args.out) if args.out else _default_folder(config["name"])
         store = new_experiment(folder, config)
     with store:
         _execute(store, args)
-        runs = store.runs()
-        _say(args, f"{len(runs)} runs done in {store.folder}")
-        if args.out is None and not args.resume:
+        if not args.quiet:
             from embevo.analysis.report import build_report
 
-            report = build_report(store)
-            for label, algo in report["algorithms"].items():
-                print(
-                    f"{label}: hall of fame {algo['hall_of_fame_size']}, longest reign {algo['longest_reign']}"
-                )
+            print(f"{len(store.runs())} runs done: {store.folder}")
+            for label, algo in build_report(store)["algorithms"].items():
+                reign = algo["longest_reign"]
+                print(f"  {label}: hall of fame {algo['hall_of_fame_size']}, longest reign {reign}")
     return 0
 
 
@@ -140,7 +131,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key"
     )
-    p.add_argument("--out", help="the experiment's folder (its database goes there)")
+    p.add_argument("--out", help="the experiment's folder (default runs/<name>-<timestamp>)")
     p.add_argument(
         "--resume", metavar="DIR", help="continue the unfinished runs of the experiment in DIR"
     )
