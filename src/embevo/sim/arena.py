@@ -242,7 +242,7 @@ class _TomlContext:
         self.display = display
 
     def error(self, key: str, message: str, line_key: str | None = None) -> ArenaError:
-        where = _key_line(self.text, line_key or key.split("[")[0].split(".")[-1])
+        where = _key_line(self.text, (line_key or key).split("[")[0].split(".")[-1])
         return ArenaError(f"{self.display}: key '{key}'{where}: {message}")
 
     def points(self, value: object, key: str, min_points: int) -> np.ndarray:

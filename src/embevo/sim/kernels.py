@@ -231,6 +231,8 @@ def _sweep_disc(
     if c <= 0.0:  # touching (or numerically inside) and approaching: blocked at once
         return 0.0
     a = dx * dx + dy * dy
+    if a == 0.0:  # a move too small to square (underflow): nothing to sweep
+        return best
     disc = b * b - a * c
     if disc < 0.0:
         return best
@@ -424,7 +426,7 @@ def move_one(
     x = x0
     y = y0
     for _ in range(3):  # move, then slide along up to two contacts
-        if dx == 0.0 and dy == 0.0:
+        if dx * dx + dy * dy == 0.0:  # nothing (representable) left to move
             break
         t, nx, ny = _earliest_contact(
             i, x, y, dx, dy, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, params

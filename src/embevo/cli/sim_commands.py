@@ -1,0 +1,134 @@
+"""Simulator subcommands: ``embevo arenas``, ``embevo show ARENA --out FILE.png``, ``embevo bench``.
+
+Heavy imports (matplotlib, numba) happen inside the commands, so that ``embevo --help`` stays
+quick.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from embevo.errors import EmbevoError
+
+
+def _cmd_arenas(args: argparse.Namespace) -> int:
+    from embevo.sim import list_arenas, load_arena
+
+    names = list_arenas()
+    if args.json:
+        rows = []
+        for name in names:
+            arena = load_arena(name)
+            rows.append({"name": name, "walls": arena.n_walls, "poses": arena.pose_names})
+        print(json.dumps(rows))
+        return 0
+    print(f"{'arena':<12} {'size (m)':<11} {'walls':>5} {'discs':>5}  poses  description")
+    for name in names:
+        arena = load_arena(name)
+        xmin, ymin, xmax, ymax = arena.bounds
+        size = f"{xmax - xmin:g} x {ymax - ymin:g}"
+        print(
+            f"{name:<12} {size:<11} {arena.n_walls:>5} {arena.obstacles.shape[0]:>5}"
+            f"  {','.join(arena.pose_names):<5}  {arena.description}"
+        )
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from embevo.sim import get_robot, load_arena
+    from embevo.sim.render import save_picture
+
+    arena = load_arena(args.arena)
+    robot = get_robot(args.robot)
+    if not str(args.out).lower().endswith(".png"):
+        raise EmbevoError(f"--out {args.out}: expected a .png file name")
+    robots = arena.poses if args.rays else None
+    path = save_picture(args.out, arena, robots=robots, rays=args.rays, robot=robot)
+    print(
+        f"wrote {path} ({arena.name}: {arena.n_walls} walls, poses {', '.join(arena.pose_names)})"
+    )
+    return 0
+
+
+def _sizes(text: str) -> list[int]:
+    try:
+        sizes = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        sizes = []
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"expected robot counts like 1,100,1024, got {text!r}")
+    return sizes
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from embevo.sim.bench import cold_compile_seconds, run_bench, scaling
+
+    result = run_bench(sizes=args.sizes, min_time=args.min_time, repeats=args.repeats)
+    if args.cold_compile:
+        result["conditions"]["cold_compile_s"] = round(cold_compile_seconds(), 2)
+    if args.scaling:
+        result["scaling_ns_per_robot_step"] = scaling(min_time=args.min_time)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    cond = result["conditions"]
+    print(
+        f"embevo bench: {cond['robot']} robot ({cond['sensors']} sensors), each robot in its own"
+        f" copy of '{cond['arena']}' ({cond['walls']} walls, {cond['walls_per_grid_cell']} per"
+        f" grid cell), {cond['steps_per_slot']} steps per slot"
+    )
+    print(
+        f"threads {cond['threads']}, CPUs {cond['cpu_count']}, numba {cond['numba']};"
+        f" first call {cond['first_call_s']} s ({'cached kernels' if cond['from_cache'] else 'compiled'})"
+        + (f"; cold compile {cond['cold_compile_s']} s" if "cold_compile_s" in cond else "")
+    )
+    print(f"{'robots':>7} {'slot path':>16} {'step path':>16}   (robot-steps/s)")
+    for n in args.sizes:
+        print(f"{n:>7} {result[f'slot.{n}']:>16,} {result[f'step.{n}']:>16,}")
+    if args.scaling:
+        print("ns per robot-step:", json.dumps(result["scaling_ns_per_robot_step"]))
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``arenas``, ``show`` and ``bench`` subcommands."""
+    arenas = subparsers.add_parser("arenas", help="list the shipped arenas")
+    arenas.add_argument("--json", action="store_true", help="print a JSON list")
+    arenas.set_defaults(func=_cmd_arenas)
+
+    show = subparsers.add_parser("show", help="draw an arena with its start poses to a PNG")
+    show.add_argument("arena", help="a shipped arena name or a .toml/.txt arena file")
+    show.add_argument("--out", required=True, metavar="FILE.png", help="the picture to write")
+    show.add_argument("--robot", default="paper-sim", help="robot preset for --rays (paper-sim)")
+    show.add_argument(
+        "--rays", action="store_true", help="also draw a robot with its sensor rays at each pose"
+    )
+    show.set_defaults(func=_cmd_show)
+
+    bench = subparsers.add_parser(
+        "bench", help="robot-steps per second of the simulator (slot and step paths)"
+    )
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument(
+        "--sizes", type=_sizes, default=[1, 100, 1024], metavar="N,N,...",
+        help="robot counts to measure (default 1,100,1024)",
+    )  # fmt: skip
+    bench.add_argument(
+        "--min-time", type=float, default=0.5, metavar="S",
+        help="seconds per measurement, at least (default 0.5)",
+    )  # fmt: skip
+    bench.add_argument(
+        "--repeats", type=int, default=3, help="measurements per figure; the best counts"
+    )
+    bench.add_argument(
+        "--cold-compile", action="store_true",
+        help="also time the first call with an empty numba cache (a fresh process)",
+    )  # fmt: skip
+    bench.add_argument(
+        "--scaling", action="store_true", help="also time steps as robots and walls grow"
+    )
+    bench.set_defaults(func=_cmd_bench)

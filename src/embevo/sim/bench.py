@@ -1,0 +1,228 @@
+"""The simulator benchmark behind ``embevo bench``: robot-steps per second, slot and step paths.
+
+Each size runs the paper-sim robot, each robot in its own copy of the default maze
+(independent runs stepped together), with random genomes in [-4, 4] from random free poses:
+
+* ``slot.N``: :meth:`BatchWorld.run_slot` with 60 recovery + 60 evaluation steps, repeated;
+  everything inside compiled code.
+* ``step.N``: :meth:`BatchWorld.step` once per step, the perceptron computed with numpy in
+  Python (what a user stepping the world by hand does).
+
+A figure is the median over the repeats of ``N * steps / seconds`` (each repeat runs at least
+``min_time`` seconds).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from embevo.sim.arena import DEFAULT_ARENA, Arena, load_arena
+from embevo.sim.robot import DEFAULT_ROBOT, get_robot
+
+DEFAULT_SIZES = (1, 100, 1024)
+RECOVERY_STEPS = 60
+EVALUATION_STEPS = 60
+
+
+def first_calls() -> dict[str, Any]:
+    """Time the first call of every kernel path in this process (compile or cache load)."""
+    from embevo.sim import kernels
+    from embevo.sim.world import PARALLEL_MIN_ROBOTS, BatchWorld
+
+    arena = load_arena(DEFAULT_ARENA)
+    robot = get_robot(DEFAULT_ROBOT)
+    rng = np.random.default_rng(0)
+    start = time.perf_counter()
+    for n, shared in ((1, False), (PARALLEL_MIN_ROBOTS, False), (2, True)):
+        world = BatchWorld(arena, robot, n, shared=shared)
+        world.reset(
+            arena.poses[:n] if n <= len(arena.poses) else _free_poses(arena, robot.radius, n, rng)
+        )
+        genomes = rng.uniform(-4, 4, (n, robot.n_genes))
+        world.run_slot(genomes, 1, 1)
+        world.run_slot(genomes, 1, 1, trajectory=True)
+        world.step(world.perceptron_outputs(genomes))
+    seconds = time.perf_counter() - start
+    dispatchers = [
+        getattr(kernels, name)
+        for name in (
+            "step_batch",
+            "sense_all",
+            "slot_independent",
+            "slot_independent_parallel",
+            "slot_shared",
+        )
+    ]
+    hits = sum(sum(d.stats.cache_hits.values()) for d in dispatchers)
+    misses = sum(sum(d.stats.cache_misses.values()) for d in dispatchers)
+    return {"first_call_s": round(seconds, 3), "from_cache": hits > 0 and misses == 0}
+
+
+def cold_compile_seconds() -> float:
+    """The first-call time in a fresh interpreter with an empty numba cache (true compile time)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        code = "import json; from embevo.sim.bench import first_calls; print(json.dumps(first_calls()))"
+        result = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+    return float(json.loads(result.stdout.strip().splitlines()[-1])["first_call_s"])
+
+
+def _free_poses(arena: Arena, radius: float, n: int, rng: np.random.Generator) -> np.ndarray:
+    return np.array([arena.random_free_pose(rng, radius) for _ in range(n)])
+
+
+def _rate(run: Any, robot_steps: int, min_time: float, repeats: int) -> float:
+    rates = []
+    for _ in range(max(1, repeats)):
+        calls = 0
+        start = time.perf_counter()
+        while True:
+            run()
+            calls += 1
+            elapsed = time.perf_counter() - start
+            if elapsed >= min_time:
+                break
+        rates.append(calls * robot_steps / elapsed)
+    return float(np.median(rates))
+
+
+def run_bench(
+    sizes: Sequence[int] = DEFAULT_SIZES,
+    min_time: float = 0.5,
+    repeats: int = 3,
+    arena: str = DEFAULT_ARENA,
+    robot: str = DEFAULT_ROBOT,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Robot-steps per second for each size on both paths, plus the conditions."""
+    import numba
+
+    from embevo.sim.world import PARALLEL_MIN_ROBOTS, BatchWorld
+
+    compile_info = first_calls()
+    the_arena = load_arena(arena)
+    spec = get_robot(robot)
+    rng = np.random.default_rng(seed)
+    steps = RECOVERY_STEPS + EVALUATION_STEPS
+    result: dict[str, Any] = {}
+    for n in sizes:
+        world = BatchWorld(the_arena, spec, n)
+        world.reset(_free_poses(the_arena, spec.radius, n, rng))
+        genomes = rng.uniform(-4.0, 4.0, (n, spec.n_genes))
+        result[f"slot.{n}"] = round(
+            _rate(
+                lambda w=world, g=genomes: w.run_slot(g, RECOVERY_STEPS, EVALUATION_STEPS),
+                n * steps,
+                min_time,
+                repeats,
+            )  # fmt: skip
+        )
+        s = spec.n_sensors
+        weights = genomes.reshape(n, 2, s + 1)
+        w_in, bias = weights[:, :, :s], weights[:, :, s]
+
+        def step_run(w: BatchWorld = world, a: np.ndarray = w_in, b: np.ndarray = bias) -> None:
+            readings = w.readings
+            for _ in range(steps):
+                outputs = np.tanh(np.einsum("nos,ns->no", a, readings) + b)
+                readings = w.step(outputs)[0]
+
+        result[f"step.{n}"] = round(_rate(step_run, n * steps, min_time, repeats))
+    world = BatchWorld(the_arena, spec, 1)
+    result["conditions"] = {
+        "arena": the_arena.name,
+        "walls": the_arena.n_walls,
+        "obstacles": int(the_arena.obstacles.shape[0]),
+        "walls_per_grid_cell": round(world.mean_walls_per_cell, 2),
+        "robot": spec.name,
+        "sensors": spec.n_sensors,
+        "robots": list(sizes),
+        "shared": False,
+        "steps_per_slot": steps,
+        "threads": numba.get_num_threads(),
+        "parallel_from_robots": PARALLEL_MIN_ROBOTS,
+        "cpu_count": os.cpu_count(),
+        "numba": numba.__version__,
+        "min_time_s": min_time,
+        "repeats": repeats,
+        **compile_info,
+    }
+    return result
+
+
+def _open_arena_with_walls(n_walls: int, seed: int) -> Arena:
+    """A 4 m square with ``n_walls`` random short interior walls (for the wall-scaling table)."""
+    from embevo.sim.arena import parse_toml_arena
+
+    rng = np.random.default_rng(seed)
+    walls = []
+    for _ in range(n_walls):
+        x, y = rng.uniform(0.3, 3.7, 2)
+        angle = rng.uniform(0, np.pi)
+        half = 0.15
+        walls.append(
+            f"[[{x - half * np.cos(angle):.4f}, {y - half * np.sin(angle):.4f}],"
+            f" [{x + half * np.cos(angle):.4f}, {y + half * np.sin(angle):.4f}]]"
+        )
+    text = (
+        'name = "walls"\nboundary = [[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]]\n'
+        f"walls = [{', '.join(walls)}]\n[poses]\n1 = [0.1, 0.1, 0]\n"
+    )
+    return parse_toml_arena(text, display=f"<{n_walls} random walls>")
+
+
+def scaling(min_time: float = 0.3, seed: int = 0) -> dict[str, Any]:
+    """Nanoseconds per robot-step as robots (independent and shared) and walls grow."""
+    from embevo.sim.world import BatchWorld
+
+    spec = get_robot(DEFAULT_ROBOT)
+    rng = np.random.default_rng(seed)
+    maze = load_arena(DEFAULT_ARENA)
+    steps = RECOVERY_STEPS + EVALUATION_STEPS
+    table: dict[str, Any] = {"robots_independent": {}, "robots_shared": {}, "walls": {}}
+
+    def ns_per_robot_step(world: BatchWorld) -> float:
+        n = world.n_robots
+        genomes = rng.uniform(-4.0, 4.0, (n, spec.n_genes))
+        rate = _rate(
+            lambda: world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS),
+            n * steps,
+            min_time,
+            1,
+        )
+        return round(1e9 / rate, 1)
+
+    for n in (1, 16, 256, 1024):
+        world = BatchWorld(maze, spec, n)
+        world.reset(_free_poses(maze, spec.radius, n, rng))
+        table["robots_independent"][n] = ns_per_robot_step(world)
+    big = _open_arena_with_walls(0, seed)
+    for n in (1, 16, 64, 256):
+        world = BatchWorld(big, spec, n, shared=True)
+        poses: list[Any] = []
+        while len(poses) < n:  # non-overlapping placement
+            p = big.random_free_pose(rng, spec.radius)
+            if all(np.hypot(p.x - q.x, p.y - q.y) >= 2.2 * spec.radius for q in poses):
+                poses.append(p)
+        world.reset(poses)
+        table["robots_shared"][n] = ns_per_robot_step(world)
+    for k in (0, 20, 80, 320, 1280):
+        arena = _open_arena_with_walls(k, seed)
+        world = BatchWorld(arena, spec, 1)
+        world.reset(_free_poses(arena, spec.radius, 1, rng))
+        table["walls"][arena.n_walls] = {
+            "ns_per_robot_step": ns_per_robot_step(world),
+            "walls_per_grid_cell": round(world.mean_walls_per_cell, 2),
+        }
+    return table
