@@ -73,6 +73,21 @@ def test_noisy_runs_are_reproducible(tmp_path):
     assert a == b and a["slots"] != clean["slots"]
 
 
+@pytest.mark.slow
+def test_ray_backend_gives_the_local_results(tmp_path):
+    pytest.importorskip("ray")
+    import ray
+
+    local = run_small(tmp_path / "local", 1)
+    config = validate(SMALL)
+    try:
+        with new_experiment(tmp_path / "ray", config) as store:
+            execute(store, jobs=2, backend="ray")
+    finally:
+        ray.shutdown()
+    assert results(tmp_path / "ray") == local
+
+
 def test_hall_of_fame_matches_the_slot_events(tmp_path):
     out = run_small(tmp_path / "x", 1)
     for run_id in {r[0] for r in out["slots"]}:

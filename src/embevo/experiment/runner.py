@@ -228,9 +228,14 @@ def execute(
         except ImportError:
             raise EmbevoError("--backend ray needs Ray: pip install 'embevo[ray]'") from None
         if not ray.is_initialized():
+            import logging
+
+            joining = _ray_address_given()
             ray.init(
-                address="auto" if _ray_address_given() else None,
-                num_cpus=None if _ray_address_given() else jobs,
+                address="auto" if joining else None,
+                num_cpus=None if joining else jobs,
+                logging_level=logging.ERROR,
+                log_to_driver=False,
             )
     elif jobs > 1:
         import multiprocessing
