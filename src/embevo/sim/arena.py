@@ -92,27 +92,43 @@ class Arena:
 
     def clearance_at(self, x: float, y: float) -> float:
         """The distance from point ``(x, y)`` to the nearest wall segment or obstacle edge."""
-        d = float(_point_segments_distance(x, y, self.walls).min()) if self.n_walls else math.inf
+        return float(self.clearances(np.array([[x, y]], dtype=np.float64))[0])
+
+    def clearances(self, points: np.ndarray) -> np.ndarray:
+        """Distances ``(m,)`` from points ``(m, 2)`` to the nearest wall or obstacle edge."""
+        xs, ys = points[:, 0], points[:, 1]
+        d = np.full(len(points), math.inf)
+        if self.n_walls:
+            d = _points_segments_distance(xs, ys, self.walls).min(axis=1)
         if self.obstacles.shape[0]:
             o = self.obstacles
-            d = min(d, float((np.hypot(o[:, 0] - x, o[:, 1] - y) - o[:, 2]).min()))
+            gaps = (
+                np.hypot(xs[:, None] - o[None, :, 0], ys[:, None] - o[None, :, 1]) - o[None, :, 2]
+            )
+            d = np.minimum(d, gaps.min(axis=1))
         return d
+
+    def free_mask(self, points: np.ndarray, radius: float) -> np.ndarray:
+        """Which of the points ``(m, 2)`` a disc of ``radius`` fits at without touching a wall."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        xs, ys = points[:, 0], points[:, 1]
+        ok = _points_in_polygon(xs, ys, self.boundary)
+        if self.solid_mask is not None:
+            xmin, _, _, ymax = self.bounds
+            col = np.floor((xs - xmin) / self.cell).astype(np.int64)
+            row = np.floor((ymax - ys) / self.cell).astype(np.int64)
+            rows, cols = self.solid_mask.shape
+            inside = (row >= 0) & (row < rows) & (col >= 0) & (col < cols)
+            solid = np.ones(len(points), dtype=bool)
+            solid[inside] = self.solid_mask[row[inside], col[inside]]
+            ok &= ~solid
+        for polygon in self.solid_polygons:
+            ok &= ~_points_in_polygon(xs, ys, polygon)
+        return ok & (self.clearances(points) > radius)
 
     def is_free(self, x: float, y: float, radius: float) -> bool:
         """Whether a disc of ``radius`` centred at ``(x, y)`` fits without touching a wall."""
-        if not _point_in_polygon(x, y, self.boundary):
-            return False
-        if self.solid_mask is not None:
-            xmin, _, _, ymax = self.bounds
-            col = int((x - xmin) // self.cell)
-            row = int((ymax - y) // self.cell)
-            rows, cols = self.solid_mask.shape
-            if not (0 <= row < rows and 0 <= col < cols) or self.solid_mask[row, col]:
-                return False
-        for polygon in self.solid_polygons:
-            if _point_in_polygon(x, y, polygon):
-                return False
-        return self.clearance_at(x, y) > radius
+        return bool(self.free_mask(np.array([[x, y]], dtype=np.float64), radius)[0])
 
     def random_free_pose(self, rng: np.random.Generator, radius: float) -> Pose:
         """A pose drawn uniformly over the free space for a disc of ``radius`` (rejection sampling)."""
@@ -132,29 +148,32 @@ class Arena:
 # Geometry helpers (numpy, used for validation and placement, not in the stepping kernels)
 
 
-def _point_segments_distance(x: float, y: float, segs: np.ndarray) -> np.ndarray:
-    """Distances from a point to each segment of ``segs`` ``(W, 4)``."""
-    ax, ay, bx, by = segs[:, 0], segs[:, 1], segs[:, 2], segs[:, 3]
+def _points_segments_distance(xs: np.ndarray, ys: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    """Distances ``(m, W)`` from points to segments ``(W, 4)``."""
+    ax, ay, bx, by = (segs[None, :, k] for k in range(4))
     ex, ey = bx - ax, by - ay
     len2 = ex * ex + ey * ey
-    with np.errstate(invalid="ignore", divide="ignore"):
-        u = np.where(len2 > 0, ((x - ax) * ex + (y - ay) * ey) / np.where(len2 > 0, len2, 1), 0)
-    u = np.clip(u, 0.0, 1.0)
-    return np.hypot(ax + u * ex - x, ay + u * ey - y)
+    px, py = xs[:, None], ys[:, None]
+    u = np.clip(((px - ax) * ex + (py - ay) * ey) / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
+    return np.hypot(ax + u * ex - px, ay + u * ey - py)
+
+
+def _points_in_polygon(xs: np.ndarray, ys: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Even-odd test for many points; points on an edge count as inside."""
+    edges = _polyline_segments(polygon)
+    on_edge = _points_segments_distance(xs, ys, edges).min(axis=1) < 1e-9
+    inside = np.zeros(len(xs), dtype=bool)
+    for x0, y0, x1, y1 in edges:
+        if y0 == y1:
+            continue
+        crosses = (y0 > ys) != (y1 > ys)
+        inside ^= crosses & (xs < x0 + (ys - y0) * (x1 - x0) / (y1 - y0))
+    return inside | on_edge
 
 
 def _point_in_polygon(x: float, y: float, polygon: np.ndarray) -> bool:
-    """Even-odd test; points on an edge count as inside."""
-    px, py = polygon[:, 0], polygon[:, 1]
-    segs = np.column_stack([px[:-1], py[:-1], px[1:], py[1:]])
-    if segs.shape[0] and _point_segments_distance(x, y, segs).min() < 1e-9:
-        return True
-    inside = False
-    for i in range(len(polygon) - 1):
-        x0, y0, x1, y1 = px[i], py[i], px[i + 1], py[i + 1]
-        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
-            inside = not inside
-    return inside
+    """Even-odd test for one point; points on an edge count as inside."""
+    return bool(_points_in_polygon(np.array([x]), np.array([y]), polygon)[0])
 
 
 def _polyline_segments(points: np.ndarray) -> np.ndarray:

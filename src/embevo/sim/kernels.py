@@ -7,7 +7,8 @@ paths give bit-identical results. ``cache=True`` keeps the machine code on disk.
 
 Data layout (built by :mod:`embevo.sim.world`):
 
-* ``segs`` ``(W, 4)``: wall segments ``ax, ay, ex, ey`` (start point and direction ``B - A``).
+* ``segs`` ``(W, 7)``: wall segments ``ax, ay, ex, ey, nx, ny, length`` (start point,
+  direction ``B - A``, unit normal, length).
 * ``circs`` ``(K, 3)``: round obstacles ``x, y, r``.
 * broad phase: a uniform grid of cells; cell ``c`` lists the walls ``seg_idx[seg_start[c]:
   seg_start[c + 1]]`` and obstacles ``circ_idx[circ_start[c]:circ_start[c + 1]]`` that lie
@@ -175,39 +176,55 @@ def sense_one(
     shared = params[P_SHARED] != 0.0
     n = pos.shape[0]
     noise = params[P_SENSOR_NOISE]
-    for k in range(sensors.shape[0]):
-        dx = ch * sensors[k, 0] - sh * sensors[k, 1]
-        dy = sh * sensors[k, 0] + ch * sensors[k, 1]
-        reach = sensors[k, 2]
-        best = radius + reach
-        for j in range(s0, s1):
-            w = seg_idx[j]
-            ex = segs[w, 2]
-            ey = segs[w, 3]
+    n_sensors = sensors.shape[0]
+    best = readings[i]  # used as scratch: the nearest hit distance of each ray so far
+    far = 0.0
+    for k in range(n_sensors):
+        best[k] = radius + sensors[k, 2]
+        if best[k] > far:
+            far = best[k]
+    for j in range(s0, s1):  # walls outside, rays inside: a far wall is skipped once
+        w = seg_idx[j]
+        qx = segs[w, 0] - x
+        qy = segs[w, 1] - y
+        ex = segs[w, 2]
+        ey = segs[w, 3]
+        line = qx * segs[w, 4] + qy * segs[w, 5]
+        if line >= far or line <= -far:
+            continue
+        for k in range(n_sensors):
+            dx = ch * sensors[k, 0] - sh * sensors[k, 1]
+            dy = sh * sensors[k, 0] + ch * sensors[k, 1]
             den = dx * ey - dy * ex
             if den == 0.0:
                 continue
-            qx = segs[w, 0] - x
-            qy = segs[w, 1] - y
             t = (qx * ey - qy * ex) / den
-            if t < 0.0 or t >= best:
+            if t < 0.0 or t >= best[k]:
                 continue
             u = (qx * dy - qy * dx) / den
             if u >= 0.0 and u <= 1.0:
-                best = t
+                best[k] = t
+    for k in range(n_sensors):
+        dx = ch * sensors[k, 0] - sh * sensors[k, 1]
+        dy = sh * sensors[k, 0] + ch * sensors[k, 1]
         for j in range(c0, c1):
             o = circ_idx[j]
             t = _ray_circle(x, y, dx, dy, circs[o, 0], circs[o, 1], circs[o, 2])
-            if t >= 0.0 and t < best:
-                best = t
+            if t >= 0.0 and t < best[k]:
+                best[k] = t
         if shared:
             for j in range(n):
                 if j == i:
                     continue
+                ox = pos[j, 0] - x
+                oy = pos[j, 1] - y
+                if ox * ox + oy * oy > (far + radius) ** 2:
+                    continue
                 t = _ray_circle(x, y, dx, dy, pos[j, 0], pos[j, 1], radius)
-                if t >= 0.0 and t < best:
-                    best = t
-        value = (best - radius) / reach
+                if t >= 0.0 and t < best[k]:
+                    best[k] = t
+    for k in range(n_sensors):
+        value = (best[k] - radius) / sensors[k, 2]
         if noise > 0.0:
             value += noise * normal(rng, i)
         readings[i, k] = 0.0 if value < 0.0 else (1.0 if value > 1.0 else value)
@@ -265,16 +282,19 @@ def _earliest_contact(
     best = _NO_HIT
     bnx = 0.0
     bny = 0.0
+    reach = radius + math.sqrt(dx * dx + dy * dy)
     for j in range(s0, s1):
         w = seg_idx[j]
         ax = segs[w, 0]
         ay = segs[w, 1]
+        nx = segs[w, 4]
+        ny = segs[w, 5]
+        s = (x - ax) * nx + (y - ay) * ny
+        if s > reach or s < -reach:  # the wall's line is out of reach of this move
+            continue
         ex = segs[w, 2]
         ey = segs[w, 3]
-        length = math.sqrt(ex * ex + ey * ey)
-        nx = -ey / length
-        ny = ex / length
-        s = (x - ax) * nx + (y - ay) * ny
+        length = segs[w, 6]
         if s < 0.0:
             s = -s
             nx = -nx
@@ -425,6 +445,7 @@ def move_one(
     skin = params[P_SKIN]
     x = x0
     y = y0
+    touched = False
     for _ in range(3):  # move, then slide along up to two contacts
         if dx * dx + dy * dy == 0.0:  # nothing (representable) left to move
             break
@@ -435,6 +456,7 @@ def move_one(
             x += dx
             y += dy
             break
+        touched = True
         rate = -(dx * nx + dy * ny)  # approach speed along the contact normal, per unit fraction
         safe = t - skin / rate if rate > 0.0 else t
         if safe < 0.0:
@@ -448,7 +470,7 @@ def move_one(
         if dn < 0.0:  # keep only the tangential part of what is left: slide
             dx -= dn * nx
             dy -= dn * ny
-    if x != x0 or y != y0:
+    if touched and (x != x0 or y != y0):
         gap = clearance(i, x, y, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, params)
         if gap < 0.0:
             gap0 = clearance(i, x0, y0, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, params)

@@ -102,12 +102,12 @@ class BatchWorld:
             dtype=np.float64,
         )
         walls = self.arena.walls
+        ex, ey = walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]
+        length = np.hypot(ex, ey)
         self._segs = np.ascontiguousarray(
-            np.column_stack(
-                [walls[:, 0], walls[:, 1], walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]]
-            ),
+            np.column_stack([walls[:, 0], walls[:, 1], ex, ey, -ey / length, ex / length, length]),
             dtype=np.float64,
-        ).reshape(-1, 4)
+        ).reshape(-1, 7)
         self._circs = np.ascontiguousarray(self.arena.obstacles, dtype=np.float64).reshape(-1, 3)
         self._params = np.zeros(K.N_PARAMS)
         p = self._params
@@ -236,12 +236,14 @@ class BatchWorld:
             raise EmbevoError("poses: expected finite numbers")
         array[:, 2] = np.remainder(array[:, 2] + math.pi, 2 * math.pi) - math.pi
         radius = self.robot.radius
-        for i, (x, y, _) in enumerate(array):
-            if not self.arena.is_free(float(x), float(y), radius - 1e-9):
-                raise EmbevoError(
-                    f"poses[{i}]: ({x:g}, {y:g}) is not free space in arena {self.arena.name!r}"
-                    f" for a robot of radius {radius} m"
-                )
+        free = self.arena.free_mask(array[:, :2], radius - 1e-9)
+        if not free.all():
+            i = int(np.argmin(free))
+            x, y = array[i, :2]
+            raise EmbevoError(
+                f"poses[{i}]: ({x:g}, {y:g}) is not free space in arena {self.arena.name!r}"
+                f" for a robot of radius {radius} m"
+            )
         if self.shared and self.n_robots > 1:
             diff = array[:, None, :2] - array[None, :, :2]
             dist = np.hypot(diff[..., 0], diff[..., 1]) + np.eye(self.n_robots) * 1e9
