@@ -1,0 +1,211 @@
+"""The hardware-in-the-loop line protocol (docs/hil-protocol.md), host side.
+
+Every line is ``<payload>*<crc32 of payload as 8 lowercase hex digits>\\n``; the payload is
+printable ASCII without ``*``, fields separated by single spaces, at most `MAX_LINE` bytes.
+Floats travel as the 16 hex digits of their little-endian IEEE 754 double, so both sides
+see the same bits (MicroPython's decimal float parser is not correctly rounded); ``-`` is
+None. The board side (`board_main.py`) implements the same framing in MicroPython.
+
+`parse_line` is the one entry to anything read from the board: whatever bytes it gets, it
+returns a `Message` or raises `CorruptedLine` (a `ProtocolError`, an `EmbevoError`).
+"""
+
+from __future__ import annotations
+
+import binascii
+import struct
+from dataclasses import dataclass
+
+from embevo.errors import EmbevoError
+
+PROTOCOL_VERSION = 1
+MAX_LINE = 1024
+
+# Board -> host message types, with their field counts (None: variable, checked below).
+BOARD_TYPES = ("HELLO", "READY", "END", "OUT", "NAK", "ERR", "FINAL")
+# Host -> board message types.
+HOST_TYPES = ("INIT", "STEP", "FINISH")
+
+
+class ProtocolError(EmbevoError):
+    """Something went wrong on the HIL line; `kind` says what, the message says where."""
+
+    kind = "protocol"
+
+
+class CorruptedLine(ProtocolError):
+    """A line whose checksum, framing or fields are wrong."""
+
+    kind = "corrupted"
+
+
+class BoardTimeout(ProtocolError):
+    """The board did not answer in time (a stalled board, or lines lost every retry)."""
+
+    kind = "timeout"
+
+
+class BoardReset(ProtocolError):
+    """The board said HELLO where an answer was expected: it has restarted."""
+
+    kind = "reset"
+
+
+class BoardClosed(ProtocolError):
+    """The line closed (the board's process exited, the socket or port closed)."""
+
+    kind = "closed"
+
+
+class BoardError(ProtocolError):
+    """The board reported an error of its own (ERR)."""
+
+    kind = "board"
+
+
+@dataclass(frozen=True)
+class Message:
+    type: str
+    fields: tuple[str, ...]
+
+    def int(self, index: int) -> int:
+        return decode_int(self.fields[index])
+
+    def float(self, index: int) -> float | None:
+        return decode_float(self.fields[index])
+
+
+def crc(payload: bytes) -> str:
+    return "%08x" % (binascii.crc32(payload) & 0xFFFFFFFF)
+
+
+def encode_float(x: float | None) -> str:
+    if x is None:
+        return "-"
+    return struct.pack("<d", float(x)).hex()
+
+
+def decode_float(text: str) -> float | None:
+    if text == "-":
+        return None
+    if len(text) != 16:
+        raise CorruptedLine(f"bad float field {text[:20]!r} (expected 16 hex digits)")
+    try:
+        return struct.unpack("<d", bytes.fromhex(text))[0]
+    except ValueError:
+        raise CorruptedLine(f"bad float field {text!r} (expected 16 hex digits)") from None
+
+
+def decode_int(text: str) -> int:
+    body = text[1:] if text[:1] == "-" else text
+    if not body or len(body) > 18 or not body.isdigit() or not body.isascii():
+        raise CorruptedLine(f"bad integer field {text[:20]!r}")
+    return int(text)
+
+
+def frame(payload: str) -> bytes:
+    """One line on the wire for `payload`."""
+    data = payload.encode("ascii")
+    if b"*" in data or b"\n" in data or len(data) + 10 > MAX_LINE:
+        raise ValueError(f"payload cannot be framed: {payload[:40]!r}")
+    return data + b"*" + crc(data).encode("ascii") + b"\n"
+
+
+def encode(type_: str, *fields: object) -> bytes:
+    parts = [type_]
+    for f in fields:
+        if f is None:
+            parts.append("-")
+        elif isinstance(f, float):
+            parts.append(encode_float(f))
+        else:
+            parts.append(str(f))
+    return frame(" ".join(parts))
+
+
+def encode_param(value: object) -> str:
+    """An INIT parameter value: int digits, ``-`` (None), ``f`` + hex double, or a bare word."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "1" if value else "0"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return "f" + encode_float(value)
+    text = str(value)
+    if not text or not all(c.isalnum() or c in "_." for c in text):
+        raise ValueError(f"parameter value {text!r} cannot be sent")
+    return text
+
+
+# Minimum field counts after the type, per board message.
+_MIN_FIELDS = {"HELLO": 2, "READY": 2, "END": 8, "OUT": 2, "NAK": 0, "ERR": 0, "FINAL": 2}
+
+
+def parse_line(line: bytes | bytearray | str) -> Message:
+    """The message in one line read from the board (with or without its line ending).
+
+    Raises CorruptedLine (and nothing else) for anything that is not a well-formed line.
+    """
+    if isinstance(line, str):
+        try:
+            line = line.encode("ascii")
+        except UnicodeEncodeError:
+            raise CorruptedLine("line holds non-ASCII characters") from None
+    if not isinstance(line, (bytes, bytearray)):
+        raise CorruptedLine(f"expected bytes, got {type(line).__name__}")
+    data = bytes(line).rstrip(b"\r\n")
+    if not data:
+        raise CorruptedLine("empty line")
+    if len(data) > MAX_LINE:
+        raise CorruptedLine(f"line too long ({len(data)} bytes, at most {MAX_LINE})")
+    star = data.rfind(b"*")
+    if star < 0 or len(data) - star - 1 != 8:
+        raise CorruptedLine(f"no checksum at the end of {_show(data)}")
+    payload, check = data[:star], data[star + 1 :]
+    if any(b < 0x20 or b > 0x7E for b in payload) or b"*" in payload:
+        raise CorruptedLine(f"non-printable bytes in {_show(data)}")
+    if check.decode("ascii", "replace") != crc(payload):
+        raise CorruptedLine(f"checksum mismatch in {_show(data)}")
+    parts = payload.decode("ascii").split(" ")
+    type_, fields = parts[0], tuple(parts[1:])
+    if type_ not in _MIN_FIELDS:
+        raise CorruptedLine(f"unknown message type {type_[:16]!r}")
+    if len(fields) < _MIN_FIELDS[type_] or any(not f for f in fields):
+        raise CorruptedLine(f"{type_} line with malformed fields: {_show(data)}")
+    msg = Message(type_, fields)
+    _check_fields(msg)
+    return msg
+
+
+def _check_fields(msg: Message) -> None:
+    """Decode every typed field once so that a well-checksummed but bad line is caught here."""
+    f = msg.fields
+    if msg.type == "HELLO":
+        msg.int(0)
+    elif msg.type == "READY":
+        msg.int(0), msg.int(1)
+        for k in range(2, len(f)):
+            msg.float(k)
+    elif msg.type == "END":
+        msg.int(0), msg.int(1)
+        for k in (4, 5, 7):
+            msg.float(k)
+        msg.int(6)
+    elif msg.type == "OUT":
+        msg.int(0), msg.int(1)
+        if len(f) < 3:
+            raise CorruptedLine("OUT line without outputs")
+        for k in range(2, len(f)):
+            if msg.float(k) is None:
+                raise CorruptedLine("OUT line with a missing output")
+    elif msg.type == "FINAL":
+        msg.int(0)
+        for k in range(1, len(f)):
+            msg.float(k)
+
+
+def _show(data: bytes) -> str:
+    text = data[:60].decode("ascii", "replace")
+    return repr(text + ("..." if len(data) > 60 else ""))
