@@ -281,3 +281,26 @@ def test_shared_robots_never_overlap(seed: int, v_max: float, n: int) -> None:
         dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
         assert dist[~np.eye(n, dtype=bool)].min() >= 2 * PAPER.radius - 1e-9
         assert all(arena.is_free(x, y, PAPER.radius - 1e-9) for x, y in xy)
+
+
+def test_crowded_shared_arena_sensing_matches_the_reference() -> None:
+    # Many robots close together: the robots' spatial hash must find every neighbour in range.
+    rng = np.random.default_rng(21)
+    arena = load_arena("open")
+    poses: list = []
+    while len(poses) < 80:
+        p = arena.random_free_pose(rng, PAPER.radius)
+        if all(math.hypot(p.x - q.x, p.y - q.y) >= 2 * PAPER.radius for q in poses):
+            poses.append(p)
+    world = BatchWorld(arena, PAPER, len(poses), shared=True)
+    world.reset(poses)
+    n = len(poses)
+    for _ in range(10):
+        readings, _, _ = world.step(rng.uniform(-1, 1, (n, 2)))
+        xy = world.poses[:, :2]
+        dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+        assert dist[~np.eye(n, dtype=bool)].min() >= 2 * PAPER.radius - 1e-9
+    expected = sensor_readings(arena, PAPER, world.poses, shared=True)
+    assert readings == pytest.approx(expected, abs=1e-9)
+    alone = sensor_readings(arena, PAPER, world.poses, shared=False)
+    assert np.sum(expected < alone - 1e-9) > 20  # robots do see each other here

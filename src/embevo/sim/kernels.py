@@ -40,7 +40,8 @@ P_GRID_NX = 11
 P_GRID_NY = 12
 P_SKIN = 13
 P_SHARED = 14  # 1.0 when robots share the arena (see and hit each other)
-N_PARAMS = 15
+P_HASH = 15  # 1.0 when shared robots are found through the spatial hash (many robots)
+N_PARAMS = 16
 
 SKIN = 1e-7  # metres: the gap a stopped robot keeps from what it touched
 _NO_HIT = 2.0  # a sweep fraction meaning "no contact within this move"
@@ -118,6 +119,73 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
 
 
 # ---------------------------------------------------------------------------------------------
+# Shared arenas: a per-step spatial hash of robots on the walls' grid
+
+
+@njit(cache=True)
+def hash_robots(
+    pos: np.ndarray, params: np.ndarray, rstart: np.ndarray, ritems: np.ndarray
+) -> None:
+    """Sort robots by grid cell: cell ``c`` holds ``ritems[rstart[c]:rstart[c + 1]]``."""
+    n_cells = rstart.shape[0] - 1
+    rstart[:] = 0
+    for i in range(pos.shape[0]):
+        rstart[_cell(pos[i, 0], pos[i, 1], params) + 1] += 1
+    for c in range(n_cells):
+        rstart[c + 1] += rstart[c]
+    fill = rstart[:-1].copy()
+    for i in range(pos.shape[0]):
+        c = _cell(pos[i, 0], pos[i, 1], params)
+        ritems[fill[c]] = i
+        fill[c] += 1
+
+
+@njit(cache=True)
+def near_robots(
+    i: int,
+    x: float,
+    y: float,
+    reach: float,
+    pos: np.ndarray,
+    params: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
+) -> int:
+    """Fill ``near`` with the other robots within ``reach`` of (x, y); return how many.
+
+    With the hash (``P_HASH``), only robots hashed in the cells around (x, y) are looked at;
+    without it (few robots), all of them.
+    """
+    reach2 = reach * reach
+    m = 0
+    if params[P_HASH] == 0.0:
+        for j in range(pos.shape[0]):
+            if j != i and (pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2:
+                near[m] = j
+                m += 1
+        return m
+    nx = int(params[P_GRID_NX])
+    ny = int(params[P_GRID_NY])
+    inv_h = params[P_GRID_INV_H]
+    x0 = params[P_GRID_X0]
+    y0 = params[P_GRID_Y0]
+    ix0 = max(0, int(math.floor((x - reach - x0) * inv_h)))
+    ix1 = min(nx - 1, int(math.floor((x + reach - x0) * inv_h)))
+    iy0 = max(0, int(math.floor((y - reach - y0) * inv_h)))
+    iy1 = min(ny - 1, int(math.floor((y + reach - y0) * inv_h)))
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            c = iy * nx + ix
+            for k in range(rstart[c], rstart[c + 1]):
+                j = ritems[k]
+                if j != i and (pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2:
+                    near[m] = j
+                    m += 1
+    return m
+
+
+# ---------------------------------------------------------------------------------------------
 # Sensors
 
 
@@ -159,6 +227,9 @@ def sense_one(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     sensors: np.ndarray,
     params: np.ndarray,
 ) -> None:
@@ -174,7 +245,6 @@ def sense_one(
     c0 = circ_start[cell]
     c1 = circ_start[cell + 1]
     shared = params[P_SHARED] != 0.0
-    n = pos.shape[0]
     noise = params[P_SENSOR_NOISE]
     n_sensors = sensors.shape[0]
     best = readings[i]  # used as scratch: the nearest hit distance of each ray so far
@@ -204,6 +274,7 @@ def sense_one(
             u = (qx * dy - qy * dx) / den
             if u >= 0.0 and u <= 1.0:
                 best[k] = t
+    m = near_robots(i, x, y, far + radius, pos, params, rstart, ritems, near) if shared else 0
     for k in range(n_sensors):
         dx = ch * sensors[k, 0] - sh * sensors[k, 1]
         dy = sh * sensors[k, 0] + ch * sensors[k, 1]
@@ -212,17 +283,11 @@ def sense_one(
             t = _ray_circle(x, y, dx, dy, circs[o, 0], circs[o, 1], circs[o, 2])
             if t >= 0.0 and t < best[k]:
                 best[k] = t
-        if shared:
-            for j in range(n):
-                if j == i:
-                    continue
-                ox = pos[j, 0] - x
-                oy = pos[j, 1] - y
-                if ox * ox + oy * oy > (far + radius) ** 2:
-                    continue
-                t = _ray_circle(x, y, dx, dy, pos[j, 0], pos[j, 1], radius)
-                if t >= 0.0 and t < best[k]:
-                    best[k] = t
+        for q in range(m):
+            j = near[q]
+            t = _ray_circle(x, y, dx, dy, pos[j, 0], pos[j, 1], radius)
+            if t >= 0.0 and t < best[k]:
+                best[k] = t
     for k in range(n_sensors):
         value = (best[k] - radius) / sensors[k, 2]
         if noise > 0.0:
@@ -275,6 +340,8 @@ def _earliest_contact(
     c0: int,
     c1: int,
     circ_idx: np.ndarray,
+    near: np.ndarray,
+    m: int,
     params: np.ndarray,
 ) -> tuple[float, float, float]:
     """The first contact ``(fraction, normal_x, normal_y)`` of the move; fraction 2 = none."""
@@ -331,25 +398,18 @@ def _earliest_contact(
             hl = math.sqrt(hx * hx + hy * hy)
             bnx = hx / hl if hl > 0.0 else 0.0
             bny = hy / hl if hl > 0.0 else 0.0
-    if params[P_SHARED] != 0.0:
-        reach2 = (
-            (2.0 * radius) ** 2 + 2.0 * (dx * dx + dy * dy) + 4.0 * radius * (abs(dx) + abs(dy))
-        )
-        for j in range(pos.shape[0]):
-            if j == i:
-                continue
-            ox = pos[j, 0]
-            oy = pos[j, 1]
-            if (ox - x) ** 2 + (oy - y) ** 2 > reach2:
-                continue
-            t = _sweep_disc(x, y, dx, dy, ox, oy, 2.0 * radius, best)
-            if t < best:
-                best = t
-                hx = x + t * dx - ox
-                hy = y + t * dy - oy
-                hl = math.sqrt(hx * hx + hy * hy)
-                bnx = hx / hl if hl > 0.0 else 0.0
-                bny = hy / hl if hl > 0.0 else 0.0
+    for q in range(m):
+        j = near[q]
+        ox = pos[j, 0]
+        oy = pos[j, 1]
+        t = _sweep_disc(x, y, dx, dy, ox, oy, 2.0 * radius, best)
+        if t < best:
+            best = t
+            hx = x + t * dx - ox
+            hy = y + t * dy - oy
+            hl = math.sqrt(hx * hx + hy * hy)
+            bnx = hx / hl if hl > 0.0 else 0.0
+            bny = hy / hl if hl > 0.0 else 0.0
     return best, bnx, bny
 
 
@@ -367,6 +427,8 @@ def clearance(
     c0: int,
     c1: int,
     circ_idx: np.ndarray,
+    near: np.ndarray,
+    m: int,
     params: np.ndarray,
 ) -> float:
     """The gap between robot ``i`` placed at (x, y) and the nearest candidate wall or body."""
@@ -388,12 +450,11 @@ def clearance(
         d = math.sqrt((circs[o, 0] - x) ** 2 + (circs[o, 1] - y) ** 2) - radius - circs[o, 2]
         if d < gap:
             gap = d
-    if params[P_SHARED] != 0.0:
-        for j in range(pos.shape[0]):
-            if j != i:
-                d = math.sqrt((pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2) - 2.0 * radius
-                if d < gap:
-                    gap = d
+    for q in range(m):
+        j = near[q]
+        d = math.sqrt((pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2) - 2.0 * radius
+        if d < gap:
+            gap = d
     return gap
 
 
@@ -411,6 +472,9 @@ def move_one(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     params: np.ndarray,
 ) -> None:
     """Drive robot ``i`` by its two outputs for one dt; record the speeds it actually moved."""
@@ -443,6 +507,11 @@ def move_one(
     c0 = circ_start[cell]
     c1 = circ_start[cell + 1]
     skin = params[P_SKIN]
+    m = 0
+    if params[P_SHARED] != 0.0:
+        # Others moved at most v_max dt since the hash was built: widen the search by that.
+        reach = 2.0 * params[P_RADIUS] + 2.0 * v_max * dt
+        m = near_robots(i, x0, y0, reach, pos, params, rstart, ritems, near)
     x = x0
     y = y0
     touched = False
@@ -450,7 +519,7 @@ def move_one(
         if dx * dx + dy * dy == 0.0:  # nothing (representable) left to move
             break
         t, nx, ny = _earliest_contact(
-            i, x, y, dx, dy, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, params
+            i, x, y, dx, dy, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, near, m, params
         )
         if t >= 1.0:
             x += dx
@@ -471,9 +540,13 @@ def move_one(
             dx -= dn * nx
             dy -= dn * ny
     if touched and (x != x0 or y != y0):
-        gap = clearance(i, x, y, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, params)
+        gap = clearance(
+            i, x, y, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, near, m, params
+        )
         if gap < 0.0:
-            gap0 = clearance(i, x0, y0, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, params)
+            gap0 = clearance(
+                i, x0, y0, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, near, m, params
+            )
             if gap < gap0:  # never end deeper than we started (rounding guard)
                 x = x0
                 y = y0
@@ -505,13 +578,18 @@ def sense_all(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     sensors: np.ndarray,
     params: np.ndarray,
 ) -> None:
     """The readings of every robot at its current pose (used by reset)."""
+    if params[P_HASH] != 0.0:
+        hash_robots(pos, params, rstart, ritems)
     for i in range(pos.shape[0]):
         sense_one(
-            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx,
+            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near,
             sensors, params,
         )  # fmt: skip
 
@@ -530,19 +608,27 @@ def step_batch(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     sensors: np.ndarray,
     params: np.ndarray,
 ) -> None:
     """One step of every robot: all move (in index order), then all sense, then rewards."""
     n = pos.shape[0]
+    hashed = params[P_HASH] != 0.0
+    if hashed:
+        hash_robots(pos, params, rstart, ritems)
     for i in range(n):
         move_one(
             i, outputs[i, 0], outputs[i, 1], pos, speeds, rng, segs, circs, seg_start, seg_idx,
-            circ_start, circ_idx, params,
+            circ_start, circ_idx, rstart, ritems, near, params,
         )  # fmt: skip
+    if hashed:
+        hash_robots(pos, params, rstart, ritems)
     for i in range(n):
         sense_one(
-            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx,
+            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near,
             sensors, params,
         )  # fmt: skip
         rewards[i] = fitness(speeds[i, 0], speeds[i, 1], readings[i])
@@ -564,6 +650,9 @@ def _slot_robot(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     sensors: np.ndarray,
     params: np.ndarray,
     traj: np.ndarray,
@@ -581,10 +670,10 @@ def _slot_robot(
         perceptron(genomes[i], readings[i], n_sensors, out)
         move_one(
             i, out[0], out[1], pos, speeds, rng, segs, circs, seg_start, seg_idx, circ_start,
-            circ_idx, params,
+            circ_idx, rstart, ritems, near, params,
         )  # fmt: skip
         sense_one(
-            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx,
+            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near,
             sensors, params,
         )  # fmt: skip
         if step >= recovery:
@@ -611,6 +700,9 @@ def slot_independent(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     sensors: np.ndarray,
     params: np.ndarray,
     traj: np.ndarray,
@@ -621,7 +713,7 @@ def slot_independent(
     for i in range(pos.shape[0]):
         fit[i] = _slot_robot(
             i, genomes, recovery, evaluation, pos, readings, speeds, rng, segs, circs,
-            seg_start, seg_idx, circ_start, circ_idx, sensors, params, traj, record,
+            seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near, sensors, params, traj, record,
         )  # fmt: skip
 
 
@@ -640,6 +732,9 @@ def slot_independent_parallel(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     sensors: np.ndarray,
     params: np.ndarray,
     traj: np.ndarray,
@@ -650,7 +745,7 @@ def slot_independent_parallel(
     for i in prange(pos.shape[0]):
         fit[i] = _slot_robot(
             i, genomes, recovery, evaluation, pos, readings, speeds, rng, segs, circs,
-            seg_start, seg_idx, circ_start, circ_idx, sensors, params, traj, record,
+            seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near, sensors, params, traj, record,
         )  # fmt: skip
 
 
@@ -669,6 +764,9 @@ def slot_shared(
     seg_idx: np.ndarray,
     circ_start: np.ndarray,
     circ_idx: np.ndarray,
+    rstart: np.ndarray,
+    ritems: np.ndarray,
+    near: np.ndarray,
     sensors: np.ndarray,
     params: np.ndarray,
     traj: np.ndarray,
@@ -691,7 +789,7 @@ def slot_shared(
             perceptron(genomes[i], readings[i], n_sensors, outputs[i])
         step_batch(
             outputs, pos, readings, speeds, rewards, rng, segs, circs, seg_start, seg_idx,
-            circ_start, circ_idx, sensors, params,
+            circ_start, circ_idx, rstart, ritems, near, sensors, params,
         )  # fmt: skip
         for i in range(n):
             if step >= recovery:

@@ -18,6 +18,7 @@ from embevo.sim.arena import Arena, Pose, load_arena
 from embevo.sim.robot import RobotSpec, get_robot
 
 PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking numba's pool
+HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
 _GRID_MAX_CELLS = 40_000
 
 
@@ -121,6 +122,7 @@ class BatchWorld:
         p[K.P_MOTOR_NOISE] = self.motor_noise
         p[K.P_SKIN] = K.SKIN
         p[K.P_SHARED] = 1.0 if self.shared else 0.0
+        p[K.P_HASH] = 1.0 if self.shared and self.n_robots >= HASH_MIN_ROBOTS else 0.0
         self._build_grid()
         self._rng = np.zeros(self.n_robots, dtype=np.uint64)
         self.seed_noise(noise_seeds)
@@ -130,6 +132,11 @@ class BatchWorld:
         self._rewards = np.zeros(self.n_robots)
         self._fit = np.zeros(self.n_robots)
         self._no_traj = np.zeros((1, 1, 3))
+        # Shared arenas: the robots' spatial hash (cell starts, robot indices) and a scratch
+        # list of neighbours; unused (but passed) when each robot has its own arena copy.
+        self._rstart = np.zeros(len(self._seg_start), dtype=np.int64)
+        self._ritems = np.zeros(self.n_robots, dtype=np.int64)
+        self._near = np.zeros(self.n_robots, dtype=np.int64)
         self._is_reset = False
 
     # -- set-up --------------------------------------------------------------------------------
@@ -219,7 +226,7 @@ class BatchWorld:
     def _geometry(self) -> tuple[np.ndarray, ...]:
         return (
             self._segs, self._circs, self._seg_start, self._seg_idx, self._circ_start,
-            self._circ_idx,
+            self._circ_idx, self._rstart, self._ritems, self._near,
         )  # fmt: skip
 
     def reset(self, poses: np.ndarray | Sequence[Pose] | Sequence[Sequence[float]]) -> np.ndarray:
