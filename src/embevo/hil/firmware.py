@@ -1,0 +1,86 @@
+"""`embevo firmware`: the folder to copy onto a MicroPython board.
+
+Layout (copy it to the board's root, e.g. ``mpremote cp -r DIR/. :``)::
+
+    main.py                 the board side of the HIL protocol on stdin/stdout (USB serial)
+    robot.py                a template running the same adapter on a real robot, no host
+    embevo/__init__.py
+    embevo/core/*.py        the on-board core (``*.mpy`` with --mpy, compiled by mpy-cross)
+
+With --mpy the HIL board itself is precompiled too (``hil_board.mpy``) and ``main.py`` is a
+one-line ``import hil_board``: a board then never compiles anything, which spares the heap.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from embevo.errors import EmbevoError
+
+HERE = Path(__file__).resolve().parent
+PACKAGE = HERE.parent
+BOARD_MAIN = HERE / "board_main.py"
+ROBOT_TEMPLATE = HERE / "robot_template.py"
+
+
+def mpy_cross_path() -> Path:
+    path = Path(sys.executable).parent / "mpy-cross"
+    if path.exists():
+        return path
+    found = shutil.which("mpy-cross")
+    if found:
+        return Path(found)
+    raise EmbevoError("--mpy needs mpy-cross (pip install mpy-cross)")
+
+
+def compile_mpy(source: Path, target: Path, mpy_cross: Path) -> None:
+    result = subprocess.run(
+        [str(mpy_cross), "-o", str(target), str(source)], capture_output=True, text=True
+    )
+    if result.returncode != 0:
+        raise EmbevoError(f"mpy-cross rejects {source.name}: {result.stderr.strip()}")
+
+
+def core_files() -> list[Path]:
+    return [PACKAGE / "__init__.py"] + sorted((PACKAGE / "core").glob("*.py"))
+
+
+def write_bundle(out: str | Path, *, mpy: bool = False) -> list[Path]:
+    """Write the board folder to `out`; returns the files written."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise EmbevoError(f"--out: {out} is a file, expected a folder")
+    (out / "embevo" / "core").mkdir(parents=True, exist_ok=True)
+    mpy_cross = mpy_cross_path() if mpy else None
+    written = []
+    for source in core_files():
+        target = out / source.relative_to(PACKAGE.parent)
+        stale = target.with_suffix(".py" if mpy else ".mpy")
+        if stale.exists():
+            stale.unlink()
+        if mpy_cross is not None:
+            target = target.with_suffix(".mpy")
+            compile_mpy(source, target, mpy_cross)
+        else:
+            shutil.copyfile(source, target)
+        written.append(target)
+    if mpy_cross is not None:
+        compile_mpy(BOARD_MAIN, out / "hil_board.mpy", mpy_cross)
+        (out / "main.py").write_text("import hil_board  # noqa: F401 (runs the HIL board)\n")
+        written += [out / "hil_board.mpy", out / "main.py"]
+    else:
+        stale = out / "hil_board.mpy"
+        if stale.exists():
+            stale.unlink()
+        shutil.copyfile(BOARD_MAIN, out / "main.py")
+        written.append(out / "main.py")
+    shutil.copyfile(ROBOT_TEMPLATE, out / "robot.py")
+    written.append(out / "robot.py")
+    return written
+
+
+def bundle_size(files: list[Path]) -> int:
+    return sum(p.stat().st_size for p in files)

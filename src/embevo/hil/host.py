@@ -1,0 +1,669 @@
+"""The host side of hardware in the loop: the simulated robot, talking to a board.
+
+`HilHost(transport, settings).run()` places the simulated robot, hands the board the run's
+parameters (INIT), then every control step sends the sensor readings and the measured
+speeds (STEP) and applies the motor outputs the board answers (OUT), logging each slot the
+board reports (END). Faults are told apart and said clearly (see `protocol`): a corrupted
+line or a missing answer is asked again (`retries` times, `timeout` seconds each); a board
+that says HELLO again has reset, and the run goes on from the board's last slot checkpoint
+with the simulated robot rewound to where it was at that step.
+
+`run_in_process(settings)` is the same loop with the adapter on this CPython, for
+comparison: a board gives the same event trace and champion.
+"""
+
+from __future__ import annotations
+
+import queue
+import shlex
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from embevo.hil import protocol as P
+from embevo.hil.protocol import (
+    BoardClosed,
+    BoardError,
+    BoardTimeout,
+    CorruptedLine,
+    Message,
+    ProtocolError,
+)
+
+# --------------------------------------------------------------------------- settings
+
+
+@dataclass
+class HilSettings:
+    """What a HIL run does. `params` are extra algorithm keywords (e.g. restart_after)."""
+
+    algorithm: str = "restart"
+    seed: int = 2009
+    slots: int = 100
+    recovery_steps: int = 60
+    evaluation_steps: int = 60
+    hall_of_fame_size: int | None = 4
+    arena: str = "maze"
+    robot: str = "paper-sim"
+    start: str = "random"
+    params: dict[str, Any] = field(default_factory=dict)
+
+    def algorithm_params(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"n_genes": 18, "seed": self.seed}
+        if self.hall_of_fame_size is not None:
+            out["hall_of_fame_size"] = self.hall_of_fame_size
+        out.update(self.params)
+        return out
+
+    def init_fields(self, mode: str) -> list[str]:
+        fields = [str(P.PROTOCOL_VERSION), "8", "2", self.algorithm, mode]
+        for key, value in self.algorithm_params().items():
+            fields.append(f"{key}={P.encode_param(value)}")
+        fields.append(f"recovery_steps={self.recovery_steps}")
+        fields.append(f"evaluation_steps={self.evaluation_steps}")
+        return fields
+
+
+@dataclass
+class SlotReport:
+    slot: int
+    kind: str
+    event: str
+    fitness: float
+    sigma: float
+    reevaluations: int
+    champion_fitness: float | None
+    step: int
+
+    def row(self, run_id: int) -> tuple:
+        return (
+            run_id,
+            self.slot,
+            self.kind,
+            self.fitness,
+            self.event,
+            self.champion_fitness,
+            self.sigma,
+            self.reevaluations,
+        )
+
+
+@dataclass
+class HilResult:
+    slots: list[SlotReport]
+    champion: list[float]
+    champion_fitness: float | None
+    steps: int
+    seconds: float
+    start: tuple[float, float, float]
+    warnings: list[str] = field(default_factory=list)
+    resets: int = 0
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.steps / self.seconds if self.seconds > 0 else float("inf")
+
+    def trace(self) -> list[tuple[int, str, str, float]]:
+        return [(r.slot, r.kind, r.event, r.fitness) for r in self.slots]
+
+
+def make_world(settings: HilSettings):
+    """The simulated robot's world and its start pose for `settings`."""
+    from embevo.errors import EmbevoError
+    from embevo.sim import BatchWorld, get_robot, load_arena
+
+    arena = load_arena(settings.arena)
+    robot = get_robot(settings.robot)
+    world = BatchWorld(arena, robot, 1)
+    if settings.start == "random":
+        pose = arena.random_free_pose(np.random.default_rng(settings.seed), robot.radius)
+    else:
+        names = [getattr(p, "name", None) for p in arena.poses]
+        try:
+            pose = arena[settings.start]
+        except (KeyError, ValueError, TypeError, IndexError):
+            raise EmbevoError(
+                f"start: arena {arena.name!r} has no pose {settings.start!r} (poses: {names})"
+            ) from None
+    start = (float(pose[0]), float(pose[1]), float(pose[2]))
+    return world, start
+
+
+class _WorldState:
+    """Snapshots of the simulated robot, so that it can be rewound to any recent step."""
+
+    NAMES = ("_pos", "_readings", "_speeds", "_rng")
+
+    def __init__(self, world) -> None:
+        self.world = world
+
+    def take(self) -> tuple:
+        return tuple(np.array(getattr(self.world, n), copy=True) for n in self.NAMES)
+
+    def put(self, snap: tuple) -> None:
+        for name, value in zip(self.NAMES, snap, strict=True):
+            getattr(self.world, name)[...] = value
+
+
+# --------------------------------------------------------------------------- transports
+
+
+class Transport:
+    """A line link to a board: `write(bytes)`, `readline(timeout) -> bytes`, `close()`."""
+
+    description = "board"
+
+    def write(self, data: bytes) -> None:
+        raise NotImplementedError
+
+    def readline(self, timeout: float) -> bytes:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+
+class SpawnTransport(Transport):
+    """A child process's stdin and stdout (e.g. the MicroPython unix port running main.py)."""
+
+    def __init__(self, command: str | list[str], cwd: str | None = None) -> None:
+        argv = shlex.split(command) if isinstance(command, str) else list(command)
+        if not argv:
+            raise P.ProtocolError("--spawn: empty command")
+        self.description = f"board process {argv[0]!r}"
+        try:
+            self.proc = subprocess.Popen(
+                argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=cwd, bufsize=0
+            )
+        except OSError as error:
+            raise P.ProtocolError(f"--spawn: cannot start {argv[0]!r}: {error}") from None
+        self.lines: queue.Queue[bytes | None] = queue.Queue()
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
+
+    def _read(self) -> None:
+        stream = self.proc.stdout
+        assert stream is not None
+        try:
+            while True:
+                line = stream.readline(P.MAX_LINE + 2)
+                if not line:
+                    break
+                self.lines.put(line)
+        except (OSError, ValueError):
+            pass
+        self.lines.put(None)
+
+    def write(self, data: bytes) -> None:
+        try:
+            assert self.proc.stdin is not None
+            self.proc.stdin.write(data)
+            self.proc.stdin.flush()
+        except (BrokenPipeError, OSError, ValueError):
+            raise BoardClosed(f"{self.description} closed its input ({self._status()})") from None
+
+    def readline(self, timeout: float) -> bytes:
+        try:
+            line = self.lines.get(timeout=timeout)
+        except queue.Empty:
+            raise BoardTimeout(f"no line from {self.description} within {timeout:g} s") from None
+        if line is None:
+            self.lines.put(None)
+            raise BoardClosed(f"{self.description} closed its output ({self._status()})")
+        return line
+
+    def _status(self) -> str:
+        try:
+            code = self.proc.wait(timeout=1.0)
+        except subprocess.TimeoutExpired:
+            return "still running"
+        return f"exit status {code}"
+
+    def close(self) -> None:
+        for stream in (self.proc.stdin,):
+            try:
+                if stream:
+                    stream.close()
+            except OSError:
+                pass
+        try:
+            self.proc.wait(timeout=2.0)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+
+class _BufferedTransport(Transport):
+    """Lines out of a byte stream read in chunks (`_read(timeout) -> bytes`, b"" on timeout)."""
+
+    def __init__(self) -> None:
+        self.buffer = bytearray()
+
+    def _read(self, timeout: float) -> bytes | None:  # None: closed
+        raise NotImplementedError
+
+    def readline(self, timeout: float) -> bytes:
+        deadline = time.monotonic() + timeout
+        while True:
+            end = self.buffer.find(b"\n")
+            if end >= 0:
+                line = bytes(self.buffer[: end + 1])
+                del self.buffer[: end + 1]
+                return line
+            if len(self.buffer) > P.MAX_LINE + 2:  # no newline in sight: hand it on as it is
+                line = bytes(self.buffer)
+                self.buffer.clear()
+                return line
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise BoardTimeout(f"no line from {self.description} within {timeout:g} s")
+            chunk = self._read(left)
+            if chunk is None:
+                raise BoardClosed(f"{self.description} closed the connection")
+            self.buffer.extend(chunk)
+
+
+class TcpTransport(_BufferedTransport):
+    """A TCP connection to a board (or to `embevo hil-serve`'s bridge to one)."""
+
+    def __init__(self, address: str, connect_timeout: float = 5.0) -> None:
+        import socket
+
+        super().__init__()
+        host, _, port = address.rpartition(":")
+        if not host or not port.isdigit():
+            raise P.ProtocolError(f"--tcp: expected HOST:PORT, got {address!r}")
+        self.description = f"board at tcp {address}"
+        try:
+            self.sock = socket.create_connection((host, int(port)), timeout=connect_timeout)
+        except OSError as error:
+            raise BoardClosed(f"--tcp: cannot connect to {address}: {error}") from None
+
+    def _read(self, timeout: float) -> bytes | None:
+
+        self.sock.settimeout(max(timeout, 1e-3))
+        try:
+            data = self.sock.recv(4096)
+        except TimeoutError:
+            return b""
+        except OSError:
+            return None
+        return data or None
+
+    def write(self, data: bytes) -> None:
+        try:
+            self.sock.sendall(data)
+        except OSError as error:
+            raise BoardClosed(f"{self.description}: {error}") from None
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class SerialTransport(_BufferedTransport):
+    """A serial port through pyserial (a MicroPython board's USB serial line)."""
+
+    def __init__(self, port: str, baud: int = 115200) -> None:
+        super().__init__()
+        try:
+            import serial
+        except ImportError:
+            raise P.ProtocolError("--port needs pyserial (pip install pyserial)") from None
+        self.description = f"board on {port}"
+        try:
+            self.serial = serial.serial_for_url(port, baudrate=baud, timeout=0.05)
+        except (serial.SerialException, ValueError) as error:
+            raise BoardClosed(f"--port: cannot open {port}: {error}") from None
+        self._error = serial.SerialException
+
+    def _read(self, timeout: float) -> bytes | None:
+        self.serial.timeout = max(min(timeout, 0.2), 1e-3)
+        try:
+            waiting = max(1, self.serial.in_waiting)
+            return self.serial.read(waiting)
+        except self._error:
+            return None
+
+    def write(self, data: bytes) -> None:
+        try:
+            self.serial.write(data)
+            self.serial.flush()
+        except self._error as error:
+            raise BoardClosed(f"{self.description}: {error}") from None
+
+    def close(self) -> None:
+        self.serial.close()
+
+
+# --------------------------------------------------------------------------- the host loop
+
+
+def _stderr_warn(message: str) -> None:
+    print(f"embevo hil: {message}", file=sys.stderr, flush=True)
+
+
+class HilHost:
+    """One HIL run over `transport`; see the module docstring."""
+
+    def __init__(
+        self,
+        transport: Transport,
+        settings: HilSettings,
+        *,
+        timeout: float = 2.0,
+        retries: int = 3,
+        hello_timeout: float = 10.0,
+        warn: Callable[[str], None] = _stderr_warn,
+        on_slot: Callable[[SlotReport], None] | None = None,
+    ) -> None:
+        self.transport = transport
+        self.settings = settings
+        self.timeout = float(timeout)
+        self.retries = int(retries)
+        self.hello_timeout = float(hello_timeout)
+        self._warn = warn
+        self.on_slot = on_slot
+        self.warnings: list[str] = []
+        self.slots: list[SlotReport] = []
+        self.resets = 0
+
+    def warn(self, message: str) -> None:
+        self.warnings.append(message)
+        self._warn(message)
+
+    # -- lines ------------------------------------------------------------------
+
+    def send(self, type_: str, *fields: object) -> None:
+        self.transport.write(P.encode(type_, *fields))
+
+    def receive(self, timeout: float) -> Message:
+        return P.parse_line(self.transport.readline(timeout))
+
+    def wait_hello(self) -> Message:
+        deadline = time.monotonic() + self.hello_timeout
+        noise = 0
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise BoardTimeout(
+                    f"{self.transport.description} did not say HELLO within"
+                    f" {self.hello_timeout:g} s (is main.py of `embevo firmware` running?)"
+                )
+            try:
+                msg = self.receive(left)
+            except CorruptedLine:
+                noise += 1  # a board's boot banner, a REPL prompt: skipped before HELLO
+                continue
+            if msg.type == "HELLO":
+                if msg.int(0) != P.PROTOCOL_VERSION:
+                    raise ProtocolError(
+                        f"the board speaks protocol version {msg.fields[0]}, this host"
+                        f" version {P.PROTOCOL_VERSION}: update the board with `embevo firmware`"
+                    )
+                return msg
+
+    def init(self, mode: str) -> Message:
+        """INIT the board; the END lines before its READY (on resume) are logged."""
+        fields = self.settings.init_fields(mode)
+        self.transport.write(P.frame("INIT " + " ".join(fields)))
+        for _ in range(self.retries + 1):
+            try:
+                msg = self.receive(self.hello_timeout)
+            except CorruptedLine as error:
+                raise CorruptedLine(f"corrupted answer to INIT: {error}") from None
+            if msg.type == "READY":
+                return msg
+            if msg.type == "END":
+                self._accept_end(msg)
+            elif msg.type == "ERR":
+                raise BoardError(f"the board refused INIT {mode}: {' '.join(msg.fields)}")
+            elif msg.type == "NAK":
+                self.transport.write(P.frame("INIT " + " ".join(fields)))
+        raise ProtocolError(f"the board did not answer INIT {mode} with READY")
+
+    # -- slots ------------------------------------------------------------------
+
+    def _accept_end(self, msg: Message) -> None:
+        slot = msg.int(1)
+        if slot < len(self.slots):
+            return  # a repeat of an END already logged
+        if slot > len(self.slots):
+            raise ProtocolError(
+                f"the board reports slot {slot} but slot {len(self.slots)} was never reported"
+                " (lines lost)"
+            )
+        fitness = msg.float(4)
+        sigma = msg.float(5)
+        if fitness is None or sigma is None:
+            raise CorruptedLine("END line without fitness or sigma")
+        report = SlotReport(
+            slot=slot,
+            kind=msg.fields[2],
+            event=msg.fields[3],
+            fitness=fitness,
+            sigma=sigma,
+            reevaluations=msg.int(6),
+            champion_fitness=msg.float(7),
+            step=msg.int(0),
+        )
+        self.slots.append(report)
+        self._snapshots = {k: v for k, v in self._snapshots.items() if k >= report.step}
+        if self.on_slot is not None:
+            self.on_slot(report)
+
+    def _exchange(self, step: int, line: bytes) -> list[float] | Message:
+        """The board's outputs for STEP `step`, or the READY message after a board reset."""
+        self.transport.write(line)
+        attempts = 0
+        trouble = None
+
+        def again(message: str) -> None:
+            nonlocal attempts, trouble
+            attempts += 1
+            if attempts > self.retries:
+                raise type(trouble_error)(
+                    f"{message}; gave up after {self.retries} retries"
+                ) from None
+            trouble = message
+            self.transport.write(line)
+
+        while True:
+            try:
+                msg = self.receive(self.timeout)
+            except CorruptedLine as error:
+                trouble_error = error
+                self.warn(f"step {step}: corrupted line from the board ({error}); asking again")
+                again(f"step {step}: corrupted lines from the board ({error})")
+                continue
+            except BoardTimeout as error:
+                trouble_error = error
+                self.warn(
+                    f"step {step}: no answer within {self.timeout:g} s (a dropped line or a"
+                    " stalled board); asking again"
+                )
+                again(
+                    f"step {step}: the board stalled: no answer within {self.timeout:g} s"
+                    f" to {attempts + 1} tries"
+                )
+                continue
+            if msg.type == "END":
+                self._accept_end(msg)
+            elif msg.type == "OUT":
+                got = msg.int(0)
+                if got < step:
+                    continue  # the late answer to an earlier try
+                if got > step:
+                    raise ProtocolError(f"step {step}: the board answered step {got}")
+                if msg.int(1) != len(self.slots):
+                    trouble_error = ProtocolError("")
+                    self.warn(
+                        f"step {step}: dropped line: the board ended slot {len(self.slots)}"
+                        " but its END line never arrived; asking again"
+                    )
+                    again(f"step {step}: END lines lost")
+                    continue
+                if trouble is not None:
+                    self.warn(f"step {step}: recovered after {attempts} retries")
+                return [msg.float(k) for k in range(2, len(msg.fields))]  # type: ignore[misc]
+            elif msg.type == "HELLO":
+                self.resets += 1
+                self.warn(
+                    f"step {step}: the board has reset (it said HELLO instead of answering);"
+                    " resuming from its last slot checkpoint"
+                )
+                if msg.int(0) != P.PROTOCOL_VERSION:
+                    raise ProtocolError("the reset board speaks another protocol version")
+                return self._resume()
+            elif msg.type == "NAK":
+                trouble_error = CorruptedLine("")
+                self.warn(
+                    f"step {step}: the board could not read the step ({' '.join(msg.fields)});"
+                    " sending it again"
+                )
+                again(f"step {step}: the board keeps rejecting the line")
+            elif msg.type == "ERR":
+                raise BoardError(f"step {step}: the board failed: {' '.join(msg.fields)}")
+            else:
+                raise ProtocolError(f"step {step}: unexpected {msg.type} line from the board")
+
+    def _resume(self) -> Message:
+        if not self.slots:
+            self.warn("the board reset before its first slot ended: starting the run again")
+            return self.init("new")
+        return self.init("resume")
+
+    # -- the run ------------------------------------------------------------------
+
+    def run(self) -> HilResult:
+        settings = self.settings
+        world, start = make_world(settings)
+        state = _WorldState(world)
+        self._snapshots: dict[int, tuple] = {}
+        self.wait_hello()
+        t0 = time.perf_counter()
+        ready = self.init("new")
+        readings = world.reset(np.array([start]))
+        speeds = np.zeros((1, 2))
+        first = state.take()
+        step = 0
+        steps_done = 0
+        while True:
+            if ready is not None:
+                n_slots, next_step = ready.int(0), ready.int(1)
+                if next_step == 0:
+                    del self.slots[:]
+                    state.put(first)
+                    readings, speeds = world._readings.copy(), np.zeros((1, 2))
+                else:
+                    if n_slots != len(self.slots):
+                        if n_slots > len(self.slots):
+                            raise ProtocolError(
+                                f"the board resumed at slot {n_slots} but the host saw only"
+                                f" {len(self.slots)}"
+                            )
+                        del self.slots[n_slots:]
+                    snap = self._snapshots.get(next_step - 1)
+                    if snap is None:
+                        raise ProtocolError(
+                            f"the board resumed at step {next_step}, which the host cannot rewind to"
+                        )
+                    state.put(snap)
+                    outs = [ready.float(k) for k in range(2, len(ready.fields))]
+                    readings, speeds, _ = world.step(np.array([outs], dtype=np.float64))
+                step = next_step
+                ready = None
+            if len(self.slots) >= settings.slots:
+                break
+            values = [float(x) for x in readings[0]] + [float(speeds[0, 0]), float(speeds[0, 1])]
+            line = P.encode("STEP", step, *values)
+            answer = self._exchange(step, line)
+            if isinstance(answer, Message):
+                ready = answer
+                continue
+            self._snapshots[step] = state.take()
+            readings, speeds, _ = world.step(np.array([answer], dtype=np.float64))
+            step += 1
+            steps_done += 1
+        seconds = time.perf_counter() - t0
+        champion_fitness, champion = self.finish()
+        return HilResult(
+            slots=list(self.slots),
+            champion=champion,
+            champion_fitness=champion_fitness,
+            steps=steps_done,
+            seconds=seconds,
+            start=start,
+            warnings=list(self.warnings),
+            resets=self.resets,
+        )
+
+    def finish(self) -> tuple[float | None, list[float]]:
+        self.send("FINISH")
+        while True:
+            msg = self.receive(self.hello_timeout)
+            if msg.type == "FINAL":
+                fields = msg.fields
+                return msg.float(1), [msg.float(k) for k in range(2, len(fields))]  # type: ignore[misc]
+            if msg.type == "ERR":
+                raise BoardError(f"FINISH: the board failed: {' '.join(msg.fields)}")
+            if msg.type in ("OUT", "END"):
+                continue  # late answers to retried steps
+
+
+def run_in_process(settings: HilSettings) -> HilResult:
+    """The same run as `HilHost(...).run()` with the adapter on this CPython."""
+    from embevo.core.adapter import OnlineAdapter
+    from embevo.core.controller import Perceptron
+    from embevo.core.online import OnePlusOneOnline, RestartOnline
+
+    classes = {"online": OnePlusOneOnline, "restart": RestartOnline}
+    algorithm = classes[settings.algorithm](**settings.algorithm_params())
+    adapter = OnlineAdapter(
+        algorithm,
+        Perceptron(8, 2),
+        recovery_steps=settings.recovery_steps,
+        evaluation_steps=settings.evaluation_steps,
+    )
+    world, start = make_world(settings)
+    readings = world.reset(np.array([start]))
+    speeds = np.zeros((1, 2))
+    slots: list[SlotReport] = []
+    kind = None
+    steps = 0
+    t0 = time.perf_counter()
+    while len(slots) < settings.slots:
+        outputs = adapter.step(
+            [float(x) for x in readings[0]], float(speeds[0, 0]), float(speeds[0, 1])
+        )
+        if adapter.slot_ended:
+            slots.append(
+                SlotReport(
+                    slot=algorithm.slots - 1,
+                    kind=kind or "",
+                    event=adapter.last_event,
+                    fitness=adapter.last_fitness,
+                    sigma=algorithm.sigma,
+                    reevaluations=algorithm.reevaluations,
+                    champion_fitness=algorithm.champion_fitness,
+                    step=steps,
+                )
+            )
+        kind = algorithm.candidate_kind
+        readings, speeds, _ = world.step(np.array([list(outputs)], dtype=np.float64))
+        steps += 1
+    seconds = time.perf_counter() - t0
+    algorithm.finish()
+    return HilResult(
+        slots=slots,
+        champion=list(algorithm.champion),
+        champion_fitness=algorithm.champion_fitness,
+        steps=steps,
+        seconds=seconds,
+        start=start,
+    )

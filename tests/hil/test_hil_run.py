@@ -1,0 +1,38 @@
+"""HIL runs over --spawn: the board's event trace and champion equal the in-process run's."""
+
+from hil_helpers import SETTINGS, needs_micropython
+
+from embevo.hil.host import HilHost, SpawnTransport
+
+
+def run_board(folder, argv, **options):
+    transport = SpawnTransport(argv, cwd=str(folder))
+    try:
+        return HilHost(transport, SETTINGS, warn=lambda message: None, **options).run()
+    finally:
+        transport.close()
+
+
+def assert_same_run(result, reference):
+    assert len(result.slots) == SETTINGS.slots
+    assert result.trace() == reference.trace()
+    assert [r.sigma for r in result.slots] == [r.sigma for r in reference.slots]
+    assert result.champion == reference.champion
+    assert result.champion_fitness == reference.champion_fitness
+
+
+def test_cpython_board_gives_the_in_process_run(py_board, reference):
+    folder, argv = py_board
+    result = run_board(folder, argv)
+    assert_same_run(result, reference)
+    assert result.warnings == [] and result.resets == 0
+    assert not (folder / "hil_state.json").exists()  # FINISH removes the checkpoint
+
+
+@needs_micropython
+def test_micropython_board_gives_the_in_process_run(mpy_board, reference):
+    folder, argv = mpy_board
+    result = run_board(folder, argv)
+    assert_same_run(result, reference)
+    assert result.warnings == []
+    print(f"MicroPython board: {result.steps_per_second:.0f} control steps per second")
