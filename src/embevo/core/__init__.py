@@ -1,32 +1,35 @@
 """The on-board core: plain Python that runs unchanged on CPython and MicroPython.
 
 It imports nothing from the rest of embevo. Modules: `rng` (the deterministic
-generator), `online` (OnePlusOneOnline, RestartOnline), `hall_of_fame`, `controller`
-(Perceptron), `fitness` (obstacle avoidance), `adapter` (OnlineAdapter, the control-loop
-driver), `checkpoint` (state dicts) and `toy` (a tiny world for demos and self-tests).
+generator), `online` (OnePlusOneOnline, RestartOnline, the hall of fame), `controller`
+(Perceptron), `adapter` (OnlineAdapter, the control-loop driver, and the obstacle-avoidance
+fitness, also reachable as `fitness.obstacle_avoidance`), `checkpoint` (state dicts),
+`registry` (the algorithms by name) and `toy` (a tiny world for demos and self-tests).
 
 The names below load their module on first use (a module `__getattr__`, which MicroPython
 supports too), so that a board's heap holds only the modules it actually uses.
 """
 
-_WHERE = {
-    "OnePlusOneOnline": "online",
-    "RestartOnline": "online",
-    "OnlineAdapter": "adapter",
-    "Perceptron": "controller",
-    "obstacle_avoidance": "fitness",
-    "HallOfFameEntry": "hall_of_fame",
-    "Rng": "rng",
-    "ToyBox": "toy",
-    "ALGORITHMS": "registry",
-    "algorithm_from_state_dict": "registry",
-}
-
-__all__ = sorted(_WHERE)
+# Each module, then the names it gives the package. One string rather than a dict or a
+# list: their names would be interned, and the dict kept, on a board's heap.
+_WHERE = (
+    "online OnePlusOneOnline RestartOnline HallOfFameEntry;"
+    "adapter OnlineAdapter obstacle_avoidance;"
+    "controller Perceptron;"
+    "rng Rng;"
+    "registry ALGORITHMS algorithm_from_state_dict;"
+    "toy ToyBox"
+)
 
 
 def __getattr__(name):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError("module 'embevo.core' has no attribute %r" % name)
-    return getattr(__import__("embevo.core." + module, None, None, [name]), name)
+    everything = []
+    for group in _WHERE.split(";"):
+        names = group.split()
+        module = names.pop(0)
+        if name in names:
+            return getattr(__import__("embevo.core." + module, None, None, [name]), name)
+        everything += names
+    if name == "__all__":  # made on demand too, for `from embevo.core import *`
+        return everything
+    raise AttributeError("module 'embevo.core' has no attribute %r" % name)

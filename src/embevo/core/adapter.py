@@ -10,11 +10,31 @@ A slot is `recovery_steps` unscored steps (the candidate drives the robot out of
 the previous one left it) followed by `evaluation_steps` scored steps.
 """
 
-from embevo.core.fitness import obstacle_avoidance
 from embevo.core.online import REEVALUATION, check_choice, check_int
 
-RECOVERY = "recovery"
-EVALUATION = "evaluation"
+
+def obstacle_avoidance(translational, rotational, readings):
+    """The fitness of one scored step (SPEC section 5, after Nolfi & Floreano): ``V_t * (1 - V_r) * i``.
+
+    ``translational`` and ``rotational`` are the speeds the robot actually moved, normalised
+    by their maxima (signed or not: their magnitude counts; clipped to 1, as measured speeds
+    can overshoot their nominal maximum with noise). ``readings`` are the normalised
+    distance readings (1 = nothing in range, 0 = touching) that the move led to; ``i`` is
+    the smallest of them, the reading of the sensor closest to an obstacle.
+
+    It lives here, beside its one user on a board, rather than in `fitness` (which
+    re-exports it): a module of its own would cost a board's heap its own overhead.
+    """
+    nearest = 1.0
+    for reading in readings:
+        if reading < nearest:
+            nearest = reading
+    if nearest < 0.0:
+        nearest = 0.0
+    # |x| clipped to 1, written out: `abs` would turn -0.0 into 0.0 and change the bits.
+    speed = -translational if translational < 0.0 else translational
+    turn = -rotational if rotational < 0.0 else rotational
+    return (1.0 if speed > 1.0 else speed) * (1.0 - (1.0 if turn > 1.0 else turn)) * nearest
 
 
 class OnlineAdapter:
@@ -66,9 +86,9 @@ class OnlineAdapter:
             self.slot_ended = True
             self._start_slot()
         if self._slot_step < self._recovery_len:
-            self.phase = RECOVERY
+            self.phase = "recovery"
         else:
-            self.phase = EVALUATION
+            self.phase = "evaluation"
             self._scoring = True
         self._slot_step += 1
         self.steps += 1

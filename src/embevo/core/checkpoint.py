@@ -7,14 +7,16 @@ not this one or when any field is missing, of the wrong type or out of range.
 
 from array import array
 
-from embevo.core.hall_of_fame import ENDED_BY, HallOfFame, HallOfFameEntry
 from embevo.core.online import (
     CHALLENGER,
+    ENDED_BY,
     INITIAL,
     REEVALUATION,
+    HallOfFameEntry,
     check_choice,
     check_int,
     check_number,
+    insert_entry,
 )
 
 ALGORITHM_FORMAT = "embevo.core.online/1"
@@ -35,7 +37,6 @@ def _entry_dict(entry):
 
 def algorithm_state(algo):
     """The state of a OnePlusOneOnline or RestartOnline."""
-    hall = algo._hall
     return {
         "format": ALGORITHM_FORMAT,
         "algorithm": algo.algorithm_name,
@@ -49,8 +50,8 @@ def algorithm_state(algo):
         "restarts": algo._restarts,
         "pending_kind": algo._pending_kind,
         "pending": None if algo._pending is None else list(algo._pending),
-        "hall_of_fame": [_entry_dict(e) for e in hall.closed],
-        "reigning": None if hall.reigning is None else _entry_dict(hall.reigning),
+        "hall_of_fame": [_entry_dict(e) for e in algo._hall],
+        "reigning": None if algo._reign is None else _entry_dict(algo._reign),
     }
 
 
@@ -144,19 +145,25 @@ def rebuild_algorithm(cls, state):
     closed = _get(state, "hall_of_fame", what)
     if not isinstance(closed, list):
         raise ValueError("state 'hall_of_fame' must be a list of entries")
-    hall = HallOfFame(algo.hall_of_fame_size)
+    size = algo.hall_of_fame_size
+    if size is not None and len(closed) > size:
+        raise ValueError("state 'hall_of_fame' holds more than hall_of_fame_size=%d entries" % size)
+    hall = []
     for d in closed:
-        hall.closed.append(_entry(d, n))
-    if hall.size is not None and len(hall.closed) > hall.size:
-        raise ValueError(
-            "state 'hall_of_fame' holds more than hall_of_fame_size=%d entries" % hall.size
-        )
-    hall._trim(hall.closed)
-    reigning = _get(state, "reigning", what)
-    hall.reigning = None if reigning is None else _entry(reigning, n)
-    if (algo._champion_fitness is None) != (hall.reigning is None):
-        raise ValueError("state 'champion_fitness' and 'reigning' disagree")
+        insert_entry(hall, _entry(d, n), None)
     algo._hall = hall
+    reigning = _get(state, "reigning", what)
+    if (algo._champion_fitness is None) != (reigning is None):
+        raise ValueError("state 'champion_fitness' and 'reigning' disagree")
+    if reigning is not None:
+        reigning = _entry(reigning, n)
+        if list(reigning.genome) != list(algo._champion):
+            raise ValueError("state 'reigning' genome must be the champion's")
+        # The reigning entry shares the champion's genome, as in a run never interrupted.
+        reigning = HallOfFameEntry(
+            algo._champion, reigning.score, reigning.evaluations, reigning.adopted_at, None
+        )
+    algo._reign = reigning
     return algo
 
 

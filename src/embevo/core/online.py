@@ -7,11 +7,22 @@ better), "rejected", "reevaluated" (the champion was re-evaluated and kept) or "
 Every random number comes from the algorithm's own `Rng`, so a seed gives the same run on
 CPython and MicroPython; `state_dict()` / `from_state_dict()` (in `checkpoint`, loaded only
 when used, to spare a board's heap) let a run stop after any slot and go on exactly.
+
+The hall of fame lives here too (a module of its own would cost a board its own module
+overhead): every genome that reigned as champion, with its score, the sum of every fitness
+it obtained while champion. The reigning entry is three numbers that grow slot by slot;
+when the reign ends it becomes an immutable `HallOfFameEntry` in a list kept best first
+and, when the hall is bounded to K entries, only the best K stay, so that memory does not
+grow with the number of slots on a microcontroller.
+
+Heap on a board: a MicroPython board keeps this module's code resident while it runs, and
+every function, property and long string literal costs heap there. Hence the plain-tuple
+entries, the shared `check_*` helpers and their one set of error messages.
 """
 
 from array import array
+from collections import namedtuple
 
-from embevo.core.hall_of_fame import HallOfFame
 from embevo.core.rng import Rng
 
 # What the pending slot evaluates (exposed as `candidate_kind`).
@@ -19,14 +30,20 @@ INITIAL = "initial"  # a fresh champion's first evaluation
 REEVALUATION = "reevaluation"  # the champion, again
 CHALLENGER = "challenger"  # a mutated copy of the champion
 
+ENDED_BY = ("replaced", "restart", "end")
 
-def is_finite(x):
-    return x == x and x - x == 0.0  # false for NaN and for +-inf (inf - inf is NaN)
+# One reign in the hall of fame: `genome` (an array('d'), shared with the algorithm: treat
+# it as read-only), `score` (the sum of its fitnesses as champion), `evaluations` (how
+# many), `adopted_at` (the slot of its first evaluation) and `ended_by` (one of ENDED_BY,
+# or None while it reigns). A named tuple rather than a class: it costs a board about 64
+# bytes instead of 150, and an entry, once made, never changes.
+HallOfFameEntry = namedtuple("HallOfFameEntry", "genome score evaluations adopted_at ended_by")
 
 
 def check_number(name, value, low=None, high=None):
     """`value` as a float, or a ValueError naming `name` and the range expected."""
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not is_finite(value):
+    # `value - value` is NaN for NaN and for +-inf: a finiteness test that needs no `math`.
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or value - value != 0.0:
         raise ValueError("%s must be a finite number, got %r" % (name, value))
     if (low is not None and value < low) or (high is not None and value > high):
         raise ValueError("%s must be in [%r, %r], got %r" % (name, low, high, value))
@@ -34,15 +51,37 @@ def check_number(name, value, low=None, high=None):
 
 
 def check_int(name, value, low):
+    """`value` if it is an int >= `low`, else a ValueError naming `name`."""
     if not isinstance(value, int) or isinstance(value, bool) or value < low:
         raise ValueError("%s must be an int >= %d, got %r" % (name, low, value))
     return value
 
 
 def check_choice(name, value, choices):
+    """`value` if it is one of `choices`, else a ValueError naming `name`."""
     if value not in choices:
         raise ValueError("%s must be one of %r, got %r" % (name, choices, value))
     return value
+
+
+def insert_entry(entries, entry, size):
+    """Put `entry` into `entries` (best first) and keep the best `size` of them (None: all).
+
+    Best first is the higher score, then the earlier reign; an entry equal to one already
+    there goes after it. That order is total, so it is the same on every interpreter
+    (MicroPython's sort is not stable), and inserting in place needs no sort key objects.
+    """
+    position = len(entries)
+    while position > 0:
+        other = entries[position - 1]
+        if other.score > entry.score or (
+            other.score == entry.score and other.adopted_at <= entry.adopted_at
+        ):
+            break
+        position -= 1
+    entries.insert(position, entry)
+    if size is not None and len(entries) > size:
+        entries.pop()
 
 
 class OnePlusOneOnline:
@@ -75,6 +114,7 @@ class OnePlusOneOnline:
         "bounds",
         "hall_of_fame_size",
     )
+    restart_after = None  # plain (1+1)-online never restarts; RestartOnline sets a count
 
     def __init__(
         self,
@@ -108,7 +148,6 @@ class OnePlusOneOnline:
         self.hall_of_fame_size = hall_of_fame_size
 
         self._rng = Rng(self.seed)
-        self._hall = HallOfFame(hall_of_fame_size)
         self._champion = self._random_genome()
         self._champion_fitness = None
         self._sigma = self.sigma_init
@@ -117,6 +156,8 @@ class OnePlusOneOnline:
         self._restarts = 0
         self._pending_kind = None
         self._pending = None
+        self._hall = []  # the closed hall-of-fame entries, best first
+        self._reign = None  # the reigning entry (None before a first evaluation, after finish())
 
     def get_params(self):
         """Every constructor keyword with its value: ``type(a)(**a.get_params())`` rebuilds `a` fresh."""
@@ -156,8 +197,11 @@ class OnePlusOneOnline:
 
     @property
     def hall_of_fame(self):
-        """The entries (reigning one included), best score first."""
-        return self._hall.entries()
+        """The entries (reigning one included, with ended_by None), best score first."""
+        entries = list(self._hall)
+        if self._reign is not None:
+            insert_entry(entries, self._reign, self.hall_of_fame_size)
+        return entries
 
     @property
     def candidate_kind(self):
@@ -191,39 +235,51 @@ class OnePlusOneOnline:
         self._pending_kind = None
         slot = self._slots
         self._slots += 1
-        hall = self._hall
 
-        if kind == INITIAL:
-            self._champion_fitness = fitness
-            hall.crown(candidate, fitness, slot)
-            return "initial"
         if kind == REEVALUATION:
-            reign = hall.reigning
-            reign.score += fitness
-            reign.evaluations += 1
+            reign = self._reign
+            # Entries are immutable: the reigning one is replaced by its update.
+            reign = HallOfFameEntry(
+                reign.genome, reign.score + fitness, reign.evaluations + 1, reign.adopted_at, None
+            )
+            self._reign = reign
             if self.reevaluation == "overwrite":
                 self._champion_fitness = fitness
             else:
                 self._champion_fitness = reign.score / reign.evaluations
             self._reevaluations += 1
-            if self._should_restart():
+            if self.restart_after is not None and self._reevaluations >= self.restart_after:
                 self._restart()
                 return "restart"
             return "reevaluated"
-        if fitness > self._champion_fitness:
-            hall.close("replaced")
+        if kind == CHALLENGER:
+            if not fitness > self._champion_fitness:
+                self._sigma = min(2.0 * self._sigma, self.sigma_max)
+                return "rejected"
+            self._close("replaced")
             self._champion = candidate
-            self._champion_fitness = fitness
-            hall.crown(candidate, fitness, slot)
             self._sigma = self.sigma_min
             self._reevaluations = 0
-            return "adopted"
-        self._sigma = min(2.0 * self._sigma, self.sigma_max)
-        return "rejected"
+        # A new reign: a fresh champion's first evaluation or an adopted challenger.
+        self._champion_fitness = fitness
+        self._reign = HallOfFameEntry(candidate, fitness, 1, slot, None)
+        return "initial" if kind == INITIAL else "adopted"
 
     def finish(self):
         """End the run: close the reigning hall-of-fame entry with "end"."""
-        self._hall.close("end")
+        self._close("end")
+
+    # -- the hall of fame ------------------------------------------------------------
+
+    def _close(self, reason):
+        """End the reign (reason in ENDED_BY) and keep its entry if it is among the best."""
+        reign = self._reign
+        if reign is not None:
+            self._reign = None
+            reign = HallOfFameEntry(
+                reign.genome, reign.score, reign.evaluations, reign.adopted_at, reason
+            )
+            insert_entry(self._hall, reign, self.hall_of_fame_size)
 
     # -- variation -----------------------------------------------------------------
 
@@ -250,11 +306,6 @@ class OnePlusOneOnline:
                 x = low if x < low else (high if x > high else x)
             child.append(x)
         return child
-
-    # -- restarts (none in plain (1+1)-online) --------------------------------------
-
-    def _should_restart(self):
-        return False
 
     # -- checkpoints -----------------------------------------------------------------
 
@@ -292,11 +343,8 @@ class RestartOnline(OnePlusOneOnline):
         self.restart_sigma = check_choice("restart_sigma", restart_sigma, ("init", "min"))
         OnePlusOneOnline.__init__(self, **params)
 
-    def _should_restart(self):
-        return self._reevaluations >= self.restart_after
-
     def _restart(self):
-        self._hall.close("restart")
+        self._close("restart")
         self._champion = self._random_genome()
         self._champion_fitness = None
         self._sigma = self.sigma_init if self.restart_sigma == "init" else self.sigma_min

@@ -9,20 +9,16 @@ on both (floats only go through +, -, *, /, `math.log` and `math.sqrt`).
 
 import math
 
-_MASK = 0xFFFFFFFF
-_TWO_POW_53 = 9007199254740992.0
-
-
-def _rotl(x, k):
-    return ((x << k) | (x >> (32 - k))) & _MASK
+# The masks and scales are literals, not module constants: on MicroPython each global name
+# costs heap (its interned name and its globals entry) for as long as the module is loaded.
 
 
 def _splitmix32(state):
     """One splitmix32 step: returns (new_state, output)."""
-    state = (state + 0x9E3779B9) & _MASK
+    state = (state + 0x9E3779B9) & 0xFFFFFFFF
     z = state
-    z = ((z ^ (z >> 16)) * 0x85EBCA6B) & _MASK
-    z = ((z ^ (z >> 13)) * 0xC2B2AE35) & _MASK
+    z = ((z ^ (z >> 16)) * 0x85EBCA6B) & 0xFFFFFFFF
+    z = ((z ^ (z >> 13)) * 0xC2B2AE35) & 0xFFFFFFFF
     return state, z ^ (z >> 16)
 
 
@@ -36,7 +32,7 @@ class Rng:
         mix = 0
         word = seed
         while True:
-            mix, out = _splitmix32(mix ^ (word & _MASK))
+            mix, out = _splitmix32(mix ^ (word & 0xFFFFFFFF))
             word >>= 32
             if word == 0:
                 break
@@ -52,21 +48,23 @@ class Rng:
     def next_u32(self):
         """The next 32-bit unsigned integer."""
         s = self._s
-        result = (_rotl((s[1] * 5) & _MASK, 7) * 9) & _MASK
-        t = (s[1] << 9) & _MASK
+        x = (s[1] * 5) & 0xFFFFFFFF
+        result = ((((x << 7) | (x >> 25)) & 0xFFFFFFFF) * 9) & 0xFFFFFFFF  # rotl(x, 7) * 9
+        t = (s[1] << 9) & 0xFFFFFFFF
         s[2] ^= s[0]
         s[3] ^= s[1]
         s[1] ^= s[2]
         s[0] ^= s[3]
         s[2] ^= t
-        s[3] = _rotl(s[3], 11)
+        x = s[3]
+        s[3] = ((x << 11) | (x >> 21)) & 0xFFFFFFFF  # rotl(x, 11)
         return result
 
     def random(self):
         """A uniform float in [0, 1) with 53 random bits."""
         high = self.next_u32() >> 6  # 26 bits
         low = self.next_u32() >> 5  # 27 bits
-        return (high * 134217728.0 + low) / _TWO_POW_53
+        return (high * 134217728.0 + low) / 9007199254740992.0  # (high * 2**27 + low) / 2**53
 
     def uniform(self, low, high):
         """A uniform float in [low, high)."""
