@@ -185,3 +185,18 @@ def test_bad_inputs_are_embevo_errors() -> None:
         get_robot("r2d2")
     with pytest.raises(EmbevoError, match="n_robots"):
         BatchWorld(MAZE, PAPER, 0)
+
+
+def test_one_thread_threads_and_the_adaptive_choice_give_the_same_results() -> None:
+    n = 16
+    poses, g = free_poses(n, 13), genomes(n, 14)
+    results = []
+    for parallel in (False, True, None):
+        world = BatchWorld(MAZE, PAPER, n, motor_noise=0.05, parallel=parallel)
+        world.reset(poses)
+        fits = [world.run_slot(g, 5, 10) for _ in range(40)]  # adaptive: probes both kernels
+        results.append((np.array(fits), world.poses))
+        if parallel is None:
+            assert all(cost is not None for cost in world._cost.values())
+    for fits, poses_now in results[1:]:
+        assert np.array_equal(fits, results[0][0]) and np.array_equal(poses_now, results[0][1])

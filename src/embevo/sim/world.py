@@ -8,6 +8,7 @@ once per evaluation slot (:meth:`run_slot`).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -18,6 +19,8 @@ from embevo.sim.arena import Arena, Pose, load_arena
 from embevo.sim.robot import RobotSpec, get_robot
 
 PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking numba's pool
+_PROBE_FIRST = 16  # slots between re-timings of the slower kernel (doubling while it loses)
+_PROBE_MAX = 1024
 HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
 _GRID_MAX_CELLS = 40_000
 
@@ -68,6 +71,10 @@ class BatchWorld:
     ``noise_seeds``: one int or ``numpy.random.SeedSequence`` per robot, giving each robot its
     own noise stream, so that a robot's results never depend on its batch; by default robot
     ``i`` gets ``SeedSequence(0).spawn(n)[i]``.
+    ``parallel``: how :meth:`run_slot` runs independent robots: ``None`` (default) picks
+    between one thread and numba's threads by timing both now and then (threads lose badly
+    when other processes keep the cores busy), ``True`` always uses the threads, ``False``
+    never. Results are the same either way.
     """
 
     def __init__(
@@ -79,6 +86,7 @@ class BatchWorld:
         sensor_noise: float = 0.0,
         motor_noise: float = 0.0,
         noise_seeds: Sequence[int | np.random.SeedSequence] | None = None,
+        parallel: bool | None = None,
     ) -> None:
         self.arena = load_arena(arena) if not isinstance(arena, Arena) else arena
         self.robot = get_robot(robot)
@@ -138,6 +146,13 @@ class BatchWorld:
         self._ritems = np.zeros(self.n_robots, dtype=np.int64)
         self._near = np.zeros(self.n_robots, dtype=np.int64)
         self._is_reset = False
+        self.parallel = parallel
+        # Adaptive kernel choice: seconds per robot-step of each kernel (None = not timed yet).
+        self._cost: dict[bool, float | None] = {False: None, True: None}
+        self._calls = 0
+        self._probe_every = _PROBE_FIRST
+        self._next_probe = _PROBE_FIRST
+        self._probing = False
 
     # -- set-up --------------------------------------------------------------------------------
 
@@ -320,18 +335,57 @@ class BatchWorld:
                 raise EmbevoError(f"{label}: expected an int >= 0, got {value!r}")
         steps = int(recovery_steps) + int(evaluation_steps)
         traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
+        use_threads = self._use_threads()
         if self.shared:
             kernel = K.slot_shared
-        elif self.n_robots >= PARALLEL_MIN_ROBOTS:
+        elif use_threads:
             kernel = K.slot_independent_parallel
         else:
             kernel = K.slot_independent
+        compiled = bool(kernel.signatures)  # a first call (compiling, loading) is not timed
+        start = time.perf_counter()
         kernel(
             g, int(recovery_steps), int(evaluation_steps), self._pos, self._readings, self._speeds,
-            self._rng, *self._geometry(), self._sensors, self._params, traj, bool(trajectory), self._fit,
+            self._rng, *self._geometry(), self._sensors, self._params, traj, bool(trajectory),
+            self._fit,
         )  # fmt: skip
+        if self.parallel is None and not self.shared and steps > 0 and compiled:
+            self._record_cost(use_threads, (time.perf_counter() - start) / (steps * self.n_robots))
         fit = self._fit.copy()
         return (fit, traj) if trajectory else fit
+
+    def _use_threads(self) -> bool:
+        """Whether this slot runs on numba's threads (see ``parallel`` in the class doc)."""
+        self._probing = False
+        if self.shared:
+            return False
+        if self.parallel is not None:
+            return self.parallel
+        if self.n_robots < PARALLEL_MIN_ROBOTS:
+            return False
+        serial, threads = self._cost[False], self._cost[True]
+        if serial is None or threads is None:
+            return serial is not None  # time one thread first, then the threads
+        best = threads < serial
+        self._calls += 1
+        if self._calls >= self._next_probe:  # now and then, re-time the slower kernel
+            self._probing = True
+            return not best
+        return best
+
+    def _record_cost(self, threads: bool, cost: float) -> None:
+        """Update one kernel's timing; re-time a kernel that keeps losing less and less often."""
+        old = self._cost[threads]
+        if self._probing or old is None:
+            self._cost[threads] = cost  # a probe: its latest timing counts
+        else:
+            self._cost[threads] = 0.5 * (old + cost)
+        if self._probing:
+            still_slower = self._cost[threads] >= (self._cost[not threads] or 0.0)
+            self._probe_every = (
+                min(2 * self._probe_every, _PROBE_MAX) if still_slower else _PROBE_FIRST
+            )
+            self._next_probe = self._calls + self._probe_every
 
     def perceptron_outputs(self, genomes: np.ndarray) -> np.ndarray:
         """The compiled perceptron's outputs ``(n, 2)`` for the current readings."""
