@@ -282,6 +282,7 @@ class TcpTransport(_BufferedTransport):
         self.description = f"board at tcp {address}"
         try:
             self.sock = socket.create_connection((host, int(port)), timeout=connect_timeout)
+            self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         except OSError as error:
             raise BoardClosed(f"--tcp: cannot connect to {address}: {error}") from None
 
