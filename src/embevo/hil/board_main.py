@@ -240,6 +240,8 @@ class Board:
             self.init(fields[1:])
         elif kind == "FINISH":
             self.finish()
+        elif kind == "HELLO":  # the host asks who is there (it opened the line late)
+            send("HELLO %d embevo" % VERSION)
         else:
             send("NAK unknown message")
 

@@ -387,9 +387,14 @@ class HilHost:
         return P.parse_line(self.transport.readline(timeout))
 
     def wait_hello(self) -> Message:
+        """Wait for the board's HELLO, asking with a HELLO of our own every second.
+
+        A board that booted before the host opened the line said its HELLO to nobody; lines
+        that do not parse before HELLO (a boot banner, a REPL prompt) are skipped.
+        """
         deadline = time.monotonic() + self.hello_timeout
-        noise = 0
         while True:
+            self.send("HELLO", P.PROTOCOL_VERSION, "host")
             left = deadline - time.monotonic()
             if left <= 0:
                 raise BoardTimeout(
@@ -397,9 +402,10 @@ class HilHost:
                     f" {self.hello_timeout:g} s (is main.py of `embevo firmware` running?)"
                 )
             try:
-                msg = self.receive(left)
+                msg = self.receive(min(left, 1.0))
+            except BoardTimeout:
+                continue
             except CorruptedLine:
-                noise += 1  # a board's boot banner, a REPL prompt: skipped before HELLO
                 continue
             if msg.type == "HELLO":
                 if msg.int(0) != P.PROTOCOL_VERSION:
@@ -411,13 +417,20 @@ class HilHost:
 
     def init(self, mode: str) -> Message:
         """INIT the board; the END lines before its READY (on resume) are logged."""
-        fields = self.settings.init_fields(mode)
-        self.transport.write(P.frame("INIT " + " ".join(fields)))
-        for _ in range(self.retries + 1):
+        line = P.frame("INIT " + " ".join(self.settings.init_fields(mode)))
+        self.transport.write(line)
+        deadline = time.monotonic() + self.hello_timeout
+        tries = 0
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise BoardTimeout(
+                    f"the board did not answer INIT {mode} within {self.hello_timeout:g} s"
+                )
             try:
-                msg = self.receive(self.hello_timeout)
+                msg = self.receive(left)
             except CorruptedLine as error:
-                raise CorruptedLine(f"corrupted answer to INIT: {error}") from None
+                raise CorruptedLine(f"corrupted answer to INIT {mode}: {error}") from None
             if msg.type == "READY":
                 return msg
             if msg.type == "END":
@@ -425,8 +438,11 @@ class HilHost:
             elif msg.type == "ERR":
                 raise BoardError(f"the board refused INIT {mode}: {' '.join(msg.fields)}")
             elif msg.type == "NAK":
-                self.transport.write(P.frame("INIT " + " ".join(fields)))
-        raise ProtocolError(f"the board did not answer INIT {mode} with READY")
+                tries += 1
+                if tries > self.retries:
+                    raise ProtocolError(f"the board keeps rejecting INIT {mode}")
+                self.transport.write(line)
+            # HELLO: the answer to one of our HELLOs, or the boot HELLO of a reset board
 
     # -- slots ------------------------------------------------------------------
 
