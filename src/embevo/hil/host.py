@@ -104,10 +104,12 @@ class HilResult:
     start: tuple[float, float, float]
     warnings: list[str] = field(default_factory=list)
     resets: int = 0
+    timed_steps: int | None = None  # the steps `seconds` covers (default: all)
 
     @property
     def steps_per_second(self) -> float:
-        return self.steps / self.seconds if self.seconds > 0 else float("inf")
+        steps = self.steps if self.timed_steps is None else self.timed_steps
+        return steps / self.seconds if self.seconds > 0 else float("inf")
 
     def trace(self) -> list[tuple[int, str, str, float]]:
         return [(r.slot, r.kind, r.event, r.fitness) for r in self.slots]
@@ -607,6 +609,8 @@ class HilHost:
             readings, speeds, _ = world.step(np.array([answer], dtype=np.float64))
             step += 1
             steps_done += 1
+            if steps_done == 1:  # time from here on: the first step compiles the simulator
+                t0 = time.perf_counter()
         seconds = time.perf_counter() - t0
         champion_fitness, champion = self.finish()
         return HilResult(
@@ -615,6 +619,7 @@ class HilHost:
             champion_fitness=champion_fitness,
             steps=steps_done,
             seconds=seconds,
+            timed_steps=max(steps_done - 1, 0),
             start=start,
             warnings=list(self.warnings),
             resets=self.resets,
