@@ -95,3 +95,40 @@ def test_well_checksummed_garbage_never_raises_anything_but_protocol_error(text)
 @pytest.mark.parametrize("line", VALID)
 def test_valid_lines_parse_also_as_str_and_with_crlf(line):
     assert P.parse_line(line).type == P.parse_line(line.decode().replace("\n", "\r\n")).type
+
+
+class GarbageBoard:
+    """A transport whose board says HELLO, then whatever bytes it is given, then nothing."""
+
+    description = "garbage board"
+
+    def __init__(self, lines):
+        self.lines = [P.encode("HELLO", 1, "embevo")] + list(lines)
+
+    def write(self, data):
+        pass
+
+    def readline(self, timeout):
+        if not self.lines:
+            raise P.BoardTimeout("no line from the garbage board")
+        return self.lines.pop(0)
+
+    def close(self):
+        pass
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.one_of(st.binary(max_size=80), st.sampled_from(VALID)), max_size=12))
+def test_the_host_loop_fed_garbage_raises_only_protocol_errors(lines):
+    from embevo.hil.host import HilHost, HilSettings
+
+    host = HilHost(
+        GarbageBoard(lines),
+        HilSettings(slots=2, recovery_steps=1, evaluation_steps=1),
+        timeout=0.01,
+        retries=2,
+        hello_timeout=0.05,
+        warn=lambda message: None,
+    )
+    with pytest.raises(P.ProtocolError):
+        host.run()
