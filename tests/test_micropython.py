@@ -28,10 +28,10 @@ CORE_FILES = sorted((PACKAGE / "core").glob("*.py"))
 # `micropython -X heapsize=<N>k`). The issue's gate is 16 KB with the `.mpy` core; the
 # `.py` sources need more because the compiler's parse tree is on the heap while a module
 # is imported.
-MPY_HEAP_KB = 42
-PY_HEAP_KB = 55
+MPY_HEAP_KB = 33
+PY_HEAP_KB = 60
 # A board that checkpoints to flash after every slot (issue 5) has 32 KB.
-CHECKPOINT_HEAP_KB = 160
+CHECKPOINT_HEAP_KB = 144
 
 needs_micropython = pytest.mark.skipif(
     not MICROPYTHON.exists(),

@@ -10,26 +10,34 @@ The names below load their module on first use (a module `__getattr__`, which Mi
 supports too), so that a board's heap holds only the modules it actually uses.
 """
 
-# Each module, then the names it gives the package. One string rather than a dict or a
-# list: their names would be interned, and the dict kept, on a board's heap.
+# Each module (with a colon), then the names it gives the package. One string rather than
+# a dict or a list: their names would be interned, and the dict kept, on a board's heap.
 _WHERE = (
-    "online OnePlusOneOnline RestartOnline HallOfFameEntry;"
-    "adapter OnlineAdapter obstacle_avoidance;"
-    "controller Perceptron;"
-    "rng Rng;"
-    "registry ALGORITHMS algorithm_from_state_dict;"
-    "toy ToyBox"
+    "online: OnePlusOneOnline RestartOnline HallOfFameEntry"
+    " adapter: OnlineAdapter obstacle_avoidance"
+    " controller: Perceptron"
+    " rng: Rng"
+    " registry: ALGORITHMS algorithm_from_state_dict"
+    " toy: ToyBox"
 )
 
 
 def __getattr__(name):
     everything = []
-    for group in _WHERE.split(";"):
-        names = group.split()
-        module = names.pop(0)
-        if name in names:
+    for word in _WHERE.split():
+        if word[-1] == ":":
+            module = word[:-1]
+        elif word == name:
             return getattr(__import__("embevo.core." + module, None, None, [name]), name)
-        everything += names
+        else:
+            everything.append(word)
     if name == "__all__":  # made on demand too, for `from embevo.core import *`
         return everything
+    if name[0] != "_":
+        # A submodule: for `from embevo.core import online`, MicroPython asks the package
+        # before it looks for a submodule, and this function answers first.
+        try:
+            return __import__("embevo.core." + name, None, None, [name])
+        except ImportError:
+            pass
     raise AttributeError("module 'embevo.core' has no attribute %r" % name)

@@ -10,7 +10,7 @@ A slot is `recovery_steps` unscored steps (the candidate drives the robot out of
 the previous one left it) followed by `evaluation_steps` scored steps.
 """
 
-from embevo.core.online import REEVALUATION, check_choice, check_int
+from embevo.core.online import check_choice, check_int
 
 
 def obstacle_avoidance(translational, rotational, readings):
@@ -78,40 +78,39 @@ class OnlineAdapter:
         if self._scoring:
             self.fitness += obstacle_avoidance(translational, rotational, readings)
             self._scoring = False
-        if self._slot_step < 0:
-            self._start_slot()
-        elif self._slot_step == self._recovery_len + self.evaluation_steps:
-            self.last_fitness = self.fitness
-            self.last_event = self.algorithm.tell(self.fitness)
-            self.slot_ended = True
-            self._start_slot()
-        if self._slot_step < self._recovery_len:
+        slot_step = self._slot_step
+        if slot_step < 0 or slot_step == self._recovery_len + self.evaluation_steps:
+            algorithm = self.algorithm
+            if slot_step >= 0:  # the slot is complete
+                self.last_fitness = self.fitness
+                self.last_event = algorithm.tell(self.fitness)
+                self.slot_ended = True
+            # The next slot (inline rather than a method of its own: a board's heap).
+            self.controller.set_weights(algorithm.ask())
+            if self.recovery == "always" or algorithm.candidate_kind == "reevaluation":
+                self._recovery_len = self.recovery_steps
+            else:
+                self._recovery_len = 0
+            self.fitness = 0.0
+            slot_step = 0
+        if slot_step < self._recovery_len:
             self.phase = "recovery"
         else:
             self.phase = "evaluation"
             self._scoring = True
-        self._slot_step += 1
+        self._slot_step = slot_step + 1
         self.steps += 1
         return self.controller.forward(readings)
 
-    def _start_slot(self):
-        self.controller.set_weights(self.algorithm.ask())
-        if self.recovery == "always" or self.algorithm.candidate_kind == REEVALUATION:
-            self._recovery_len = self.recovery_steps
-        else:
-            self._recovery_len = 0
-        self.fitness = 0.0
-        self._slot_step = 0
-
     def state_dict(self):
         """The adapter's and its algorithm's state as plain data (valid after any step)."""
-        from embevo.core.checkpoint import adapter_state
+        from embevo.core.checkpoint import state_dict
 
-        return adapter_state(self)
+        return state_dict(self)
 
     @classmethod
     def from_state_dict(cls, state, controller, algorithm_classes):
         """Rebuild an adapter driving `controller`; `algorithm_classes` maps names to classes."""
-        from embevo.core.checkpoint import rebuild_adapter
+        from embevo.core.checkpoint import from_state_dict
 
-        return rebuild_adapter(cls, state, controller, algorithm_classes)
+        return from_state_dict(cls, state, controller, algorithm_classes)

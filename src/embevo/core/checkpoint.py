@@ -8,10 +8,6 @@ not this one or when any field is missing, of the wrong type or out of range.
 from array import array
 
 from embevo.core.online import (
-    CHALLENGER,
-    ENDED_BY,
-    INITIAL,
-    REEVALUATION,
     HallOfFameEntry,
     check_choice,
     check_int,
@@ -23,6 +19,26 @@ ALGORITHM_FORMAT = "embevo.core.online/1"
 ADAPTER_FORMAT = "embevo.core.adapter/1"
 
 _MASK = 0xFFFFFFFF
+_ENDED_BY = ("replaced", "restart", "end")
+_KINDS = ("initial", "reevaluation", "challenger")  # of a pending slot
+
+
+def state_dict(owner):
+    """The state of `owner`: an OnlineAdapter (its algorithm's included) or an algorithm.
+
+    Named like the methods that call it, so that their module spends no other name on it
+    (each name costs a board's heap for as long as the module is loaded).
+    """
+    if hasattr(owner, "controller"):
+        return adapter_state(owner)
+    return algorithm_state(owner)
+
+
+def from_state_dict(cls, state, *adapter_args):
+    """`cls` (an algorithm class, or OnlineAdapter and its `controller, algorithm_classes`) rebuilt in `state`."""
+    if adapter_args:
+        return rebuild_adapter(cls, state, *adapter_args)
+    return rebuild_algorithm(cls, state)
 
 
 def _entry_dict(entry):
@@ -80,7 +96,7 @@ def _entry(d, n_genes):
     adopted_at = check_int(what + " 'adopted_at'", _get(d, "adopted_at", what), 0)
     ended_by = _get(d, "ended_by", what)
     if ended_by is not None:
-        check_choice(what + " 'ended_by'", ended_by, ENDED_BY)
+        check_choice(what + " 'ended_by'", ended_by, _ENDED_BY)
     return HallOfFameEntry(genome, score, evaluations, adopted_at, ended_by)
 
 
@@ -138,7 +154,7 @@ def rebuild_algorithm(cls, state):
         if pending is not None:
             raise ValueError("state has a 'pending' genome but no 'pending_kind'")
     else:
-        check_choice("state 'pending_kind'", kind, (INITIAL, REEVALUATION, CHALLENGER))
+        check_choice("state 'pending_kind'", kind, _KINDS)
         pending = _genome(pending, n, "state 'pending'")
     algo._pending_kind = kind
     algo._pending = pending

@@ -10,7 +10,7 @@ import math
 
 
 class Perceptron:
-    """A single-layer perceptron: ``outputs[o] = tanh(sum_i w[o, i] * inputs[i] + w[o, bias])``."""
+    """A single-layer perceptron: ``outputs[o] = tanh(sum_i w[o, i] * readings[i] + w[o, bias])``."""
 
     def __init__(self, n_inputs=8, n_outputs=2):
         if not isinstance(n_inputs, int) or n_inputs < 1:
@@ -34,18 +34,18 @@ class Perceptron:
         for k in range(self.n_weights):
             weights[k] = float(genome[k])
 
-    def forward(self, inputs):
+    def forward(self, readings):
         """The outputs for these sensor readings; the returned list is reused by the next call."""
         n_in = self.n_inputs
-        if len(inputs) != n_in:
-            raise ValueError("expected %d sensor readings, got %d" % (n_in, len(inputs)))
+        if len(readings) != n_in:
+            raise ValueError("expected %d sensor readings, got %d" % (n_in, len(readings)))
         weights = self.weights
         outputs = self._outputs
         base = 0
         for o in range(self.n_outputs):
             total = 0.0
             for i in range(n_in):
-                total += weights[base + i] * inputs[i]
+                total += weights[base + i] * readings[i]
             total += weights[base + n_in]  # bias input = 1
             outputs[o] = math.tanh(total)
             base += n_in + 1

@@ -17,7 +17,9 @@ grow with the number of slots on a microcontroller.
 
 Heap on a board: a MicroPython board keeps this module's code resident while it runs, and
 every function, property and long string literal costs heap there. Hence the plain-tuple
-entries, the shared `check_*` helpers and their one set of error messages.
+entries, the shared `check_*` helpers and their one set of error messages, and string literals
+("initial", "reevaluation", "challenger": what the pending slot evaluates, exposed as
+`candidate_kind`) rather than module constants, whose names would be resident too.
 """
 
 from array import array
@@ -25,18 +27,11 @@ from collections import namedtuple
 
 from embevo.core.rng import Rng
 
-# What the pending slot evaluates (exposed as `candidate_kind`).
-INITIAL = "initial"  # a fresh champion's first evaluation
-REEVALUATION = "reevaluation"  # the champion, again
-CHALLENGER = "challenger"  # a mutated copy of the champion
-
-ENDED_BY = ("replaced", "restart", "end")
-
 # One reign in the hall of fame: `genome` (an array('d'), shared with the algorithm: treat
 # it as read-only), `score` (the sum of its fitnesses as champion), `evaluations` (how
-# many), `adopted_at` (the slot of its first evaluation) and `ended_by` (one of ENDED_BY,
-# or None while it reigns). A named tuple rather than a class: it costs a board about 64
-# bytes instead of 150, and an entry, once made, never changes.
+# many), `adopted_at` (the slot of its first evaluation) and `ended_by` ("replaced",
+# "restart", "end", or None while it reigns). A named tuple rather than a class: it costs a
+# board about 64 bytes instead of 150, and an entry, once made, never changes.
 HallOfFameEntry = namedtuple("HallOfFameEntry", "genome score evaluations adopted_at ended_by")
 
 
@@ -214,15 +209,19 @@ class OnePlusOneOnline:
         """The genome to run in the next slot (the same one until `tell`)."""
         if self._pending is None:
             if self._champion_fitness is None:
-                self._pending_kind = INITIAL
+                self._pending_kind = "initial"  # a fresh champion's first evaluation
                 self._pending = self._champion
             elif self._rng.random() < self.p_reevaluate:
-                self._pending_kind = REEVALUATION
+                self._pending_kind = "reevaluation"  # the champion, again
                 self._pending = self._champion
             else:
-                self._pending_kind = CHALLENGER
+                self._pending_kind = "challenger"  # a mutated copy of the champion
                 self._pending = self._mutate(self._champion)
-        return list(self._pending)
+        pending = self._pending
+        genome = [0.0] * len(pending)  # at its final size: growing it would fragment a heap
+        for k in range(len(pending)):
+            genome[k] = pending[k]
+        return genome
 
     def tell(self, fitness):
         """Report the pending slot's fitness; returns the event (see the module docstring)."""
@@ -236,7 +235,7 @@ class OnePlusOneOnline:
         slot = self._slots
         self._slots += 1
 
-        if kind == REEVALUATION:
+        if kind == "reevaluation":
             reign = self._reign
             # Entries are immutable: the reigning one is replaced by its update.
             reign = HallOfFameEntry(
@@ -252,7 +251,7 @@ class OnePlusOneOnline:
                 self._restart()
                 return "restart"
             return "reevaluated"
-        if kind == CHALLENGER:
+        if kind == "challenger":
             if not fitness > self._champion_fitness:
                 self._sigma = min(2.0 * self._sigma, self.sigma_max)
                 return "rejected"
@@ -263,7 +262,7 @@ class OnePlusOneOnline:
         # A new reign: a fresh champion's first evaluation or an adopted challenger.
         self._champion_fitness = fitness
         self._reign = HallOfFameEntry(candidate, fitness, 1, slot, None)
-        return "initial" if kind == INITIAL else "adopted"
+        return "initial" if kind == "initial" else "adopted"
 
     def finish(self):
         """End the run: close the reigning hall-of-fame entry with "end"."""
@@ -272,7 +271,7 @@ class OnePlusOneOnline:
     # -- the hall of fame ------------------------------------------------------------
 
     def _close(self, reason):
-        """End the reign (reason in ENDED_BY) and keep its entry if it is among the best."""
+        """End the reign ("replaced", "restart" or "end") and keep its entry if among the best."""
         reign = self._reign
         if reign is not None:
             self._reign = None
@@ -283,11 +282,14 @@ class OnePlusOneOnline:
 
     # -- variation -----------------------------------------------------------------
 
+    # Genomes are made at their final size (from a range, or as a copy), then filled in:
+    # growing an array gene by gene would leave holes in a board's heap.
+
     def _random_genome(self):
         rng = self._rng
-        genome = array("d")
-        for _ in range(self.n_genes):
-            genome.append(rng.uniform(self.gene_min, self.gene_max))
+        genome = array("d", range(self.n_genes))
+        for k in range(len(genome)):
+            genome[k] = rng.uniform(self.gene_min, self.gene_max)
         return genome
 
     def _mutate(self, genome):
@@ -296,31 +298,31 @@ class OnePlusOneOnline:
         low = self.gene_min
         high = self.gene_max
         bounce = self.bounds == "bounce"
-        child = array("d")
-        for gene in genome:
-            x = gene + rng.gauss(0.0, sigma)
+        child = array("d", genome)
+        for k in range(len(child)):
+            x = child[k] + rng.gauss(0.0, sigma)
             if bounce:
                 while x < low or x > high:  # reflect, as often as needed
                     x = 2.0 * high - x if x > high else 2.0 * low - x
             else:
                 x = low if x < low else (high if x > high else x)
-            child.append(x)
+            child[k] = x
         return child
 
     # -- checkpoints -----------------------------------------------------------------
 
     def state_dict(self):
         """The whole state as JSON-serialisable plain data (format version included)."""
-        from embevo.core.checkpoint import algorithm_state
+        from embevo.core.checkpoint import state_dict
 
-        return algorithm_state(self)
+        return state_dict(self)
 
     @classmethod
     def from_state_dict(cls, state):
         """Rebuild from `state_dict()`: the rebuilt run goes on exactly as the original would."""
-        from embevo.core.checkpoint import rebuild_algorithm
+        from embevo.core.checkpoint import from_state_dict
 
-        return rebuild_algorithm(cls, state)
+        return from_state_dict(cls, state)
 
 
 class RestartOnline(OnePlusOneOnline):

@@ -42,8 +42,10 @@ class Rng:
             out = state[k]
         if state == [0, 0, 0, 0]:  # the one state xoshiro cannot leave
             state[0] = 1
+        # The four words, then the second Gaussian of the last polar pair (or None): one
+        # list, which is also the exported state.
+        state.append(None)
         self._s = state
-        self._spare = None  # the second Gaussian of the last polar pair
 
     def next_u32(self):
         """The next 32-bit unsigned integer."""
@@ -72,9 +74,9 @@ class Rng:
 
     def gauss(self, mu=0.0, sigma=1.0):
         """A normal deviate N(mu, sigma^2), by the polar method (pairs, the second one cached)."""
-        spare = self._spare
+        spare = self._s[4]
         if spare is not None:
-            self._spare = None
+            self._s[4] = None
             return mu + sigma * spare
         while True:
             u = 2.0 * self.random() - 1.0
@@ -83,14 +85,13 @@ class Rng:
             if 0.0 < s < 1.0:
                 break
         factor = math.sqrt(-2.0 * math.log(s) / s)
-        self._spare = v * factor
+        self._s[4] = v * factor
         return mu + sigma * (u * factor)
 
     def get_state(self):
         """The state as plain data: ``[s0, s1, s2, s3, spare]`` (spare a float or None)."""
-        return [self._s[0], self._s[1], self._s[2], self._s[3], self._spare]
+        return list(self._s)
 
     def set_state(self, state):
         """Restore a state from `get_state` (checked by `checkpoint`)."""
-        self._s = [state[0], state[1], state[2], state[3]]
-        self._spare = state[4]
+        self._s = [state[0], state[1], state[2], state[3], state[4]]
