@@ -152,6 +152,8 @@ def run_bench(
         "steps_per_slot": steps,
         "threads": numba.get_num_threads(),
         "parallel_from_robots": PARALLEL_MIN_ROBOTS,
+        "kernel_choice": "adaptive: one thread or numba's threads, whichever times faster",
+        "load_average_1min": round(os.getloadavg()[0], 2),
         "cpu_count": os.cpu_count(),
         "numba": numba.__version__,
         "min_time_s": min_time,
