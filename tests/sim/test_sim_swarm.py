@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
@@ -180,3 +182,15 @@ def test_pettingzoo_options_errors_and_render() -> None:
             MultiMazeEnv(**kwargs)
     with pytest.raises(TypeError):
         MultiMazeEnv("field")  # keyword-only
+
+
+def test_cli_bench_swarm(capsys: pytest.CaptureFixture[str]) -> None:
+    from embevo.cli.main import main
+
+    args = ["bench", "--swarm", "--sizes", "4", "--min-time", "0.01", "--repeats", "1"]
+    assert main([*args, "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) == {"slot.4", "step.4", "conditions"} and result["slot.4"] > 0
+    assert result["conditions"]["shared"] is True and result["conditions"]["arena"] == "field"
+    assert main(args) == 0
+    assert "sharing 'field'" in capsys.readouterr().out

@@ -65,9 +65,24 @@ def _sizes(text: str) -> list[int]:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from embevo.sim.bench import cold_compile_seconds, run_bench, scaling
+    from embevo.sim.bench import (
+        DEFAULT_SIZES,
+        SWARM_ARENA,
+        SWARM_SIZES,
+        cold_compile_seconds,
+        run_bench,
+        scaling,
+    )
 
-    result = run_bench(sizes=args.sizes, min_time=args.min_time, repeats=args.repeats)
+    if args.swarm:
+        sizes = args.sizes or list(SWARM_SIZES)
+        result = run_bench(
+            sizes=sizes, min_time=args.min_time, repeats=args.repeats, arena=SWARM_ARENA,
+            shared=True,
+        )  # fmt: skip
+    else:
+        sizes = args.sizes or list(DEFAULT_SIZES)
+        result = run_bench(sizes=sizes, min_time=args.min_time, repeats=args.repeats)
     if args.cold_compile:
         result["conditions"]["cold_compile_s"] = round(cold_compile_seconds(), 2)
     if args.scaling:
@@ -76,10 +91,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(json.dumps(result))
         return 0
     cond = result["conditions"]
+    where = (
+        f"all robots of a size sharing '{cond['arena']}'"
+        if cond["shared"]
+        else f"each robot in its own copy of '{cond['arena']}'"
+    )
     print(
-        f"embevo bench: {cond['robot']} robot ({cond['sensors']} sensors), each robot in its own"
-        f" copy of '{cond['arena']}' ({cond['walls']} walls, {cond['walls_per_grid_cell']} per"
-        f" grid cell), {cond['steps_per_slot']} steps per slot"
+        f"embevo bench: {cond['robot']} robot ({cond['sensors']} sensors), {where}"
+        f" ({cond['walls']} walls, {cond['walls_per_grid_cell']} per grid cell),"
+        f" {cond['steps_per_slot']} steps per slot"
     )
     print(
         f"threads {cond['threads']}, CPUs {cond['cpu_count']}, numba {cond['numba']};"
@@ -87,7 +107,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         + (f"; cold compile {cond['cold_compile_s']} s" if "cold_compile_s" in cond else "")
     )
     print(f"{'robots':>7} {'slot path':>16} {'step path':>16}   (robot-steps/s)")
-    for n in args.sizes:
+    for n in sizes:
         print(f"{n:>7} {result[f'slot.{n}']:>16,} {result[f'step.{n}']:>16,}")
     if args.scaling:
         print("ns per robot-step:", json.dumps(result["scaling_ns_per_robot_step"]))
@@ -114,8 +134,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument(
-        "--sizes", type=_sizes, default=[1, 100, 1024], metavar="N,N,...",
-        help="robot counts to measure (default 1,100,1024)",
+        "--sizes", type=_sizes, default=None, metavar="N,N,...",
+        help="robot counts to measure (default 1,100,1024; with --swarm 10,50)",
     )  # fmt: skip
     bench.add_argument(
         "--min-time", type=float, default=0.5, metavar="S",
@@ -131,4 +151,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bench.add_argument(
         "--scaling", action="store_true", help="also time steps as robots and walls grow"
     )
+    bench.add_argument(
+        "--swarm", action="store_true",
+        help="robots sharing one arena (the 8 m 'field'), seeing and bumping into each other",
+    )  # fmt: skip
     bench.set_defaults(func=_cmd_bench)

@@ -10,6 +10,10 @@ Each size runs the paper-sim robot, each robot in its own copy of the default ma
 
 A figure is the median over the repeats of ``N * steps / seconds`` (each repeat runs at least
 ``min_time`` seconds).
+
+``shared=True`` (``embevo bench --swarm``) puts all N robots in one arena instead (default the
+8 m ``field``, sizes 10 and 50), from non-overlapping random poses, where they see and bump into
+each other: the cost of a swarm.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from embevo.sim.arena import DEFAULT_ARENA, Arena, load_arena
 from embevo.sim.robot import DEFAULT_ROBOT, get_robot
 
 DEFAULT_SIZES = (1, 100, 1024)
+SWARM_SIZES = (10, 50)
+SWARM_ARENA = "field"
 RECOVERY_STEPS = 60
 EVALUATION_STEPS = 60
 
@@ -104,11 +110,16 @@ def run_bench(
     arena: str = DEFAULT_ARENA,
     robot: str = DEFAULT_ROBOT,
     seed: int = 0,
+    shared: bool = False,
 ) -> dict[str, Any]:
-    """Robot-steps per second for each size on both paths, plus the conditions."""
+    """Robot-steps per second for each size on both paths, plus the conditions.
+
+    ``shared``: all robots of a size in one arena (a swarm) rather than each in its own copy.
+    """
     import numba
 
-    from embevo.sim.world import PARALLEL_MIN_ROBOTS, BatchWorld
+    from embevo.sim.radio import free_start_poses
+    from embevo.sim.world import HASH_MIN_ROBOTS, PARALLEL_MIN_ROBOTS, BatchWorld
 
     compile_info = first_calls()
     the_arena = load_arena(arena)
@@ -117,8 +128,11 @@ def run_bench(
     steps = RECOVERY_STEPS + EVALUATION_STEPS
     result: dict[str, Any] = {}
     for n in sizes:
-        world = BatchWorld(the_arena, spec, n)
-        world.reset(_free_poses(the_arena, spec.radius, n, rng))
+        world = BatchWorld(the_arena, spec, n, shared=shared)
+        if shared:
+            world.reset(free_start_poses(the_arena, n, rng, spec.radius, 2.5 * spec.radius))
+        else:
+            world.reset(_free_poses(the_arena, spec.radius, n, rng))
         genomes = rng.uniform(-4.0, 4.0, (n, spec.n_genes))
         result[f"slot.{n}"] = round(
             _rate(
@@ -148,11 +162,15 @@ def run_bench(
         "robot": spec.name,
         "sensors": spec.n_sensors,
         "robots": list(sizes),
-        "shared": False,
+        "shared": shared,
         "steps_per_slot": steps,
         "threads": numba.get_num_threads(),
         "parallel_from_robots": PARALLEL_MIN_ROBOTS,
-        "kernel_choice": "adaptive: one thread or numba's threads, whichever times faster",
+        "kernel_choice": (
+            f"one thread (shared arena; neighbours by a spatial hash from {HASH_MIN_ROBOTS} robots)"
+            if shared
+            else "adaptive: one thread or numba's threads, whichever times faster"
+        ),
         "load_average_1min": round(os.getloadavg()[0], 2),
         "cpu_count": os.cpu_count(),
         "numba": numba.__version__,
