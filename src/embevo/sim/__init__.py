@@ -1,9 +1,10 @@
 """embevo.sim: a fast batched 2D world of round wheeled robots with ray-cast distance sensors.
 
 Arenas (:mod:`.arena`), robot presets (:mod:`.robot`), the batched world (:mod:`.world`, on
-the numba kernels of :mod:`.kernels`), a Gymnasium environment (``embevo/Maze-v0``, registered
-on import) and pictures (:mod:`.render`). ``BatchWorld`` loads numba lazily, so that reading
-arenas stays quick.
+the numba kernels of :mod:`.kernels`), the radio model and swarm placement (:mod:`.radio`), a
+Gymnasium environment (``embevo/Maze-v0``, registered on import), a PettingZoo environment of
+robots sharing one arena (:mod:`.pettingzoo_env`, imported on demand) and pictures
+(:mod:`.render`). ``BatchWorld`` loads numba lazily, so that reading arenas stays quick.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from embevo.sim.arena import DEFAULT_ARENA, Arena, ArenaError, Pose, list_arenas, load_arena
+from embevo.sim.radio import free_start_poses, neighbours
 from embevo.sim.robot import PRESETS, RobotSpec, get_robot, list_robots
 
 if TYPE_CHECKING:
@@ -24,10 +26,12 @@ __all__ = [
     "BatchWorld",
     "Pose",
     "RobotSpec",
+    "free_start_poses",
     "get_robot",
     "list_arenas",
     "list_robots",
     "load_arena",
+    "neighbours",
 ]
 
 GYM_ID = "embevo/Maze-v0"
