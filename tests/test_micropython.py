@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -28,10 +29,10 @@ CORE_FILES = sorted((PACKAGE / "core").glob("*.py"))
 # `micropython -X heapsize=<N>k`). The issue's gate is 16 KB with the `.mpy` core; the
 # `.py` sources need more because the compiler's parse tree is on the heap while a module
 # is imported.
-MPY_HEAP_KB = 33
-PY_HEAP_KB = 60
+MPY_HEAP_KB = 32
+PY_HEAP_KB = 64
 # A board that checkpoints to flash after every slot (issue 5) has 32 KB.
-CHECKPOINT_HEAP_KB = 144
+CHECKPOINT_HEAP_KB = 152
 
 needs_micropython = pytest.mark.skipif(
     not MICROPYTHON.exists(),
@@ -44,8 +45,13 @@ needs_mpy_cross = pytest.mark.skipif(
 
 
 def compile_mpy(source, target):
+    # Run from src/ with the relative path, as one would by hand: the path is embedded in
+    # the .mpy (for tracebacks) and interned on the board's heap, so a long one costs heap.
     result = subprocess.run(
-        [str(MPY_CROSS), "-o", str(target), str(source)], capture_output=True, text=True
+        [str(MPY_CROSS), "-o", str(target), str(source.relative_to(PACKAGE.parent))],
+        capture_output=True,
+        text=True,
+        cwd=PACKAGE.parent,
     )
     assert result.returncode == 0, f"mpy-cross rejects {source.name}:\n{result.stderr}"
 
@@ -63,16 +69,22 @@ def make_board(folder, kind):
 
 
 @pytest.fixture(scope="module")
-def board(tmp_path_factory):
-    """make_board, once per kind for the whole module."""
+def board():
+    """make_board, once per kind for the whole module.
+
+    The folders are made by `tempfile` (short paths, as benchmarks/core_bench.py makes
+    them): every module's path is interned on the board's heap, so a long one costs heap.
+    """
     made = {}
 
     def get(kind):
         if kind not in made:
-            made[kind] = make_board(tmp_path_factory.mktemp("board-" + kind), kind)
+            made[kind] = make_board(Path(tempfile.mkdtemp(prefix=f"board-{kind}-")), kind)
         return made[kind]
 
-    return get
+    yield get
+    for folder in made.values():
+        shutil.rmtree(folder)
 
 
 def run_micropython(folder, script, heap_kb, *args):

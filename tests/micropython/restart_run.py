@@ -55,7 +55,10 @@ while algorithm.slots < slots:
         text = None
         gc.collect()
 algorithm.finish()
-print("champion", " ".join([hexfloat(value) for value in algorithm.champion]))
+print("champion", end="")
+for value in algorithm.champion:  # one at a time: a joined line would be one more big object
+    print("", hexfloat(value), end="")
+print()
 print("sigma", hexfloat(algorithm.sigma), "restarts", algorithm.restarts)
 for entry in algorithm.hall_of_fame:
     print(

@@ -12,7 +12,6 @@ from embevo.core.online import (
     check_choice,
     check_int,
     check_number,
-    insert_entry,
 )
 
 ALGORITHM_FORMAT = "embevo.core.online/1"
@@ -156,6 +155,12 @@ def rebuild_algorithm(cls, state):
     else:
         check_choice("state 'pending_kind'", kind, _KINDS)
         pending = _genome(pending, n, "state 'pending'")
+    if kind == "challenger":
+        algo._challenger = pending  # the pending challenger lives there
+    elif kind is not None:
+        if list(pending) != list(algo._champion):
+            raise ValueError("state 'pending' must be the champion for a %r slot" % kind)
+        pending = algo._champion
     algo._pending_kind = kind
     algo._pending = pending
     closed = _get(state, "hall_of_fame", what)
@@ -164,10 +169,8 @@ def rebuild_algorithm(cls, state):
     size = algo.hall_of_fame_size
     if size is not None and len(closed) > size:
         raise ValueError("state 'hall_of_fame' holds more than hall_of_fame_size=%d entries" % size)
-    hall = []
     for d in closed:
-        insert_entry(hall, _entry(d, n), None)
-    algo._hall = hall
+        algo._keep(_entry(d, n))
     reigning = _get(state, "reigning", what)
     if (algo._champion_fitness is None) != (reigning is None):
         raise ValueError("state 'champion_fitness' and 'reigning' disagree")

@@ -7,6 +7,7 @@ output 1, as in the paper.
 """
 
 import math
+from array import array
 
 
 class Perceptron:
@@ -20,7 +21,10 @@ class Perceptron:
         self.n_inputs = n_inputs
         self.n_outputs = n_outputs
         self.n_weights = (n_inputs + 1) * n_outputs
-        self.weights = [0.0] * self.n_weights
+        # An array, not a list: a list would keep one float object per weight, made anew at
+        # every slot wherever the heap has room, and those scattered blocks fragment a
+        # board's heap.
+        self.weights = array("d", bytes(8 * self.n_weights))  # zeros
         self._outputs = [0.0] * n_outputs  # reused: a control step allocates no list
 
     def set_weights(self, genome):

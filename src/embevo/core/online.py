@@ -10,16 +10,20 @@ when used, to spare a board's heap) let a run stop after any slot and go on exac
 
 The hall of fame lives here too (a module of its own would cost a board its own module
 overhead): every genome that reigned as champion, with its score, the sum of every fitness
-it obtained while champion. The reigning entry is three numbers that grow slot by slot;
-when the reign ends it becomes an immutable `HallOfFameEntry` in a list kept best first
-and, when the hall is bounded to K entries, only the best K stay, so that memory does not
-grow with the number of slots on a microcontroller.
+it obtained while champion, kept best first; when the hall is bounded to K entries only
+the best K stay, so that memory does not grow with the number of slots on a
+microcontroller.
 
 Heap on a board: a MicroPython board keeps this module's code resident while it runs, and
-every function, property and long string literal costs heap there. Hence the plain-tuple
-entries, the shared `check_*` helpers and their one set of error messages, and string literals
-("initial", "reevaluation", "challenger": what the pending slot evaluates, exposed as
-`candidate_kind`) rather than module constants, whose names would be resident too.
+every function, property and long string literal costs heap there. Hence the shared
+`check_*` helpers and their one set of error messages, and string literals ("initial",
+"reevaluation", "challenger": what the pending slot evaluates, exposed as
+`candidate_kind`) rather than module constants, whose names would be resident too. And
+a run makes no genome array that outlives its slot: big objects made in the middle of a
+run and kept would fragment a board's heap, which MicroPython never compacts. The
+champion and the challenger are two arrays made once (an adopted challenger swaps places
+with the old champion), and a bounded hall of fame makes its K + 1 genome arrays at the
+start and reuses those of the entries it drops.
 """
 
 from array import array
@@ -27,11 +31,11 @@ from collections import namedtuple
 
 from embevo.core.rng import Rng
 
-# One reign in the hall of fame: `genome` (an array('d'), shared with the algorithm: treat
-# it as read-only), `score` (the sum of its fitnesses as champion), `evaluations` (how
-# many), `adopted_at` (the slot of its first evaluation) and `ended_by` ("replaced",
-# "restart", "end", or None while it reigns). A named tuple rather than a class: it costs a
-# board about 64 bytes instead of 150, and an entry, once made, never changes.
+# One reign in the hall of fame: `genome` (an array('d'): treat it as read-only), `score`
+# (the sum of its fitnesses as champion), `evaluations` (how many), `adopted_at` (the slot
+# of its first evaluation) and `ended_by` ("replaced", "restart", "end", or None while it
+# reigns). A named tuple rather than a class: it costs a board about 64 bytes instead of
+# 150, and an entry never changes.
 HallOfFameEntry = namedtuple("HallOfFameEntry", "genome score evaluations adopted_at ended_by")
 
 
@@ -59,8 +63,19 @@ def check_choice(name, value, choices):
     return value
 
 
+def as_list(genome):
+    """`genome` as a new list, made at its final size: `list()` would grow it step by step,
+    which leaves holes in a board's heap."""
+    copy = [0.0] * len(genome)
+    for k in range(len(genome)):
+        copy[k] = genome[k]
+    return copy
+
+
 def insert_entry(entries, entry, size):
     """Put `entry` into `entries` (best first) and keep the best `size` of them (None: all).
+
+    Returns the entry that dropped out (maybe `entry` itself), if one did.
 
     Best first is the higher score, then the earlier reign; an entry equal to one already
     there goes after it. That order is total, so it is the same on every interpreter
@@ -74,9 +89,14 @@ def insert_entry(entries, entry, size):
         ):
             break
         position -= 1
+    if size is not None and len(entries) == size:  # full: the worst of the size + 1 drops
+        if position == size:
+            return entry
+        dropped = entries.pop()  # first, so that the list never grows past `size` items
+        entries.insert(position, entry)
+        return dropped
     entries.insert(position, entry)
-    if size is not None and len(entries) > size:
-        entries.pop()
+    return None
 
 
 class OnePlusOneOnline:
@@ -143,16 +163,21 @@ class OnePlusOneOnline:
         self.hall_of_fame_size = hall_of_fame_size
 
         self._rng = Rng(self.seed)
-        self._champion = self._random_genome()
-        self._champion_fitness = None
+        self._champion = array("d", range(n_genes))  # the two genomes, made once
+        self._challenger = array("d", range(n_genes))
+        self._new_champion()
         self._sigma = self.sigma_init
         self._reevaluations = 0
         self._slots = 0
         self._restarts = 0
         self._pending_kind = None
         self._pending = None
-        self._hall = []  # the closed hall-of-fame entries, best first
         self._reign = None  # the reigning entry (None before a first evaluation, after finish())
+        self._hall = []  # the closed entries, best first
+        self._rows = []  # free genome arrays for the entries to come
+        for _ in range(0 if hall_of_fame_size is None else hall_of_fame_size + 1):
+            self._rows.append(array("d", range(n_genes)))
+        self._lent = False  # has `hall_of_fame` handed out the kept genomes?
 
     def get_params(self):
         """Every constructor keyword with its value: ``type(a)(**a.get_params())`` rebuilds `a` fresh."""
@@ -165,7 +190,7 @@ class OnePlusOneOnline:
 
     @property
     def champion(self):
-        return list(self._champion)
+        return as_list(self._champion)
 
     @property
     def champion_fitness(self):
@@ -192,10 +217,18 @@ class OnePlusOneOnline:
 
     @property
     def hall_of_fame(self):
-        """The entries (reigning one included, with ended_by None), best score first."""
+        """The entries (reigning one included, with ended_by None), best score first.
+
+        No entry or genome handed out changes afterwards.
+        """
+        self._lent = True  # so the genomes of dropped entries are not reused from now on
         entries = list(self._hall)
-        if self._reign is not None:
-            insert_entry(entries, self._reign, self.hall_of_fame_size)
+        reign = self._reign
+        if reign is not None:
+            reign = HallOfFameEntry(
+                self._champion[:], reign.score, reign.evaluations, reign.adopted_at, None
+            )
+            insert_entry(entries, reign, self.hall_of_fame_size)
         return entries
 
     @property
@@ -216,12 +249,8 @@ class OnePlusOneOnline:
                 self._pending = self._champion
             else:
                 self._pending_kind = "challenger"  # a mutated copy of the champion
-                self._pending = self._mutate(self._champion)
-        pending = self._pending
-        genome = [0.0] * len(pending)  # at its final size: growing it would fragment a heap
-        for k in range(len(pending)):
-            genome[k] = pending[k]
-        return genome
+                self._pending = self._mutate()
+        return as_list(self._pending)
 
     def tell(self, fitness):
         """Report the pending slot's fitness; returns the event (see the module docstring)."""
@@ -256,7 +285,7 @@ class OnePlusOneOnline:
                 self._sigma = min(2.0 * self._sigma, self.sigma_max)
                 return "rejected"
             self._close("replaced")
-            self._champion = candidate
+            self._champion, self._challenger = candidate, self._champion
             self._sigma = self.sigma_min
             self._reevaluations = 0
         # A new reign: a fresh champion's first evaluation or an adopted challenger.
@@ -271,36 +300,49 @@ class OnePlusOneOnline:
     # -- the hall of fame ------------------------------------------------------------
 
     def _close(self, reason):
-        """End the reign ("replaced", "restart" or "end") and keep its entry if among the best."""
+        """End the reign (reason "replaced", "restart" or "end") and keep it if among the best."""
         reign = self._reign
         if reign is not None:
             self._reign = None
-            reign = HallOfFameEntry(
-                reign.genome, reign.score, reign.evaluations, reign.adopted_at, reason
+            self._keep(
+                HallOfFameEntry(
+                    reign.genome, reign.score, reign.evaluations, reign.adopted_at, reason
+                )
             )
-            insert_entry(self._hall, reign, self.hall_of_fame_size)
+
+    def _keep(self, entry):
+        """Keep a copy of the closed `entry` in the hall if it is among the best."""
+        genome = self._rows.pop() if self._rows else array("d", range(self.n_genes))
+        for k in range(len(genome)):
+            genome[k] = entry.genome[k]
+        entry = HallOfFameEntry(
+            genome, entry.score, entry.evaluations, entry.adopted_at, entry.ended_by
+        )
+        dropped = insert_entry(self._hall, entry, self.hall_of_fame_size)
+        if dropped is entry or (dropped is not None and not self._lent):
+            self._rows.append(dropped.genome)  # its genome array serves again
 
     # -- variation -----------------------------------------------------------------
 
-    # Genomes are made at their final size (from a range, or as a copy), then filled in:
-    # growing an array gene by gene would leave holes in a board's heap.
-
-    def _random_genome(self):
+    def _new_champion(self):
+        """A uniformly random champion, written over the old one (its reign is closed)."""
         rng = self._rng
-        genome = array("d", range(self.n_genes))
+        genome = self._champion
         for k in range(len(genome)):
             genome[k] = rng.uniform(self.gene_min, self.gene_max)
-        return genome
+        self._champion_fitness = None
 
-    def _mutate(self, genome):
+    def _mutate(self):
+        """The challenger: the champion plus N(0, sigma) on every gene, kept in bounds."""
         rng = self._rng
         sigma = self._sigma
         low = self.gene_min
         high = self.gene_max
         bounce = self.bounds == "bounce"
-        child = array("d", genome)
+        champion = self._champion
+        child = self._challenger
         for k in range(len(child)):
-            x = child[k] + rng.gauss(0.0, sigma)
+            x = champion[k] + rng.gauss(0.0, sigma)
             if bounce:
                 while x < low or x > high:  # reflect, as often as needed
                     x = 2.0 * high - x if x > high else 2.0 * low - x
@@ -347,8 +389,7 @@ class RestartOnline(OnePlusOneOnline):
 
     def _restart(self):
         self._close("restart")
-        self._champion = self._random_genome()
-        self._champion_fitness = None
+        self._new_champion()
         self._sigma = self.sigma_init if self.restart_sigma == "init" else self.sigma_min
         self._reevaluations = 0
         self._restarts += 1
