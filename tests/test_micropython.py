@@ -30,7 +30,7 @@ CORE_FILES = sorted((PACKAGE / "core").glob("*.py"))
 # `.py` sources need more because the compiler's parse tree is on the heap while a module
 # is imported.
 MPY_HEAP_KB = 32
-PY_HEAP_KB = 64
+PY_HEAP_KB = 60
 # A board that checkpoints to flash after every slot (issue 5) has 32 KB.
 CHECKPOINT_HEAP_KB = 152
 

@@ -4,6 +4,7 @@ It imports nothing from the rest of embevo. Modules: `rng` (the deterministic
 generator), `online` (OnePlusOneOnline, RestartOnline, the hall of fame), `controller`
 (Perceptron), `adapter` (OnlineAdapter, the control-loop driver, and the obstacle-avoidance
 fitness, also reachable as `fitness.obstacle_avoidance`), `checkpoint` (state dicts),
+`population` (MuPlusOneOnline), `medea` (MEDEA), `variation` (their mutation),
 `registry` (the algorithms by name) and `toy` (a tiny world for demos and self-tests).
 
 The names below load their module on first use (a module `__getattr__`, which MicroPython
@@ -15,6 +16,8 @@ supports too), so that a board's heap holds only the modules it actually uses.
 _WHERE = (
     "online: OnePlusOneOnline RestartOnline HallOfFameEntry"
     " adapter: OnlineAdapter obstacle_avoidance"
+    " population: MuPlusOneOnline"
+    " medea: MEDEA"
     " controller: Perceptron"
     " rng: Rng"
     " registry: ALGORITHMS algorithm_from_state_dict"

@@ -1,30 +1,31 @@
-"""The on-board driver: turns a robot's control loop into evaluation slots.
+"""The on-board driver, which turns a robot's control loop into evaluation slots, and the fitness.
 
 A robot's main loop is: read sensors, ``outputs = adapter.step(readings, v, w)``, write
-motors. Each call first scores the move that has just happened (if it was made in an
-evaluation period): the measured speeds of that move and the readings it led to. Then,
-when a slot is complete, it tells the algorithm the slot's fitness and asks for the next
-genome. Finally it runs the controller on the readings and returns the motor outputs.
-
-A slot is `recovery_steps` unscored steps (the candidate drives the robot out of wherever
-the previous one left it) followed by `evaluation_steps` scored steps.
+motors.
 """
+
+# Each call first scores the move that has just happened (if it was made in an evaluation
+# period): the measured speeds of that move and the readings it led to. Then, when a slot
+# is complete, it tells the algorithm the slot's fitness and asks for the next genome.
+# Finally it runs the controller on the readings and returns the motor outputs. A slot is
+# `recovery_steps` unscored steps (the candidate drives the robot out of wherever the
+# previous one left it) followed by `evaluation_steps` scored steps.
+#
+# The long explanations are comments, not docstrings: a board that compiles this `.py`
+# holds every docstring on its heap while it does.
 
 from embevo.core.online import check_choice, check_int
 
 
 def obstacle_avoidance(translational, rotational, readings):
-    """The fitness of one scored step (SPEC section 5, after Nolfi & Floreano): ``V_t * (1 - V_r) * i``.
-
-    ``translational`` and ``rotational`` are the speeds the robot actually moved, normalised
-    by their maxima (signed or not: their magnitude counts; clipped to 1, as measured speeds
-    can overshoot their nominal maximum with noise). ``readings`` are the normalised
-    distance readings (1 = nothing in range, 0 = touching) that the move led to; ``i`` is
-    the smallest of them, the reading of the sensor closest to an obstacle.
-
-    It lives here, beside its one user on a board, rather than in `fitness` (which
-    re-exports it): a module of its own would cost a board's heap its own overhead.
-    """
+    """The fitness of one scored step (SPEC section 5, after Nolfi & Floreano): ``V_t * (1 - V_r) * i``."""
+    # `translational` and `rotational` are the speeds the robot actually moved, normalised
+    # by their maxima (signed or not: their magnitude counts; clipped to 1, as measured
+    # speeds can overshoot their nominal maximum with noise). `readings` are the normalised
+    # distance readings (1 = nothing in range, 0 = touching) that the move led to; `i` is
+    # the smallest of them, the reading of the sensor closest to an obstacle. It lives
+    # here, beside its one user on a board, rather than in `fitness` (which re-exports
+    # it): a module of its own would cost a board's heap its own overhead.
     nearest = 1.0
     for reading in readings:
         if reading < nearest:

@@ -19,7 +19,7 @@ ADAPTER_FORMAT = "embevo.core.adapter/1"
 
 _MASK = 0xFFFFFFFF
 _ENDED_BY = ("replaced", "restart", "end")
-_KINDS = ("initial", "reevaluation", "challenger")  # of a pending slot
+_KINDS = ("initial", "reevaluation", "challenger", "migrant")  # of a pending slot
 
 
 def state_dict(owner):
@@ -65,6 +65,7 @@ def algorithm_state(algo):
         "restarts": algo._restarts,
         "pending_kind": algo._pending_kind,
         "pending": None if algo._pending is None else list(algo._pending),
+        "proposal": None if algo._proposal is None else list(algo._proposal),
         "hall_of_fame": [_entry_dict(e) for e in algo._hall],
         "reigning": None if algo._reign is None else _entry_dict(algo._reign),
     }
@@ -155,7 +156,7 @@ def rebuild_algorithm(cls, state):
     else:
         check_choice("state 'pending_kind'", kind, _KINDS)
         pending = _genome(pending, n, "state 'pending'")
-    if kind == "challenger":
+    if kind == "challenger" or kind == "migrant":
         algo._challenger = pending  # the pending challenger lives there
     elif kind is not None:
         if list(pending) != list(algo._champion):
@@ -163,6 +164,8 @@ def rebuild_algorithm(cls, state):
         pending = algo._champion
     algo._pending_kind = kind
     algo._pending = pending
+    proposal = state.get("proposal")  # absent from states written before the island model
+    algo._proposal = None if proposal is None else _genome(proposal, n, "state 'proposal'")
     closed = _get(state, "hall_of_fame", what)
     if not isinstance(closed, list):
         raise ValueError("state 'hall_of_fame' must be a list of entries")

@@ -1,30 +1,32 @@
 """(1+1)-online (SPEC section 2) and (1+1)-restart-online (SPEC section 3), slot by slot.
 
-The algorithm is driven one evaluation slot at a time: `ask()` gives the genome to run in
-the next slot, `tell(fitness)` gives back what that slot scored and returns what happened:
-"initial" (a fresh champion's first evaluation), "adopted" (the challenger was strictly
-better), "rejected", "reevaluated" (the champion was re-evaluated and kept) or "restart".
-Every random number comes from the algorithm's own `Rng`, so a seed gives the same run on
-CPython and MicroPython; `state_dict()` / `from_state_dict()` (in `checkpoint`, loaded only
-when used, to spare a board's heap) let a run stop after any slot and go on exactly.
-
-The hall of fame lives here too (a module of its own would cost a board its own module
-overhead): every genome that reigned as champion, with its score, the sum of every fitness
-it obtained while champion, kept best first; when the hall is bounded to K entries only
-the best K stay, so that memory does not grow with the number of slots on a
-microcontroller.
-
-Heap on a board: a MicroPython board keeps this module's code resident while it runs, and
-every function, property and long string literal costs heap there. Hence the shared
-`check_*` helpers and their one set of error messages, and string literals ("initial",
-"reevaluation", "challenger": what the pending slot evaluates, exposed as
-`candidate_kind`) rather than module constants, whose names would be resident too. And
-a run makes no genome array that outlives its slot: big objects made in the middle of a
-run and kept would fragment a board's heap, which MicroPython never compacts. The
-champion and the challenger are two arrays made once (an adopted challenger swaps places
-with the old champion), and a bounded hall of fame makes its K + 1 genome arrays at the
-start and reuses those of the entries it drops.
+`ask()` gives the genome to run in the next slot; `tell(fitness)` takes what that slot
+scored and returns what happened: "initial" (a fresh champion's first evaluation),
+"adopted" (the challenger was strictly better), "rejected", "reevaluated" (the champion
+was re-evaluated and kept) or "restart". Also here: the hall of fame and the argument
+checks that the other core modules share.
 """
+
+# Every random number comes from the algorithm's own `Rng`, so a seed gives the same run on
+# CPython and MicroPython; `state_dict()` / `from_state_dict()` (in `checkpoint`, loaded
+# only when used, to spare a board's heap) let a run stop after any slot and go on exactly.
+#
+# The hall of fame lives here (a module of its own would cost a board its own module
+# overhead): every genome that reigned as champion, with its score, the sum of every
+# fitness it obtained while champion, kept best first; when the hall is bounded to K
+# entries only the best K stay, so that memory does not grow with the number of slots.
+#
+# Heap on a board. A MicroPython board keeps this module's code resident while it runs, and
+# every function, property, name and long string literal costs heap there; so do the
+# docstrings while a `.py` source is compiled on the board (hence these comments). Hence
+# the shared `check_*` helpers and their one set of error messages, and string literals
+# ("initial", "reevaluation", "challenger": what the pending slot evaluates, exposed as
+# `candidate_kind`) rather than module constants, whose names would be resident too. And a
+# run makes no genome array that outlives its slot: big objects made in the middle of a run
+# and kept would fragment a board's heap, which MicroPython never compacts. The champion
+# and the challenger are two arrays made once (an adopted challenger swaps places with the
+# old champion), and a bounded hall of fame makes its K + 1 genome arrays at the start and
+# reuses those of the entries it drops.
 
 from array import array
 from collections import namedtuple
@@ -64,8 +66,9 @@ def check_choice(name, value, choices):
 
 
 def as_list(genome):
-    """`genome` as a new list, made at its final size: `list()` would grow it step by step,
-    which leaves holes in a board's heap."""
+    """`genome` as a new list."""
+    # Made at its final size: `list()` would grow it step by step, which leaves holes in a
+    # board's heap.
     copy = [0.0] * len(genome)
     for k in range(len(genome)):
         copy[k] = genome[k]
@@ -73,14 +76,11 @@ def as_list(genome):
 
 
 def insert_entry(entries, entry, size):
-    """Put `entry` into `entries` (best first) and keep the best `size` of them (None: all).
-
-    Returns the entry that dropped out (maybe `entry` itself), if one did.
-
-    Best first is the higher score, then the earlier reign; an entry equal to one already
-    there goes after it. That order is total, so it is the same on every interpreter
-    (MicroPython's sort is not stable), and inserting in place needs no sort key objects.
-    """
+    """Put `entry` into `entries`, best first, keeping the best `size` (None: all); returns
+    the entry that dropped out (maybe `entry` itself), or None."""
+    # Best first is the higher score, then the earlier reign; an entry equal to one already
+    # there goes after it. That order is total, so it is the same on every interpreter
+    # (MicroPython's sort is not stable), and inserting in place needs no sort key objects.
     position = len(entries)
     while position > 0:
         other = entries[position - 1]
@@ -100,20 +100,20 @@ def insert_entry(entries, entry, size):
 
 
 class OnePlusOneOnline:
-    """(1+1)-online: a champion, a challenger per slot, re-evaluations against noise.
+    """(1+1)-online: a champion, a challenger per slot, re-evaluations against noise."""
 
-    Parameters (SPEC section 2; all keywords):
-      n_genes: genome length (18 = 8 sensors + bias -> 2 outputs).
-      seed: int >= 0 seeding the algorithm's own generator.
-      gene_min, gene_max: the gene range; the first champion is uniform in it.
-      sigma_init, sigma_min, sigma_max: mutation step size at start, after an adoption,
-        and its bound when it doubles after a rejection.
-      p_reevaluate: probability that a slot re-evaluates the champion.
-      reevaluation: "overwrite" (the new fitness replaces the champion's) or "average"
-        (the champion's fitness is the mean of all its evaluations as champion).
-      bounds: "bounce" (reflect an out-of-range gene back into the range) or "clip".
-      hall_of_fame_size: None (keep every entry) or K (keep the best K by score).
-    """
+    # Parameters (SPEC section 2; all keywords; comments rather than a docstring, which a
+    # board compiling this source would hold on its heap):
+    #   n_genes: genome length (18 = 8 sensors + bias -> 2 outputs).
+    #   seed: int >= 0 seeding the algorithm's own generator.
+    #   gene_min, gene_max: the gene range; the first champion is uniform in it.
+    #   sigma_init, sigma_min, sigma_max: mutation step size at start, after an adoption,
+    #     and its bound when it doubles after a rejection.
+    #   p_reevaluate: probability that a slot re-evaluates the champion.
+    #   reevaluation: "overwrite" (the new fitness replaces the champion's) or "average"
+    #     (the champion's fitness is the mean of all its evaluations as champion).
+    #   bounds: "bounce" (reflect an out-of-range gene back into the range) or "clip".
+    #   hall_of_fame_size: None (keep every entry) or K (keep the best K by score).
 
     algorithm_name = "online"
     param_names = (
@@ -217,10 +217,8 @@ class OnePlusOneOnline:
 
     @property
     def hall_of_fame(self):
-        """The entries (reigning one included, with ended_by None), best score first.
-
-        No entry or genome handed out changes afterwards.
-        """
+        """The entries (reigning one included, with ended_by None), best score first."""
+        # No entry or genome handed out changes afterwards.
         self._lent = True  # so the genomes of dropped entries are not reused from now on
         entries = list(self._hall)
         reign = self._reign
@@ -300,7 +298,7 @@ class OnePlusOneOnline:
     # -- the hall of fame ------------------------------------------------------------
 
     def _close(self, reason):
-        """End the reign (reason "replaced", "restart" or "end") and keep it if among the best."""
+        # End the reign (reason "replaced", "restart" or "end"); keep it if among the best.
         reign = self._reign
         if reign is not None:
             self._reign = None
@@ -311,7 +309,7 @@ class OnePlusOneOnline:
             )
 
     def _keep(self, entry):
-        """Keep a copy of the closed `entry` in the hall if it is among the best."""
+        # Keep a copy of the closed `entry` in the hall if it is among the best.
         genome = self._rows.pop() if self._rows else array("d", range(self.n_genes))
         for k in range(len(genome)):
             genome[k] = entry.genome[k]
@@ -325,7 +323,7 @@ class OnePlusOneOnline:
     # -- variation -----------------------------------------------------------------
 
     def _new_champion(self):
-        """A uniformly random champion, written over the old one (its reign is closed)."""
+        # A uniformly random champion, written over the old one (its reign is closed).
         rng = self._rng
         genome = self._champion
         for k in range(len(genome)):
@@ -333,7 +331,7 @@ class OnePlusOneOnline:
         self._champion_fitness = None
 
     def _mutate(self):
-        """The challenger: the champion plus N(0, sigma) on every gene, kept in bounds."""
+        # The challenger: the champion plus N(0, sigma) on every gene, kept in bounds.
         rng = self._rng
         sigma = self._sigma
         low = self.gene_min
@@ -368,14 +366,13 @@ class OnePlusOneOnline:
 
 
 class RestartOnline(OnePlusOneOnline):
-    """(1+1)-restart-online: (1+1)-online that restarts from a random genome when stalled.
+    """(1+1)-restart-online: (1+1)-online that restarts from a random genome when stalled."""
 
-    When the champion has been re-evaluated `restart_after` times without being replaced,
-    its reign ends ("restart") and a new uniformly random genome becomes the champion, to
-    be evaluated in the next slot. `restart_sigma` is the step size after a restart:
-    "init" (sigma_init, the default) or "min" (sigma_min). Other parameters as
-    OnePlusOneOnline.
-    """
+    # When the champion has been re-evaluated `restart_after` times without being replaced,
+    # its reign ends ("restart") and a new uniformly random genome becomes the champion, to
+    # be evaluated in the next slot. `restart_sigma` is the step size after a restart:
+    # "init" (sigma_init, the default) or "min" (sigma_min). Other parameters as
+    # OnePlusOneOnline.
 
     algorithm_name = "restart"
     param_names = OnePlusOneOnline.param_names + ("restart_after", "restart_sigma")

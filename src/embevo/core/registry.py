@@ -1,10 +1,14 @@
 """The algorithms by name, as their state dicts and configs call them."""
 
+from embevo.core.medea import MEDEA
 from embevo.core.online import OnePlusOneOnline, RestartOnline
+from embevo.core.population import MuPlusOneOnline
 
 ALGORITHMS = {
     OnePlusOneOnline.algorithm_name: OnePlusOneOnline,
     RestartOnline.algorithm_name: RestartOnline,
+    MuPlusOneOnline.algorithm_name: MuPlusOneOnline,
+    MEDEA.algorithm_name: MEDEA,
 }
 
 
