@@ -130,6 +130,7 @@ class OnePlusOneOnline:
         "hall_of_fame_size",
     )
     restart_after = None  # plain (1+1)-online never restarts; RestartOnline sets a count
+    _proposal = None  # a genome offered by another robot: see `island.propose`
 
     def __init__(
         self,
@@ -245,6 +246,11 @@ class OnePlusOneOnline:
             elif self._rng.random() < self.p_reevaluate:
                 self._pending_kind = "reevaluation"  # the champion, again
                 self._pending = self._champion
+            elif self._proposal is not None:
+                from embevo.core.island import take_proposal
+
+                self._pending_kind = "migrant"  # a genome another robot offered (island model)
+                self._pending = take_proposal(self, self._challenger)
             else:
                 self._pending_kind = "challenger"  # a mutated copy of the champion
                 self._pending = self._mutate()
@@ -278,7 +284,7 @@ class OnePlusOneOnline:
                 self._restart()
                 return "restart"
             return "reevaluated"
-        if kind == "challenger":
+        if kind == "challenger" or kind == "migrant":
             if not fitness > self._champion_fitness:
                 self._sigma = min(2.0 * self._sigma, self.sigma_max)
                 return "rejected"
