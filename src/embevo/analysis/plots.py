@@ -133,6 +133,56 @@ def trajectory_figure(
     return path
 
 
+def lineage_figure(store: Store, label: str, path: Path) -> Path | None:
+    """How lineages spread in the first swarm of `label`: the share of its robots running a
+    genome of each lineage (the robot where that ancestry began), slot by slot."""
+    robots = [r for r in store.runs() if r["algorithm"] == label and r["swarm"] == 0]
+    if not robots:
+        return None
+    series = [store.lineage_rows(r["run_id"]) for r in robots]
+    slots = np.array([slot for slot, _ in series[0]])
+    origins = np.array([[origin for _, origin in rows] for rows in series])  # robots x slots
+    n = len(robots)
+    shares = np.array(
+        [(origins == k).mean(axis=0) for k in range(n)] + [(origins < 0).mean(axis=0)]
+    )
+    fig, ax = plt.subplots(figsize=(9, 4))
+    colours = [plt.cm.tab20(k % 20) for k in range(n)] + ["0.85"]
+    names = [f"robot {k}" for k in range(n)] + ["inactive"]
+    ax.stackplot(slots, shares, colors=colours, labels=names, step="post")
+    ax.set_xlim(slots[0], slots[-1])
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("slot")
+    ax.set_ylabel("share of the swarm")
+    ax.set_title(f"{label}: lineages in swarm 0 ({n} robots)")
+    ax.legend(fontsize=6, ncol=2, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
+    """The mean champion fitness over the robots (and runs) of each algorithm, slot by slot."""
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for i, label in enumerate(labels):
+        rows = store.db.execute(
+            "SELECT s.slot, AVG(COALESCE(s.champion_fitness, 0)) FROM slots s JOIN runs r USING (run_id)"
+            " WHERE r.algorithm = ? GROUP BY s.slot ORDER BY s.slot",
+            (label,),
+        ).fetchall()
+        if rows:
+            slots, means = zip(*rows, strict=True)
+            ax.plot(slots, means, color=_colour(label, i), label=label, lw=1.2)
+    ax.set_xlabel("slot")
+    ax.set_ylabel("mean champion fitness")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def all_figures(store: Store, folder: Path) -> list[Path]:
     """Every figure the database allows (validation figures only once validated)."""
     from embevo.experiment.config import validate
@@ -142,6 +192,9 @@ def all_figures(store: Store, folder: Path) -> list[Path]:
     labels = list(config.algorithms)
     folder.mkdir(parents=True, exist_ok=True)
     made = [dynamics_figure(store, label, folder / f"dynamics-{label}.png") for label in labels]
+    if config["robots"] > 1:
+        made += [lineage_figure(store, label, folder / f"lineages-{label}.png") for label in labels]
+    made.append(mean_champion_figure(store, labels, folder / "mean-champion-fitness.png"))
     made.append(validation_density_figure(store, labels, folder / "validation-density.png"))
     best = []
     for label in labels:

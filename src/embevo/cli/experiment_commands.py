@@ -91,6 +91,25 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from embevo.analysis.compare import write_comparison
+    from embevo.analysis.plots import all_figures
+    from embevo.experiment.store import Store
+    from embevo.experiment.validate import validate_experiment
+
+    with Store(args.dir) as store:
+        if store.get_meta("validation") is None:
+            validate_experiment(store, progress=lambda t: _say(args, t))
+        figures = all_figures(store, store.folder)
+        report = write_comparison(store, store.folder, figures)
+    print(f"report: {Path(args.dir) / 'report.md'}")
+    for label, algo in report["algorithms"].items():
+        print(
+            f"  {label}: hall of fame {algo['hall_of_fame_size']}, validation median {algo['validation']['median']}"
+        )
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from embevo.analysis.plots import all_figures
     from embevo.analysis.report import write_report
@@ -156,6 +175,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--format", choices=("csv", "parquet"), default="csv")
     p.add_argument("--out", help="folder for the tables (default: DIR/export)")
     p.set_defaults(func=cmd_export)
+
+    p = subparsers.add_parser(
+        "report", help="validate (if not yet), plot and compare the algorithms of DIR"
+    )
+    p.add_argument("dir")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_report)
 
     p = subparsers.add_parser("reproduce", help="reproduce the paper end to end, with a report")
     p.add_argument("--out", help="the report's folder (default runs/paper-<timestamp>)")

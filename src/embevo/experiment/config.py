@@ -83,6 +83,20 @@ TOP_LEVEL = [
         minimum=0,
     ),
     Key(
+        "robots",
+        int,
+        1,
+        "Robots per run. With more than one, they share one arena (they see and bump into each other).",
+        minimum=1,
+    ),
+    Key(
+        "radio_range",
+        (int, float),
+        1.0,
+        "Radio range in metres: a robot hears the robots this close.",
+        minimum=0,
+    ),
+    Key(
         "checkpoint_every",
         int,
         50,
@@ -104,7 +118,18 @@ VALIDATION = [
 
 ALGORITHM_KEYS = [
     Key("type", str, None, "Which algorithm.", choices=tuple(sorted(ALGORITHMS))),
+    Key(
+        "exchange",
+        str,
+        "none",
+        "With several robots: 'none' (isolated islands) or 'island' (every `migration_every` slots each robot"
+        " sends its champion to the robots in range, where it is the next challenger). mEDEA always broadcasts.",
+        choices=("none", "island"),
+    ),
+    Key("migration_every", int, 10, "Slots between migrations of the island model.", minimum=1),
 ]
+EXPERIMENT_ALGORITHM_KEYS = tuple(k.name for k in ALGORITHM_KEYS)
+ISLAND_TYPES = ("online", "restart", "mu-plus-one")  # the algorithms that take a migrant
 
 
 @dataclass(frozen=True)
@@ -161,18 +186,31 @@ def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
         raise EmbevoError(f"{where}: [{prefix}] lacks 'type' (one of {sorted(ALGORITHMS)})")
     kind = _check(where, ALGORITHM_KEYS[0], raw["type"])
     cls = ALGORITHMS[kind]
-    params = {k: v for k, v in raw.items() if k != "type"}
+    settings = _section(
+        where,
+        {k: v for k, v in raw.items() if k in EXPERIMENT_ALGORITHM_KEYS},
+        ALGORITHM_KEYS,
+        prefix + ".",
+    )
+    params = {k: v for k, v in raw.items() if k not in EXPERIMENT_ALGORITHM_KEYS}
     for name in params:
         if name not in cls.param_names or name in ("seed", "n_genes"):
-            valid = ", ".join(n for n in cls.param_names if n not in ("seed", "n_genes"))
-            raise EmbevoError(
-                f"{where}: unknown key '{prefix}.{name}' for type '{kind}' (valid keys: type, {valid})"
+            valid = ", ".join(
+                list(EXPERIMENT_ALGORITHM_KEYS)
+                + [n for n in cls.param_names if n not in ("seed", "n_genes")]
             )
+            raise EmbevoError(
+                f"{where}: unknown key '{prefix}.{name}' for type '{kind}' (valid keys: {valid})"
+            )
+    if settings["exchange"] == "island" and kind not in ISLAND_TYPES:
+        raise EmbevoError(
+            f"{where}: [{prefix}] exchange = 'island' needs an algorithm that takes proposals, not '{kind}'"
+        )
     try:
         cls(**params)
     except ValueError as error:
         raise EmbevoError(f"{where}: [{prefix}] {error}") from None
-    return {"type": kind, **params}
+    return {**settings, **params}
 
 
 def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
@@ -195,6 +233,11 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     data["algorithms"] = {
         label: _algorithm(where, label, spec) for label, spec in algorithms.items()
     }
+    for label, spec in data["algorithms"].items():
+        if spec["type"] == "medea" and data["robots"] < 2:
+            raise EmbevoError(
+                f"{where}: [algorithms.{label}] mEDEA needs robots >= 2 (key 'robots' is {data['robots']})"
+            )
     return ExperimentConfig(data)
 
 
@@ -284,12 +327,14 @@ def schema_markdown() -> str:
         [
             "## [algorithms.LABEL]",
             "",
-            "One table per algorithm to compare; `type` picks it, every other key is a parameter of that",
-            "algorithm's constructor (`seed` and `n_genes` are set by the experiment: seeds are spawned",
-            "from the root seed, the genome length comes from the robot).",
+            "One table per algorithm to compare; `type` picks it, `exchange` and `migration_every` say how",
+            "several robots share genomes, and every other key is a parameter of that algorithm's",
+            "constructor (`seed` and `n_genes` are set by the experiment: seeds are spawned from the root",
+            "seed, the genome length comes from the robot).",
             "",
         ]
     )
+    table("[algorithms.LABEL] experiment keys", ALGORITHM_KEYS, "algorithms.LABEL.")
     for name in sorted(ALGORITHMS):
         cls = ALGORITHMS[name]
         defaults = cls().get_params()

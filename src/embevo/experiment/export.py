@@ -8,7 +8,7 @@ from pathlib import Path
 from embevo.errors import EmbevoError
 from embevo.experiment.store import Store
 
-TABLES = ("runs", "slots", "hall_of_fame", "validation")
+TABLES = ("runs", "slots", "hall_of_fame", "validation", "lineage")
 
 
 def export(store: Store, folder: Path, fmt: str) -> list[Path]:

@@ -15,7 +15,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -25,7 +25,7 @@ import numpy as np
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 from embevo.experiment import seeding
-from embevo.experiment.config import ExperimentConfig, validate
+from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig, validate
 from embevo.experiment.store import Store
 
 
@@ -37,8 +37,10 @@ class RunChunk:
     label: str
     run_index: int
     slot: int  # slots done so far (a multiple of checkpoint_every, or the end)
-    state: dict[str, Any]
+    state: dict[str, Any]  # {"algorithm": its state_dict(), "lineage": origin robot, ...}
     pose: list[float]
+    swarm: int | None = None  # with several robots per run: which swarm, which robot
+    robot: int | None = None
 
 
 @dataclass
@@ -49,6 +51,7 @@ class ChunkResult:
     state: dict[str, Any]
     pose: list[float]
     hall_of_fame: list[dict[str, Any]] | None  # set when the run ended
+    lineage_rows: list[tuple[int, int, int]] = field(default_factory=list)
 
 
 @lru_cache(maxsize=8)
@@ -59,24 +62,66 @@ def _arena_and_robot(arena: str, robot: str) -> tuple[Any, Any]:
 
 
 def make_algorithm(config: ExperimentConfig, label: str, run_index: int, n_genes: int) -> Any:
-    spec = dict(config.algorithms[label])
-    cls = ALGORITHMS[spec.pop("type")]
+    spec = {k: v for k, v in config.algorithms[label].items() if k not in EXPERIMENT_ALGORITHM_KEYS}
+    cls = ALGORITHMS[config.algorithms[label]["type"]]
     return cls(
         n_genes=n_genes, seed=seeding.algorithm_seed(config["seed"], label, run_index), **spec
     )
 
 
+def hall_of_fame_dicts(algo: Any) -> list[dict[str, Any]]:
+    return [
+        {
+            "genome": list(e.genome),
+            "score": e.score,
+            "evaluations": e.evaluations,
+            "adopted_at": e.adopted_at,
+            "ended_by": e.ended_by,
+        }
+        for e in algo.hall_of_fame
+    ]
+
+
+def slot_row(run_id: int, slot: int, kind: str, fitness: float, event: str, algo: Any) -> tuple:
+    return (
+        run_id,
+        slot,
+        kind,
+        fitness,
+        event,
+        algo.champion_fitness,
+        algo.sigma,
+        algo.reevaluations,
+    )
+
+
 def advance(config_data: dict[str, Any], chunks: list[RunChunk]) -> list[ChunkResult]:
     """Advance each run in `chunks` (all at the same slot) by one checkpoint interval."""
+    config = validate(config_data)
+    if config["robots"] > 1:
+        from embevo.experiment.swarm import advance_swarm
+
+        swarms: dict[tuple[str, int], list[RunChunk]] = {}
+        for c in chunks:
+            swarms.setdefault((c.label, c.swarm), []).append(c)
+        results = []
+        for members in swarms.values():
+            results.extend(advance_swarm(config, sorted(members, key=lambda c: c.robot)))
+        return results
+    return _advance_independent(config, chunks)
+
+
+def _advance_independent(config: ExperimentConfig, chunks: list[RunChunk]) -> list[ChunkResult]:
+    """One robot per run: every run in its own copy of the arena, stepped as one batch."""
     from embevo.sim import BatchWorld
 
-    config = validate(config_data)
     arena, robot = _arena_and_robot(config["arena"], config["robot"])
     root = config["seed"]
-    start = chunks[0].slot
-    end = min(start + config["checkpoint_every"], config["slots"])
-    chunk_index = start // config["checkpoint_every"]
-    algorithms = [ALGORITHMS[c.state["algorithm"]].from_state_dict(c.state) for c in chunks]
+    start, end, chunk_index = chunk_span(config, chunks[0].slot)
+    algorithms = [
+        ALGORITHMS[c.state["algorithm"]["algorithm"]].from_state_dict(c.state["algorithm"])
+        for c in chunks
+    ]
     world = BatchWorld(
         arena,
         robot,
@@ -97,41 +142,26 @@ def advance(config_data: dict[str, Any], chunks: list[RunChunk]) -> list[ChunkRe
             kinds.append(algo.candidate_kind)
         fitness = world.run_slot(genomes, config["recovery_steps"], config["evaluation_steps"])
         for i, algo in enumerate(algorithms):
-            event = algo.tell(float(fitness[i]))
-            rows[i].append(
-                (
-                    chunks[i].run_id,
-                    slot,
-                    kinds[i],
-                    float(fitness[i]),
-                    event,
-                    algo.champion_fitness,
-                    algo.sigma,
-                    algo.reevaluations,
-                )
-            )
+            f = float(fitness[i])
+            rows[i].append(slot_row(chunks[i].run_id, slot, kinds[i], f, algo.tell(f), algo))
     poses = world.poses
     results = []
     for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True)):
         hall = None
         if end == config["slots"]:
             algo.finish()
-            hall = [
-                {
-                    "genome": list(e.genome),
-                    "score": e.score,
-                    "evaluations": e.evaluations,
-                    "adopted_at": e.adopted_at,
-                    "ended_by": e.ended_by,
-                }
-                for e in algo.hall_of_fame
-            ]
+            hall = hall_of_fame_dicts(algo)
+        state = {"algorithm": algo.state_dict()}
         results.append(
-            ChunkResult(
-                chunk.run_id, rows[i], end, algo.state_dict(), [float(x) for x in poses[i]], hall
-            )
+            ChunkResult(chunk.run_id, rows[i], end, state, [float(x) for x in poses[i]], hall)
         )
     return results
+
+
+def chunk_span(config: ExperimentConfig, start: int) -> tuple[int, int, int]:
+    """The slots [start, end) of the checkpoint interval that begins at `start`, and its index."""
+    every = config["checkpoint_every"]
+    return start, min(start + every, config["slots"]), start // every
 
 
 # -- setting up and resuming ------------------------------------------------------------
@@ -140,24 +170,45 @@ def advance(config_data: dict[str, Any], chunks: list[RunChunk]) -> list[ChunkRe
 def create_runs(store: Store, config: ExperimentConfig) -> None:
     """Register every run with its seed, start pose and initial checkpoint."""
     arena, robot = _arena_and_robot(config["arena"], config["robot"])
-    root = config["seed"]
+    n = config["robots"]
     for label in config.algorithms:
         for index in range(config["runs"]):
-            algo = make_algorithm(config, label, index, robot.n_genes)
-            if config["start"] == "random":
-                pose = arena.random_free_pose(
-                    seeding.start_pose_rng(root, label, index), robot.radius
+            poses = _start_poses(config, arena, robot, label, index)
+            for k in range(n):
+                run_index = index * n + k  # each robot its own seeds
+                algo = make_algorithm(config, label, run_index, robot.n_genes)
+                start = (float(poses[k][0]), float(poses[k][1]), float(poses[k][2]))
+                swarm, member = (index, k) if n > 1 else (None, None)
+                run_id = store.add_run(
+                    label, run_index, algo.seed, start, swarm=swarm, robot=member
                 )
-            else:
-                if config["start"] not in arena.pose_names:
-                    raise EmbevoError(
-                        f"config key 'start': arena '{arena.name}' has no pose {config['start']!r} "
-                        f"(it has {', '.join(arena.pose_names)}, or use 'random')"
-                    )
-                pose = arena.poses[arena.pose_names.index(config["start"])]
-            start = (float(pose.x), float(pose.y), float(pose.heading))
-            run_id = store.add_run(label, index, algo.seed, start)
-            store.save_chunk(run_id, [], 0, algo.state_dict(), list(start), None)
+                state = {"algorithm": algo.state_dict(), "lineage": k}
+                store.save_chunk(run_id, [], 0, state, list(start), None)
+
+
+def _start_poses(
+    config: ExperimentConfig, arena: Any, robot: Any, label: str, index: int
+) -> np.ndarray:
+    """The start poses of run `index` of `label`: one per robot."""
+    rng = seeding.start_pose_rng(config["seed"], label, index)
+    if config["robots"] > 1:
+        from embevo.sim.radio import free_start_poses
+
+        if config["start"] != "random":
+            raise EmbevoError(
+                "config key 'start': several robots start at random free poses; use 'random'"
+            )
+        return free_start_poses(arena, config["robots"], rng, robot.radius)
+    if config["start"] == "random":
+        pose = arena.random_free_pose(rng, robot.radius)
+    else:
+        if config["start"] not in arena.pose_names:
+            raise EmbevoError(
+                f"config key 'start': arena '{arena.name}' has no pose {config['start']!r} "
+                f"(it has {', '.join(arena.pose_names)}, or use 'random')"
+            )
+        pose = arena.poses[arena.pose_names.index(config["start"])]
+    return np.array([[pose.x, pose.y, pose.heading]])
 
 
 def pending_chunks(store: Store) -> list[RunChunk]:
@@ -167,20 +218,35 @@ def pending_chunks(store: Store) -> list[RunChunk]:
             continue
         slot, state, pose = store.checkpoint(run["run_id"])
         chunks.append(
-            RunChunk(run["run_id"], run["algorithm"], run["run_index"], slot, state, pose)
+            RunChunk(
+                run["run_id"],
+                run["algorithm"],
+                run["run_index"],
+                slot,
+                state,
+                pose,
+                run["swarm"],
+                run["robot"],
+            )
         )
     return chunks
 
 
 def _groups(chunks: list[RunChunk], jobs: int) -> list[list[RunChunk]]:
-    """Split runs at the same slot into about `jobs` groups of similar size."""
-    by_slot: dict[int, list[RunChunk]] = {}
+    """Split runs at the same slot into about `jobs` groups of similar size; a swarm's
+    robots always stay together (they share an arena)."""
+    units: dict[tuple, list[RunChunk]] = {}
     for c in chunks:
-        by_slot.setdefault(c.slot, []).append(c)
+        key = (c.slot, c.label, c.swarm) if c.swarm is not None else (c.slot, c.run_id)
+        units.setdefault(key, []).append(c)
+    by_slot: dict[int, list[list[RunChunk]]] = {}
+    for key, unit in units.items():
+        by_slot.setdefault(key[0], []).append(unit)
     groups = []
     for same in by_slot.values():
         n = max(1, min(jobs, len(same)))
-        groups.extend(same[i::n] for i in range(n))
+        for i in range(n):
+            groups.append([c for unit in same[i::n] for c in unit])
     return groups
 
 
@@ -255,8 +321,10 @@ def execute(
                 else _local_map(config_data, groups, jobs, pool)
             )
             for group_results in results:
-                for r in group_results:
-                    store.save_chunk(r.run_id, r.slot_rows, r.slot, r.state, r.pose, r.hall_of_fame)
+                store.save_chunks(
+                    (r.run_id, r.slot_rows, r.slot, r.state, r.pose, r.hall_of_fame, r.lineage_rows)
+                    for r in group_results
+                )
                 if progress is not None:
                     runs = store.runs()
                     progress(

@@ -25,6 +25,7 @@ CREATE TABLE IF NOT EXISTS runs (
     run_id INTEGER PRIMARY KEY, algorithm TEXT NOT NULL, run_index INTEGER NOT NULL,
     seed TEXT NOT NULL, start_x REAL, start_y REAL, start_heading REAL,
     slots_done INTEGER NOT NULL DEFAULT 0, finished INTEGER NOT NULL DEFAULT 0,
+    swarm INTEGER, robot INTEGER,
     UNIQUE (algorithm, run_index));
 CREATE TABLE IF NOT EXISTS checkpoints (
     run_id INTEGER PRIMARY KEY REFERENCES runs, slot INTEGER NOT NULL,
@@ -37,6 +38,9 @@ CREATE TABLE IF NOT EXISTS hall_of_fame (
     entry_id INTEGER PRIMARY KEY, run_id INTEGER NOT NULL REFERENCES runs, score REAL NOT NULL,
     evaluations INTEGER NOT NULL, adopted_at INTEGER NOT NULL, ended_by TEXT NOT NULL,
     genome TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS lineage (
+    run_id INTEGER NOT NULL REFERENCES runs, slot INTEGER NOT NULL, origin INTEGER NOT NULL,
+    PRIMARY KEY (run_id, slot));
 CREATE TABLE IF NOT EXISTS validation (
     entry_id INTEGER NOT NULL REFERENCES hall_of_fame, pose TEXT NOT NULL, fitness REAL NOT NULL,
     PRIMARY KEY (entry_id, pose));
@@ -87,12 +91,21 @@ class Store:
     # -- runs and checkpoints -----------------------------------------------------
 
     def add_run(
-        self, algorithm: str, run_index: int, seed: int, start: tuple[float, float, float]
+        self,
+        algorithm: str,
+        run_index: int,
+        seed: int,
+        start: tuple[float, float, float],
+        *,
+        swarm: int | None = None,
+        robot: int | None = None,
     ) -> int:
+        """Register a run (robot `robot` of swarm `swarm` when several robots share an arena)."""
         with self.db:
             cur = self.db.execute(
-                "INSERT INTO runs (algorithm, run_index, seed, start_x, start_y, start_heading) VALUES (?,?,?,?,?,?)",
-                (algorithm, run_index, str(seed), *start),
+                "INSERT INTO runs (algorithm, run_index, seed, start_x, start_y, start_heading, swarm, robot)"
+                " VALUES (?,?,?,?,?,?,?,?)",
+                (algorithm, run_index, str(seed), *start, swarm, robot),
             )
         return int(cur.lastrowid)
 
@@ -115,37 +128,64 @@ class Store:
         state: dict[str, Any],
         pose: list[float],
         hall_of_fame: list[dict[str, Any]] | None,
+        lineage_rows: Iterable[tuple[int, int, int]] = (),
     ) -> None:
         """One transaction: the chunk's slots, the run's new checkpoint, and its hall of fame if it ended."""
         with self.db:
-            self.db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", slot_rows)
-            self.db.execute(
-                "INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)",
-                (run_id, slot, json.dumps(state), json.dumps(pose)),
+            self._write_chunk(run_id, slot_rows, slot, state, pose, hall_of_fame, lineage_rows)
+
+    def save_chunks(self, chunks: Iterable[tuple]) -> None:
+        """Several `save_chunk` argument tuples in one transaction (a swarm's robots together)."""
+        with self.db:
+            for args in chunks:
+                self._write_chunk(*args)
+
+    def _write_chunk(
+        self,
+        run_id: int,
+        slot_rows: Iterable[SlotRow],
+        slot: int,
+        state: dict[str, Any],
+        pose: list[float],
+        hall_of_fame: list[dict[str, Any]] | None,
+        lineage_rows: Iterable[tuple[int, int, int]] = (),
+    ) -> None:
+        db = self.db
+        db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", slot_rows)
+        db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage_rows)
+        db.execute(
+            "INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)",
+            (run_id, slot, json.dumps(state), json.dumps(pose)),
+        )
+        finished = hall_of_fame is not None
+        if finished:
+            db.execute("DELETE FROM hall_of_fame WHERE run_id = ?", (run_id,))
+            db.executemany(
+                "INSERT INTO hall_of_fame (run_id, score, evaluations, adopted_at, ended_by, genome) VALUES (?,?,?,?,?,?)",
+                [
+                    (
+                        run_id,
+                        e["score"],
+                        e["evaluations"],
+                        e["adopted_at"],
+                        e["ended_by"],
+                        json.dumps(e["genome"]),
+                    )
+                    for e in hall_of_fame
+                ],
             )
-            finished = hall_of_fame is not None
-            if finished:
-                self.db.execute("DELETE FROM hall_of_fame WHERE run_id = ?", (run_id,))
-                self.db.executemany(
-                    "INSERT INTO hall_of_fame (run_id, score, evaluations, adopted_at, ended_by, genome) VALUES (?,?,?,?,?,?)",
-                    [
-                        (
-                            run_id,
-                            e["score"],
-                            e["evaluations"],
-                            e["adopted_at"],
-                            e["ended_by"],
-                            json.dumps(e["genome"]),
-                        )
-                        for e in hall_of_fame
-                    ],
-                )
-            self.db.execute(
-                "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
-                (slot, int(finished), run_id),
-            )
+        db.execute(
+            "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
+            (slot, int(finished), run_id),
+        )
 
     # -- results ------------------------------------------------------------------
+
+    def lineage_rows(self, run_id: int) -> list[tuple[int, int]]:
+        """(slot, origin robot) of the genome each slot of a swarm robot ran."""
+        return self.db.execute(
+            "SELECT slot, origin FROM lineage WHERE run_id = ? ORDER BY slot", (run_id,)
+        ).fetchall()
 
     def slot_rows(self, run_id: int) -> list[SlotRow]:
         return self.db.execute(
@@ -180,7 +220,15 @@ class Store:
 
     def table(self, name: str) -> tuple[list[str], list[tuple[Any, ...]]]:
         """Column names and rows of a table, for export."""
-        if name not in ("meta", "runs", "checkpoints", "slots", "hall_of_fame", "validation"):
+        if name not in (
+            "meta",
+            "runs",
+            "checkpoints",
+            "slots",
+            "hall_of_fame",
+            "validation",
+            "lineage",
+        ):
             raise EmbevoError(f"unknown table {name!r}")
         cur = self.db.execute(f"SELECT * FROM {name}")
         return [d[0] for d in cur.description], cur.fetchall()

@@ -1,0 +1,88 @@
+"""A report comparing any number of algorithms of one experiment (`embevo report DIR`).
+
+For each algorithm: its hall-of-fame size, the quartiles of the validation fitness of its
+validated entries, and the mean champion fitness over its last 10% of slots; then a
+Kruskal-Wallis test across all of them and a Mann-Whitney test of each against the first.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from embevo.analysis.report import _fmt, _quartiles
+from embevo.experiment.config import validate
+from embevo.experiment.store import Store
+
+
+def build_comparison(store: Store) -> dict[str, Any]:
+    from scipy.stats import kruskal, mannwhitneyu
+
+    config = validate(store.get_meta("config"))
+    labels = list(config.algorithms)
+    tail = max(1, config["slots"] // 10)
+    values = {label: [v for _, v in store.validation(label)] for label in labels}
+    algorithms = {}
+    for label in labels:
+        final = store.db.execute(
+            "SELECT AVG(COALESCE(s.champion_fitness, 0)) FROM slots s JOIN runs r USING (run_id)"
+            " WHERE r.algorithm = ? AND s.slot >= ?",
+            (label, config["slots"] - tail),
+        ).fetchone()[0]
+        algorithms[label] = {
+            "type": config.algorithms[label]["type"],
+            "hall_of_fame_size": len(store.hall_of_fame(label)),
+            "validation": _quartiles(values[label]),
+            "final_mean_champion_fitness": final,
+        }
+    report: dict[str, Any] = {"algorithms": algorithms}
+    filled = [values[label] for label in labels if len(values[label]) > 0]
+    report["kruskal_p"] = float(kruskal(*filled).pvalue) if len(filled) >= 2 else None
+    first = labels[0]
+    report["mann_whitney_p_vs_" + first] = {
+        label: float(mannwhitneyu(values[label], values[first]).pvalue)
+        for label in labels[1:]
+        if values[label] and values[first]
+    }
+    report["protocol"] = config.to_dict()
+    return report
+
+
+def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
+    p = report["protocol"]
+    labels = list(report["algorithms"])
+    first = labels[0]
+    lines = [
+        f"# {p['name']}: {', '.join(labels)}",
+        "",
+        f"{p['runs']} runs x {p['slots']} slots per algorithm, {p['robots']} robot(s) per run"
+        f"{' sharing an arena' if p['robots'] > 1 else ''}, arena `{p['arena']}`, radio range "
+        f"{p['radio_range']} m, root seed {p['seed']}; validation of the best "
+        f"{p['validation']['top'] or 'all'} hall-of-fame entries of each from every reference pose.",
+        "",
+        "| algorithm | type | hall of fame | validation median | q1 | q3 | n | final mean champion fitness |"
+        f" p vs {first} |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    pvals = report["mann_whitney_p_vs_" + first]
+    for label, a in report["algorithms"].items():
+        v = a["validation"]
+        lines.append(
+            f"| {label} | {a['type']} | {a['hall_of_fame_size']} | {_fmt(v['median'])} | {_fmt(v['q1'])} | "
+            f"{_fmt(v['q3'])} | {v['n']} | {_fmt(a['final_mean_champion_fitness'])} | {_fmt(pvals.get(label), 4)} |"
+        )
+    lines += ["", f"Kruskal-Wallis p across all: {_fmt(report['kruskal_p'], 4)}.", ""]
+    best = max(labels, key=lambda k: report["algorithms"][k]["validation"]["median"] or -np.inf)
+    lines.append(f"Highest validation median: **{best}**.")
+    lines += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figures] + [""]
+    return "\n".join(lines)
+
+
+def write_comparison(store: Store, folder: Path, figures: list[Path]) -> dict[str, Any]:
+    report = build_comparison(store)
+    (folder / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    (folder / "report.md").write_text(comparison_markdown(report, figures))
+    return report

@@ -1,0 +1,177 @@
+"""Several robots in one arena, each with its own on-board algorithm, sharing genomes.
+
+A swarm is one run of an experiment with `robots > 1`: its robots share an arena (they see
+and bump into each other) and a radio (a robot hears the robots within `radio_range`).
+How they share genomes is the algorithm's `exchange`:
+
+- "none": isolated islands; each robot evolves alone (but still meets the others).
+- "island": every `migration_every` slots each robot sends its champion to the robots in
+  range; a receiver takes the best champion offered as its next challenger (a "migrant").
+- mEDEA (type "medea"): every step each active robot broadcasts its genome; at the end of
+  a lifetime (a slot) a robot runs a mutated copy of one genome it heard, picked uniformly.
+
+Every slot also records each robot's *lineage*: the robot in which the ancestry of the
+genome it runs began (its own index at the start and after a restart; a migrant's or a
+parent's lineage when it adopts one), to plot how lineages spread.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from embevo.core.island import propose
+from embevo.core.registry import ALGORITHMS
+from embevo.experiment import seeding
+from embevo.experiment.config import ExperimentConfig
+from embevo.experiment.runner import (
+    ChunkResult,
+    RunChunk,
+    _arena_and_robot,
+    chunk_span,
+    hall_of_fame_dicts,
+    slot_row,
+)
+
+INACTIVE = -1  # the lineage recorded for a robot that ran nothing
+
+
+def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[ChunkResult]:
+    """Advance the robots of one swarm (sorted by robot index) by one checkpoint interval."""
+    from embevo.sim import BatchWorld
+    from embevo.sim.radio import neighbours
+
+    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    label = members[0].label
+    spec = config.algorithms[label]
+    start, end, chunk_index = chunk_span(config, members[0].slot)
+    algos = [
+        ALGORITHMS[m.state["algorithm"]["algorithm"]].from_state_dict(m.state["algorithm"])
+        for m in members
+    ]
+    lineage = [int(m.state["lineage"]) for m in members]
+    offered = [m.state.get("offered") for m in members]  # the lineage of a pending proposal
+    world = BatchWorld(
+        arena,
+        robot,
+        len(members),
+        shared=True,
+        sensor_noise=config["sensor_noise"],
+        motor_noise=config["motor_noise"],
+        noise_seeds=[
+            seeding.noise_sequence(config["seed"], label, m.run_index, chunk_index) for m in members
+        ],
+    )
+    world.reset(np.array([m.pose for m in members], dtype=np.float64))
+    rows: list[list[tuple]] = [[] for _ in members]
+    lineage_rows: list[list[tuple[int, int, int]]] = [[] for _ in members]
+    recovery, evaluation = config["recovery_steps"], config["evaluation_steps"]
+    radio = config["radio_range"]
+    medea = spec["type"] == "medea"
+    for slot in range(start, end):
+        genomes = np.zeros((len(members), robot.n_genes))
+        active = np.ones(len(members), dtype=bool)
+        kinds = []
+        for i, algo in enumerate(algos):
+            genome = algo.ask()
+            kinds.append(algo.candidate_kind)
+            if genome is None:
+                active[i] = False
+            else:
+                genomes[i] = genome
+            lineage_rows[i].append((members[i].run_id, slot, lineage[i] if active[i] else INACTIVE))
+        if medea:
+            fitness, heard = _run_broadcasting(
+                world, genomes, active, recovery, evaluation, radio, neighbours
+            )
+            new_lineage = list(lineage)
+            for j, algo in enumerate(algos):
+                for i in np.flatnonzero(heard[:, j]):
+                    algo.receive(int(i), genomes[i])
+                event = algo.tell(float(fitness[j]))
+                if event == "adopted":
+                    new_lineage[j] = lineage[algo.last_parent]
+                rows[j].append(
+                    slot_row(members[j].run_id, slot, kinds[j], float(fitness[j]), event, algo)
+                )
+            lineage = new_lineage
+        else:
+            fitness = world.run_slot(genomes, recovery, evaluation)
+            for i, algo in enumerate(algos):
+                event = algo.tell(float(fitness[i]))
+                if event == "adopted" and kinds[i] == "migrant":
+                    lineage[i] = offered[i]
+                elif event == "restart":
+                    lineage[i] = i
+                if kinds[i] == "migrant":
+                    offered[i] = None
+                rows[i].append(
+                    slot_row(members[i].run_id, slot, kinds[i], float(fitness[i]), event, algo)
+                )
+            if spec["exchange"] == "island" and (slot + 1) % spec["migration_every"] == 0:
+                _migrate(algos, lineage, offered, neighbours(world.poses, radio))
+    poses = world.poses
+    results = []
+    for i, (member, algo) in enumerate(zip(members, algos, strict=True)):
+        hall = None
+        if end == config["slots"]:
+            algo.finish()
+            hall = hall_of_fame_dicts(algo)
+        state: dict[str, Any] = {
+            "algorithm": algo.state_dict(),
+            "lineage": lineage[i],
+            "offered": offered[i],
+        }
+        results.append(
+            ChunkResult(
+                member.run_id,
+                rows[i],
+                end,
+                state,
+                [float(x) for x in poses[i]],
+                hall,
+                lineage_rows[i],
+            )
+        )
+    return results
+
+
+def _migrate(algos: list[Any], lineage: list[int], offered: list[Any], hears: np.ndarray) -> None:
+    """Island model: each robot offers its champion to those in range; a receiver takes the
+    best champion offered (the lowest robot index on ties) as its next challenger."""
+    champions = [(a.champion, a.champion_fitness) for a in algos]
+    for j, algo in enumerate(algos):
+        best = None
+        for i in np.flatnonzero(hears[:, j]):
+            fitness = champions[i][1]
+            if fitness is not None and (best is None or fitness > champions[best][1]):
+                best = int(i)
+        if best is not None:
+            propose(algo, champions[best][0])
+            offered[j] = lineage[best]
+
+
+def _run_broadcasting(
+    world: Any,
+    genomes: np.ndarray,
+    active: np.ndarray,
+    recovery: int,
+    evaluation: int,
+    radio: float,
+    neighbours: Any,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One mEDEA lifetime, step by step: inactive robots stand still and stay silent; an
+    active robot's genome reaches every robot in range at any step. Returns the fitness
+    of each robot and `heard[i, j]`: robot j heard robot i."""
+    n = len(genomes)
+    fitness = np.zeros(n)
+    heard = np.zeros((n, n), dtype=bool)
+    for step in range(recovery + evaluation):
+        outputs = world.perceptron_outputs(genomes)
+        outputs[~active] = 0.0
+        _, _, reward = world.step(outputs)
+        if step >= recovery:
+            fitness += np.where(active, reward, 0.0)
+        heard |= neighbours(world.poses, radio) & active[:, None]
+    return fitness, heard
