@@ -51,6 +51,10 @@ def build_comparison(store: Store) -> dict[str, Any]:
     return report
 
 
+def _p(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3g}"
+
+
 def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     p = report["protocol"]
     labels = list(report["algorithms"])
@@ -72,9 +76,9 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
         v = a["validation"]
         lines.append(
             f"| {label} | {a['type']} | {a['hall_of_fame_size']} | {_fmt(v['median'])} | {_fmt(v['q1'])} | "
-            f"{_fmt(v['q3'])} | {v['n']} | {_fmt(a['final_mean_champion_fitness'])} | {_fmt(pvals.get(label), 4)} |"
+            f"{_fmt(v['q3'])} | {v['n']} | {_fmt(a['final_mean_champion_fitness'])} | {_p(pvals.get(label))} |"
         )
-    lines += ["", f"Kruskal-Wallis p across all: {_fmt(report['kruskal_p'], 4)}.", ""]
+    lines += ["", f"Kruskal-Wallis p across all: {_p(report['kruskal_p'])}.", ""]
     best = max(labels, key=lambda k: report["algorithms"][k]["validation"]["median"] or -np.inf)
     lines.append(f"Highest validation median: **{best}**.")
     lines += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figures] + [""]
