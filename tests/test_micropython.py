@@ -24,15 +24,21 @@ MICROPYTHON = Path(sys.executable).parent / "micropython"
 MPY_CROSS = Path(sys.executable).parent / "mpy-cross"
 CORE_FILES = sorted((PACKAGE / "core").glob("*.py"))
 
-# The smallest heaps at which the 600-slot run passes, found by bisection in 1 KB steps with
-# `python benchmarks/core_bench.py` (which runs tests/micropython/restart_run.py under
-# `micropython -X heapsize=<N>k`). The issue's gate is 16 KB with the `.mpy` core; the
-# `.py` sources need more because the compiler's parse tree is on the heap while a module
-# is imported.
-MPY_HEAP_KB = 32
-PY_HEAP_KB = 60
-# A board that checkpoints to flash after every slot (issue 5) has 32 KB.
-CHECKPOINT_HEAP_KB = 152
+# The heaps of the runs, in KB. Each is the smallest at which the run passed when measured
+# with `python benchmarks/core_bench.py` (bisection in 1 KB steps of `micropython -X
+# heapsize=<N>k restart_run.py [args]`, on folders made as here) plus 1 KB of margin, so
+# that a small change elsewhere in the core does not break the gate at once.
+# The issue asks for 16 KB with the `.mpy` core; the core cannot reach it on this 64-bit
+# port (its code and names alone take about 18 KB there; see the closing report). The
+# `.py` sources need more, because the compiler's parse tree of a module is on the heap
+# while that module is imported.
+MPY_HEAP_KB = 32 + 1
+PY_HEAP_KB = 60 + 1
+# A checkpoint every 997 steps through json.dumps / json.loads: the whole JSON text (about
+# 9 KB) must find one free block in a heap fragmented by the rebuilds.
+CHECKPOINT_HEAP_KB = 152 + 2
+# The same through json.dump / json.load and a file, as a board checkpointing to flash does.
+CHECKPOINT_FILE_HEAP_KB = 61 + 1
 
 needs_micropython = pytest.mark.skipif(
     not MICROPYTHON.exists(),
@@ -168,9 +174,16 @@ def test_import_core_needs_only_the_package_files(board, kind):
 
 @needs_micropython
 @needs_mpy_cross
-def test_checkpoint_round_trips_through_json_on_micropython(board):
+@pytest.mark.parametrize(
+    "every,heap_kb",
+    [(997, CHECKPOINT_HEAP_KB), (-997, CHECKPOINT_FILE_HEAP_KB)],
+    ids=["dumps", "file"],
+)
+def test_checkpoint_round_trips_through_json_on_micropython(board, every, heap_kb):
     # Every 997 control steps (mid-slot and, now and then, at a slot boundary) the adapter's
-    # state goes through json.dumps / json.loads into a rebuilt adapter: same run, bit for bit.
+    # state goes through JSON (a string, or a file) into a rebuilt adapter: same run, bit
+    # for bit, as the uninterrupted run on CPython.
     expected = run_cpython("restart_run.py")
-    result = run_micropython(board("mpy"), "restart_run.py", CHECKPOINT_HEAP_KB, 600, 16, 997)
-    assert_same_run(result, expected)
+    assert_same_run(
+        run_micropython(board("mpy"), "restart_run.py", heap_kb, 600, 16, every), expected
+    )

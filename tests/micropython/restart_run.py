@@ -3,8 +3,9 @@
 # the hall of fame with every float as its 8 bytes, so that the two interpreters can be
 # compared bit for bit. Usage: restart_run.py [SLOTS] [HALL_SIZE] [CHECKPOINT_EVERY]
 # With CHECKPOINT_EVERY = k > 0, every k control steps the adapter's state goes through
-# json.dumps / json.loads and the run goes on in a rebuilt adapter, as on a board that
-# checkpoints to flash: the output must be the same as without.
+# json.dumps / json.loads and the run goes on in a rebuilt adapter; with k < 0, every -k
+# steps it goes through json.dump / json.load and a file, as on a board that checkpoints
+# to flash (no whole JSON text in memory). The output must be the same as without.
 #
 # Heap: this script is compiled on the board, and every name in it is interned there, so it
 # reuses the core's names and MicroPython's built-in ones (value, index, state, text).
@@ -25,7 +26,7 @@ def hexfloat(value):
 argv = sys.argv + [0, 0, 0, 0]
 slots = int(argv[1]) or 600
 size = int(argv[2]) or 16  # of the hall of fame
-every = int(argv[3])  # control steps between checkpoints (0: none)
+every = int(argv[3])  # control steps between checkpoints (0: none; < 0: through a file)
 algorithm = RestartOnline(n_genes=18, seed=2009, hall_of_fame_size=size)
 adapter = OnlineAdapter(algorithm, Perceptron(8, 2), recovery_steps=60, evaluation_steps=60)
 readings = [1.0] * 8
@@ -44,12 +45,21 @@ while algorithm.slots < slots:
     if every and steps % every == 0:
         import json  # here: a run that never checkpoints never loads it
 
-        text = json.dumps(adapter.state_dict())
+        if every > 0:
+            text = json.dumps(adapter.state_dict())
+        else:
+            with open("checkpoint.json", "w") as text:
+                json.dump(adapter.state_dict(), text)
         outputs = list(outputs)  # the controller reuses its output list: keep this step's
         adapter = algorithm = None  # the old run's memory is free before the new one is built
         gc.collect()
+        if every > 0:
+            text = json.loads(text)
+        else:
+            with open("checkpoint.json") as text:
+                text = json.load(text)
         adapter = OnlineAdapter.from_state_dict(
-            json.loads(text), Perceptron(8, 2), {RestartOnline.algorithm_name: RestartOnline}
+            text, Perceptron(8, 2), {RestartOnline.algorithm_name: RestartOnline}
         )
         algorithm = adapter.algorithm
         text = None
