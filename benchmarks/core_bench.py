@@ -6,8 +6,8 @@ Prints
   * the smallest heap, in 1 KB steps, at which tests/micropython/restart_run.py (600 slots,
     18 genes, hall of fame of 16, driven by OnlineAdapter) passes under
     `micropython -X heapsize=<N>k` with the `.mpy` core and with the `.py` sources, and the
-    same with a checkpoint every 997 control steps ("passes": exit 0 and the output equal,
-    byte for byte, to CPython's).
+    same with a checkpoint every 997 control steps, through json.dumps/loads or through a
+    file ("passes": exit 0 and the output equal, byte for byte, to CPython's).
 
 The boards are built as tests/test_micropython.py builds them: a fresh folder holding the
 script, embevo/__init__ and embevo/core/ (mpy-cross run from src/ on the relative paths).
@@ -123,7 +123,8 @@ def main():
     ).stdout
     runs = [("600-slot run", [])]
     if not options.quick:
-        runs.append(("600-slot run, checkpoint every 997 steps", ["600", "16", "997"]))
+        runs.append(("600-slot run, checkpoint every 997 steps (dumps)", ["600", "16", "997"]))
+        runs.append(("600-slot run, checkpoint every 997 steps (file)", ["600", "16", "-997"]))
     boards = {"mpy": mpy_board, "py": make_board("py")}
     for title, args in runs:
         for kind in ("mpy", "py"):

@@ -33,10 +33,10 @@ CORE_FILES = sorted((PACKAGE / "core").glob("*.py"))
 # `.py` sources need more, because the compiler's parse tree of a module is on the heap
 # while that module is imported.
 MPY_HEAP_KB = 32 + 1
-PY_HEAP_KB = 60 + 1
+PY_HEAP_KB = 54 + 1
 # A checkpoint every 997 steps through json.dumps / json.loads: the whole JSON text (about
 # 9 KB) must find one free block in a heap fragmented by the rebuilds.
-CHECKPOINT_HEAP_KB = 152 + 2
+CHECKPOINT_HEAP_KB = 146 + 2
 # The same through json.dump / json.load and a file, as a board checkpointing to flash does.
 CHECKPOINT_FILE_HEAP_KB = 61 + 1
 

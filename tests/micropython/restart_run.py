@@ -9,14 +9,17 @@
 #
 # Heap: this script is compiled on the board, and every name in it is interned there, so it
 # reuses the core's names and MicroPython's built-in ones (value, index, state, text).
-import binascii
+#
+# The biggest module is imported first: a `.py` module is compiled on the heap, and the
+# fewer other modules are resident by then, the lower the peak (54 KB instead of 60).
+import binascii  # noqa: I001 (the order of this block is on purpose)
 import gc
 import struct
 import sys
 
+from embevo.core.online import RestartOnline
 from embevo.core.adapter import OnlineAdapter
 from embevo.core.controller import Perceptron
-from embevo.core.online import RestartOnline
 
 
 def hexfloat(value):
