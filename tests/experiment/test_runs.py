@@ -174,6 +174,19 @@ def test_export_csv(tmp_path):
     }
 
 
+def test_export_parquet(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    folder = tmp_path / "p"
+    run_small(folder, 1)
+    assert main(["export", str(folder), "--format", "parquet"]) == 0
+    table = pq.read_table(folder / "export" / "hall_of_fame.parquet")
+    with Store(folder) as store:
+        assert table.num_rows == len(store.hall_of_fame("online")) + len(
+            store.hall_of_fame("restart")
+        )
+    assert {"run_id", "score", "genome"} <= set(table.column_names)
+
+
 def test_bad_folder_is_a_clear_error(tmp_path, capsys):
     assert main(["validate", str(tmp_path / "nothing")]) == 2
     assert "no experiment here" in capsys.readouterr().err

@@ -15,8 +15,9 @@ MPY_CROSS = Path(sys.executable).parent / "mpy-cross"
 # it). The issue asks for 32 KB; today the .mpy core alone takes about 20 KB of the unix
 # port's heap once imported, its checkpoint module and state dict another 12 KB at each slot
 # boundary, so the smallest heap at which every test here passes, found by trying 2 KB steps,
-# is 52 KB (50 KB for an uninterrupted run; resuming from a checkpoint needs the rest).
-BOARD_HEAP_KB = 52
+# is 52 KB (50 KB for an uninterrupted run; resuming from a checkpoint needs the rest). The
+# tests run with 4 KB more: fragmentation moves the minimum by a few KB with small changes.
+BOARD_HEAP_KB = 56
 
 # Short slots: a 100-slot run in about 1000 control steps.
 SETTINGS = HilSettings(slots=100, recovery_steps=5, evaluation_steps=5, hall_of_fame_size=4)
