@@ -148,7 +148,9 @@ def test_the_heap_limit_is_hard(board):
 @needs_mpy_cross
 @pytest.mark.parametrize("source", CORE_FILES, ids=lambda path: path.name)
 def test_every_core_file_compiles_with_mpy_cross(tmp_path, source):
-    compile_mpy(source, tmp_path / (source.stem + ".mpy"))
+    target = tmp_path / (source.stem + ".mpy")
+    compile_mpy(source, target)  # asserts that mpy-cross accepts the file
+    assert target.read_bytes()[:1] == b"M"  # a .mpy file starts with its magic byte
 
 
 @needs_micropython

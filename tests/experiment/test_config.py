@@ -70,8 +70,11 @@ def test_shipped_paper_config_is_the_reproduce_protocol():
 
 
 def test_every_shipped_example_is_valid():
-    for path in (ROOT / "examples").glob("*.toml"):
-        load_config(path)
+    paths = sorted((ROOT / "examples").glob("*.toml"))
+    assert {p.name for p in paths} >= {"paper.toml", "islands.toml", "mu-plus-one.toml"}
+    for path in paths:
+        config = load_config(path)  # raises EmbevoError, naming the file and key, if not
+        assert config.algorithms and config["name"] == path.stem
 
 
 def test_config_docs_are_generated_from_the_schema():

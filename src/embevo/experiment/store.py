@@ -131,8 +131,7 @@ class Store:
         lineage_rows: Iterable[tuple[int, int, int]] = (),
     ) -> None:
         """One transaction: the chunk's slots, the run's new checkpoint, and its hall of fame if it ended."""
-        with self.db:
-            self._write_chunk(run_id, slot_rows, slot, state, pose, hall_of_fame, lineage_rows)
+        self.save_chunks([(run_id, slot_rows, slot, state, pose, hall_of_fame, lineage_rows)])
 
     def save_chunks(self, chunks: Iterable[tuple]) -> None:
         """Several `save_chunk` argument tuples in one transaction (a swarm's robots together)."""
