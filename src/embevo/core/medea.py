@@ -17,13 +17,12 @@ from array import array
 from embevo.core.online import (
     HallOfFameEntry,
     OnePlusOneOnline,
-    check_choice,
     check_int,
     check_number,
     insert_entry,
 )
 from embevo.core.rng import Rng
-from embevo.core.variation import fill_uniform, mutate_into, new_genome
+from embevo.core.variation import fill_uniform, mutate_into, new_genome, set_genome_space
 
 STATE_FORMAT = "embevo.core.medea/1"
 
@@ -58,17 +57,8 @@ class MEDEA:
         bounds="bounce",
         hall_of_fame_size=None,
     ):
-        self.n_genes = check_int("n_genes", n_genes, 1)
-        self.seed = check_int("seed", seed, 0)
-        self.gene_min = check_number("gene_min", gene_min)
-        self.gene_max = check_number("gene_max", gene_max)
-        if not self.gene_max > self.gene_min:
-            raise ValueError("gene_max must be > gene_min, got %r <= %r" % (gene_max, gene_min))
+        set_genome_space(self, n_genes, seed, gene_min, gene_max, bounds, hall_of_fame_size)
         self.sigma = check_number("sigma", sigma, 0.0)
-        self.bounds = check_choice("bounds", bounds, ("bounce", "clip"))
-        if hall_of_fame_size is not None:
-            check_int("hall_of_fame_size", hall_of_fame_size, 1)
-        self.hall_of_fame_size = hall_of_fame_size
         self._rng = Rng(self.seed)
         self._genome = self._random_genome()
         self._fitness = None

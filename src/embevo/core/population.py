@@ -25,7 +25,7 @@ from embevo.core.online import (
     insert_entry,
 )
 from embevo.core.rng import Rng
-from embevo.core.variation import fill_uniform, mutate_into, new_genome
+from embevo.core.variation import fill_uniform, mutate_into, new_genome, set_genome_space
 
 STATE_FORMAT = "embevo.core.population/1"
 
@@ -68,21 +68,12 @@ class MuPlusOneOnline:
         bounds="bounce",
         hall_of_fame_size=None,
     ):
-        self.n_genes = check_int("n_genes", n_genes, 1)
-        self.seed = check_int("seed", seed, 0)
-        self.gene_min = check_number("gene_min", gene_min)
-        self.gene_max = check_number("gene_max", gene_max)
-        if not self.gene_max > self.gene_min:
-            raise ValueError("gene_max must be > gene_min, got %r <= %r" % (gene_max, gene_min))
+        set_genome_space(self, n_genes, seed, gene_min, gene_max, bounds, hall_of_fame_size)
         self.mu = check_int("mu", mu, 2)
         self.rho = check_number("rho", rho, 0.0, 1.0)
         self.sigma_min = check_number("sigma_min", sigma_min, 1e-300)
         self.sigma_max = check_number("sigma_max", sigma_max, self.sigma_min)
         self.sigma_init = check_number("sigma_init", sigma_init, self.sigma_min, self.sigma_max)
-        self.bounds = check_choice("bounds", bounds, ("bounce", "clip"))
-        if hall_of_fame_size is not None:
-            check_int("hall_of_fame_size", hall_of_fame_size, 1)
-        self.hall_of_fame_size = hall_of_fame_size
 
         self._rng = Rng(self.seed)
         self._sigma = self.sigma_init
