@@ -200,3 +200,29 @@ def test_one_thread_threads_and_the_adaptive_choice_give_the_same_results() -> N
             assert all(cost is not None for cost in world._cost.values())
     for fits, poses_now in results[1:]:
         assert np.array_equal(fits, results[0][0]) and np.array_equal(poses_now, results[0][1])
+
+
+def test_a_world_set_back_to_a_state_goes_on_exactly_as_before():
+    from embevo.sim import BatchWorld, get_robot, load_arena
+
+    world = BatchWorld(
+        load_arena("maze"),
+        get_robot("paper-sim"),
+        3,
+        sensor_noise=0.05,
+        motor_noise=0.05,
+        noise_seeds=[1, 2, 3],
+    )
+    world.reset(np.array([[0.3, 1.0, 1.0], [0.8, 2.7, 0.0], [1.5, 0.3, 3.0]]))
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, size=(40, 3, 2))
+    for a in actions[:10]:
+        world.step(a)
+    saved = world.get_state()
+    first = [world.step(a) for a in actions[10:]]
+    world.set_state(saved)
+    again = [world.step(a) for a in actions[10:]]
+    for (r1, s1, w1), (r2, s2, w2) in zip(first, again, strict=True):
+        assert np.array_equal(r1, r2) and np.array_equal(s1, s2) and np.array_equal(w1, w2)
+    with pytest.raises(EmbevoError, match="poses"):
+        world.set_state({**saved, "poses": np.zeros((2, 3))})

@@ -137,22 +137,6 @@ def make_world(settings: HilSettings):
     return world, start
 
 
-class _WorldState:
-    """Snapshots of the simulated robot, so that it can be rewound to any recent step."""
-
-    NAMES = ("_pos", "_readings", "_speeds", "_rng")
-
-    def __init__(self, world) -> None:
-        self.world = world
-
-    def take(self) -> tuple:
-        return tuple(np.array(getattr(self.world, n), copy=True) for n in self.NAMES)
-
-    def put(self, snap: tuple) -> None:
-        for name, value in zip(self.NAMES, snap, strict=True):
-            getattr(self.world, name)[...] = value
-
-
 # --------------------------------------------------------------------------- transports
 
 
@@ -562,14 +546,13 @@ class HilHost:
     def run(self) -> HilResult:
         settings = self.settings
         world, start = make_world(settings)
-        state = _WorldState(world)
         self._snapshots: dict[int, tuple] = {}
         self.wait_hello()
         t0 = time.perf_counter()
         ready = self.init("new")
         readings = world.reset(np.array([start]))
         speeds = np.zeros((1, 2))
-        first = state.take()
+        first = world.get_state()
         step = 0
         steps_done = 0
         while True:
@@ -577,8 +560,8 @@ class HilHost:
                 n_slots, next_step = ready.int(0), ready.int(1)
                 if next_step == 0:
                     del self.slots[:]
-                    state.put(first)
-                    readings, speeds = world._readings.copy(), np.zeros((1, 2))
+                    world.set_state(first)
+                    readings, speeds = world.readings, np.zeros((1, 2))
                 else:
                     if n_slots != len(self.slots):
                         if n_slots > len(self.slots):
@@ -592,7 +575,7 @@ class HilHost:
                         raise ProtocolError(
                             f"the board resumed at step {next_step}, which the host cannot rewind to"
                         )
-                    state.put(snap)
+                    world.set_state(snap)
                     outs = [ready.float(k) for k in range(2, len(ready.fields))]
                     readings, speeds, _ = world.step(np.array([outs], dtype=np.float64))
                 step = next_step
@@ -605,7 +588,7 @@ class HilHost:
             if isinstance(answer, Message):
                 ready = answer
                 continue
-            self._snapshots[step] = state.take()
+            self._snapshots[step] = world.get_state()
             readings, speeds, _ = world.step(np.array([answer], dtype=np.float64))
             step += 1
             steps_done += 1

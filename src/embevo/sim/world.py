@@ -238,6 +238,30 @@ class BatchWorld:
         """A copy of the current observation ``(n, S)``: the readings at the current poses."""
         return self._readings.copy()
 
+    # What moves as the robots move, by the names `get_state` gives them.
+    _STATE = {"poses": "_pos", "readings": "_readings", "speeds": "_speeds", "noise": "_rng"}
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """A copy of all that changes from step to step (poses, current readings, last
+        speeds, noise generators), for `set_state`: a world set back to a state it had goes
+        on exactly as it did from there (hardware in the loop rewinds so after a board reset)."""
+        return {key: getattr(self, name).copy() for key, name in self._STATE.items()}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Put the world back into a state from `get_state`."""
+        if set(state) != set(self._STATE):
+            raise EmbevoError(
+                f"world state: expected the keys {sorted(self._STATE)}, got {sorted(state)}"
+            )
+        for key, name in self._STATE.items():
+            value = np.asarray(state[key])
+            target = getattr(self, name)
+            if value.shape != target.shape:
+                raise EmbevoError(
+                    f"world state '{key}': expected shape {target.shape}, got {value.shape}"
+                )
+            target[...] = value
+
     def _geometry(self) -> tuple[np.ndarray, ...]:
         return (
             self._segs, self._circs, self._seg_start, self._seg_idx, self._circ_start,
