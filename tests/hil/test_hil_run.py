@@ -19,6 +19,7 @@ def assert_same_run(result, reference):
     assert [r.sigma for r in result.slots] == [r.sigma for r in reference.slots]
     assert result.champion == reference.champion
     assert result.champion_fitness == reference.champion_fitness
+    assert result.hall_of_fame == reference.hall_of_fame and len(result.hall_of_fame) > 0
 
 
 def test_cpython_board_gives_the_in_process_run(py_board, reference):

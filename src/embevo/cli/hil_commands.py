@@ -167,20 +167,12 @@ def _link(args: argparse.Namespace) -> str:
 
 
 def _finish_store(store: Any, run_id: int, result: Any) -> None:
-    """Mark the run finished; the board reports only its champion as the hall of fame."""
-    adopted = [r.slot for r in result.slots if r.event in ("initial", "adopted", "restart")]
-    entry = {
-        "score": result.champion_fitness if result.champion_fitness is not None else 0.0,
-        "evaluations": result.slots[-1].reevaluations + 1,
-        "adopted_at": adopted[-1] if adopted else 0,
-        "ended_by": "end",
-        "genome": result.champion,
-    }
+    """Mark the run finished, with the hall of fame the board kept (its best entries)."""
     store.save_chunk(
         run_id,
         [],
         len(result.slots),
         {"hil": True, "steps": result.steps, "steps_per_second": result.steps_per_second},
         list(result.start),
-        [entry],
+        result.hall_of_fame,
     )

@@ -220,6 +220,12 @@ class Board:
             return
         algorithm = adapter.algorithm
         algorithm.finish()
+        for entry in algorithm.hall_of_fame:  # best first, at most hall_of_fame_size
+            genes = " ".join([hexd(g) for g in entry.genome])
+            send(
+                "HOF %s %d %d %s %s"
+                % (hexd(entry.score), entry.evaluations, entry.adopted_at, entry.ended_by, genes)
+            )
         fit = algorithm.champion_fitness
         genes = " ".join([hexd(g) for g in algorithm.champion])
         send("FINAL %d %s %s" % (algorithm.slots, "-" if fit is None else hexd(fit), genes))

@@ -102,6 +102,7 @@ class HilResult:
     steps: int
     seconds: float
     start: tuple[float, float, float]
+    hall_of_fame: list[dict[str, Any]] = field(default_factory=list)  # the board's, best first
     warnings: list[str] = field(default_factory=list)
     resets: int = 0
     timed_steps: int | None = None  # the steps `seconds` covers (default: all)
@@ -595,11 +596,12 @@ class HilHost:
             if steps_done == 1:  # time from here on: the first step compiles the simulator
                 t0 = time.perf_counter()
         seconds = time.perf_counter() - t0
-        champion_fitness, champion = self.finish()
+        champion_fitness, champion, hall = self.finish()
         return HilResult(
             slots=list(self.slots),
             champion=champion,
             champion_fitness=champion_fitness,
+            hall_of_fame=hall,
             steps=steps_done,
             seconds=seconds,
             timed_steps=max(steps_done - 1, 0),
@@ -608,13 +610,26 @@ class HilHost:
             resets=self.resets,
         )
 
-    def finish(self) -> tuple[float | None, list[float]]:
+    def finish(self) -> tuple[float | None, list[float], list[dict[str, Any]]]:
+        """FINISH the run: the board's final champion and its hall of fame (HOF lines)."""
         self.send("FINISH")
+        hall: list[dict[str, Any]] = []
         while True:
             msg = self.receive(self.hello_timeout)
+            if msg.type == "HOF":
+                hall.append(
+                    {
+                        "score": msg.float(0),
+                        "evaluations": msg.int(1),
+                        "adopted_at": msg.int(2),
+                        "ended_by": msg.fields[3],
+                        "genome": [msg.float(k) for k in range(4, len(msg.fields))],
+                    }
+                )
+                continue
             if msg.type == "FINAL":
                 fields = msg.fields
-                return msg.float(1), [msg.float(k) for k in range(2, len(fields))]  # type: ignore[misc]
+                return msg.float(1), [msg.float(k) for k in range(2, len(fields))], hall  # type: ignore[misc]
             if msg.type == "ERR":
                 raise BoardError(f"FINISH: the board failed: {' '.join(msg.fields)}")
             if msg.type in ("OUT", "END"):
@@ -668,6 +683,16 @@ def run_in_process(settings: HilSettings) -> HilResult:
         slots=slots,
         champion=list(algorithm.champion),
         champion_fitness=algorithm.champion_fitness,
+        hall_of_fame=[
+            {
+                "score": e.score,
+                "evaluations": e.evaluations,
+                "adopted_at": e.adopted_at,
+                "ended_by": e.ended_by,
+                "genome": list(e.genome),
+            }
+            for e in algorithm.hall_of_fame
+        ],
         steps=steps,
         seconds=seconds,
         start=start,

@@ -22,7 +22,7 @@ PROTOCOL_VERSION = 1
 MAX_LINE = 1024
 
 # Board -> host message types, with their field counts (None: variable, checked below).
-BOARD_TYPES = ("HELLO", "READY", "END", "OUT", "NAK", "ERR", "FINAL")
+BOARD_TYPES = ("HELLO", "READY", "END", "OUT", "NAK", "ERR", "HOF", "FINAL")
 # Host -> board message types.
 HOST_TYPES = ("INIT", "STEP", "FINISH")
 
@@ -140,7 +140,7 @@ def encode_param(value: object) -> str:
 
 
 # Minimum field counts after the type, per board message.
-_MIN_FIELDS = {"HELLO": 2, "READY": 2, "END": 8, "OUT": 2, "NAK": 0, "ERR": 0, "FINAL": 2}
+_MIN_FIELDS = {"HELLO": 2, "READY": 2, "END": 8, "OUT": 2, "NAK": 0, "ERR": 0, "HOF": 5, "FINAL": 2}
 
 
 def parse_line(line: bytes | bytearray | str) -> Message:
@@ -200,6 +200,13 @@ def _check_fields(msg: Message) -> None:
         for k in range(2, len(f)):
             if msg.float(k) is None:
                 raise CorruptedLine("OUT line with a missing output")
+    elif msg.type == "HOF":
+        msg.int(1), msg.int(2)
+        if msg.fields[3] not in ("replaced", "restart", "end"):
+            raise CorruptedLine(f"HOF line with an unknown end of reign {msg.fields[3]!r}")
+        for k in [0] + list(range(4, len(f))):
+            if msg.float(k) is None:
+                raise CorruptedLine("HOF line with a missing number")
     elif msg.type == "FINAL":
         msg.int(0)
         for k in range(1, len(f)):
