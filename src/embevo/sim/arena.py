@@ -311,8 +311,8 @@ def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
     if not np.array_equal(boundary[0], boundary[-1]):
         raise ctx.error(
             "boundary",
-            f"open outer boundary: the last point {tuple(boundary[-1])} must repeat the first"
-            f" {tuple(boundary[0])} to close it",
+            f"open outer boundary: the last point {boundary[-1].tolist()} must repeat the first"
+            f" {boundary[0].tolist()} to close it",
         )
     area = 0.5 * abs(
         float(np.sum(boundary[:-1, 0] * boundary[1:, 1] - boundary[1:, 0] * boundary[:-1, 1]))
