@@ -187,6 +187,14 @@ def test_export_parquet(tmp_path):
     assert {"run_id", "score", "genome"} <= set(table.column_names)
 
 
+def test_a_bad_arena_is_refused_before_anything_is_written(tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text('arena = "atlantis"\n[algorithms.a]\ntype = "restart"\n')
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
+    assert "unknown arena 'atlantis'" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_bad_folder_is_a_clear_error(tmp_path, capsys):
     assert main(["validate", str(tmp_path / "nothing")]) == 2
     assert "no experiment here" in capsys.readouterr().err

@@ -167,23 +167,44 @@ def chunk_span(config: ExperimentConfig, start: int) -> tuple[int, int, int]:
 # -- setting up and resuming ------------------------------------------------------------
 
 
-def create_runs(store: Store, config: ExperimentConfig) -> None:
-    """Register every run with its seed, start pose and initial checkpoint."""
+def plan_runs(config: ExperimentConfig) -> list[dict[str, Any]]:
+    """Every run with its seed, start pose and initial state; nothing is written, so that
+    a bad arena, start pose or placement is refused before any file exists."""
     arena, robot = _arena_and_robot(config["arena"], config["robot"])
     n = config["robots"]
+    plans = []
     for label in config.algorithms:
         for index in range(config["runs"]):
             poses = _start_poses(config, arena, robot, label, index)
             for k in range(n):
                 run_index = index * n + k  # each robot its own seeds
                 algo = make_algorithm(config, label, run_index, robot.n_genes)
-                start = (float(poses[k][0]), float(poses[k][1]), float(poses[k][2]))
-                swarm, member = (index, k) if n > 1 else (None, None)
-                run_id = store.add_run(
-                    label, run_index, algo.seed, start, swarm=swarm, robot=member
+                plans.append(
+                    {
+                        "label": label,
+                        "run_index": run_index,
+                        "seed": algo.seed,
+                        "start": (float(poses[k][0]), float(poses[k][1]), float(poses[k][2])),
+                        "swarm": index if n > 1 else None,
+                        "robot": k if n > 1 else None,
+                        "state": {"algorithm": algo.state_dict(), "lineage": k},
+                    }
                 )
-                state = {"algorithm": algo.state_dict(), "lineage": k}
-                store.save_chunk(run_id, [], 0, state, list(start), None)
+    return plans
+
+
+def create_runs(store: Store, plans: list[dict[str, Any]]) -> None:
+    """Register the planned runs, each with its initial checkpoint."""
+    for plan in plans:
+        run_id = store.add_run(
+            plan["label"],
+            plan["run_index"],
+            plan["seed"],
+            plan["start"],
+            swarm=plan["swarm"],
+            robot=plan["robot"],
+        )
+        store.save_chunk(run_id, [], 0, plan["state"], list(plan["start"]), None)
 
 
 def _start_poses(
@@ -398,8 +419,9 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
         raise EmbevoError(
             f"{folder}: already holds an experiment (use `embevo run --resume {folder}`)"
         )
+    plans = plan_runs(config)
     store = Store(folder, create=True)
     store.set_meta("config", config.to_dict())
     store.set_meta("embevo_version", __version__)
-    create_runs(store, config)
+    create_runs(store, plans)
     return store
