@@ -10,6 +10,21 @@ from pathlib import Path
 from embevo.errors import EmbevoError
 
 
+def _count(minimum: int):
+    """An argparse type: an int >= `minimum`, else a clear usage error."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {value}")
+        return value
+
+    return parse
+
+
 def _default_folder(name: str) -> Path:
     return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
@@ -139,7 +154,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _add_execution(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--jobs", type=int, default=1, help="processes (or Ray CPUs) to use (default 1)")
+    p.add_argument(
+        "--jobs", type=_count(1), default=1, help="processes (or Ray CPUs) to use (default 1)"
+    )
     p.add_argument("--backend", choices=("local", "ray"), default="local")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
@@ -161,7 +178,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "validate", help="validate hall-of-fame entries from the reference poses"
     )
     p.add_argument("dir")
-    p.add_argument("--top", type=int, help="validate the best K entries of each algorithm (0: all)")
+    p.add_argument(
+        "--top", type=_count(0), help="validate the best K entries of each algorithm (0: all)"
+    )
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_validate)
 
