@@ -66,6 +66,16 @@ def test_results_do_not_depend_on_jobs(tmp_path):
     assert {"initial", "reevaluated", "rejected"} <= events and "restart" in events
 
 
+@pytest.mark.parametrize("noise", [0.0, 0.05])
+def test_results_do_not_depend_on_checkpoint_spacing(tmp_path, noise):
+    def run(name, every):
+        return run_small(
+            tmp_path / name, 1, checkpoint_every=every, sensor_noise=noise, motor_noise=noise
+        )
+
+    assert run("a", 5) == run("b", 7) == run("c", 24)
+
+
 def test_noisy_runs_are_reproducible(tmp_path):
     a = run_small(tmp_path / "a", 1, sensor_noise=0.05, motor_noise=0.05)
     b = run_small(tmp_path / "b", 2, sensor_noise=0.05, motor_noise=0.05)

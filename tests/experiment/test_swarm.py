@@ -48,8 +48,8 @@ def tables(folder: Path) -> dict:
     return out
 
 
-def run(folder: Path, jobs: int = 1, stop_after: int | None = None) -> dict:
-    with new_experiment(folder, validate(SWARM)) as store:
+def run(folder: Path, jobs: int = 1, stop_after: int | None = None, **changes) -> dict:
+    with new_experiment(folder, validate({**SWARM, **changes})) as store:
         calls = []
 
         def progress(*_):
@@ -65,6 +65,7 @@ def run(folder: Path, jobs: int = 1, stop_after: int | None = None) -> dict:
 def test_swarm_results_do_not_depend_on_jobs_and_survive_a_resume(tmp_path):
     reference = run(tmp_path / "one")
     assert run(tmp_path / "two", jobs=2) == reference
+    assert run(tmp_path / "spaced", checkpoint_every=7) == reference
     partial = run(tmp_path / "cut", stop_after=3)
     assert 0 < sum(r[5] for r in partial["runs"]) < 30 * 20
     # in a swarm, every robot has reached the same slot: they are saved together

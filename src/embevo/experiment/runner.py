@@ -113,26 +113,14 @@ def advance(config_data: dict[str, Any], chunks: list[RunChunk]) -> list[ChunkRe
 
 def _advance_independent(config: ExperimentConfig, chunks: list[RunChunk]) -> list[ChunkResult]:
     """One robot per run: every run in its own copy of the arena, stepped as one batch."""
-    from embevo.sim import BatchWorld
 
-    arena, robot = _arena_and_robot(config["arena"], config["robot"])
-    root = config["seed"]
-    start, end, chunk_index = chunk_span(config, chunks[0].slot)
+    _, robot = _arena_and_robot(config["arena"], config["robot"])
+    start, end = chunk_span(config, chunks[0].slot)
     algorithms = [
         ALGORITHMS[c.state["algorithm"]["algorithm"]].from_state_dict(c.state["algorithm"])
         for c in chunks
     ]
-    world = BatchWorld(
-        arena,
-        robot,
-        len(chunks),
-        sensor_noise=config["sensor_noise"],
-        motor_noise=config["motor_noise"],
-        noise_seeds=[
-            seeding.noise_sequence(root, c.label, c.run_index, chunk_index) for c in chunks
-        ],
-    )
-    world.reset(np.array([c.pose for c in chunks], dtype=np.float64))
+    world = make_world(config, chunks)
     rows: list[list[tuple]] = [[] for _ in chunks]
     genomes = np.empty((len(chunks), robot.n_genes))
     for slot in range(start, end):
@@ -144,24 +132,54 @@ def _advance_independent(config: ExperimentConfig, chunks: list[RunChunk]) -> li
         for i, algo in enumerate(algorithms):
             f = float(fitness[i])
             rows[i].append(slot_row(chunks[i].run_id, slot, kinds[i], f, algo.tell(f), algo))
-    poses = world.poses
+    after = world.get_state()
     results = []
     for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True)):
         hall = None
         if end == config["slots"]:
             algo.finish()
             hall = hall_of_fame_dicts(algo)
-        state = {"algorithm": algo.state_dict()}
+        state = {"algorithm": algo.state_dict(), "world": robot_state(after, i)}
         results.append(
-            ChunkResult(chunk.run_id, rows[i], end, state, [float(x) for x in poses[i]], hall)
+            ChunkResult(chunk.run_id, rows[i], end, state, after["poses"][i].tolist(), hall)
         )
     return results
 
 
-def chunk_span(config: ExperimentConfig, start: int) -> tuple[int, int, int]:
-    """The slots [start, end) of the checkpoint interval that begins at `start`, and its index."""
-    every = config["checkpoint_every"]
-    return start, min(start + every, config["slots"]), start // every
+def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool = False) -> Any:
+    """One batch world for these runs, each robot exactly as its checkpoint left it: pose,
+    current readings, last speeds and noise stream. So a run goes on the same whatever
+    the batch it is in, the checkpoint spacing or a resume. A fresh run starts at its
+    start pose with a noise stream spawned from the root seed."""
+    from embevo.sim import BatchWorld
+
+    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    world = BatchWorld(
+        arena,
+        robot,
+        len(chunks),
+        shared=shared,
+        sensor_noise=config["sensor_noise"],
+        motor_noise=config["motor_noise"],
+        noise_seeds=[seeding.noise_sequence(config["seed"], c.label, c.run_index) for c in chunks],
+    )
+    world.reset(np.array([c.pose for c in chunks], dtype=np.float64))
+    state = world.get_state()
+    for i, chunk in enumerate(chunks):
+        for key, value in chunk.state.get("world", {}).items():
+            state[key][i] = value
+    world.set_state(state)
+    return world
+
+
+def robot_state(world_state: dict[str, np.ndarray], i: int) -> dict[str, Any]:
+    """Robot `i`'s part of a world state, as JSON-able plain data."""
+    return {key: value[i].tolist() for key, value in world_state.items()}
+
+
+def chunk_span(config: ExperimentConfig, start: int) -> tuple[int, int]:
+    """The slots [start, end) of the checkpoint interval that begins at `start`."""
+    return start, min(start + config["checkpoint_every"], config["slots"])
 
 
 # -- setting up and resuming ------------------------------------------------------------

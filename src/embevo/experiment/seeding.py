@@ -38,6 +38,6 @@ def start_pose_rng(root: int, label: str, run_index: int) -> np.random.Generator
     return np.random.default_rng(run_sequence(root, START_POSE_STREAM, label, run_index))
 
 
-def noise_sequence(root: int, label: str, run_index: int, chunk: int) -> np.random.SeedSequence:
-    """The sensor and motor noise of one checkpoint interval of one run."""
-    return run_sequence(root, NOISE_STREAM, label, run_index, chunk)
+def noise_sequence(root: int, label: str, run_index: int) -> np.random.SeedSequence:
+    """The sensor and motor noise of one run (its state then travels in the checkpoints)."""
+    return run_sequence(root, NOISE_STREAM, label, run_index)

@@ -23,7 +23,6 @@ import numpy as np
 
 from embevo.core.island import propose
 from embevo.core.registry import ALGORITHMS
-from embevo.experiment import seeding
 from embevo.experiment.config import ExperimentConfig
 from embevo.experiment.runner import (
     ChunkResult,
@@ -31,6 +30,8 @@ from embevo.experiment.runner import (
     _arena_and_robot,
     chunk_span,
     hall_of_fame_dicts,
+    make_world,
+    robot_state,
     slot_row,
 )
 
@@ -39,31 +40,19 @@ INACTIVE = -1  # the lineage recorded for a robot that ran nothing
 
 def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[ChunkResult]:
     """Advance the robots of one swarm (sorted by robot index) by one checkpoint interval."""
-    from embevo.sim import BatchWorld
     from embevo.sim.radio import neighbours
 
-    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    _, robot = _arena_and_robot(config["arena"], config["robot"])
     label = members[0].label
     spec = config.algorithms[label]
-    start, end, chunk_index = chunk_span(config, members[0].slot)
+    start, end = chunk_span(config, members[0].slot)
     algos = [
         ALGORITHMS[m.state["algorithm"]["algorithm"]].from_state_dict(m.state["algorithm"])
         for m in members
     ]
     lineage = [int(m.state["lineage"]) for m in members]
     offered = [m.state.get("offered") for m in members]  # the lineage of a pending proposal
-    world = BatchWorld(
-        arena,
-        robot,
-        len(members),
-        shared=True,
-        sensor_noise=config["sensor_noise"],
-        motor_noise=config["motor_noise"],
-        noise_seeds=[
-            seeding.noise_sequence(config["seed"], label, m.run_index, chunk_index) for m in members
-        ],
-    )
-    world.reset(np.array([m.pose for m in members], dtype=np.float64))
+    world = make_world(config, members, shared=True)
     rows: list[list[tuple]] = [[] for _ in members]
     lineage_rows: list[list[tuple[int, int, int]]] = [[] for _ in members]
     recovery, evaluation = config["recovery_steps"], config["evaluation_steps"]
@@ -111,7 +100,7 @@ def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[Chu
                 )
             if spec["exchange"] == "island" and (slot + 1) % spec["migration_every"] == 0:
                 _migrate(algos, lineage, offered, neighbours(world.poses, radio))
-    poses = world.poses
+    after = world.get_state()
     results = []
     for i, (member, algo) in enumerate(zip(members, algos, strict=True)):
         hall = None
@@ -122,6 +111,7 @@ def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[Chu
             "algorithm": algo.state_dict(),
             "lineage": lineage[i],
             "offered": offered[i],
+            "world": robot_state(after, i),
         }
         results.append(
             ChunkResult(
@@ -129,7 +119,7 @@ def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[Chu
                 rows[i],
                 end,
                 state,
-                [float(x) for x in poses[i]],
+                after["poses"][i].tolist(),
                 hall,
                 lineage_rows[i],
             )
