@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from embevo.analysis.report import _fmt, _quartiles
+from embevo.analysis.report import _fmt, _p, _quartiles
 from embevo.experiment.config import validate
 from embevo.experiment.store import Store
 
@@ -49,10 +49,6 @@ def build_comparison(store: Store) -> dict[str, Any]:
     }
     report["protocol"] = config.to_dict()
     return report
-
-
-def _p(value: float | None) -> str:
-    return "-" if value is None else f"{value:.3g}"
 
 
 def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:

@@ -82,6 +82,11 @@ def _fmt(x: Any, digits: int = 2) -> str:
     return str(x)
 
 
+def _p(value: float | None) -> str:
+    """A p-value in 3 significant digits: small ones stay readable (2.67e-06, not 0.0000)."""
+    return "-" if value is None else f"{value:.3g}"
+
+
 def markdown(report: dict[str, Any], figures: list[Path]) -> str:
     algos = report["algorithms"]
     online, restart = algos.get("online"), algos.get("restart")
@@ -116,9 +121,7 @@ def markdown(report: dict[str, Any], figures: list[Path]) -> str:
         lines.append(
             f"| re-evaluations in it | {_fmt(lo.get('reevaluations'))} | {_fmt(lr.get('reevaluations'))} | 64 | at most 7 |"
         )
-        lines.append(
-            f"| Mann-Whitney p (validation) | | {_fmt(report.get('mann_whitney_p'), 4)} | | |"
-        )
+        lines.append(f"| Mann-Whitney p (validation) | | {_p(report.get('mann_whitney_p'))} | | |")
         lines += ["", "## What this run shows", ""]
         lines += _findings(report)
     lines += ["", "## Figures", ""]
