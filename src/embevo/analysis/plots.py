@@ -186,7 +186,7 @@ def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
 def all_figures(store: Store, folder: Path) -> list[Path]:
     """Every figure the database allows (validation figures only once validated)."""
     from embevo.experiment.config import validate
-    from embevo.experiment.runner import _arena_and_robot
+    from embevo.experiment.runner import arena_and_robot
 
     config = validate(store.get_meta("config"))
     labels = list(config.algorithms)
@@ -203,7 +203,7 @@ def all_figures(store: Store, folder: Path) -> list[Path]:
             if entry["entry_id"] in validated:
                 best.append((validated[entry["entry_id"]], label, entry))
     best.sort(key=lambda t: -t[0])
-    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    arena, robot = arena_and_robot(config["arena"], config["robot"])
     for rank, (value, label, entry) in enumerate(best[:2], start=1):
         title = f"best controller #{rank} ({label}, validation {value:.1f})"
         made.append(

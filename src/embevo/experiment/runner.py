@@ -1,9 +1,9 @@
 """Run an experiment: every run of every algorithm, in chunks of `checkpoint_every` slots.
 
 A *task* advances a group of runs by one chunk: it rebuilds each run's algorithm from its
-checkpoint, puts the robots at their poses in one `BatchWorld` (each in its own copy of
-the arena), runs the chunk's slots (ask, one compiled `run_slot` for the whole batch,
-tell) and returns the slot rows and the new checkpoints. The driver writes each task's
+checkpoint, puts the robots back in one `BatchWorld` exactly as they were (each in its own
+copy of the arena, or sharing one for a swarm), runs the chunk's slots (ask, one compiled
+`run_slot` for the whole batch, tell) and returns the slot rows and the new checkpoints. The driver writes each task's
 result to the database in one transaction. Tasks run in this process, in a process pool
 (`--jobs N`) or as Ray tasks (`--backend ray`); as the runs are independent and every
 random stream is spawned from the root seed, the results are the same in every case.
@@ -55,7 +55,8 @@ class ChunkResult:
 
 
 @lru_cache(maxsize=8)
-def _arena_and_robot(arena: str, robot: str) -> tuple[Any, Any]:
+def arena_and_robot(arena: str, robot: str) -> tuple[Any, Any]:
+    """The loaded arena and robot preset of a config (cached: tasks ask for them often)."""
     from embevo.sim import get_robot, load_arena
 
     return load_arena(arena), get_robot(robot)
@@ -113,8 +114,7 @@ def advance(config_data: dict[str, Any], chunks: list[RunChunk]) -> list[ChunkRe
 
 def _advance_independent(config: ExperimentConfig, chunks: list[RunChunk]) -> list[ChunkResult]:
     """One robot per run: every run in its own copy of the arena, stepped as one batch."""
-
-    _, robot = _arena_and_robot(config["arena"], config["robot"])
+    _, robot = arena_and_robot(config["arena"], config["robot"])
     start, end = chunk_span(config, chunks[0].slot)
     algorithms = [
         ALGORITHMS[c.state["algorithm"]["algorithm"]].from_state_dict(c.state["algorithm"])
@@ -153,7 +153,7 @@ def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool
     start pose with a noise stream spawned from the root seed."""
     from embevo.sim import BatchWorld
 
-    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    arena, robot = arena_and_robot(config["arena"], config["robot"])
     world = BatchWorld(
         arena,
         robot,
@@ -188,7 +188,7 @@ def chunk_span(config: ExperimentConfig, start: int) -> tuple[int, int]:
 def plan_runs(config: ExperimentConfig) -> list[dict[str, Any]]:
     """Every run with its seed, start pose and initial state; nothing is written, so that
     a bad arena, start pose or placement is refused before any file exists."""
-    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    arena, robot = arena_and_robot(config["arena"], config["robot"])
     n = config["robots"]
     plans = []
     for label in config.algorithms:

@@ -27,7 +27,7 @@ from embevo.experiment.config import ExperimentConfig
 from embevo.experiment.runner import (
     ChunkResult,
     RunChunk,
-    _arena_and_robot,
+    arena_and_robot,
     chunk_span,
     hall_of_fame_dicts,
     make_world,
@@ -42,7 +42,7 @@ def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[Chu
     """Advance the robots of one swarm (sorted by robot index) by one checkpoint interval."""
     from embevo.sim.radio import neighbours
 
-    _, robot = _arena_and_robot(config["arena"], config["robot"])
+    _, robot = arena_and_robot(config["arena"], config["robot"])
     label = members[0].label
     spec = config.algorithms[label]
     start, end = chunk_span(config, members[0].slot)

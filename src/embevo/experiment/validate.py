@@ -55,10 +55,10 @@ def validate_experiment(
     store: Store, *, top: int | None = None, progress: Callable[[str], None] | None = None
 ) -> dict[str, int]:
     """Validate the best `top` entries of each algorithm (config's `validation.top` if None; 0: all)."""
-    from embevo.experiment.runner import _arena_and_robot
+    from embevo.experiment.runner import arena_and_robot
 
     config = validate(store.get_meta("config"))
-    arena, robot = _arena_and_robot(config["arena"], config["robot"])
+    arena, robot = arena_and_robot(config["arena"], config["robot"])
     top = config["validation"]["top"] if top is None else top
     steps = config["validation"]["steps"]
     counts = {}
