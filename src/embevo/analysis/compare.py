@@ -14,14 +14,13 @@ from typing import Any
 import numpy as np
 
 from embevo.analysis.report import _fmt, _p, _quartiles
-from embevo.experiment.config import validate
 from embevo.experiment.store import Store
 
 
 def build_comparison(store: Store) -> dict[str, Any]:
     from scipy.stats import kruskal, mannwhitneyu
 
-    config = validate(store.get_meta("config"))
+    config = store.config()
     labels = list(config.algorithms)
     tail = max(1, config["slots"] // 10)
     values = {label: [v for _, v in store.validation(label)] for label in labels}

@@ -185,10 +185,9 @@ def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
 
 def all_figures(store: Store, folder: Path) -> list[Path]:
     """Every figure the database allows (validation figures only once validated)."""
-    from embevo.experiment.config import validate
     from embevo.experiment.runner import arena_and_robot
 
-    config = validate(store.get_meta("config"))
+    config = store.config()
     labels = list(config.algorithms)
     folder.mkdir(parents=True, exist_ok=True)
     made = [dynamics_figure(store, label, folder / f"dynamics-{label}.png") for label in labels]

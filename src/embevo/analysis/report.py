@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 
 from embevo.analysis.reigns import longest_reign
-from embevo.experiment.config import validate
 from embevo.experiment.store import Store
 
 # The paper's numbers (Montanier & Bredeche 2009, SPEC section 6).
@@ -33,7 +32,7 @@ def _quartiles(values: list[float]) -> dict[str, Any]:
 def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str, Any]:
     from scipy.stats import mannwhitneyu
 
-    config = validate(store.get_meta("config"))
+    config = store.config()
     algorithms: dict[str, Any] = {}
     values: dict[str, list[float]] = {}
     for label in config.algorithms:

@@ -37,7 +37,7 @@ def _say(args: argparse.Namespace, text: str) -> None:
 def _execute(store, args: argparse.Namespace) -> None:
     from embevo.experiment.runner import Progress, execute
 
-    progress = Progress(store.get_meta("config")["name"], len(store.runs()), quiet=args.quiet)
+    progress = Progress(store.config()["name"], len(store.runs()), quiet=args.quiet)
     try:
         execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
     finally:

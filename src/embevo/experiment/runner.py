@@ -323,7 +323,7 @@ def execute(
     progress: Callable[[int, int, int], None] | None = None,
 ) -> None:
     """Run every unfinished run of the experiment in `store` to its end."""
-    config = validate(store.get_meta("config"))
+    config = store.config()
     config_data = config.to_dict()
     total_slots = len(store.runs()) * config["slots"]
     pool = None

@@ -88,6 +88,17 @@ class Store:
         row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
         return default if row is None else json.loads(row[0])
 
+    def config(self) -> Any:
+        """The experiment's validated config (an `ExperimentConfig`)."""
+        from embevo.experiment.config import validate
+
+        raw = self.get_meta("config")
+        if not isinstance(raw, dict):
+            raise EmbevoError(
+                f"{self.path}: holds no experiment config (not made by `embevo run`?)"
+            )
+        return validate(raw, where=f"{self.path} (its config)")
+
     # -- runs and checkpoints -----------------------------------------------------
 
     def add_run(

@@ -12,7 +12,6 @@ from collections.abc import Callable
 import numpy as np
 
 from embevo.experiment import seeding
-from embevo.experiment.config import validate
 from embevo.experiment.store import Store
 
 BATCH = 4096  # robots stepped at once
@@ -57,7 +56,7 @@ def validate_experiment(
     """Validate the best `top` entries of each algorithm (config's `validation.top` if None; 0: all)."""
     from embevo.experiment.runner import arena_and_robot
 
-    config = validate(store.get_meta("config"))
+    config = store.config()
     arena, robot = arena_and_robot(config["arena"], config["robot"])
     top = config["validation"]["top"] if top is None else top
     steps = config["validation"]["steps"]
