@@ -205,6 +205,15 @@ def test_a_bad_arena_is_refused_before_anything_is_written(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+def test_a_database_without_an_experiment_is_a_clear_error(tmp_path, capsys):
+    sqlite3.connect(tmp_path / "results.sqlite").execute("CREATE TABLE other (x)")
+    assert main(["report", str(tmp_path)]) == 2
+    assert "holds no experiment config" in capsys.readouterr().err
+    (tmp_path / "results.sqlite").write_text("not a database")
+    assert main(["run", "--resume", str(tmp_path)]) == 2
+    assert "not a readable embevo database" in capsys.readouterr().err
+
+
 def test_bad_folder_is_a_clear_error(tmp_path, capsys):
     assert main(["validate", str(tmp_path / "nothing")]) == 2
     assert "no experiment here" in capsys.readouterr().err
