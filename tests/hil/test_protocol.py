@@ -57,14 +57,18 @@ VALID = [
 
 
 def parse_or_protocol_error(data):
+    """The parsed message, or None where the line was refused with a ProtocolError: any
+    other exception escapes and fails the test."""
     with contextlib.suppress(P.ProtocolError):  # the only error allowed
-        P.parse_line(data)
+        return P.parse_line(data)
+    return None
 
 
 @settings(max_examples=400, deadline=None)
 @given(st.binary(max_size=1200))
 def test_random_bytes_never_raise_anything_but_protocol_error(data):
-    parse_or_protocol_error(data)
+    message = parse_or_protocol_error(data)
+    assert message is None or message.type in P.BOARD_TYPES + P.HOST_TYPES
 
 
 @settings(max_examples=400, deadline=None)
