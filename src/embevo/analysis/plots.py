@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from embevo.analysis.reigns import longest_reign  # noqa: E402
+from embevo.analysis.reigns import longest_reign_run  # noqa: E402
 from embevo.experiment.store import Store  # noqa: E402
 
 COLOURS = {"online": "tab:blue", "restart": "tab:red"}
@@ -27,24 +27,18 @@ def _colour(label: str, index: int) -> str:
     return COLOURS.get(label, f"C{index + 2}")
 
 
-def longest_reign_run(store: Store, label: str) -> tuple[int, list[tuple]] | None:
-    """The run of `label` whose longest champion reign is the longest of all its runs."""
-    best = None
-    for run in store.runs():
-        if run["algorithm"] != label:
-            continue
-        rows = store.slot_rows(run["run_id"])
-        reign = longest_reign(rows)
-        if reign and (best is None or reign.slots > best[0].slots):
-            best = (reign, run["run_id"], rows)
-    return None if best is None else (best[1], best[2])
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def dynamics_figure(store: Store, label: str, path: Path) -> Path | None:
     found = longest_reign_run(store, label)
     if found is None:
         return None
-    run_id, rows = found
+    _, run_id, rows = found
     slots = np.array([r[1] for r in rows])
     champion = np.array([np.nan if r[5] is None else r[5] for r in rows])
     reevaluations = np.array([r[7] for r in rows])
@@ -66,10 +60,7 @@ def dynamics_figure(store: Store, label: str, path: Path) -> Path | None:
     bottom.set_ylabel("re-evaluations")
     bottom.set_xlabel("evaluation slot")
     bottom.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{-v:.0f}"))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def validation_density_figure(store: Store, labels: list[str], path: Path) -> Path | None:
@@ -97,10 +88,7 @@ def validation_density_figure(store: Store, labels: list[str], path: Path) -> Pa
     ax.set_xlabel("validation fitness (mean over the reference poses)")
     ax.set_ylabel("density")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def trajectory_figure(
@@ -127,10 +115,7 @@ def trajectory_figure(
     ax.set_aspect("equal")
     ax.set_title(title)
     ax.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def lineage_figure(store: Store, label: str, path: Path) -> Path | None:
@@ -156,10 +141,7 @@ def lineage_figure(store: Store, label: str, path: Path) -> Path | None:
     ax.set_ylabel("share of the swarm")
     ax.set_title(f"{label}: lineages in swarm 0 ({n} robots)")
     ax.legend(fontsize=6, ncol=2, loc="center left", bbox_to_anchor=(1.0, 0.5))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
@@ -177,10 +159,7 @@ def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
     ax.set_xlabel("slot")
     ax.set_ylabel("mean champion fitness")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def all_figures(store: Store, folder: Path) -> list[Path]:

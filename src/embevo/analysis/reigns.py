@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -42,3 +43,16 @@ def longest_reign(slot_rows: list[tuple]) -> Reign | None:
     """The longest reign (by slots; ties: the earlier one)."""
     all_reigns = reigns(slot_rows)
     return max(all_reigns, key=lambda r: (r.slots, -r.start)) if all_reigns else None
+
+
+def longest_reign_run(store: Any, label: str) -> tuple[Reign, int, list[tuple]] | None:
+    """(reign, run id, slot rows) of the longest champion reign over every run of `label`."""
+    best = None
+    for run in store.runs():
+        if run["algorithm"] != label:
+            continue
+        rows = store.slot_rows(run["run_id"])
+        reign = longest_reign(rows)
+        if reign and (best is None or reign.slots > best[0].slots):
+            best = (reign, run["run_id"], rows)
+    return best

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from embevo.analysis.reigns import longest_reign
+from embevo.analysis.reigns import longest_reign_run
 from embevo.experiment.store import Store
 
 # The paper's numbers (Montanier & Bredeche 2009, SPEC section 6).
@@ -36,12 +36,8 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
     algorithms: dict[str, Any] = {}
     values: dict[str, list[float]] = {}
     for label in config.algorithms:
-        longest = None
-        for run in store.runs():
-            if run["algorithm"] == label:
-                reign = longest_reign(store.slot_rows(run["run_id"]))
-                if reign and (longest is None or reign.slots > longest.slots):
-                    longest = reign
+        found = longest_reign_run(store, label)
+        longest = None if found is None else found[0]
         values[label] = [v for _, v in store.validation(label)]
         algorithms[label] = {
             "hall_of_fame_size": len(store.hall_of_fame(label)),

@@ -293,7 +293,7 @@ def _groups(chunks: list[RunChunk], jobs: int) -> list[list[RunChunk]]:
 
 
 def _local_map(
-    config_data: dict[str, Any], groups: list[list[RunChunk]], jobs: int, pool: Any
+    config_data: dict[str, Any], groups: list[list[RunChunk]], pool: Any
 ) -> Iterator[list[ChunkResult]]:
     if pool is None:
         for group in groups:
@@ -357,7 +357,7 @@ def execute(
             results = (
                 _ray_map(config_data, groups)
                 if backend == "ray"
-                else _local_map(config_data, groups, jobs, pool)
+                else _local_map(config_data, groups, pool)
             )
             for group_results in results:
                 store.save_chunks(
