@@ -8,6 +8,9 @@ Runs the board as a child process and passes lines both ways, except once, at ST
   drop-end      drops the board's first END line at or after STEP
   stall         stops passing anything from STEP on (a hung board)
   kill          kills the board (SIGKILL) on STEP and starts it again (a reset board)
+  kill-after-end  drops the board's first END line at or after STEP, then kills the board
+                and starts it again (a board that reset after journaling a slot the host
+                never heard of)
 """
 
 import subprocess
@@ -40,6 +43,10 @@ def pump(child):
         with lock:
             if stalled:
                 continue
+            if not done and fault == "kill-after-end" and (step_of(line, b"END") or -1) >= at:
+                done = True
+                restart()
+                return
             if not done and fault in ("corrupt", "drop") and step_of(line, b"OUT") == at:
                 done = True
                 if fault == "drop":
@@ -58,6 +65,13 @@ def start():
     return child
 
 
+def restart():
+    global child
+    child.kill()
+    child.wait()
+    child = start()
+
+
 child = start()
 for line in iter(sys.stdin.buffer.readline, b""):
     step = step_of(line, b"STEP")
@@ -70,17 +84,20 @@ for line in iter(sys.stdin.buffer.readline, b""):
             line = flip(line)
         elif fault == "kill":
             done = True
-            child.kill()
-            child.wait()
-            child = start()
+            with lock:
+                restart()
             continue  # the line went to the dead board
     if stalled:
         continue
+    with lock:
+        target = child
     try:
-        child.stdin.write(line)
-        child.stdin.flush()
+        target.stdin.write(line)
+        target.stdin.flush()
     except OSError:
-        break
+        if target is child:
+            break
+        # else the line went to a board killed meanwhile
 child.stdin.close()
 try:
     child.wait(timeout=5)

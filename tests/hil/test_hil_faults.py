@@ -71,3 +71,12 @@ def test_a_corrupted_line_from_a_micropython_board(mpy_board, reference):
     result, warnings = run_with_fault(mpy_board, "corrupt-host", 101)
     assert_same_run(result, reference)
     assert any("corrupted line" in w for w in warnings), warnings
+
+
+def test_a_board_that_reset_after_journaling_an_unreported_slot(py_board, reference):
+    # Step 340 closes slot 33. The board journals it, but its END never reaches the host:
+    # the host resumes at slot 33, and the board drops that slot from its journal.
+    result, warnings = run_with_fault(py_board, "kill-after-end", 340)
+    assert_same_run(result, reference)
+    assert result.resets == 1
+    assert any("resuming at slot 33, the first one not logged" in w for w in warnings), warnings

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import asdict
 from typing import Any
+
+from embevo.errors import EmbevoError
 
 
 def register(subparsers: Any) -> None:
@@ -34,9 +37,18 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--hall-of-fame-size", type=int, default=4, help="hall of fame kept on the board (4)"
     )
+    p.add_argument("--sensor-noise", type=float, default=0.0, help="as in a config (0)")
+    p.add_argument("--motor-noise", type=float, default=0.0, help="as in a config (0)")
     p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for an answer (2)")
     p.add_argument("--retries", type=int, default=3, help="asks again before giving up (3)")
-    p.add_argument("--out", metavar="DIR", help="results folder (its results database)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--out", metavar="DIR", help="results folder (its results database)")
+    where.add_argument(
+        "--resume",
+        metavar="DIR",
+        help="go on with the unfinished HIL run logged in DIR (its settings are DIR's; the"
+        " board must still hold its journal)",
+    )
     p.add_argument("--label", default=None, help="algorithm label in the database (hil-ALGO)")
     p.set_defaults(func=run_hil)
 
@@ -64,52 +76,32 @@ def run_firmware(args: argparse.Namespace) -> int:
 
 
 def run_hil(args: argparse.Namespace) -> int:
-    from embevo.errors import EmbevoError
-    from embevo.hil.host import (
-        HilHost,
-        HilSettings,
-        SerialTransport,
-        SlotReport,
-        SpawnTransport,
-        TcpTransport,
-    )
+    from embevo.hil.host import HilHost, SlotReport
 
-    for name in ("slots", "evaluation_steps", "hall_of_fame_size"):
-        if getattr(args, name) < 1:
-            raise EmbevoError(f"--{name.replace('_', '-')} must be >= 1")
-    if args.recovery_steps < 0 or args.timeout <= 0 or args.retries < 0:
-        raise EmbevoError("--recovery-steps and --retries must be >= 0, --timeout > 0")
-    settings = HilSettings(
-        algorithm=args.algorithm,
-        seed=args.seed,
-        slots=args.slots,
-        recovery_steps=args.recovery_steps,
-        evaluation_steps=args.evaluation_steps,
-        hall_of_fame_size=args.hall_of_fame_size,
-        arena=args.arena,
-        robot=args.robot,
-        start=args.start,
-    )
-    label = args.label or f"hil-{args.algorithm}"
-    store = run_id = None
+    if args.timeout <= 0 or args.retries < 0:
+        raise EmbevoError("--timeout must be > 0 and --retries >= 0")
+    resume: list[SlotReport] | None = None
+    if args.resume:
+        store, run_id, settings, label, resume = _resumable_run(args)
+    else:
+        settings = _settings(args)
+        label = args.label or f"hil-{args.algorithm}"
+        store = run_id = None
+        if args.out:
+            store, run_id = _open_store(args, settings, label)
     on_slot = None
-    if args.out:
-        store, run_id = _open_store(args, settings, label)
+    if store is not None:
 
         def on_slot(report: SlotReport) -> None:
-            store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, {"hil": True}, [], None)
+            state = {"hil": True, "step": report.step, "world": report.world}
+            store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
 
-    if args.port:
-        transport = SerialTransport(args.port, args.baud)
-    elif args.tcp:
-        transport = TcpTransport(args.tcp)
-    else:
-        transport = SpawnTransport(args.spawn)
+    transport = _transport(args)
     try:
         host = HilHost(
             transport, settings, timeout=args.timeout, retries=args.retries, on_slot=on_slot
         )
-        result = host.run()
+        result = host.run(resume=resume)
     finally:
         transport.close()
     if store is not None:
@@ -123,9 +115,84 @@ def run_hil(args: argparse.Namespace) -> int:
     )
     if result.warnings:
         print(f"{len(result.warnings)} line faults recovered, {result.resets} board resets")
-    if args.out:
-        print(f"logged to {args.out} as algorithm {label!r} (run id {run_id})")
+    if store is not None:
+        print(f"logged to {args.out or args.resume} as algorithm {label!r} (run id {run_id})")
     return 0
+
+
+def _settings(args: argparse.Namespace) -> Any:
+    from embevo.hil.host import HilSettings
+
+    for name in ("slots", "evaluation_steps", "hall_of_fame_size"):
+        if getattr(args, name) < 1:
+            raise EmbevoError(f"--{name.replace('_', '-')} must be >= 1")
+    if args.recovery_steps < 0:
+        raise EmbevoError("--recovery-steps must be >= 0")
+    for name in ("sensor_noise", "motor_noise"):
+        if not getattr(args, name) >= 0 or getattr(args, name) == float("inf"):
+            raise EmbevoError(f"--{name.replace('_', '-')} must be a finite number >= 0")
+    return HilSettings(
+        algorithm=args.algorithm,
+        seed=args.seed,
+        slots=args.slots,
+        recovery_steps=args.recovery_steps,
+        evaluation_steps=args.evaluation_steps,
+        hall_of_fame_size=args.hall_of_fame_size,
+        arena=args.arena,
+        robot=args.robot,
+        start=args.start,
+        sensor_noise=args.sensor_noise,
+        motor_noise=args.motor_noise,
+    )
+
+
+def _transport(args: argparse.Namespace) -> Any:
+    from embevo.hil.host import SerialTransport, SpawnTransport, TcpTransport
+
+    if args.port:
+        return SerialTransport(args.port, args.baud)
+    if args.tcp:
+        return TcpTransport(args.tcp)
+    return SpawnTransport(args.spawn)
+
+
+def _resumable_run(args: argparse.Namespace) -> tuple[Any, int, Any, str, list[Any]]:
+    """The store, run id, settings, label and logged slots of the unfinished run in --resume."""
+    from embevo.experiment.store import Store
+    from embevo.hil.host import HilSettings, SlotReport
+
+    store = Store(args.resume)
+    runs = [r for r in store.runs() if store.get_meta(f"hil:{r['algorithm']}") is not None]
+    if args.label is not None:
+        runs = [r for r in runs if r["algorithm"] == args.label]
+    unfinished = [r for r in runs if not r["finished"]]
+    if not unfinished:
+        store.close()
+        what = f" of label {args.label!r}" if args.label else ""
+        raise EmbevoError(f"--resume {args.resume}: no unfinished HIL run{what} to resume")
+    run = unfinished[-1]
+    run_id, label = run["run_id"], run["algorithm"]
+    meta = store.get_meta(f"hil:{label}")
+    if "settings" not in meta:
+        store.close()
+        raise EmbevoError(f"--resume {args.resume}: run {label!r} was logged without its settings")
+    settings = HilSettings(**meta["settings"])
+    reports = [
+        SlotReport(slot, kind, event, fitness, sigma, reevaluations, champion, step=-1)
+        for _, slot, kind, fitness, event, champion, sigma, reevaluations in store.slot_rows(run_id)
+    ]
+    checkpoint = store.checkpoint(run_id)
+    if reports:
+        if checkpoint is None or checkpoint[0] != len(reports) or "world" not in checkpoint[1]:
+            store.close()
+            raise EmbevoError(
+                f"--resume {args.resume}: run {label!r} has {len(reports)} slots but no"
+                " matching checkpoint"
+            )
+        reports[-1].step = checkpoint[1]["step"]
+        reports[-1].world = checkpoint[1]["world"]
+    print(f"resuming run {label!r} (run id {run_id}) after slot {len(reports)} of {settings.slots}")
+    return store, run_id, settings, label, reports
 
 
 def _open_store(args: argparse.Namespace, settings: Any, label: str) -> tuple[Any, int]:
@@ -145,6 +212,8 @@ def _open_store(args: argparse.Namespace, settings: Any, label: str) -> tuple[An
             "recovery_steps": settings.recovery_steps,
             "evaluation_steps": settings.evaluation_steps,
             "start": settings.start,
+            "sensor_noise": settings.sensor_noise,
+            "motor_noise": settings.motor_noise,
             "algorithms": {label: algorithm},
         },
         where="embevo hil",
@@ -152,7 +221,10 @@ def _open_store(args: argparse.Namespace, settings: Any, label: str) -> tuple[An
     store = Store(args.out, create=True)
     if store.get_meta("config") is None:
         store.set_meta("config", config.to_dict())
-    store.set_meta(f"hil:{label}", {"config": config.to_dict(), "link": _link(args)})
+    store.set_meta(
+        f"hil:{label}",
+        {"config": config.to_dict(), "link": _link(args), "settings": asdict(settings)},
+    )
     index = sum(1 for r in store.runs() if r["algorithm"] == label)
     from embevo.hil.host import make_world
 

@@ -4,9 +4,11 @@
 parameters (INIT), then every control step sends the sensor readings and the measured
 speeds (STEP) and applies the motor outputs the board answers (OUT), logging each slot the
 board reports (END). Faults are told apart and said clearly (see `protocol`): a corrupted
-line or a missing answer is asked again (`retries` times, `timeout` seconds each); a board
-that says HELLO again has reset, and the run goes on from the board's last slot checkpoint
-with the simulated robot rewound to where it was at that step.
+line or a missing answer is asked again (`retries` times, `timeout` seconds each). A board
+that says HELLO again has reset: the run goes on from the last slot the host logged. The
+board replays its journal up to there, and the simulated robot is set back to its state at
+the step that closed that slot. Each slot's report carries that state, so a host that
+stopped can resume too (`run(resume=...)`, `embevo hil --resume DIR`).
 
 `run_in_process(settings)` is the same loop with the adapter on this CPython, for
 comparison: a board gives the same event trace and champion.
@@ -52,6 +54,8 @@ class HilSettings:
     arena: str = "maze"
     robot: str = "paper-sim"
     start: str = "random"
+    sensor_noise: float = 0.0
+    motor_noise: float = 0.0
     params: dict[str, Any] = field(default_factory=dict)
 
     def algorithm_params(self) -> dict[str, Any]:
@@ -61,8 +65,10 @@ class HilSettings:
         out.update(self.params)
         return out
 
-    def init_fields(self, mode: str) -> list[str]:
-        fields = [str(P.PROTOCOL_VERSION), "8", "2", self.algorithm, mode]
+    def init_fields(self, slots: int, step: int) -> list[str]:
+        """INIT's fields: a new run (0 slots, step 0), or a resume after `slots` slots, from
+        the `step` that closed the last of them."""
+        fields = [str(P.PROTOCOL_VERSION), "8", "2", self.algorithm, str(slots), str(step)]
         for key, value in self.algorithm_params().items():
             fields.append(f"{key}={P.encode_param(value)}")
         fields.append(f"recovery_steps={self.recovery_steps}")
@@ -79,7 +85,10 @@ class SlotReport:
     sigma: float
     reevaluations: int
     champion_fitness: float | None
-    step: int
+    step: int  # the control step that closed the slot
+    # The simulated robot's state (`BatchWorld.get_state()` as plain data) when the host
+    # sent that step: where a resume after this slot starts from.
+    world: dict[str, Any] | None = field(default=None, repr=False, compare=False)
 
     def row(self, run_id: int) -> tuple:
         return (
@@ -123,7 +132,14 @@ def make_world(settings: HilSettings):
 
     arena = load_arena(settings.arena)
     robot = get_robot(settings.robot)
-    world = BatchWorld(arena, robot, 1)
+    world = BatchWorld(
+        arena,
+        robot,
+        1,
+        sensor_noise=settings.sensor_noise,
+        motor_noise=settings.motor_noise,
+        noise_seeds=[settings.seed],
+    )
     if settings.start == "random":
         pose = arena.random_free_pose(np.random.default_rng(settings.seed), robot.radius)
     else:
@@ -402,9 +418,10 @@ class HilHost:
                     )
                 return msg
 
-    def init(self, mode: str) -> Message:
-        """INIT the board; the END lines before its READY (on resume) are logged."""
-        line = P.frame("INIT " + " ".join(self.settings.init_fields(mode)))
+    def init(self, slots: int, step: int) -> Message:
+        """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY."""
+        mode = "new" if slots == 0 else f"resume at slot {slots}"
+        line = P.frame("INIT " + " ".join(self.settings.init_fields(slots, step)))
         self.transport.write(line)
         deadline = time.monotonic() + self.hello_timeout
         tries = 0
@@ -419,10 +436,13 @@ class HilHost:
             except CorruptedLine as error:
                 raise CorruptedLine(f"corrupted answer to INIT {mode}: {error}") from None
             if msg.type == "READY":
+                if (msg.int(0), msg.int(1)) != (slots, step):
+                    raise ProtocolError(
+                        f"the board answered INIT {mode} with READY {msg.fields[0]}"
+                        f" {msg.fields[1]}, expected READY {slots} {step}"
+                    )
                 return msg
-            if msg.type == "END":
-                self._accept_end(msg)
-            elif msg.type == "ERR":
+            if msg.type == "ERR":
                 raise BoardError(f"the board refused INIT {mode}: {' '.join(msg.fields)}")
             elif msg.type == "NAK":
                 tries += 1
@@ -433,10 +453,14 @@ class HilHost:
 
     # -- slots ------------------------------------------------------------------
 
-    def _accept_end(self, msg: Message) -> None:
+    def _accept_end(self, msg: Message, step: int) -> None:
         slot = msg.int(1)
         if slot < len(self.slots):
             return  # a repeat of an END already logged
+        if msg.int(0) != step:
+            raise ProtocolError(
+                f"step {step}: the board reports the end of a slot at step {msg.int(0)}"
+            )
         if slot > len(self.slots):
             raise ProtocolError(
                 f"the board reports slot {slot} but slot {len(self.slots)} was never reported"
@@ -454,10 +478,10 @@ class HilHost:
             sigma=sigma,
             reevaluations=msg.int(6),
             champion_fitness=msg.float(7),
-            step=msg.int(0),
+            step=step,
+            world=_plain(self.world.get_state()),
         )
         self.slots.append(report)
-        self._snapshots = {k: v for k, v in self._snapshots.items() if k >= report.step}
         if self.on_slot is not None:
             self.on_slot(report)
 
@@ -497,7 +521,7 @@ class HilHost:
                 )
                 continue
             if msg.type == "END":
-                self._accept_end(msg)
+                self._accept_end(msg, step)
             elif msg.type == "OUT":
                 got = msg.int(0)
                 if got < step:
@@ -519,11 +543,11 @@ class HilHost:
                 self.resets += 1
                 self.warn(
                     f"step {step}: the board has reset (it said HELLO instead of answering);"
-                    " resuming from its last slot checkpoint"
+                    f" resuming at slot {len(self.slots)}, the first one not logged"
                 )
                 if msg.int(0) != P.PROTOCOL_VERSION:
                     raise ProtocolError("the reset board speaks another protocol version")
-                return self._resume()
+                return self.init(*self._resume_point())
             elif msg.type == "NAK":
                 trouble_error = CorruptedLine("")
                 self.warn(
@@ -536,60 +560,43 @@ class HilHost:
             else:
                 raise ProtocolError(f"step {step}: unexpected {msg.type} line from the board")
 
-    def _resume(self) -> Message:
+    def _resume_point(self) -> tuple[int, int]:
+        """(slots, step) of the last logged slot, for INIT; (0, 0) before the first."""
         if not self.slots:
-            self.warn("the board reset before its first slot ended: starting the run again")
-            return self.init("new")
-        return self.init("resume")
+            return 0, 0
+        return len(self.slots), self.slots[-1].step
 
     # -- the run ------------------------------------------------------------------
 
-    def run(self) -> HilResult:
+    def run(self, resume: list[SlotReport] | None = None) -> HilResult:
+        """The whole run; `resume`: the slots an earlier host logged (the last with its `world`)."""
         settings = self.settings
         world, start = make_world(settings)
-        self._snapshots: dict[int, tuple] = {}
+        self.world = world
+        world.reset(np.array([start]))
+        first = _plain(world.get_state())
+        self.slots = list(resume or [])
+        if self.slots and self.slots[-1].world is None:
+            raise ValueError("resume: the last slot report has no world state")
         self.wait_hello()
+        ready: Message | None = self.init(*self._resume_point())
         t0 = time.perf_counter()
-        ready = self.init("new")
-        readings = world.reset(np.array([start]))
-        speeds = np.zeros((1, 2))
-        first = world.get_state()
         step = 0
         steps_done = 0
         while True:
-            if ready is not None:
-                n_slots, next_step = ready.int(0), ready.int(1)
-                if next_step == 0:
-                    del self.slots[:]
-                    world.set_state(first)
-                    readings, speeds = world.readings, np.zeros((1, 2))
-                else:
-                    if n_slots != len(self.slots):
-                        if n_slots > len(self.slots):
-                            raise ProtocolError(
-                                f"the board resumed at slot {n_slots} but the host saw only"
-                                f" {len(self.slots)}"
-                            )
-                        del self.slots[n_slots:]
-                    snap = self._snapshots.get(next_step - 1)
-                    if snap is None:
-                        raise ProtocolError(
-                            f"the board resumed at step {next_step}, which the host cannot rewind to"
-                        )
-                    world.set_state(snap)
-                    outs = [ready.float(k) for k in range(2, len(ready.fields))]
-                    readings, speeds, _ = world.step(np.array([outs], dtype=np.float64))
-                step = next_step
+            if ready is not None:  # (re)start at the last logged slot
+                state = self.slots[-1].world if self.slots else first
+                world.set_state(state)  # type: ignore[arg-type]
+                readings, speeds = world.readings, np.array(state["speeds"])  # type: ignore[index]
+                step = ready.int(1)
                 ready = None
             if len(self.slots) >= settings.slots:
                 break
-            values = [float(x) for x in readings[0]] + [float(speeds[0, 0]), float(speeds[0, 1])]
-            line = P.encode("STEP", step, *values)
-            answer = self._exchange(step, line)
+            values = [float(x) for x in readings[0]] + [float(v) for v in speeds[0]]
+            answer = self._exchange(step, P.encode("STEP", step, *values))
             if isinstance(answer, Message):
                 ready = answer
                 continue
-            self._snapshots[step] = world.get_state()
             readings, speeds, _ = world.step(np.array([answer], dtype=np.float64))
             step += 1
             steps_done += 1
@@ -634,6 +641,11 @@ class HilHost:
                 raise BoardError(f"FINISH: the board failed: {' '.join(msg.fields)}")
             if msg.type in ("OUT", "END"):
                 continue  # late answers to retried steps
+
+
+def _plain(state: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The one robot's world state as JSON-able plain data (for the results database)."""
+    return {key: value.tolist() for key, value in state.items()}
 
 
 def run_in_process(settings: HilSettings) -> HilResult:

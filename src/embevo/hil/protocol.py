@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from embevo.errors import EmbevoError
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 MAX_LINE = 1024
 
 # Board -> host message types, with their field counts (None: variable, checked below).
@@ -186,8 +186,6 @@ def _check_fields(msg: Message) -> None:
         msg.int(0)
     elif msg.type == "READY":
         msg.int(0), msg.int(1)
-        for k in range(2, len(f)):
-            msg.float(k)
     elif msg.type == "END":
         msg.int(0), msg.int(1)
         for k in (4, 5, 7):

@@ -1,0 +1,121 @@
+"""A host that stops (an exception, or kill -9 of `embevo hil`) resumes from what it logged,
+and the run ends as an uninterrupted one: the board replays its journal up to there."""
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from hil_helpers import SETTINGS, needs_micropython
+
+from embevo.cli.main import main
+from embevo.experiment.store import Store
+from embevo.hil.host import HilHost, SpawnTransport
+
+
+class HostStopped(Exception):
+    pass
+
+
+def run_until(folder, argv, stop_after, **options):
+    """Run the board until the host has logged `stop_after` slots; returns those reports."""
+    logged = []
+
+    def on_slot(report):
+        logged.append(report)
+        if len(logged) == stop_after:
+            raise HostStopped
+
+    transport = SpawnTransport(argv, cwd=str(folder))
+    try:
+        with pytest.raises(HostStopped):
+            HilHost(transport, SETTINGS, warn=lambda m: None, on_slot=on_slot, **options).run()
+    finally:
+        transport.close()
+    return logged
+
+
+def resume(folder, argv, logged):
+    transport = SpawnTransport(argv, cwd=str(folder))
+    try:
+        return HilHost(transport, SETTINGS, warn=lambda m: None).run(resume=logged)
+    finally:
+        transport.close()
+
+
+@pytest.mark.parametrize("stop_after", [1, 57])
+def test_a_stopped_host_resumes_from_the_slots_it_logged(py_board, reference, stop_after):
+    folder, argv = py_board
+    logged = run_until(folder, argv, stop_after)
+    for report in logged:  # a database keeps them as JSON
+        report.world = json.loads(json.dumps(report.world))
+    result = resume(folder, argv, logged)
+    assert result.trace() == reference.trace()
+    assert result.champion == reference.champion
+    assert result.hall_of_fame == reference.hall_of_fame
+
+
+@needs_micropython
+def test_a_stopped_host_resumes_with_a_micropython_board(mpy_board, reference):
+    folder, argv = mpy_board
+    result = resume(folder, argv, run_until(folder, argv, 40))
+    assert result.trace() == reference.trace()
+    assert result.champion == reference.champion
+
+
+def test_a_board_without_the_journal_is_a_clear_error(py_board, reference):
+    folder, argv = py_board
+    logged = run_until(folder, argv, 20)
+    (folder / "hil_journal.txt").unlink()
+    with pytest.raises(Exception, match="cannot resume at slot 20: no journal"):
+        resume(folder, argv, logged)
+
+
+def slots_logged(db_path):
+    try:
+        db = sqlite3.connect(db_path, timeout=5)
+        try:
+            return db.execute("SELECT COUNT(*) FROM slots").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0
+
+
+@pytest.mark.slow
+def test_hil_command_killed_and_resumed_gives_the_uninterrupted_run(
+    py_board, reference, tmp_path, monkeypatch, capsys
+):
+    folder, argv = py_board
+    monkeypatch.chdir(folder)  # where the board keeps its journal
+    out = tmp_path / "results"
+    link = ["--spawn", " ".join(argv), "--timeout", "5"]
+    shape = ["--slots", str(SETTINGS.slots), "--recovery-steps", "5", "--evaluation-steps", "5"]
+    # The console script, not `python -m`: the board folder (the cwd) holds a bundle's
+    # `embevo` package, which would shadow the installed one.
+    command = [str(Path(sys.executable).parent / "embevo"), "hil", *link, *shape, "--out", str(out)]
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while time.time() < deadline and proc.poll() is None:
+        if slots_logged(out / "results.sqlite") >= 30:
+            break
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = slots_logged(out / "results.sqlite")
+    assert 0 < done < SETTINGS.slots, "the kill should land mid-run"
+    assert main(["hil", *link, "--resume", str(out)]) == 0
+    assert f"after slot {done} of {SETTINGS.slots}" in capsys.readouterr().out
+    with Store(out) as store:
+        (run,) = store.runs()
+        assert run["finished"] == 1
+        rows = store.slot_rows(run["run_id"])
+        assert [(r[1], r[2], r[4], r[3]) for r in rows] == reference.trace()
+        assert len(store.hall_of_fame(run["algorithm"])) == len(reference.hall_of_fame)
+    assert main(["hil", *link, "--resume", str(out)]) == 2  # nothing left to resume
+    assert "no unfinished HIL run" in capsys.readouterr().err
