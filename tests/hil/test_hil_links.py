@@ -11,7 +11,7 @@ from hil_helpers import MPY_CROSS, SETTINGS, needs_micropython
 
 from embevo.cli.main import main
 from embevo.experiment.store import Store
-from embevo.hil.firmware import BOARD_MAIN, ROBOT_TEMPLATE, write_bundle
+from embevo.hil.firmware import BOARD_MAIN, PACKAGE_STUB, ROBOT_TEMPLATE, write_bundle
 from embevo.hil.host import HilHost, SerialTransport, TcpTransport
 
 
@@ -34,8 +34,10 @@ def test_board_files_are_micropython_syntax(tmp_path, source):
 def test_firmware_command_writes_the_bundle(tmp_path, capsys):
     assert main(["firmware", "--out", str(tmp_path / "fw"), "--mpy"]) == 0
     names = sorted(str(p.relative_to(tmp_path / "fw")) for p in (tmp_path / "fw").rglob("*.*"))
-    assert {"main.py", "hil_board.mpy", "robot.py", "embevo/__init__.mpy"} <= set(names)
-    assert "embevo/core/adapter.mpy" in names and not any(n.endswith(".py") for n in names[3:-2])
+    assert {"main.py", "hil_board.mpy", "robot.py", "embevo/__init__.py"} <= set(names)
+    core = [n for n in names if n.startswith("embevo/core/") and n != "embevo/core/__init__.py"]
+    assert "embevo/core/adapter.mpy" in core and all(n.endswith(".mpy") for n in core)
+    assert (tmp_path / "fw" / "embevo" / "core" / "__init__.py").read_text() == PACKAGE_STUB
     assert "bytes" in capsys.readouterr().out
     # written again as sources, no stale .mpy stays behind
     assert main(["firmware", "--out", str(tmp_path / "fw")]) == 0

@@ -17,14 +17,26 @@ import struct
 import sys
 
 from embevo.core import journal
+from embevo.core.adapter import OnlineAdapter
+from embevo.core.controller import Perceptron
+from embevo.core.online import OnePlusOneOnline, RestartOnline
 
 VERSION = 2
 JOURNAL = "hil_journal.txt"
 ADAPTER_KEYS = ("recovery_steps", "evaluation_steps", "recovery")
 
 
-def send(payload):
-    sys.stdout.write("%s*%08x\n" % (payload, binascii.crc32(payload.encode()) & 0xFFFFFFFF))
+def put(text, check=0):
+    # Write part of a line; returns the running CRC-32 of the line so far. Long lines go
+    # out in parts, so that no big string is ever made (a board's heap fragments).
+    sys.stdout.write(text)
+    return binascii.crc32(text.encode(), check)
+
+
+def send(payload, check=0):
+    # End the line begun with `put` (whose CRC is `check`) with `payload` and the checksum.
+    check = put(payload, check) & 0xFFFFFFFF
+    sys.stdout.write("*%08x\n" % check)
     try:
         sys.stdout.flush()
     except AttributeError:
@@ -70,10 +82,6 @@ class Board:
         self.adapter = None
         self.cache = []
         gc.collect()
-        from embevo.core.adapter import OnlineAdapter
-        from embevo.core.controller import Perceptron
-        from embevo.core.online import OnePlusOneOnline, RestartOnline
-
         name = fields[3]
         if name == "online":
             cls = OnePlusOneOnline
@@ -164,18 +172,17 @@ class Board:
         algorithm = adapter.algorithm
         algorithm.finish()
         for entry in algorithm.hall_of_fame:  # best first, at most hall_of_fame_size
-            send(
-                "HOF %s %d %d %s %s"
-                % (
-                    hexd(entry.score),
-                    entry.evaluations,
-                    entry.adopted_at,
-                    entry.ended_by,
-                    " ".join([hexd(g) for g in entry.genome]),
-                )
+            check = put(
+                "HOF %s %d %d %s"
+                % (hexd(entry.score), entry.evaluations, entry.adopted_at, entry.ended_by)
             )
-        genes = " ".join([hexd(g) for g in algorithm.champion])
-        send("FINAL %d %s %s" % (algorithm.slots, hexd(algorithm.champion_fitness), genes))
+            for gene in entry.genome:
+                check = put(" " + hexd(gene), check)
+            send("", check)
+        check = put("FINAL %d %s" % (algorithm.slots, hexd(algorithm.champion_fitness)))
+        for gene in algorithm._champion:  # the array itself: `champion` would copy it
+            check = put(" " + hexd(gene), check)
+        send("", check)
         journal.remove(JOURNAL)  # the run is over: nothing to resume
         self.adapter = None
 

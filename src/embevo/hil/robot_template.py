@@ -2,21 +2,23 @@
 # embevo on a real robot, with no host: the same OnlineAdapter as in the simulator.
 # Fill in read_sensors() and set_motors() for your robot, copy this folder onto the board
 # (`mpremote cp -r . :`) and run `import robot; robot.run()` (or call it from main.py in
-# place of the hardware-in-the-loop board). The algorithm state is checkpointed to the
-# board's filesystem after every slot (temporary file, then rename): after a reset the run
-# goes on where it was.
+# place of the hardware-in-the-loop board). Every slot's fitness goes to a journal on the
+# board's filesystem (embevo.core.journal: a temporary file, then a rename). After a reset
+# the algorithm is rebuilt by replaying the journal, and the run goes on from the start of
+# the slot that the reset interrupted.
 import gc
-import json
-import os
 
+from embevo.core import journal
 from embevo.core.adapter import OnlineAdapter
 from embevo.core.controller import Perceptron
-from embevo.core.online import OnePlusOneOnline, RestartOnline
+from embevo.core.online import RestartOnline
 
-CHECKPOINT = "robot_state.json"
-TEMPORARY = "robot_state.tmp"
+JOURNAL = "robot_journal.txt"
 N_SENSORS = 8
 SLOTS = 600  # stop after this many slots (None: run forever)
+PARAMS = {"n_genes": 18, "seed": 2009, "hall_of_fame_size": 4, "restart_after": 7}
+# The journal's header: a journal of other parameters is not replayed (a new run starts).
+HEADER = "robot restart " + " ".join(["%s=%r" % (k, PARAMS[k]) for k in sorted(PARAMS)])
 
 
 def read_sensors():
@@ -40,31 +42,20 @@ def wait_for_next_step():
     time.sleep_ms(100) if hasattr(time, "sleep_ms") else time.sleep(0.1)
 
 
-def new_adapter():
-    algorithm = RestartOnline(n_genes=18, seed=2009, hall_of_fame_size=4, restart_after=7)
+def load():
+    """The adapter, with its algorithm rebuilt from the journal (a new run if there is none)."""
+    algorithm = RestartOnline(**PARAMS)
+    try:
+        print("resumed after", journal.replay(JOURNAL, HEADER, algorithm), "slots")
+    except ValueError as error:
+        if not str(error).startswith("no journal"):
+            # Another run's journal, or a corrupted one: never overwrite a run silently.
+            raise ValueError("%s (delete %s to start a new run)" % (error, JOURNAL)) from None
+        print("new run")
+        journal.write(JOURNAL, HEADER, None, 0)
     return OnlineAdapter(
         algorithm, Perceptron(N_SENSORS, 2), recovery_steps=60, evaluation_steps=60
     )
-
-
-def load():
-    try:
-        with open(CHECKPOINT) as f:
-            state = json.load(f)
-    except (OSError, ValueError):
-        return new_adapter()
-    classes = {"online": OnePlusOneOnline, "restart": RestartOnline}
-    return OnlineAdapter.from_state_dict(state, Perceptron(N_SENSORS, 2), classes)
-
-
-def save(adapter):
-    with open(TEMPORARY, "w") as f:
-        json.dump(adapter.state_dict(), f)
-    try:
-        os.rename(TEMPORARY, CHECKPOINT)
-    except OSError:
-        os.remove(CHECKPOINT)
-        os.rename(TEMPORARY, CHECKPOINT)
 
 
 def run():
@@ -76,7 +67,6 @@ def run():
         if adapter.slot_ended:
             print("slot", adapter.algorithm.slots - 1, adapter.last_event, adapter.last_fitness)
             gc.collect()
-            save(adapter)
-            gc.collect()
+            journal.write(JOURNAL, HEADER, adapter.last_fitness)
         wait_for_next_step()
     set_motors(0.0, 0.0)

@@ -1,0 +1,87 @@
+"""Benchmark of the HIL board: its smallest heap, its speed, and the bundle's size.
+
+Run: .venv/bin/python benchmarks/hil_heap.py [--runs 3]
+
+  * the smallest heap, in 1 KB steps, at which the `embevo firmware --mpy` board on the
+    MicroPython unix port gives the in-process run of the HIL tests (100 slots of 5 + 5
+    steps, hall of fame 4), uninterrupted and with the board killed and restarted at
+    step 555 (so that it resumes from its journal);
+  * control steps per second through the --spawn link on the paper's 60 + 60 steps
+    (median of --runs runs of 30 slots);
+  * the bundle's size with --mpy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "hil"))
+
+from hil_helpers import MICROPYTHON, SETTINGS  # noqa: E402
+
+from embevo.hil.firmware import bundle_size, write_bundle  # noqa: E402
+from embevo.hil.host import HilHost, SpawnTransport, run_in_process  # noqa: E402
+
+PROXY = ROOT / "tests" / "hil" / "fault_proxy.py"
+
+
+def board_passes(folder: Path, heap_kb: int, reference, kill_at: int | None) -> bool:
+    argv = [str(MICROPYTHON), "-X", f"heapsize={heap_kb}k", "main.py"]
+    if kill_at is not None:
+        argv = [sys.executable, str(PROXY), "kill", str(kill_at), "--"] + argv
+    transport = SpawnTransport(argv, cwd=str(folder))
+    try:
+        result = HilHost(transport, SETTINGS, warn=lambda m: None, timeout=1.0).run()
+    except Exception:
+        return False
+    finally:
+        transport.close()
+    return result.trace() == reference.trace() and result.champion == reference.champion
+
+
+def smallest_heap(folder: Path, reference, kill_at: int | None, low=16, high=128) -> int:
+    """Bisection; checks that the heap found passes and the one below fails."""
+    while low < high:
+        mid = (low + high) // 2
+        if board_passes(folder, mid, reference, kill_at):
+            high = mid
+        else:
+            low = mid + 1
+    return low
+
+
+def steps_per_second(folder: Path, runs: int) -> float:
+    settings = dataclasses.replace(SETTINGS, slots=30, recovery_steps=60, evaluation_steps=60)
+    rates = []
+    for _ in range(runs):
+        transport = SpawnTransport([str(MICROPYTHON), "-X", "heapsize=64k", "main.py"], str(folder))
+        try:
+            rates.append(HilHost(transport, settings, warn=lambda m: None).run().steps_per_second)
+        finally:
+            transport.close()
+    return statistics.median(rates)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3)
+    args = parser.parse_args()
+    reference = run_in_process(SETTINGS)
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp) / "b"
+        files = write_bundle(folder, mpy=True)
+        print(f"bundle --mpy: {len(files)} files, {bundle_size(files)} bytes")
+        for title, kill_at in (("uninterrupted", None), ("killed at step 555", 555)):
+            heap = smallest_heap(folder, reference, kill_at)
+            print(f"smallest board heap, {title}: {heap} KB")
+        print(f"{steps_per_second(folder, args.runs):.0f} control steps/s (median of {args.runs})")
+
+
+if __name__ == "__main__":
+    main()
