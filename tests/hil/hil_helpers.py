@@ -12,11 +12,11 @@ MICROPYTHON = Path(sys.executable).parent / "micropython"
 MPY_CROSS = Path(sys.executable).parent / "mpy-cross"
 
 # The heap of the MicroPython board (the unix port, 64-bit: a 32-bit board needs about 1/1.4 of
-# it). The issue asks for 32 KB. Once booted, the board holds about 27 KB: 15 KB of core code,
-# 6 KB of main.py, 2.6 KB of the journal and 1.6 KB of the interpreter's own. A run adds the
-# algorithm and the adapter, 33 KB in all. The smallest heap at which every test here
-# passes, found in 1 KB steps by benchmarks/hil_heap.py, is 37 KB. The tests run with 3 KB
-# more, because fragmentation moves the minimum by a KB or two with small changes.
+# it). The issue asks for 32 KB. Once booted, the board holds 25.8 KB (gc.mem_alloc()): the
+# core's code, main.py's, the journal's and the interpreter's own. A run adds the algorithm
+# and the adapter, 32 KB in all by the last slot. The smallest heap at which the run passes,
+# uninterrupted or resumed, is 36 KB (benchmarks/hil_heap.py, 1 KB steps). The tests run
+# with 4 KB more: fragmentation moves the minimum by a KB or two with small changes.
 BOARD_HEAP_KB = 40
 
 # Short slots: a 100-slot run in about 1000 control steps.

@@ -21,9 +21,7 @@ from embevo.core.adapter import OnlineAdapter
 from embevo.core.controller import Perceptron
 from embevo.core.online import OnePlusOneOnline, RestartOnline
 
-VERSION = 2
-JOURNAL = "hil_journal.txt"
-ADAPTER_KEYS = ("recovery_steps", "evaluation_steps", "recovery")
+JOURNAL = "hil_journal.txt"  # the protocol version, 2, is written out where it is used
 
 
 def put(text, check=0):
@@ -53,17 +51,6 @@ def unhexd(text):
     return struct.unpack("<d", binascii.unhexlify(text))[0]
 
 
-def param(text):
-    # An INIT value: "-" (None), "f" + a hex double, an int, or a word.
-    if text == "-":
-        return None
-    if len(text) == 17 and text[0] == "f":
-        return unhexd(text[1:])
-    if (text[1:] if text[0] == "-" else text).isdigit():
-        return int(text)
-    return text
-
-
 class Board:
     def __init__(self):
         self.adapter = None
@@ -76,13 +63,13 @@ class Board:
 
     def init(self, fields):
         # INIT <version> <n_in> <n_out> <algorithm> <slots> <step> <key>=<value>...
-        if len(fields) < 6 or fields[0] != str(VERSION):
-            send("ERR protocol version mismatch: this board speaks version %d" % VERSION)
+        if len(fields) < 7 or fields[1] != "2":
+            send("ERR protocol version mismatch: this board speaks version 2")
             return
         self.adapter = None
         self.cache = []
         gc.collect()
-        name = fields[3]
+        name = fields[4]
         if name == "online":
             cls = OnePlusOneOnline
         elif name == "restart":
@@ -90,17 +77,26 @@ class Board:
         else:
             send("ERR unknown algorithm " + name)
             return
-        slots = int(fields[4])
-        step = int(fields[5])
+        slots = int(fields[5])
+        step = int(fields[6])
         algo_params = {}
         adapter_params = {}
-        for k in range(6, len(fields)):
-            key, _, value = fields[k].partition("=")
-            if key in ADAPTER_KEYS:
-                adapter_params[key] = param(value)
+        for k in range(7, len(fields)):
+            key, _, text = fields[k].partition("=")
+            # A value: "-" (None), "f" + a hex double, an int, or a word.
+            if text == "-":
+                value = None
+            elif len(text) == 17 and text[0] == "f":
+                value = unhexd(text[1:])
+            elif (text[1:] if text[0] == "-" else text).isdigit():
+                value = int(text)
             else:
-                algo_params[key] = param(value)
-        header = " ".join(fields[:4] + fields[6:])
+                value = text
+            if key in ("recovery_steps", "evaluation_steps", "recovery"):
+                adapter_params[key] = value
+            else:
+                algo_params[key] = value
+        header = " ".join(fields[1:5] + fields[7:])
         algorithm = cls(**algo_params)
         if slots == 0:
             journal.write(JOURNAL, header, None, 0)  # a new run
@@ -110,10 +106,10 @@ class Board:
             except ValueError as error:
                 send("ERR cannot resume at slot %d: %s" % (slots, error))
                 return
-        self.n_inputs = int(fields[1])
+        self.n_inputs = int(fields[2])
         self.readings = [0.0] * self.n_inputs
         self.adapter = OnlineAdapter(
-            algorithm, Perceptron(self.n_inputs, int(fields[2])), **adapter_params
+            algorithm, Perceptron(self.n_inputs, int(fields[3])), **adapter_params
         )
         self.header = header
         self.offset = step
@@ -121,25 +117,25 @@ class Board:
         send("READY %d %d" % (slots, step))
 
     def step(self, fields):
+        # STEP <k> <r_1> ... <r_n> <v> <w>
         adapter = self.adapter
         if adapter is None:
             send("ERR STEP before INIT")
             return
-        k = int(fields[0])
+        k = int(fields[1])
         expected = self.offset + adapter.steps
         if k == expected - 1 and self.cache:
             for line in self.cache:
                 send(line)
             return
-        if k != expected or len(fields) != self.n_inputs + 3:
+        n = self.n_inputs
+        if k != expected or len(fields) != n + 4:
             send("NAK expected step %d" % expected)
             return
         readings = self.readings
-        for i in range(self.n_inputs):
-            readings[i] = unhexd(fields[1 + i])
-        outputs = adapter.step(
-            readings, unhexd(fields[self.n_inputs + 1]), unhexd(fields[self.n_inputs + 2])
-        )
+        for i in range(n):
+            readings[i] = unhexd(fields[2 + i])
+        outputs = adapter.step(readings, unhexd(fields[n + 2]), unhexd(fields[n + 3]))
         algorithm = adapter.algorithm
         out = "OUT %d %d %s" % (k, algorithm.slots, " ".join([hexd(o) for o in outputs]))
         if adapter.slot_ended:
@@ -186,38 +182,37 @@ class Board:
         journal.remove(JOURNAL)  # the run is over: nothing to resume
         self.adapter = None
 
-    def handle(self, line):
-        line = line.rstrip("\r\n")
-        star = line.rfind("*")
-        payload = line[:star]
-        if star < 0 or "%08x" % (binascii.crc32(payload.encode()) & 0xFFFFFFFF) != line[star + 1 :]:
-            send("NAK corrupted line")
-            return
-        fields = payload.split(" ")
-        kind = fields[0]
-        if kind == "STEP":
-            self.step(fields[1:])
-        elif kind == "INIT":
-            self.init(fields[1:])
-        elif kind == "FINISH":
-            self.finish()
-        elif kind == "HELLO":  # the host asks who is there (it opened the line late)
-            send("HELLO %d embevo" % VERSION)
-        else:
-            send("NAK unknown message")
-
 
 def main():
     board = Board()
-    send("HELLO %d embevo" % VERSION)
+    send("HELLO 2 embevo")
     while True:
         line = sys.stdin.readline()
         if not line:
             break
-        if not line.strip():
+        star = line.rfind("*")
+        if star < 0:
+            if line.strip():
+                send("NAK corrupted line")
             continue
         try:
-            board.handle(line)
+            payload = line[:star]
+            crc = binascii.crc32(payload.encode()) & 0xFFFFFFFF
+            if "%08x" % crc != line[star + 1 :].rstrip("\r\n"):
+                send("NAK corrupted line")
+                continue
+            fields = payload.split(" ")
+            kind = fields[0]
+            if kind == "STEP":
+                board.step(fields)
+            elif kind == "INIT":
+                board.init(fields)
+            elif kind == "FINISH":
+                board.finish()
+            elif kind == "HELLO":  # the host asks who is there (it opened the line late)
+                send("HELLO 2 embevo")
+            else:
+                send("NAK unknown message")
         except Exception as error:  # a bad line must not kill the board
             text = str(error).replace("*", " ").replace("\n", " ")
             send("ERR " + type(error).__name__ + ": " + text[:200])

@@ -10,6 +10,7 @@ Layout (copy it to the board's root, e.g. ``mpremote cp -r DIR/. :``)::
 
 With --mpy the HIL board itself is precompiled too (``hil_board.mpy``) and ``main.py`` is a
 one-line ``import hil_board``: a board then never compiles anything, which spares the heap.
+mpy-cross runs with -O3, which leaves line numbers out of tracebacks: 1 KB less heap.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def mpy_cross_path() -> Path:
 
 def compile_mpy(source: Path, target: Path, mpy_cross: Path) -> None:
     result = subprocess.run(
-        [str(mpy_cross), "-o", str(target), str(source)], capture_output=True, text=True
+        [str(mpy_cross), "-O3", "-o", str(target), str(source)], capture_output=True, text=True
     )
     if result.returncode != 0:
         raise EmbevoError(f"mpy-cross rejects {source.name}: {result.stderr.strip()}")
