@@ -37,3 +37,21 @@ def test_micropython_board_gives_the_in_process_run(mpy_board, reference):
     assert_same_run(result, reference)
     assert result.warnings == []
     print(f"MicroPython board: {result.steps_per_second:.0f} control steps per second")
+
+
+def test_a_noisy_robot_gives_the_noisy_in_process_run(py_board, reference):
+    import dataclasses
+
+    from embevo.hil.host import run_in_process
+
+    noisy = dataclasses.replace(SETTINGS, slots=30, sensor_noise=0.05, motor_noise=0.05)
+    folder, argv = py_board
+    transport = SpawnTransport(argv, cwd=str(folder))
+    try:
+        result = HilHost(transport, noisy, warn=lambda message: None).run()
+    finally:
+        transport.close()
+    expected = run_in_process(noisy)
+    assert result.trace() == expected.trace() and result.champion == expected.champion
+    # The noise reaches the robot: the run is not the noiseless one.
+    assert result.trace() != reference.trace()[:30]
