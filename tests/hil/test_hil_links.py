@@ -65,6 +65,13 @@ def test_hil_command_says_clearly_when_the_board_is_not_there(capsys):
     assert "cannot connect to 127.0.0.1:1" in capsys.readouterr().err
     assert main(["hil", "--spawn", "/nonexistent/board", "--slots", "2"]) == 2
     assert "cannot start" in capsys.readouterr().err
+    # A board that dies at boot: what it printed is in the message.
+    dying = (
+        f"{sys.executable} -c \"print('MemoryError: out of heap at boot'); raise SystemExit(1)\""
+    )
+    assert main(["hil", "--spawn", dying, "--slots", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "exit status 1" in err and "the board printed: MemoryError: out of heap at boot" in err
 
 
 def board_for_links(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -81,7 +82,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
             values = [v for _, v in store.validation(label)]
-            median = sorted(values)[len(values) // 2] if values else float("nan")
+            median = statistics.median(values) if values else float("nan")
             print(f"{label}: {n} entries validated, median validation fitness {median:.3f}")
     return 0
 

@@ -396,19 +396,31 @@ class HilHost:
         that do not parse before HELLO (a boot banner, a REPL prompt) are skipped.
         """
         deadline = time.monotonic() + self.hello_timeout
+        said: list[str] = []  # what the board printed that is not the protocol's
         while True:
-            self.send("HELLO", P.PROTOCOL_VERSION, "host")
+            try:
+                self.send("HELLO", P.PROTOCOL_VERSION, "host")
+            except BoardClosed as error:
+                raise BoardClosed(_with_output(str(error), said + self._last_words())) from None
             left = deadline - time.monotonic()
             if left <= 0:
                 raise BoardTimeout(
-                    f"{self.transport.description} did not say HELLO within"
-                    f" {self.hello_timeout:g} s (is main.py of `embevo firmware` running?)"
+                    _with_output(
+                        f"{self.transport.description} did not say HELLO within"
+                        f" {self.hello_timeout:g} s (is main.py of `embevo firmware` running?)",
+                        said,
+                    )
                 )
             try:
-                msg = self.receive(min(left, 1.0))
+                line = self.transport.readline(min(left, 1.0))
             except BoardTimeout:
                 continue
+            except BoardClosed as error:
+                raise BoardClosed(_with_output(str(error), said)) from None
+            try:
+                msg = P.parse_line(line)
             except CorruptedLine:
+                said = (said + [line.decode("ascii", "replace").strip()])[-4:]
                 continue
             if msg.type == "HELLO":
                 if msg.int(0) != P.PROTOCOL_VERSION:
@@ -417,6 +429,15 @@ class HilHost:
                         f" version {P.PROTOCOL_VERSION}: update the board with `embevo firmware`"
                     )
                 return msg
+
+    def _last_words(self) -> list[str]:
+        """The lines a board that closed the line still had in it (a traceback, say)."""
+        lines: list[str] = []
+        try:
+            while True:
+                lines.append(self.transport.readline(0.5).decode("ascii", "replace").strip())
+        except ProtocolError:
+            return lines[-4:]
 
     def init(self, slots: int, step: int) -> Message:
         """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY."""
@@ -641,6 +662,12 @@ class HilHost:
                 raise BoardError(f"FINISH: the board failed: {' '.join(msg.fields)}")
             if msg.type in ("OUT", "END"):
                 continue  # late answers to retried steps
+
+
+def _with_output(message: str, said: list[str]) -> str:
+    """`message`, and the last lines the board printed that were not the protocol's."""
+    said = [line[:200] for line in said if line]
+    return message + ("; the board printed: " + " | ".join(said) if said else "")
 
 
 def _plain(state: dict[str, np.ndarray]) -> dict[str, Any]:
