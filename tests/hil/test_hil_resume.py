@@ -119,3 +119,5 @@ def test_hil_command_killed_and_resumed_gives_the_uninterrupted_run(
         assert len(store.hall_of_fame(run["algorithm"])) == len(reference.hall_of_fame)
     assert main(["hil", *link, "--resume", str(out)]) == 2  # nothing left to resume
     assert "no unfinished HIL run" in capsys.readouterr().err
+    assert main(["hil", *link, "--resume", str(out), "--slots", "9", "--seed", "1"]) == 2
+    assert "drop --slots, --seed" in capsys.readouterr().err

@@ -8,6 +8,22 @@ from typing import Any
 
 from embevo.errors import EmbevoError
 
+# The options that shape a run, with their defaults (None in argparse, so that a value
+# given with --resume, which takes the run's own settings, is refused rather than ignored).
+RUN_DEFAULTS = {
+    "arena": "maze",
+    "robot": "paper-sim",
+    "start": "random",
+    "slots": 600,
+    "algorithm": "restart",
+    "seed": 2009,
+    "recovery_steps": 60,
+    "evaluation_steps": 60,
+    "hall_of_fame_size": 4,
+    "sensor_noise": 0.0,
+    "motor_noise": 0.0,
+}
+
 
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
@@ -26,19 +42,18 @@ def register(subparsers: Any) -> None:
         "--spawn", metavar="COMMAND", help='run COMMAND as the board (e.g. "micropython main.py")'
     )
     p.add_argument("--baud", type=int, default=115200, help="serial baud rate (115200)")
-    p.add_argument("--arena", default="maze", help="arena name or file (maze)")
-    p.add_argument("--robot", default="paper-sim", help="robot preset (paper-sim)")
-    p.add_argument("--start", default="random", help="'random' or an arena pose name")
-    p.add_argument("--slots", type=int, default=600, help="evaluation slots (600)")
-    p.add_argument("--algorithm", choices=("restart", "online"), default="restart")
-    p.add_argument("--seed", type=int, default=2009)
-    p.add_argument("--recovery-steps", type=int, default=60)
-    p.add_argument("--evaluation-steps", type=int, default=60)
-    p.add_argument(
-        "--hall-of-fame-size", type=int, default=4, help="hall of fame kept on the board (4)"
-    )
-    p.add_argument("--sensor-noise", type=float, default=0.0, help="as in a config (0)")
-    p.add_argument("--motor-noise", type=float, default=0.0, help="as in a config (0)")
+    run = p.add_argument_group("the run (taken from DIR with --resume)")
+    run.add_argument("--arena", help="arena name or file (maze)")
+    run.add_argument("--robot", help="robot preset (paper-sim)")
+    run.add_argument("--start", help="'random' or an arena pose name (random)")
+    run.add_argument("--slots", type=int, help="evaluation slots (600)")
+    run.add_argument("--algorithm", choices=("restart", "online"), help="(restart)")
+    run.add_argument("--seed", type=int, help="(2009)")
+    run.add_argument("--recovery-steps", type=int, help="(60)")
+    run.add_argument("--evaluation-steps", type=int, help="(60)")
+    run.add_argument("--hall-of-fame-size", type=int, help="hall of fame kept on the board (4)")
+    run.add_argument("--sensor-noise", type=float, help="as in a config (0)")
+    run.add_argument("--motor-noise", type=float, help="as in a config (0)")
     p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for an answer (2)")
     p.add_argument("--retries", type=int, default=3, help="asks again before giving up (3)")
     where = p.add_mutually_exclusive_group()
@@ -81,9 +96,16 @@ def run_hil(args: argparse.Namespace) -> int:
     if args.timeout <= 0 or args.retries < 0:
         raise EmbevoError("--timeout must be > 0 and --retries >= 0")
     resume: list[SlotReport] | None = None
+    given = [key for key in RUN_DEFAULTS if getattr(args, key) is not None]
     if args.resume:
+        if given:
+            options = ", ".join("--" + key.replace("_", "-") for key in given)
+            raise EmbevoError(f"--resume takes the run's settings from its folder: drop {options}")
         store, run_id, settings, label, resume = _resumable_run(args)
     else:
+        for key, value in RUN_DEFAULTS.items():
+            if getattr(args, key) is None:
+                setattr(args, key, value)
         settings = _settings(args)
         label = args.label or f"hil-{args.algorithm}"
         store = run_id = None
