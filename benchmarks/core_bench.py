@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,6 +31,8 @@ SCRIPT = ROOT / "tests" / "micropython" / "restart_run.py"
 MICROPYTHON = Path(sys.executable).parent / "micropython"
 MPY_CROSS = Path(sys.executable).parent / "mpy-cross"
 sys.path.insert(0, str(ROOT / "src"))
+
+from heap_search import smallest_heap  # noqa: E402
 
 from embevo.core.online import RestartOnline  # noqa: E402
 from embevo.core.rng import Rng  # noqa: E402
@@ -82,19 +85,6 @@ def passes(folder, heap_kb, args, expected):
     return result.returncode == 0 and result.stdout == expected
 
 
-def smallest_heap(folder, args, expected, low=8, high=512):
-    """The smallest heap in KB (1 KB steps) at which the run passes, by bisection."""
-    if not passes(folder, high, args, expected):
-        return None
-    while low < high:
-        middle = (low + high) // 2
-        if passes(folder, middle, args, expected):
-            high = middle
-        else:
-            low = middle + 1
-    return low
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--slots", type=int, default=20000, help="slots per timed run")
@@ -128,7 +118,9 @@ def main():
     boards = {"mpy": mpy_board, "py": make_board("py")}
     for title, args in runs:
         for kind in ("mpy", "py"):
-            heap = smallest_heap(boards[kind], args, expected)
+            heap = smallest_heap(
+                partial(passes, boards[kind], args=args, expected=expected), 8, 512
+            )
             command = f"micropython -X heapsize={heap}k {SCRIPT.name} {' '.join(args)}"
             print(f"{title}, .{kind} core: smallest passing heap {heap} KB  ({command})")
     for folder in boards.values():

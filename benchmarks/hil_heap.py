@@ -18,11 +18,13 @@ import dataclasses
 import statistics
 import sys
 import tempfile
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "hil"))
 
+from heap_search import smallest_heap  # noqa: E402
 from hil_helpers import MICROPYTHON, SETTINGS  # noqa: E402
 
 from embevo.hil.firmware import bundle_size, write_bundle  # noqa: E402
@@ -43,17 +45,6 @@ def board_passes(folder: Path, heap_kb: int, reference, kill_at: int | None) -> 
     finally:
         transport.close()
     return result.trace() == reference.trace() and result.champion == reference.champion
-
-
-def smallest_heap(folder: Path, reference, kill_at: int | None, low=16, high=128) -> int:
-    """Bisection; checks that the heap found passes and the one below fails."""
-    while low < high:
-        mid = (low + high) // 2
-        if board_passes(folder, mid, reference, kill_at):
-            high = mid
-        else:
-            low = mid + 1
-    return low
 
 
 def steps_per_second(folder: Path, runs: int) -> float:
@@ -78,7 +69,9 @@ def main() -> None:
         files = write_bundle(folder, mpy=True)
         print(f"bundle --mpy: {len(files)} files, {bundle_size(files)} bytes")
         for title, kill_at in (("uninterrupted", None), ("killed at step 555", 555)):
-            heap = smallest_heap(folder, reference, kill_at)
+            heap = smallest_heap(
+                partial(board_passes, folder, reference=reference, kill_at=kill_at), 16, 128
+            )
             print(f"smallest board heap, {title}: {heap} KB")
         print(f"{steps_per_second(folder, args.runs):.0f} control steps/s (median of {args.runs})")
 
