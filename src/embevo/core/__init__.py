@@ -4,6 +4,7 @@ It imports nothing from the rest of embevo. Modules: `rng` (the deterministic
 generator), `online` (OnePlusOneOnline, RestartOnline, the hall of fame), `controller`
 (Perceptron), `adapter` (OnlineAdapter, the control-loop driver, and the obstacle-avoidance
 fitness, also reachable as `fitness.obstacle_avoidance`), `checkpoint` (state dicts),
+`journal` (each slot's fitness in a file, to rebuild a run by replaying them),
 `population` (MuPlusOneOnline), `medea` (MEDEA), `variation` (their mutation),
 `registry` (the algorithms by name) and `toy` (a tiny world for demos and self-tests).
 
