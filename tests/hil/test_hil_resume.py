@@ -22,7 +22,7 @@ class HostStopped(Exception):
     pass
 
 
-def run_until(folder, argv, stop_after, **options):
+def run_until(folder, argv, stop_after, settings=SETTINGS, **options):
     """Run the board until the host has logged `stop_after` slots; returns those reports."""
     logged = []
 
@@ -34,7 +34,7 @@ def run_until(folder, argv, stop_after, **options):
     transport = SpawnTransport(argv, cwd=str(folder))
     try:
         with pytest.raises(HostStopped):
-            HilHost(transport, SETTINGS, warn=lambda m: None, on_slot=on_slot, **options).run()
+            HilHost(transport, settings, warn=lambda m: None, on_slot=on_slot, **options).run()
     finally:
         transport.close()
     return logged
@@ -121,3 +121,39 @@ def test_hil_command_killed_and_resumed_gives_the_uninterrupted_run(
     assert "no unfinished HIL run" in capsys.readouterr().err
     assert main(["hil", *link, "--resume", str(out), "--slots", "9", "--seed", "1"]) == 2
     assert "drop --slots, --seed" in capsys.readouterr().err
+
+
+def test_resume_takes_the_unfinished_runs_own_settings(py_board, tmp_path, monkeypatch, capsys):
+    import dataclasses
+
+    from embevo.hil.host import run_in_process
+
+    folder, argv = py_board
+    monkeypatch.chdir(folder)
+    out = str(tmp_path / "results")
+    shape = ["--slots", "20", "--recovery-steps", "5", "--evaluation-steps", "5"]
+    proxy = str(Path(__file__).resolve().parent / "fault_proxy.py")
+    stalling = f"{sys.executable} {proxy} stall 95 -- {' '.join(argv)}"
+    # Run 1 (seed 1): the board stalls at step 95, so the host gives up after 9 slots.
+    stalled = ["hil", "--spawn", stalling, "--timeout", "0.2", "--retries", "0", "--seed", "1"]
+    assert main([*stalled, *shape, "--out", out]) == 2
+    assert "the board stalled" in capsys.readouterr().err
+    # Run 2 (seed 2), same label, same folder: it runs to its end, and its journal is gone.
+    assert main(["hil", "--spawn", " ".join(argv), "--seed", "2", *shape, "--out", out]) == 0
+    # No board holds run 1's journal now: the resume says so.
+    assert main(["hil", "--spawn", " ".join(argv), "--resume", out]) == 2
+    assert "cannot resume at slot 9: no journal" in capsys.readouterr().err
+    with Store(out) as store:
+        first, second = store.runs()
+        assert (first["finished"], first["slots_done"], second["finished"]) == (0, 9, 1)
+    # With run 1's journal back (as a board that kept it would hold it), it goes on with
+    # seed 1, its own settings, not run 2's.
+    settings = dataclasses.replace(SETTINGS, slots=20, seed=1)
+    reference = run_in_process(settings)
+    journal = folder / "hil_journal.txt"
+    run_until(folder, argv, 9, settings=settings)  # writes run 1's journal of 9 slots
+    assert journal.exists()
+    assert main(["hil", "--spawn", " ".join(argv), "--resume", out]) == 0
+    with Store(out) as store:
+        rows = store.slot_rows(store.runs()[0]["run_id"])
+        assert [(r[1], r[2], r[4], r[3]) for r in rows] == reference.trace()

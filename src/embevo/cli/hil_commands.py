@@ -184,7 +184,7 @@ def _resumable_run(args: argparse.Namespace) -> tuple[Any, int, Any, str, list[A
     from embevo.hil.host import HilSettings, SlotReport
 
     store = Store(args.resume)
-    runs = [r for r in store.runs() if store.get_meta(f"hil:{r['algorithm']}") is not None]
+    runs = [r for r in store.runs() if store.get_meta(f"hil-run:{r['run_id']}") is not None]
     if args.label is not None:
         runs = [r for r in runs if r["algorithm"] == args.label]
     unfinished = [r for r in runs if not r["finished"]]
@@ -194,11 +194,7 @@ def _resumable_run(args: argparse.Namespace) -> tuple[Any, int, Any, str, list[A
         raise EmbevoError(f"--resume {args.resume}: no unfinished HIL run{what} to resume")
     run = unfinished[-1]
     run_id, label = run["run_id"], run["algorithm"]
-    meta = store.get_meta(f"hil:{label}")
-    if "settings" not in meta:
-        store.close()
-        raise EmbevoError(f"--resume {args.resume}: run {label!r} was logged without its settings")
-    settings = HilSettings(**meta["settings"])
+    settings = HilSettings(**store.get_meta(f"hil-run:{run_id}")["settings"])
     reports = [
         SlotReport(slot, kind, event, fitness, sigma, reevaluations, champion, step=-1)
         for _, slot, kind, fitness, event, champion, sigma, reevaluations in store.slot_rows(run_id)
@@ -243,15 +239,15 @@ def _open_store(args: argparse.Namespace, settings: Any, label: str) -> tuple[An
     store = Store(args.out, create=True)
     if store.get_meta("config") is None:
         store.set_meta("config", config.to_dict())
-    store.set_meta(
-        f"hil:{label}",
-        {"config": config.to_dict(), "link": _link(args), "settings": asdict(settings)},
-    )
+    store.set_meta(f"hil:{label}", {"config": config.to_dict(), "link": _link(args)})
     index = sum(1 for r in store.runs() if r["algorithm"] == label)
     from embevo.hil.host import make_world
 
     _, start = make_world(settings)
-    return store, store.add_run(label, index, settings.seed, start)
+    run_id = store.add_run(label, index, settings.seed, start)
+    # Per run: two runs of one label in one folder may differ (--resume reads this).
+    store.set_meta(f"hil-run:{run_id}", {"settings": asdict(settings)})
+    return store, run_id
 
 
 def _link(args: argparse.Namespace) -> str:
