@@ -1,8 +1,10 @@
 """HIL runs over --spawn: the board's event trace and champion equal the in-process run's."""
 
+import pytest
 from hil_helpers import SETTINGS, needs_micropython
 
 from embevo.hil.host import HilHost, SpawnTransport
+from embevo.hil.protocol import BoardError
 
 
 def run_board(folder, argv, **options):
@@ -55,3 +57,18 @@ def test_a_noisy_robot_gives_the_noisy_in_process_run(py_board, reference):
     assert result.trace() == expected.trace() and result.champion == expected.champion
     # The noise reaches the robot: the run is not the noiseless one.
     assert result.trace() != reference.trace()[:30]
+
+
+@needs_micropython
+@pytest.mark.xfail(
+    raises=BoardError,  # MemoryError on the board
+    strict=True,
+    reason="the issue's 32 KB board heap: the board needs 36 KB on the 64-bit unix port (its"
+    " code alone is 25.8 KB once booted); strict, so that the day it fits this test says so",
+)
+def test_micropython_board_in_a_32_kb_heap(mpy_board, reference):
+    from hil_helpers import MICROPYTHON
+
+    folder, _ = mpy_board
+    result = run_board(folder, [str(MICROPYTHON), "-X", "heapsize=32k", "main.py"])
+    assert_same_run(result, reference)
