@@ -65,6 +65,7 @@ def register(subparsers: Any) -> None:
         " board must still hold its journal)",
     )
     p.add_argument("--label", default=None, help="algorithm label in the database (hil-ALGO)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run_hil)
 
     f = subparsers.add_parser(
@@ -111,24 +112,31 @@ def run_hil(args: argparse.Namespace) -> int:
         store = run_id = None
         if args.out:
             store, run_id = _open_store(args, settings, label)
-    on_slot = None
-    if store is not None:
+    from embevo.experiment.runner import Progress
 
-        def on_slot(report: SlotReport) -> None:
+    progress = Progress(label, 1, quiet=args.quiet)
+
+    def on_slot(report: SlotReport) -> None:
+        if store is not None:
             state = {"hil": True, "step": report.step, "world": report.world}
             store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
+        progress(report.slot + 1, settings.slots, int(report.slot + 1 == settings.slots))
 
-    transport = _transport(args)
     try:
-        host = HilHost(
-            transport, settings, timeout=args.timeout, retries=args.retries, on_slot=on_slot
-        )
-        result = host.run(resume=resume)
+        transport = _transport(args)
+        try:
+            host = HilHost(
+                transport, settings, timeout=args.timeout, retries=args.retries, on_slot=on_slot
+            )
+            result = host.run(resume=resume)
+        finally:
+            transport.close()
+            progress.close()
+        if store is not None:
+            _finish_store(store, run_id, result)
     finally:
-        transport.close()
-    if store is not None:
-        _finish_store(store, run_id, result)
-        store.close()
+        if store is not None:
+            store.close()
     last = result.slots[-1]
     print(
         f"{len(result.slots)} slots, {result.steps} control steps in {result.seconds:.1f} s"
