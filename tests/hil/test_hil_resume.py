@@ -110,7 +110,7 @@ def test_hil_command_killed_and_resumed_gives_the_uninterrupted_run(
     done = slots_logged(out / "results.sqlite")
     assert 0 < done < SETTINGS.slots, "the kill should land mid-run"
     assert main(["hil", *link, "--resume", str(out)]) == 0
-    assert f"after slot {done} of {SETTINGS.slots}" in capsys.readouterr().out
+    assert f"after {done} of {SETTINGS.slots} slots" in capsys.readouterr().out
     with Store(out) as store:
         (run,) = store.runs()
         assert run["finished"] == 1

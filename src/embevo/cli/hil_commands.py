@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import asdict
 from typing import Any
 
@@ -159,7 +160,7 @@ def _settings(args: argparse.Namespace) -> Any:
     if args.recovery_steps < 0:
         raise EmbevoError("--recovery-steps must be >= 0")
     for name in ("sensor_noise", "motor_noise"):
-        if not getattr(args, name) >= 0 or getattr(args, name) == float("inf"):
+        if not (getattr(args, name) >= 0 and math.isfinite(getattr(args, name))):
             raise EmbevoError(f"--{name.replace('_', '-')} must be a finite number >= 0")
     return HilSettings(
         algorithm=args.algorithm,
@@ -189,15 +190,23 @@ def _transport(args: argparse.Namespace) -> Any:
 def _resumable_run(args: argparse.Namespace) -> tuple[Any, int, Any, str, list[Any]]:
     """The store, run id, settings, label and logged slots of the unfinished run in --resume."""
     from embevo.experiment.store import Store
-    from embevo.hil.host import HilSettings, SlotReport
 
     store = Store(args.resume)
+    try:
+        return (store, *_logged_run(store, args))
+    except BaseException:
+        store.close()
+        raise
+
+
+def _logged_run(store: Any, args: argparse.Namespace) -> tuple[int, Any, str, list[Any]]:
+    from embevo.hil.host import HilSettings, SlotReport
+
     runs = [r for r in store.runs() if store.get_meta(f"hil-run:{r['run_id']}") is not None]
     if args.label is not None:
         runs = [r for r in runs if r["algorithm"] == args.label]
     unfinished = [r for r in runs if not r["finished"]]
     if not unfinished:
-        store.close()
         what = f" of label {args.label!r}" if args.label else ""
         raise EmbevoError(f"--resume {args.resume}: no unfinished HIL run{what} to resume")
     run = unfinished[-1]
@@ -210,15 +219,16 @@ def _resumable_run(args: argparse.Namespace) -> tuple[Any, int, Any, str, list[A
     checkpoint = store.checkpoint(run_id)
     if reports:
         if checkpoint is None or checkpoint[0] != len(reports) or "world" not in checkpoint[1]:
-            store.close()
             raise EmbevoError(
                 f"--resume {args.resume}: run {label!r} has {len(reports)} slots but no"
                 " matching checkpoint"
             )
         reports[-1].step = checkpoint[1]["step"]
         reports[-1].world = checkpoint[1]["world"]
-    print(f"resuming run {label!r} (run id {run_id}) after slot {len(reports)} of {settings.slots}")
-    return store, run_id, settings, label, reports
+    print(
+        f"resuming run {label!r} (run id {run_id}) after {len(reports)} of {settings.slots} slots"
+    )
+    return run_id, settings, label, reports
 
 
 def _open_store(args: argparse.Namespace, settings: Any, label: str) -> tuple[Any, int]:
