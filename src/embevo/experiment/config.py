@@ -16,6 +16,7 @@ from typing import Any
 
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
+from embevo.experiment.algorithms import is_external
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,13 @@ VALIDATION = [
 ]
 
 ALGORITHM_KEYS = [
-    Key("type", str, None, "Which algorithm.", choices=tuple(sorted(ALGORITHMS))),
+    Key(
+        "type",
+        str,
+        None,
+        "Which algorithm: a core one, `cma-es`, `nevergrad`, or `module:Class` (below).",
+        choices=tuple(sorted(ALGORITHMS)),
+    ),
     Key(
         "exchange",
         str,
@@ -184,6 +191,8 @@ def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
         raise EmbevoError(f"{where}: [{prefix}] must be a table with at least 'type'")
     if "type" not in raw:
         raise EmbevoError(f"{where}: [{prefix}] lacks 'type' (one of {sorted(ALGORITHMS)})")
+    if is_external(raw["type"]):  # a peer optimizer or a user's "module:Class"
+        return _external_algorithm(where, prefix, raw)
     kind = _check(where, ALGORITHM_KEYS[0], raw["type"])
     cls = ALGORITHMS[kind]
     settings = _section(
@@ -213,6 +222,52 @@ def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
     return {**settings, **params}
 
 
+# -- algorithms outside the core: `type = "cma-es"`, `"nevergrad"` or `"module:Class"` ------
+
+
+def _external_algorithm(where: str, prefix: str, raw: dict[str, Any]) -> dict[str, Any]:
+    """A table whose `type` is a peer or an import path: the class must import and follow
+    the protocol of `embevo.experiment.algorithms`; its keys are checked when it is built
+    (`check_external_algorithms`), once the genome length is known."""
+    from embevo.experiment.algorithms import resolve
+
+    kind = raw["type"]
+    try:
+        resolve(kind)
+    except EmbevoError as error:
+        raise EmbevoError(f"{where}: [{prefix}] {error}") from None
+    settings = _section(
+        where,
+        {k: v for k, v in raw.items() if k in EXPERIMENT_ALGORITHM_KEYS and k != "type"},
+        ALGORITHM_KEYS[1:],
+        prefix + ".",
+    )
+    if settings["exchange"] != "none":
+        raise EmbevoError(
+            f"{where}: [{prefix}] exchange = {settings['exchange']!r} needs an algorithm that"
+            f" takes proposals, not {kind!r}"
+        )
+    params = {k: v for k, v in raw.items() if k not in EXPERIMENT_ALGORITHM_KEYS}
+    return {"type": kind, **settings, **params}
+
+
+def check_external_algorithms(where: str, data: dict[str, Any]) -> None:
+    """Build each external algorithm once with the run's genome length and seed 0, so that
+    a key it refuses is reported now, naming the file and the table."""
+    from embevo.experiment.algorithms import construct, genome_length
+
+    for label, spec in data["algorithms"].items():
+        if not is_external(spec["type"]):
+            continue
+        params = {k: v for k, v in spec.items() if k not in EXPERIMENT_ALGORITHM_KEYS}
+        try:
+            construct(
+                spec["type"], params, n_genes=genome_length(data), seed=0, slots=data["slots"]
+            )
+        except EmbevoError as error:
+            raise EmbevoError(f"{where}: [algorithms.{label}] {error}") from None
+
+
 def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     """Check a raw config (as parsed from TOML) and fill in the defaults."""
     sections = {k.name for k in TOP_LEVEL} | {"algorithms", "validation"}
@@ -233,6 +288,7 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     data["algorithms"] = {
         label: _algorithm(where, label, spec) for label, spec in algorithms.items()
     }
+    check_external_algorithms(where, data)
     for label, spec in data["algorithms"].items():
         if spec["type"] == "medea" and data["robots"] < 2:
             raise EmbevoError(
@@ -342,6 +398,20 @@ def schema_markdown() -> str:
             f"`{p}` = `{defaults[p]!r}`" for p in cls.param_names if p not in ("seed", "n_genes")
         )
         lines.append(f'- `type = "{name}"` ({cls.__name__}): {params}')
+    lines.extend(
+        [
+            '- `type = "cma-es"` (pycma, needs `pip install \'embevo[peers]\'`): `sigma0` = `1.0`,'
+            " `popsize` = pycma's default (4 + 3 ln n), `gene_min` = `-4.0`, `gene_max` = `4.0`, and"
+            " any pycma option (`cma.CMAOptions()`) by its name. One candidate per slot; a"
+            " generation spans `popsize` slots.",
+            '- `type = "nevergrad"` (needs `pip install \'embevo[peers]\'`): `optimizer` = `"NGOpt"`'
+            " (any name of `nevergrad.optimizers.registry`, e.g. `OnePlusOne`, `TBPSA`), `gene_min` ="
+            " `-4.0`, `gene_max` = `4.0`; its budget is the run's `slots`.",
+            '- `type = "module:Class"`: a class of your own, imported from an installed module, one'
+            " on `PYTHONPATH` or one in the current folder; every other key of the table goes to"
+            " its constructor. The protocol: docs/algorithms.md.",
+        ]
+    )
     lines.append("")
     return "\n".join(lines)
 

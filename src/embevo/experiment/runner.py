@@ -22,9 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
-from embevo.experiment import seeding
+from embevo.experiment import algorithms, seeding
 from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig, validate
 from embevo.experiment.store import Store
 
@@ -64,9 +63,12 @@ def arena_and_robot(arena: str, robot: str) -> tuple[Any, Any]:
 
 def make_algorithm(config: ExperimentConfig, label: str, run_index: int, n_genes: int) -> Any:
     spec = {k: v for k, v in config.algorithms[label].items() if k not in EXPERIMENT_ALGORITHM_KEYS}
-    cls = ALGORITHMS[config.algorithms[label]["type"]]
-    return cls(
-        n_genes=n_genes, seed=seeding.algorithm_seed(config["seed"], label, run_index), **spec
+    return algorithms.make(
+        config.algorithms[label]["type"],
+        spec,
+        n_genes=n_genes,
+        seed=seeding.algorithm_seed(config["seed"], label, run_index),
+        slots=config["slots"],
     )
 
 
@@ -116,25 +118,22 @@ def _advance_independent(config: ExperimentConfig, chunks: list[RunChunk]) -> li
     """One robot per run: every run in its own copy of the arena, stepped as one batch."""
     _, robot = arena_and_robot(config["arena"], config["robot"])
     start, end = chunk_span(config, chunks[0].slot)
-    algorithms = [
-        ALGORITHMS[c.state["algorithm"]["algorithm"]].from_state_dict(c.state["algorithm"])
-        for c in chunks
-    ]
+    live = [algorithms.rebuild(c.state["algorithm"]) for c in chunks]
     world = make_world(config, chunks)
     rows: list[list[tuple]] = [[] for _ in chunks]
     genomes = np.empty((len(chunks), robot.n_genes))
     for slot in range(start, end):
         kinds = []
-        for i, algo in enumerate(algorithms):
+        for i, algo in enumerate(live):
             genomes[i] = algo.ask()
             kinds.append(algo.candidate_kind)
         fitness = world.run_slot(genomes, config["recovery_steps"], config["evaluation_steps"])
-        for i, algo in enumerate(algorithms):
+        for i, algo in enumerate(live):
             f = float(fitness[i])
             rows[i].append(slot_row(chunks[i].run_id, slot, kinds[i], f, algo.tell(f), algo))
     after = world.get_state()
     results = []
-    for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True)):
+    for i, (chunk, algo) in enumerate(zip(chunks, live, strict=True)):
         hall = None
         if end == config["slots"]:
             algo.finish()

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from embevo.core.island import propose
-from embevo.core.registry import ALGORITHMS
+from embevo.experiment import algorithms
 from embevo.experiment.config import ExperimentConfig
 from embevo.experiment.runner import (
     ChunkResult,
@@ -46,10 +46,7 @@ def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[Chu
     label = members[0].label
     spec = config.algorithms[label]
     start, end = chunk_span(config, members[0].slot)
-    algos = [
-        ALGORITHMS[m.state["algorithm"]["algorithm"]].from_state_dict(m.state["algorithm"])
-        for m in members
-    ]
+    algos = [algorithms.rebuild(m.state["algorithm"]) for m in members]
     lineage = [int(m.state["lineage"]) for m in members]
     offered = [m.state.get("offered") for m in members]  # the lineage of a pending proposal
     world = make_world(config, members, shared=True)
