@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import statistics
 import sys
 import time
@@ -40,9 +42,31 @@ def _execute(store, args: argparse.Namespace) -> None:
 
     progress = Progress(store.config()["name"], len(store.runs()), quiet=args.quiet)
     try:
-        execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
+        with _interruptible(store.folder):
+            execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
     finally:
         progress.close()
+
+
+class _Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM during a run: everything up to the last chunk is saved."""
+
+
+@contextlib.contextmanager
+def _interruptible(folder: Path):
+    """SIGTERM stops a run as Ctrl-C does (workers stopped, the database closed), and
+    either one says how to go on."""
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    except KeyboardInterrupt:
+        raise _Interrupted(f"interrupted; go on with embevo run --resume {folder}") from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -51,26 +75,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
 
     if args.resume:
-        store = Store(args.resume)
         if args.config or args.set:
             raise EmbevoError(
                 "--resume takes the config from the experiment's database; give no CONFIG or --set"
             )
+        store = Store(args.resume, lock=True)
     else:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
         config = load_config(args.config, args.set)
         folder = Path(args.out) if args.out else _default_folder(config["name"])
         store = new_experiment(folder, config)
-    with store:
-        _execute(store, args)
-        if not args.quiet:
-            from embevo.analysis.report import build_report
+    try:
+        with store:
+            _execute(store, args)
+            if not args.quiet:
+                from embevo.analysis.report import build_report
 
-            print(f"{len(store.runs())} runs done: {store.folder}")
-            for label, algo in build_report(store)["algorithms"].items():
-                reign = algo["longest_reign"]
-                print(f"  {label}: hall of fame {algo['hall_of_fame_size']}, longest reign {reign}")
+                print(f"{len(store.runs())} runs done: {store.folder}")
+                for label, algo in build_report(store)["algorithms"].items():
+                    reign = algo["longest_reign"]
+                    print(
+                        f"  {label}: hall of fame {algo['hall_of_fame_size']}, longest reign {reign}"
+                    )
+    except _Interrupted as stop:
+        print(f"embevo run: {stop}", file=sys.stderr)
+        return 130
     return 0
 
 
@@ -102,6 +132,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
 
     with Store(args.dir) as store:
+        store.config()  # refuse a database that holds no experiment before writing anything
         for path in export(store, Path(args.out or Path(args.dir) / "export"), args.format):
             print(path)
     return 0

@@ -1,20 +1,27 @@
 """Run an experiment: every run of every algorithm, in chunks of `checkpoint_every` slots.
 
-A *task* advances a group of runs by one chunk: it rebuilds each run's algorithm from its
-checkpoint, puts the robots back in one `BatchWorld` exactly as they were (each in its own
-copy of the arena, or sharing one for a swarm), runs the chunk's slots (ask, one compiled
-`run_slot` for the whole batch, tell) and returns the slot rows and the new checkpoints. The driver writes each task's
-result to the database in one transaction. Tasks run in this process, in a process pool
-(`--jobs N`) or as Ray tasks (`--backend ray`); as the runs are independent and every
-random stream is spawned from the root seed, the results are the same in every case.
+The runs are split into *batches* (a swarm's robots always in one). A batch lives in memory
+for the whole run: its algorithms and its `BatchWorld` (each robot in its own copy of the
+arena, or all sharing one for a swarm) go on from chunk to chunk; they are rebuilt from the
+database only when a run starts or resumes (`--resume`). Each chunk of each batch returns
+what changed: the new slot rows, the hall-of-fame entries closed in the chunk (drained out
+of the live algorithm, so that an unbounded hall of fame lives in the database, not in
+memory) and the small live state, which the single writer (this process) saves in one
+transaction. So a chunk's cost does not grow with the run's length.
+
+Batches run in this process (`--jobs 1`), in long-lived worker processes that stream their
+chunks back (`--jobs N`), or in Ray actors (`--backend ray`); as the runs are independent
+and every random stream is spawned from the root seed, the results are the same in every
+case.
 """
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -26,17 +33,17 @@ from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 from embevo.experiment import seeding
 from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig, validate
-from embevo.experiment.store import Store
+from embevo.experiment.store import ClosedEntry, Store
 
 
 @dataclass
 class RunChunk:
-    """What a task needs to advance one run by one chunk."""
+    """Where a run stands: what a batch needs to (re)build it."""
 
     run_id: int
     label: str
     run_index: int
-    slot: int  # slots done so far (a multiple of checkpoint_every, or the end)
+    slot: int  # slots done so far
     state: dict[str, Any]  # {"algorithm": its state_dict(), "lineage": origin robot, ...}
     pose: list[float]
     swarm: int | None = None  # with several robots per run: which swarm, which robot
@@ -45,12 +52,16 @@ class RunChunk:
 
 @dataclass
 class ChunkResult:
+    """What one chunk of one run changed."""
+
     run_id: int
     slot_rows: list[tuple]
-    slot: int
-    state: dict[str, Any]
+    slot: int  # slots done after the chunk
+    state: dict[str, Any]  # the live state, closed hall-of-fame entries left out
     pose: list[float]
-    hall_of_fame: list[dict[str, Any]] | None  # set when the run ended
+    closed: list[ClosedEntry]  # the hall-of-fame entries closed in the chunk
+    finished: bool = False
+    hall_of_fame_size: int | None = None  # the run's bound on its hall (None: keeps all)
     lineage_rows: list[tuple[int, int, int]] = field(default_factory=list)
 
 
@@ -70,17 +81,43 @@ def make_algorithm(config: ExperimentConfig, label: str, run_index: int, n_genes
     )
 
 
-def hall_of_fame_dicts(algo: Any) -> list[dict[str, Any]]:
+def rebuild_algorithm(state: Any) -> Any:
+    """The live algorithm of a checkpoint's algorithm state (ValueError if it is not one)."""
+    name = state.get("algorithm") if isinstance(state, dict) else None
+    if name not in ALGORITHMS:
+        raise ValueError(f"its algorithm state names no known algorithm ({name!r})")
+    return ALGORITHMS[name].from_state_dict(state)
+
+
+def take_closed(algo: Any) -> list[ClosedEntry]:
+    """Drain the closed hall-of-fame entries out of a live algorithm, best first.
+
+    The algorithms never read their closed entries to decide anything, so a run goes on
+    exactly the same without them; the database keeps them (and keeps a bounded hall's best
+    K at the run's end, the same K the algorithm would have kept)."""
+    hall = getattr(algo, "_hall", None)
+    if not isinstance(hall, list):
+        return []
+    closed = [(e.score, e.evaluations, e.adopted_at, e.ended_by, list(e.genome)) for e in hall]
+    hall.clear()
+    return closed
+
+
+def final_entries(algo: Any) -> list[ClosedEntry]:
+    """After `finish()`: every entry not yet drained (all of them for an algorithm whose
+    hall of fame is not a drainable `_hall` list)."""
+    if isinstance(getattr(algo, "_hall", None), list):
+        return take_closed(algo)
     return [
-        {
-            "genome": list(e.genome),
-            "score": e.score,
-            "evaluations": e.evaluations,
-            "adopted_at": e.adopted_at,
-            "ended_by": e.ended_by,
-        }
+        (e.score, e.evaluations, e.adopted_at, e.ended_by, list(e.genome))
         for e in algo.hall_of_fame
     ]
+
+
+def algorithm_state(algo: Any) -> dict[str, Any] | None:
+    """The algorithm's live state (None for an algorithm that cannot checkpoint)."""
+    state_dict = getattr(algo, "state_dict", None)
+    return None if state_dict is None else state_dict()
 
 
 def slot_row(run_id: int, slot: int, kind: str, fitness: float, event: str, algo: Any) -> tuple:
@@ -94,56 +131,6 @@ def slot_row(run_id: int, slot: int, kind: str, fitness: float, event: str, algo
         algo.sigma,
         algo.reevaluations,
     )
-
-
-def advance(config_data: dict[str, Any], chunks: list[RunChunk]) -> list[ChunkResult]:
-    """Advance each run in `chunks` (all at the same slot) by one checkpoint interval."""
-    config = validate(config_data)
-    if config["robots"] > 1:
-        from embevo.experiment.swarm import advance_swarm
-
-        swarms: dict[tuple[str, int], list[RunChunk]] = {}
-        for c in chunks:
-            swarms.setdefault((c.label, c.swarm), []).append(c)
-        results = []
-        for members in swarms.values():
-            results.extend(advance_swarm(config, sorted(members, key=lambda c: c.robot)))
-        return results
-    return _advance_independent(config, chunks)
-
-
-def _advance_independent(config: ExperimentConfig, chunks: list[RunChunk]) -> list[ChunkResult]:
-    """One robot per run: every run in its own copy of the arena, stepped as one batch."""
-    _, robot = arena_and_robot(config["arena"], config["robot"])
-    start, end = chunk_span(config, chunks[0].slot)
-    algorithms = [
-        ALGORITHMS[c.state["algorithm"]["algorithm"]].from_state_dict(c.state["algorithm"])
-        for c in chunks
-    ]
-    world = make_world(config, chunks)
-    rows: list[list[tuple]] = [[] for _ in chunks]
-    genomes = np.empty((len(chunks), robot.n_genes))
-    for slot in range(start, end):
-        kinds = []
-        for i, algo in enumerate(algorithms):
-            genomes[i] = algo.ask()
-            kinds.append(algo.candidate_kind)
-        fitness = world.run_slot(genomes, config["recovery_steps"], config["evaluation_steps"])
-        for i, algo in enumerate(algorithms):
-            f = float(fitness[i])
-            rows[i].append(slot_row(chunks[i].run_id, slot, kinds[i], f, algo.tell(f), algo))
-    after = world.get_state()
-    results = []
-    for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True)):
-        hall = None
-        if end == config["slots"]:
-            algo.finish()
-            hall = hall_of_fame_dicts(algo)
-        state = {"algorithm": algo.state_dict(), "world": robot_state(after, i)}
-        results.append(
-            ChunkResult(chunk.run_id, rows[i], end, state, after["poses"][i].tolist(), hall)
-        )
-    return results
 
 
 def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool = False) -> Any:
@@ -182,6 +169,125 @@ def chunk_span(config: ExperimentConfig, start: int) -> tuple[int, int]:
     return start, min(start + config["checkpoint_every"], config["slots"])
 
 
+# -- batches: runs alive in memory from chunk to chunk -------------------------------------
+
+
+class IndependentBatch:
+    """Runs with one robot each, every one in its own copy of the arena, stepped as one batch."""
+
+    def __init__(self, config: ExperimentConfig, chunks: list[RunChunk]) -> None:
+        self.config = config
+        self.chunks = chunks
+        self.slot = chunks[0].slot
+        self.algorithms = [rebuild_algorithm(c.state["algorithm"]) for c in chunks]
+        self.world = make_world(config, chunks)
+        self.n_genes = arena_and_robot(config["arena"], config["robot"])[1].n_genes
+
+    @property
+    def done(self) -> bool:
+        return self.slot >= self.config["slots"]
+
+    def advance(self) -> list[ChunkResult]:
+        """The next chunk of every run of the batch."""
+        config, chunks, algorithms = self.config, self.chunks, self.algorithms
+        start, end = chunk_span(config, self.slot)
+        rows: list[list[tuple]] = [[] for _ in chunks]
+        genomes = np.empty((len(chunks), self.n_genes))
+        for slot in range(start, end):
+            kinds = []
+            for i, algo in enumerate(algorithms):
+                genomes[i] = algo.ask()
+                kinds.append(algo.candidate_kind)
+            fitness = self.world.run_slot(
+                genomes, config["recovery_steps"], config["evaluation_steps"]
+            )
+            for i, algo in enumerate(algorithms):
+                f = float(fitness[i])
+                rows[i].append(slot_row(chunks[i].run_id, slot, kinds[i], f, algo.tell(f), algo))
+        self.slot = end
+        after = self.world.get_state()
+        return [
+            finish_chunk(
+                chunk,
+                algo,
+                rows[i],
+                end,
+                end == config["slots"],
+                {"world": robot_state(after, i)},
+                after["poses"][i].tolist(),
+            )
+            for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True))
+        ]
+
+
+def finish_chunk(
+    chunk: RunChunk,
+    algo: Any,
+    rows: list[tuple],
+    end: int,
+    finished: bool,
+    extra_state: dict[str, Any],
+    pose: list[float],
+    lineage_rows: list[tuple[int, int, int]] | None = None,
+) -> ChunkResult:
+    """A run's chunk result: its closed entries drained, its small live state taken."""
+    if finished:
+        algo.finish()
+        closed = take_closed(algo) + final_entries(algo)
+    else:
+        closed = take_closed(algo)
+    return ChunkResult(
+        chunk.run_id,
+        rows,
+        end,
+        {"algorithm": algorithm_state(algo), **extra_state},
+        pose,
+        closed,
+        finished,
+        getattr(algo, "hall_of_fame_size", None),
+        lineage_rows or [],
+    )
+
+
+def make_batch(config: ExperimentConfig, chunks: list[RunChunk]) -> Any:
+    if config["robots"] > 1:
+        from embevo.experiment.swarm import SwarmBatch
+
+        return SwarmBatch(config, sorted(chunks, key=lambda c: c.robot))
+    return IndependentBatch(config, chunks)
+
+
+class Worker:
+    """Some batches, alive for the whole run: `step()` advances each by one chunk."""
+
+    def __init__(self, config_data: dict[str, Any], groups: list[list[RunChunk]]) -> None:
+        config = validate(config_data)
+        self.batches = [make_batch(config, g) for g in _split_swarms(config, groups)]
+
+    @property
+    def done(self) -> bool:
+        return all(b.done for b in self.batches)
+
+    def step(self) -> list[list[ChunkResult]] | None:
+        """One chunk of every unfinished batch (a list of results per batch: each list is
+        saved in one transaction), or None when every batch is done."""
+        out = [b.advance() for b in self.batches if not b.done]
+        return out or None
+
+
+def _split_swarms(config: ExperimentConfig, groups: list[list[RunChunk]]) -> list[list[RunChunk]]:
+    """A group of several swarms is one batch per swarm (each shares its own arena)."""
+    if config["robots"] <= 1:
+        return groups
+    out = []
+    for group in groups:
+        swarms: dict[tuple[str, int | None], list[RunChunk]] = {}
+        for c in group:
+            swarms.setdefault((c.label, c.swarm), []).append(c)
+        out.extend(swarms.values())
+    return out
+
+
 # -- setting up and resuming ------------------------------------------------------------
 
 
@@ -205,24 +311,10 @@ def plan_runs(config: ExperimentConfig) -> list[dict[str, Any]]:
                         "start": (float(poses[k][0]), float(poses[k][1]), float(poses[k][2])),
                         "swarm": index if n > 1 else None,
                         "robot": k if n > 1 else None,
-                        "state": {"algorithm": algo.state_dict(), "lineage": k},
+                        "state": {"algorithm": algorithm_state(algo), "lineage": k},
                     }
                 )
     return plans
-
-
-def create_runs(store: Store, plans: list[dict[str, Any]]) -> None:
-    """Register the planned runs, each with its initial checkpoint."""
-    for plan in plans:
-        run_id = store.add_run(
-            plan["label"],
-            plan["run_index"],
-            plan["seed"],
-            plan["start"],
-            swarm=plan["swarm"],
-            robot=plan["robot"],
-        )
-        store.save_chunk(run_id, [], 0, plan["state"], list(plan["start"]), None)
 
 
 def _start_poses(
@@ -251,11 +343,32 @@ def _start_poses(
 
 
 def pending_chunks(store: Store) -> list[RunChunk]:
+    """Where every unfinished run stands, each checkpoint checked (a clear error naming the
+    database and the run if it is damaged). Reads only the small live states: linear in
+    the number of runs, whatever their length."""
     chunks = []
     for run in store.runs():
         if run["finished"]:
             continue
-        slot, state, pose = store.checkpoint(run["run_id"])
+        found = store.checkpoint(run["run_id"])
+        where = f"{store.path}: run {run['run_id']}"
+        if found is None:
+            raise EmbevoError(f"{where} has no checkpoint (not made by `embevo run`?)")
+        slot, state, pose = found
+        try:
+            if not isinstance(state, dict) or state.get("algorithm") is None:
+                raise ValueError("its checkpoint holds no algorithm state")
+            rebuild_algorithm(state["algorithm"])
+            if not isinstance(state.get("world", {}), dict):
+                raise ValueError("its checkpoint's world state is not a table")
+            if not (isinstance(pose, list) and len(pose) == 3):
+                raise ValueError(f"its checkpoint's pose must be [x, y, heading], got {pose!r}")
+            if not isinstance(slot, int) or slot != run["slots_done"]:
+                raise ValueError(
+                    f"its checkpoint is at slot {slot!r}, the run at {run['slots_done']}"
+                )
+        except (ValueError, TypeError, KeyError, AttributeError) as error:
+            raise EmbevoError(f"{where}: {error}") from None
         chunks.append(
             RunChunk(
                 run["run_id"],
@@ -289,30 +402,151 @@ def _groups(chunks: list[RunChunk], jobs: int) -> list[list[RunChunk]]:
     return groups
 
 
-# -- executing tasks ----------------------------------------------------------------------
+def _shares(groups: list[list[RunChunk]], jobs: int) -> list[list[list[RunChunk]]]:
+    """The groups dealt out to at most `jobs` workers."""
+    shares = [groups[i::jobs] for i in range(jobs)]
+    return [s for s in shares if s]
 
 
-def _local_map(
-    config_data: dict[str, Any], groups: list[list[RunChunk]], pool: Any
-) -> Iterator[list[ChunkResult]]:
-    if pool is None:
-        for group in groups:
-            yield advance(config_data, group)
-    else:
-        futures = [pool.submit(advance, config_data, g) for g in groups]
-        for f in futures:
-            yield f.result()
+# -- executing: streams of chunk results -------------------------------------------------
 
 
-def _ray_map(
+def _stream_here(
     config_data: dict[str, Any], groups: list[list[RunChunk]]
 ) -> Iterator[list[ChunkResult]]:
+    worker = Worker(config_data, groups)
+    while (out := worker.step()) is not None:
+        yield from out
+
+
+def _die_with_parent(parent: int) -> None:
+    """Make this worker die with its parent, however the parent dies (kill -9 included)."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG (Linux)
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+
+def _worker_main(
+    config_data: dict[str, Any], groups: list[list[RunChunk]], queue: Any, parent: int
+) -> None:
+    """A worker process: its batches, stepped chunk by chunk, each chunk sent to the writer."""
+    _die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
+    try:
+        worker = Worker(config_data, groups)
+        while (out := worker.step()) is not None:
+            for results in out:
+                queue.put(("results", results))
+        queue.put(("done", None))
+    except EmbevoError as error:
+        queue.put(("error", str(error)))
+    except BaseException:  # noqa: BLE001 - reported to the parent, which raises it
+        import traceback
+
+        queue.put(("crash", traceback.format_exc()))
+
+
+def _stream_processes(
+    config_data: dict[str, Any], groups: list[list[RunChunk]], jobs: int
+) -> Iterator[list[ChunkResult]]:
+    """Long-lived worker processes (spawned, dying with this one), streaming their chunks."""
+    import multiprocessing
+    import queue as queues
+
+    context = multiprocessing.get_context("spawn")
+    shares = _shares(groups, jobs)
+    channel = context.Queue(maxsize=8 * len(shares))  # back-pressure: the writer sets the pace
+    workers = [
+        context.Process(
+            target=_worker_main, args=(config_data, share, channel, os.getpid()), daemon=True
+        )
+        for share in shares
+    ]
+    try:
+        for w in workers:
+            w.start()
+        running = len(workers)
+        while running:
+            try:
+                kind, payload = channel.get(timeout=1.0)
+            except queues.Empty:
+                dead = [w for w in workers if w.exitcode not in (None, 0)]
+                if dead:
+                    raise EmbevoError(
+                        f"a worker process died (exit code {dead[0].exitcode}); "
+                        "the results so far are saved: go on with `embevo run --resume`"
+                    ) from None
+                continue
+            if kind == "results":
+                yield payload
+            elif kind == "done":
+                running -= 1
+            elif kind == "error":
+                raise EmbevoError(payload)
+            else:
+                raise RuntimeError(f"a worker process failed:\n{payload}")
+    finally:
+        for w in workers:
+            if w.is_alive():
+                w.terminate()
+        for w in workers:
+            w.join(timeout=5)
+            if w.is_alive():
+                w.kill()
+                w.join()
+        channel.close()
+        channel.cancel_join_thread()
+
+
+def _stream_ray(
+    config_data: dict[str, Any], groups: list[list[RunChunk]], jobs: int
+) -> Iterator[list[ChunkResult]]:
+    """One Ray actor per share of the batches, each asked for its next chunk in turn."""
     import ray
 
-    remote = ray.remote(advance)
-    refs = [remote.remote(config_data, g) for g in groups]
-    for ref in refs:
-        yield ray.get(ref)
+    actor_class = ray.remote(num_cpus=1)(Worker)
+    actors = [actor_class.remote(config_data, share) for share in _shares(groups, jobs)]
+    try:
+        pending = {a.step.remote(): a for a in actors}
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            actor = pending.pop(ready[0])
+            out = ray.get(ready[0])
+            if out is None:
+                continue
+            yield from out
+            pending[actor.step.remote()] = actor
+    finally:
+        for a in actors:
+            ray.kill(a)
+
+
+def start_ray(jobs: int) -> None:
+    """Join the cluster at RAY_ADDRESS, or start a local Ray bound to 127.0.0.1 only."""
+    try:
+        import ray
+    except ImportError:
+        raise EmbevoError("--backend ray needs Ray: pip install 'embevo[ray]'") from None
+    if ray.is_initialized():
+        return
+    import logging
+
+    if os.environ.get("RAY_ADDRESS"):
+        ray.init(address="auto", logging_level=logging.ERROR, log_to_driver=False)
+    else:
+        ray.init(
+            num_cpus=jobs,
+            _node_ip_address="127.0.0.1",
+            include_dashboard=False,
+            logging_level=logging.ERROR,
+            log_to_driver=False,
+        )
 
 
 def execute(
@@ -322,64 +556,39 @@ def execute(
     backend: str = "local",
     progress: Callable[[int, int, int], None] | None = None,
 ) -> None:
-    """Run every unfinished run of the experiment in `store` to its end."""
-    config = store.config()
-    config_data = config.to_dict()
-    total_slots = len(store.runs()) * config["slots"]
-    pool = None
-    if backend == "ray":
-        try:
-            import ray
-        except ImportError:
-            raise EmbevoError("--backend ray needs Ray: pip install 'embevo[ray]'") from None
-        if not ray.is_initialized():
-            import logging
+    """Run every unfinished run of the experiment in `store` to its end.
 
-            joining = _ray_address_given()
-            ray.init(
-                address="auto" if joining else None,
-                num_cpus=None if joining else jobs,
-                logging_level=logging.ERROR,
-                log_to_driver=False,
-            )
-    elif jobs > 1:
-        import multiprocessing
-
-        pool = ProcessPoolExecutor(
-            max_workers=jobs, mp_context=multiprocessing.get_context("spawn")
-        )
+    The folder is locked for the whole run (a second writer is refused); `store` keeps the
+    lock if it already held it."""
+    locked_here = not store.locked
+    store.lock()
     try:
-        while True:
-            chunks = pending_chunks(store)
-            if not chunks:
-                break
-            groups = _groups(chunks, jobs)
-            results = (
-                _ray_map(config_data, groups)
-                if backend == "ray"
-                else _local_map(config_data, groups, pool)
-            )
-            for group_results in results:
-                store.save_chunks(
-                    (r.run_id, r.slot_rows, r.slot, r.state, r.pose, r.hall_of_fame, r.lineage_rows)
-                    for r in group_results
-                )
+        config = store.config()
+        config_data = config.to_dict()
+        total_slots = len(store.runs()) * config["slots"]
+        chunks = pending_chunks(store)
+        store.save_progress([])  # an experiment whose runs all ended gets its hall of fame
+        if not chunks:
+            return
+        groups = _groups(chunks, jobs)
+        if backend == "ray":
+            start_ray(jobs)
+            stream = _stream_ray(config_data, groups, jobs)
+        elif jobs > 1:
+            stream = _stream_processes(config_data, groups, jobs)
+        else:
+            stream = _stream_here(config_data, groups)
+        try:
+            for results in stream:
+                store.save_progress(results)
                 if progress is not None:
-                    runs = store.runs()
-                    progress(
-                        sum(r["slots_done"] for r in runs),
-                        total_slots,
-                        sum(r["finished"] for r in runs),
-                    )
+                    done, finished = store.progress()
+                    progress(done, total_slots, finished)
+        finally:
+            stream.close()
     finally:
-        if pool is not None:
-            pool.shutdown()
-
-
-def _ray_address_given() -> bool:
-    import os
-
-    return bool(os.environ.get("RAY_ADDRESS"))
+        if locked_here:
+            store.release_lock()
 
 
 # -- progress on a terminal -----------------------------------------------------------------
@@ -429,17 +638,84 @@ class Progress:
             self._bar.stop()
 
 
-def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
-    """Create the experiment's folder and database and register its runs."""
-    from embevo import __version__
+# -- a new experiment, made whole or not at all ----------------------------------------------
 
-    if (folder / "results.sqlite").exists():
+_BUILDING = ".results.sqlite.building"  # the database while it is made, renamed when complete
+
+
+def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
+    """Create the experiment's folder and database with every run registered, atomically:
+    the database is built under a temporary name and renamed only once complete, so a
+    start killed at any moment leaves either no experiment or a whole, resumable one. The
+    returned store holds the folder's lock (a second writer is refused)."""
+    from embevo import __version__
+    from embevo.experiment.lock import FolderLock
+
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise EmbevoError(f"--out {folder}: is a file, not a folder")
+    if _holds_database(folder):
         raise EmbevoError(
             f"{folder}: already holds an experiment (use `embevo run --resume {folder}`)"
         )
     plans = plan_runs(config)
-    store = Store(folder, create=True)
-    store.set_meta("config", config.to_dict())
-    store.set_meta("embevo_version", __version__)
-    create_runs(store, plans)
-    return store
+    made_folder = not folder.exists()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise EmbevoError(f"--out {folder}: cannot make the folder ({error.strerror})") from None
+    lock = FolderLock(folder)
+    building = folder / _BUILDING
+    try:
+        if _holds_database(folder):  # made meanwhile, before we held the lock
+            raise EmbevoError(
+                f"{folder}: already holds an experiment (use `embevo run --resume {folder}`)"
+            )
+        for leftover in folder.glob(_BUILDING + "*"):  # of a start killed earlier
+            leftover.unlink()
+        _build_database(building, config, plans, __version__)
+        os.replace(building, folder / "results.sqlite")
+        _sync_folder(folder)
+        return Store(folder, lock=lock)
+    except BaseException:
+        for leftover in folder.glob(_BUILDING + "*"):
+            leftover.unlink()
+        lock.release()
+        if made_folder and not any(folder.iterdir()):
+            folder.rmdir()
+        raise
+
+
+def _holds_database(folder: Path) -> bool:
+    """Whether `folder` has a results database (an empty file, as a reader's `sqlite3.connect`
+    leaves when it looks too early, is none: the rename replaces it)."""
+    path = folder / "results.sqlite"
+    return path.is_file() and path.stat().st_size > 0
+
+
+def _build_database(
+    path: Path, config: ExperimentConfig, plans: list[dict[str, Any]], version: str
+) -> None:
+    import sqlite3
+
+    from embevo.experiment.store import create_schema, register_runs
+
+    db = sqlite3.connect(path)
+    try:
+        create_schema(db, wal=False)  # WAL only once renamed: its side files follow the name
+        register_runs(db, {"config": config.to_dict(), "embevo_version": version}, plans)
+    finally:
+        db.close()
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _sync_folder(folder: Path) -> None:
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from embevo.errors import EmbevoError
+from embevo.experiment.lock import FolderLock
 
 DB_NAME = "results.sqlite"
 SCHEMA_VERSION = 1
@@ -33,40 +34,109 @@ CREATE TABLE IF NOT EXISTS checkpoints (
 CREATE TABLE IF NOT EXISTS slots (
     run_id INTEGER NOT NULL REFERENCES runs, slot INTEGER NOT NULL, kind TEXT NOT NULL,
     fitness REAL NOT NULL, event TEXT NOT NULL, champion_fitness REAL, sigma REAL NOT NULL,
-    reevaluations INTEGER NOT NULL, PRIMARY KEY (run_id, slot));
+    reevaluations INTEGER NOT NULL, PRIMARY KEY (run_id, slot)) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS hall_of_fame (
     entry_id INTEGER PRIMARY KEY, run_id INTEGER NOT NULL REFERENCES runs, score REAL NOT NULL,
     evaluations INTEGER NOT NULL, adopted_at INTEGER NOT NULL, ended_by TEXT NOT NULL,
     genome TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS closed_reigns (
+    run_id INTEGER NOT NULL REFERENCES runs, score REAL NOT NULL, evaluations INTEGER NOT NULL,
+    adopted_at INTEGER NOT NULL, ended_by TEXT NOT NULL, genome TEXT NOT NULL);
+CREATE INDEX IF NOT EXISTS closed_reigns_run ON closed_reigns (run_id);
 CREATE TABLE IF NOT EXISTS lineage (
     run_id INTEGER NOT NULL REFERENCES runs, slot INTEGER NOT NULL, origin INTEGER NOT NULL,
-    PRIMARY KEY (run_id, slot));
+    PRIMARY KEY (run_id, slot)) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS validation (
     entry_id INTEGER NOT NULL REFERENCES hall_of_fame, pose TEXT NOT NULL, fitness REAL NOT NULL,
     PRIMARY KEY (entry_id, pose));
 """
 
+# The order rows are exported in: their natural key, so exports are byte-identical.
+_NATURAL_KEYS = {
+    "meta": "key",
+    "runs": "run_id",
+    "checkpoints": "run_id",
+    "slots": "run_id, slot",
+    "hall_of_fame": "entry_id",
+    "validation": "entry_id, pose",
+    "lineage": "run_id, slot",
+}
+
 SlotRow = tuple[int, int, str, float, str, float | None, float, int]
+# A closed hall-of-fame entry as the runner streams it: (score, evaluations, adopted_at,
+# ended_by, genome as a list).
+ClosedEntry = tuple[float, int, int, str, list[float]]
+
+
+def create_schema(db: sqlite3.Connection, *, wal: bool) -> None:
+    """The tables (those missing: an older database gains the new ones)."""
+    if not db.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchone():
+        db.execute("PRAGMA auto_vacuum = INCREMENTAL")  # a new database: before any table
+    if wal:
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+    with db:
+        db.executescript(_SCHEMA)
+
+
+def register_runs(
+    db: sqlite3.Connection, meta: dict[str, Any], plans: Iterable[dict[str, Any]]
+) -> None:
+    """The config and version (`meta`) and every planned run with its first checkpoint, in
+    one transaction: an experiment is registered whole or not at all."""
+    with db:
+        for key, value in meta.items():
+            db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
+        for plan in plans:
+            cur = db.execute(
+                "INSERT INTO runs (algorithm, run_index, seed, start_x, start_y, start_heading,"
+                " swarm, robot) VALUES (?,?,?,?,?,?,?,?)",
+                (
+                    plan["label"], plan["run_index"], str(plan["seed"]), *plan["start"],
+                    plan["swarm"], plan["robot"],
+                ),
+            )  # fmt: skip
+            db.execute(
+                "INSERT INTO checkpoints VALUES (?,?,?,?)",
+                (cur.lastrowid, 0, json.dumps(plan["state"]), json.dumps(list(plan["start"]))),
+            )
 
 
 class Store:
-    """An experiment's database; use as a context manager or call `close()`."""
+    """An experiment's database; use as a context manager or call `close()`.
 
-    def __init__(self, folder: str | Path, *, create: bool = False) -> None:
+    `lock=True` (or a `FolderLock` already held) makes this the folder's one writer until
+    `close()`; a second writer is refused with a clear message.
+    """
+
+    def __init__(
+        self, folder: str | Path, *, create: bool = False, lock: bool | FolderLock = False
+    ) -> None:
         self.folder = Path(folder)
         self.path = self.folder / DB_NAME
-        if not create and not self.path.exists():
+        self._lock: FolderLock | None = None
+        if self.folder.exists() and not self.folder.is_dir():
+            raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
+        if not create and not self.path.is_file():
             raise EmbevoError(
                 f"{self.folder}: no experiment here (expected {DB_NAME}; run `embevo run` first)"
             )
+        if not create and self.path.stat().st_size == 0:
+            raise EmbevoError(f"{self.path}: not a readable embevo database (an empty file)")
         self.folder.mkdir(parents=True, exist_ok=True)
+        if lock is True:
+            self._lock = FolderLock(self.folder)
+        elif isinstance(lock, FolderLock):
+            self._lock = lock
         try:
             self.db = sqlite3.connect(self.path, timeout=60.0)
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=NORMAL")
-            with self.db:
-                self.db.executescript(_SCHEMA)
+            tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master")}
+            # Another program's database is read, never changed: it just holds no experiment.
+            self.foreign = bool(tables) and "meta" not in tables
+            if not self.foreign:
+                create_schema(self.db, wal=True)
         except sqlite3.DatabaseError as error:
+            self.release_lock()
             raise EmbevoError(f"{self.path}: not a readable embevo database ({error})") from None
 
     def __enter__(self) -> Store:
@@ -77,6 +147,23 @@ class Store:
 
     def close(self) -> None:
         self.db.close()
+        self.release_lock()
+
+    # -- the writer's lock ---------------------------------------------------------
+
+    @property
+    def locked(self) -> bool:
+        return self._lock is not None and self._lock.held
+
+    def lock(self) -> None:
+        """Become the folder's one writer (a clear EmbevoError if another process is)."""
+        if not self.locked:
+            self._lock = FolderLock(self.folder)
+
+    def release_lock(self) -> None:
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
 
     # -- meta ---------------------------------------------------------------------
 
@@ -85,8 +172,15 @@ class Store:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
 
     def get_meta(self, key: str, default: Any = None) -> Any:
-        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        return default if row is None else json.loads(row[0])
+        if self.foreign:
+            return default
+        try:
+            row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+            return default if row is None else json.loads(row[0])
+        except (sqlite3.DatabaseError, json.JSONDecodeError, TypeError) as error:
+            raise EmbevoError(
+                f"{self.path}: its meta key {key!r} is not readable ({error})"
+            ) from None
 
     def config(self) -> Any:
         """The experiment's validated config (an `ExperimentConfig`)."""
@@ -125,11 +219,25 @@ class Store:
         names = [d[0] for d in cur.description]
         return [dict(zip(names, row, strict=True)) for row in cur.fetchall()]
 
+    def progress(self) -> tuple[int, int]:
+        """(slots done, runs finished) over every run."""
+        done, finished = self.db.execute(
+            "SELECT COALESCE(SUM(slots_done), 0), COALESCE(SUM(finished), 0) FROM runs"
+        ).fetchone()
+        return int(done), int(finished)
+
     def checkpoint(self, run_id: int) -> tuple[int, dict[str, Any], list[float]] | None:
         row = self.db.execute(
             "SELECT slot, state, pose FROM checkpoints WHERE run_id = ?", (run_id,)
         ).fetchone()
-        return None if row is None else (row[0], json.loads(row[1]), json.loads(row[2]))
+        if row is None:
+            return None
+        try:
+            return row[0], json.loads(row[1]), json.loads(row[2])
+        except (json.JSONDecodeError, TypeError) as error:
+            raise EmbevoError(
+                f"{self.path}: the checkpoint of run {run_id} is not readable ({error})"
+            ) from None
 
     def save_chunk(
         self,
@@ -189,6 +297,67 @@ class Store:
             (slot, int(finished), run_id),
         )
 
+    # -- what a chunk of an `embevo run` changes --------------------------------------
+
+    def save_progress(self, chunks: Iterable[Any]) -> int:
+        """Write chunk results (`runner.ChunkResult`) in one transaction: only what changed
+        (the new slot and lineage rows, the hall-of-fame entries closed in the chunk, the
+        small live state), never the history. When the last run ends, the hall of fame is
+        made in the same transaction. Returns the bytes of state written (for tests)."""
+        db = self.db
+        state_bytes = 0
+        with db:
+            for c in chunks:
+                db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", c.slot_rows)
+                db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", c.lineage_rows)
+                db.executemany(
+                    "INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)",
+                    [(c.run_id, s, n, a, e, json.dumps(g)) for s, n, a, e, g in c.closed],
+                )
+                state, pose = json.dumps(c.state), json.dumps(c.pose)
+                state_bytes += len(state) + len(pose)
+                db.execute(
+                    "INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)",
+                    (c.run_id, c.slot, state, pose),
+                )
+                if c.finished:
+                    self._keep_best(c.run_id, c.hall_of_fame_size)
+                db.execute(
+                    "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
+                    (c.slot, int(c.finished), c.run_id),
+                )
+            unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
+            made = unfinished is None and self._make_hall_of_fame()
+        if made:
+            db.executescript("PRAGMA incremental_vacuum;")  # give back the staging table's pages
+        return state_bytes
+
+    def _keep_best(self, run_id: int, size: int | None) -> None:
+        """An ended run keeps its best `size` closed entries (None: all), best first by the
+        algorithms' own total order: higher score, then the earlier reign, then the earlier
+        closed; exactly the entries a bounded hall of fame keeps in memory."""
+        if size is None:
+            return
+        self.db.execute(
+            "DELETE FROM closed_reigns WHERE run_id = ? AND rowid NOT IN (SELECT rowid FROM"
+            " closed_reigns WHERE run_id = ? ORDER BY score DESC, adopted_at, rowid LIMIT ?)",
+            (run_id, run_id, size),
+        )
+
+    def _make_hall_of_fame(self) -> bool:
+        """Every run's kept entries into `hall_of_fame`, numbered by (run, rank in its hall):
+        the same numbers whatever the processes, the backend or the interruptions."""
+        db = self.db
+        offset = db.execute("SELECT COALESCE(MAX(entry_id), 0) FROM hall_of_fame").fetchone()[0]
+        db.execute(
+            "INSERT INTO hall_of_fame (entry_id, run_id, score, evaluations, adopted_at,"
+            " ended_by, genome) SELECT ? + ROW_NUMBER() OVER (ORDER BY run_id, score DESC,"
+            " adopted_at, rowid), run_id, score, evaluations, adopted_at, ended_by, genome"
+            " FROM closed_reigns",
+            (offset,),
+        )
+        return db.execute("DELETE FROM closed_reigns").rowcount > 0
+
     # -- results ------------------------------------------------------------------
 
     def lineage_rows(self, run_id: int) -> list[tuple[int, int]]:
@@ -230,15 +399,7 @@ class Store:
 
     def table(self, name: str) -> tuple[list[str], list[tuple[Any, ...]]]:
         """Column names and rows of a table, for export."""
-        if name not in (
-            "meta",
-            "runs",
-            "checkpoints",
-            "slots",
-            "hall_of_fame",
-            "validation",
-            "lineage",
-        ):
+        if name not in _NATURAL_KEYS:
             raise EmbevoError(f"unknown table {name!r}")
-        cur = self.db.execute(f"SELECT * FROM {name}")
+        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {_NATURAL_KEYS[name]}")
         return [d[0] for d in cur.description], cur.fetchall()

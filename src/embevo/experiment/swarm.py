@@ -22,15 +22,15 @@ from typing import Any
 import numpy as np
 
 from embevo.core.island import propose
-from embevo.core.registry import ALGORITHMS
 from embevo.experiment.config import ExperimentConfig
 from embevo.experiment.runner import (
     ChunkResult,
     RunChunk,
     arena_and_robot,
     chunk_span,
-    hall_of_fame_dicts,
+    finish_chunk,
     make_world,
+    rebuild_algorithm,
     robot_state,
     slot_row,
 )
@@ -38,93 +38,96 @@ from embevo.experiment.runner import (
 INACTIVE = -1  # the lineage recorded for a robot that ran nothing
 
 
-def advance_swarm(config: ExperimentConfig, members: list[RunChunk]) -> list[ChunkResult]:
-    """Advance the robots of one swarm (sorted by robot index) by one checkpoint interval."""
-    from embevo.sim.radio import neighbours
+class SwarmBatch:
+    """The robots of one swarm (sorted by robot index), alive in memory from chunk to chunk."""
 
-    _, robot = arena_and_robot(config["arena"], config["robot"])
-    label = members[0].label
-    spec = config.algorithms[label]
-    start, end = chunk_span(config, members[0].slot)
-    algos = [
-        ALGORITHMS[m.state["algorithm"]["algorithm"]].from_state_dict(m.state["algorithm"])
-        for m in members
-    ]
-    lineage = [int(m.state["lineage"]) for m in members]
-    offered = [m.state.get("offered") for m in members]  # the lineage of a pending proposal
-    world = make_world(config, members, shared=True)
-    rows: list[list[tuple]] = [[] for _ in members]
-    lineage_rows: list[list[tuple[int, int, int]]] = [[] for _ in members]
-    recovery, evaluation = config["recovery_steps"], config["evaluation_steps"]
-    radio = config["radio_range"]
-    medea = spec["type"] == "medea"
-    for slot in range(start, end):
-        genomes = np.zeros((len(members), robot.n_genes))
-        active = np.ones(len(members), dtype=bool)
-        kinds = []
-        for i, algo in enumerate(algos):
-            genome = algo.ask()
-            kinds.append(algo.candidate_kind)
-            if genome is None:
-                active[i] = False
-            else:
-                genomes[i] = genome
-            lineage_rows[i].append((members[i].run_id, slot, lineage[i] if active[i] else INACTIVE))
-        if medea:
-            fitness, heard = _run_broadcasting(
-                world, genomes, active, recovery, evaluation, radio, neighbours
-            )
-            new_lineage = list(lineage)
-            for j, algo in enumerate(algos):
-                for i in np.flatnonzero(heard[:, j]):
-                    algo.receive(int(i), genomes[i])
-                event = algo.tell(float(fitness[j]))
-                if event == "adopted":
-                    new_lineage[j] = lineage[algo.last_parent]
-                rows[j].append(
-                    slot_row(members[j].run_id, slot, kinds[j], float(fitness[j]), event, algo)
-                )
-            lineage = new_lineage
-        else:
-            fitness = world.run_slot(genomes, recovery, evaluation)
+    def __init__(self, config: ExperimentConfig, members: list[RunChunk]) -> None:
+        self.config = config
+        self.members = members
+        self.slot = members[0].slot
+        self.spec = config.algorithms[members[0].label]
+        self.n_genes = arena_and_robot(config["arena"], config["robot"])[1].n_genes
+        self.algos = [rebuild_algorithm(m.state["algorithm"]) for m in members]
+        self.lineage = [int(m.state["lineage"]) for m in members]
+        # the lineage of a pending proposal
+        self.offered = [m.state.get("offered") for m in members]
+        self.world = make_world(config, members, shared=True)
+
+    @property
+    def done(self) -> bool:
+        return self.slot >= self.config["slots"]
+
+    def advance(self) -> list[ChunkResult]:
+        """The next chunk of every robot of the swarm."""
+        from embevo.sim.radio import neighbours
+
+        config, members, algos, world = self.config, self.members, self.algos, self.world
+        lineage, offered, spec = self.lineage, self.offered, self.spec
+        start, end = chunk_span(config, self.slot)
+        rows: list[list[tuple]] = [[] for _ in members]
+        lineage_rows: list[list[tuple[int, int, int]]] = [[] for _ in members]
+        recovery, evaluation = config["recovery_steps"], config["evaluation_steps"]
+        radio = config["radio_range"]
+        medea = spec["type"] == "medea"
+        for slot in range(start, end):
+            genomes = np.zeros((len(members), self.n_genes))
+            active = np.ones(len(members), dtype=bool)
+            kinds = []
             for i, algo in enumerate(algos):
-                event = algo.tell(float(fitness[i]))
-                if event == "adopted" and kinds[i] == "migrant":
-                    lineage[i] = offered[i]
-                elif event == "restart":
-                    lineage[i] = i
-                if kinds[i] == "migrant":
-                    offered[i] = None
-                rows[i].append(
-                    slot_row(members[i].run_id, slot, kinds[i], float(fitness[i]), event, algo)
+                genome = algo.ask()
+                kinds.append(algo.candidate_kind)
+                if genome is None:
+                    active[i] = False
+                else:
+                    genomes[i] = genome
+                lineage_rows[i].append(
+                    (members[i].run_id, slot, lineage[i] if active[i] else INACTIVE)
                 )
-            if spec["exchange"] == "island" and (slot + 1) % spec["migration_every"] == 0:
-                _migrate(algos, lineage, offered, neighbours(world.poses, radio))
-    after = world.get_state()
-    results = []
-    for i, (member, algo) in enumerate(zip(members, algos, strict=True)):
-        hall = None
-        if end == config["slots"]:
-            algo.finish()
-            hall = hall_of_fame_dicts(algo)
-        state: dict[str, Any] = {
-            "algorithm": algo.state_dict(),
-            "lineage": lineage[i],
-            "offered": offered[i],
-            "world": robot_state(after, i),
-        }
-        results.append(
-            ChunkResult(
-                member.run_id,
+            if medea:
+                fitness, heard = _run_broadcasting(
+                    world, genomes, active, recovery, evaluation, radio, neighbours
+                )
+                new_lineage = list(lineage)
+                for j, algo in enumerate(algos):
+                    for i in np.flatnonzero(heard[:, j]):
+                        algo.receive(int(i), genomes[i])
+                    event = algo.tell(float(fitness[j]))
+                    if event == "adopted":
+                        new_lineage[j] = lineage[algo.last_parent]
+                    rows[j].append(
+                        slot_row(members[j].run_id, slot, kinds[j], float(fitness[j]), event, algo)
+                    )
+                lineage[:] = new_lineage
+            else:
+                fitness = world.run_slot(genomes, recovery, evaluation)
+                for i, algo in enumerate(algos):
+                    event = algo.tell(float(fitness[i]))
+                    if event == "adopted" and kinds[i] == "migrant":
+                        lineage[i] = offered[i]
+                    elif event == "restart":
+                        lineage[i] = i
+                    if kinds[i] == "migrant":
+                        offered[i] = None
+                    rows[i].append(
+                        slot_row(members[i].run_id, slot, kinds[i], float(fitness[i]), event, algo)
+                    )
+                if spec["exchange"] == "island" and (slot + 1) % spec["migration_every"] == 0:
+                    _migrate(algos, lineage, offered, neighbours(world.poses, radio))
+        self.slot = end
+        after = world.get_state()
+        return [
+            finish_chunk(
+                member,
+                algo,
                 rows[i],
                 end,
-                state,
+                end == config["slots"],
+                {"lineage": lineage[i], "offered": offered[i], "world": robot_state(after, i)},
                 after["poses"][i].tolist(),
-                hall,
                 lineage_rows[i],
             )
-        )
-    return results
+            for i, (member, algo) in enumerate(zip(members, algos, strict=True))
+        ]
 
 
 def _migrate(algos: list[Any], lineage: list[int], offered: list[Any], hears: np.ndarray) -> None:
