@@ -1,27 +1,35 @@
 # The README's two commands: `make reproduce` (the main job) and `make test`.
+# `reproduce` installs only what the main job needs; `test` adds the test extras.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
+MAIN_STAMP := $(VENV)/.installed-main
+TEST_STAMP := $(VENV)/.installed-test
 
 .PHONY: test reproduce lint venv clean
 
-$(STAMP): pyproject.toml
+$(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(MAIN_STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e .
+	touch $(MAIN_STAMP)
+
+$(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	touch $(MAIN_STAMP) $(TEST_STAMP)
 
-venv: $(STAMP)
+venv: $(TEST_STAMP)
 
-lint: $(STAMP)
+lint: $(TEST_STAMP)
 	$(BIN)/ruff check src tests
 	$(BIN)/ruff format --check src tests
 
-test: $(STAMP) lint
+test: $(TEST_STAMP) lint
 	$(BIN)/python -m pytest -q
 
-reproduce: $(STAMP)
+reproduce: $(MAIN_STAMP)
 	$(BIN)/embevo reproduce
 
 clean:

@@ -144,3 +144,48 @@ def test_a_proposal_is_the_next_challenger_clipped_and_checkpointed(cls):
         assert a.candidate_kind == "challenger"  # used once
     with pytest.raises(ValueError, match="n_genes"):
         propose(algo, [0.0] * 3)
+
+
+@pytest.mark.parametrize("cls", [RestartOnline, MuPlusOneOnline])
+@pytest.mark.parametrize("fitness", [100.0, -100.0])  # adopted, rejected
+def test_a_migrant_leaves_sigma_alone(cls, fitness):
+    algo = cls(seed=7, **({"p_reevaluate": 0.0} if cls is RestartOnline else {"rho": 0.0}))
+    for _ in range(algo.mu if cls is MuPlusOneOnline else 1):
+        algo.ask()
+        algo.tell(0.0)
+    algo.ask()
+    algo.tell(-50.0)  # a rejected challenger: sigma doubles from sigma_init
+    sigma = algo.sigma
+    assert sigma == 2.0 * algo.sigma_init
+    propose(algo, [0.5] * 18)
+    algo.ask()
+    assert algo.candidate_kind == "migrant"
+    assert algo.tell(fitness) == ("adopted" if fitness > 0 else "rejected")
+    assert algo.sigma == sigma
+
+
+def test_a_mu_plus_one_checkpoint_with_a_pending_migrant_loads():
+    algo = MuPlusOneOnline(seed=8, rho=0.0)
+    for _ in range(algo.mu):
+        algo.ask()
+        algo.tell(0.0)
+    propose(algo, [0.5] * 18)
+    assert algo.ask() == [0.5] * 18 and algo.candidate_kind == "migrant"
+    rebuilt = MuPlusOneOnline.from_state_dict(json.loads(json.dumps(algo.state_dict())))
+    assert rebuilt.candidate_kind == "migrant"
+    assert rebuilt.tell(3.0) == algo.tell(3.0) == "adopted"
+    assert rebuilt.ask() == algo.ask() and rebuilt.sigma == algo.sigma
+
+
+def test_a_medea_lifetime_that_hears_nobody_ends_inactive():
+    robot = MEDEA(seed=9)
+    robot.ask()
+    assert robot.tell(1.0) == "inactive"  # nobody in range: the robot stops
+    robot.receive(3, [0.2] * 18)
+    assert robot.tell(0.0) == "adopted"  # while inactive: no new entry
+    robot.receive(4, [0.3] * 18)
+    assert robot.tell(2.0) == "adopted"
+    assert sorted((e.adopted_at, e.ended_by) for e in robot.hall_of_fame) == [
+        (0, "inactive"),
+        (2, "replaced"),
+    ]

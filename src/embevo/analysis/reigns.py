@@ -19,6 +19,9 @@ class Reign:
 
 def reigns(slot_rows: list[tuple]) -> list[Reign]:
     """The reigns of one run, from its rows (run_id, slot, kind, fitness, event, ...)."""
+    if any(row[2] in ("lifetime", "inactive") for row in slot_rows):
+        # mEDEA: every genome runs for one lifetime (one slot), and none while inactive.
+        return [Reign(row[1], row[1] + 1, 0) for row in slot_rows if row[2] != "inactive"]
     out: list[Reign] = []
     start, reevaluations = None, 0
     last_slot = -1

@@ -11,7 +11,7 @@ import numpy as np
 from embevo.analysis.reigns import longest_reign_run
 from embevo.experiment.store import Store
 
-# The paper's numbers (Montanier & Bredeche 2009, SPEC section 6).
+# The paper's numbers (Montanier & Bredeche 2009, docs/algorithms.md, section 6).
 PAPER = {
     "online": {
         "hall_of_fame_size": 1691,

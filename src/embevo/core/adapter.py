@@ -18,7 +18,7 @@ from embevo.core.online import check_choice, check_int
 
 
 def obstacle_avoidance(translational, rotational, readings):
-    """The fitness of one scored step (SPEC section 5, after Nolfi & Floreano): ``V_t * (1 - V_r) * i``."""
+    """The fitness of one scored step (docs/algorithms.md section 5, after Nolfi & Floreano): ``V_t * (1 - V_r) * i``."""
     # `translational` and `rotational` are the speeds the robot actually moved, normalised
     # by their maxima (signed or not: their magnitude counts; clipped to 1, as measured
     # speeds can overshoot their nominal maximum with noise). `readings` are the normalised
@@ -42,7 +42,7 @@ class OnlineAdapter:
     """Drive `algorithm` (ask/tell) with `controller` (set_weights/forward), one step per call.
 
     recovery: "always" (a recovery period before every candidate, the default) or
-      "reevaluation" (only before re-evaluations of the champion; SPEC section 3 option).
+      "reevaluation" (only before re-evaluations of the champion; an option the paper leaves open).
     """
 
     def __init__(

@@ -1,4 +1,4 @@
-"""The perceptron controller of SPEC section 4: sensors plus a bias input, tanh outputs.
+"""The perceptron controller of docs/algorithms.md, section 4: sensors plus a bias input, tanh outputs.
 
 The genome is the weight vector, output by output: for output o, weights
 ``genome[o * (n_inputs + 1) : (o + 1) * (n_inputs + 1)]``, the last of which multiplies the

@@ -1,4 +1,4 @@
-"""The obstacle-avoidance fitness of SPEC section 5 (after Nolfi & Floreano).
+"""The obstacle-avoidance fitness of docs/algorithms.md, section 5 (after Nolfi & Floreano).
 
 `obstacle_avoidance` is defined in `adapter`, its one user on a board, so that a board's
 heap holds one module for both; this module keeps the name where the simulator looks.

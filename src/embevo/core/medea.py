@@ -1,4 +1,4 @@
-"""mEDEA (Bredeche & Montanier, PPSN 2010; SPEC section 7): evolution by spreading genomes.
+"""mEDEA (Bredeche & Montanier, PPSN 2010; docs/algorithms.md, section 7): evolution by spreading genomes.
 
 There is no fitness-based selection: a robot broadcasts its genome to the robots within
 radio range; at the end of its lifetime (one slot) it picks one of the genomes it received
@@ -128,12 +128,14 @@ class MEDEA:
         fitness = check_number("fitness", fitness)
         slot = self._slots
         self._slots += 1
+        senders = sorted(self._inbox)  # dicts are unordered on MicroPython: sort for the pick
         if self._active:
+            # The lifetime ends "replaced" by a received genome, or "inactive": none came.
             self._fitness = fitness
-            entry = HallOfFameEntry(self._genome, fitness, 1, self._born_at, "replaced")
+            ended_by = "replaced" if senders else "inactive"
+            entry = HallOfFameEntry(self._genome, fitness, 1, self._born_at, ended_by)
             insert_entry(self._hall, entry, self.hall_of_fame_size)
         self._first = False
-        senders = sorted(self._inbox)  # dicts are unordered on MicroPython: sort for the pick
         if not senders:
             self._active = False
             self.last_parent = None

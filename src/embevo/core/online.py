@@ -1,4 +1,4 @@
-"""(1+1)-online (SPEC section 2) and (1+1)-restart-online (SPEC section 3), slot by slot.
+"""(1+1)-online and (1+1)-restart-online (docs/algorithms.md, sections 2 and 3), slot by slot.
 
 `ask()` gives the genome to run in the next slot; `tell(fitness)` takes what that slot
 scored and returns what happened: "initial" (a fresh champion's first evaluation),
@@ -102,7 +102,7 @@ def insert_entry(entries, entry, size):
 class OnePlusOneOnline:
     """(1+1)-online: a champion, a challenger per slot, re-evaluations against noise."""
 
-    # Parameters (SPEC section 2; all keywords; comments rather than a docstring, which a
+    # Parameters (docs/algorithms.md; all keywords; comments rather than a docstring, which a
     # board compiling this source would hold on its heap):
     #   n_genes: genome length (18 = 8 sensors + bias -> 2 outputs).
     #   seed: int >= 0 seeding the algorithm's own generator.
@@ -285,12 +285,15 @@ class OnePlusOneOnline:
                 return "restart"
             return "reevaluated"
         if kind == "challenger" or kind == "migrant":
+            # A migrant says nothing about this robot's mutation step: sigma stays.
             if not fitness > self._champion_fitness:
-                self._sigma = min(2.0 * self._sigma, self.sigma_max)
+                if kind == "challenger":
+                    self._sigma = min(2.0 * self._sigma, self.sigma_max)
                 return "rejected"
             self._close("replaced")
             self._champion, self._challenger = candidate, self._champion
-            self._sigma = self.sigma_min
+            if kind == "challenger":
+                self._sigma = self.sigma_min
             self._reevaluations = 0
         # A new reign: a fresh champion's first evaluation or an adopted challenger.
         self._champion_fitness = fitness

@@ -1,4 +1,4 @@
-"""(mu+1)-online (Haasdijk, Eiben & Karafotias 2010; SPEC section 7), slot by slot.
+"""(mu+1)-online (Haasdijk, Eiben & Karafotias 2010; docs/algorithms.md, section 7), slot by slot.
 
 A population of `mu` genomes lives on board. The first `mu` slots evaluate the random
 initial members. Then each slot, with probability `rho`, re-evaluates a member picked by
@@ -219,14 +219,17 @@ class MuPlusOneOnline:
         for i in range(1, self.mu):
             if self._fitness[i] < self._fitness[worst]:
                 worst = i
+        # A migrant says nothing about this robot's mutation step: sigma stays.
         if not fitness > self._fitness[worst]:
-            self._sigma = min(2.0 * self._sigma, self.sigma_max)
+            if kind == "challenger":
+                self._sigma = min(2.0 * self._sigma, self.sigma_max)
             return "rejected"
         self._close(worst, "replaced")
         self._members[worst] = candidate
         self._fitness[worst] = fitness
         self._entries[worst] = HallOfFameEntry(candidate, fitness, 1, slot, None)
-        self._sigma = self.sigma_min
+        if kind == "challenger":
+            self._sigma = self.sigma_min
         return "adopted"
 
     def finish(self):
@@ -308,7 +311,9 @@ class MuPlusOneOnline:
             kind = state["pending_kind"]
             if kind is not None:
                 check_choice(
-                    "state 'pending_kind'", kind, ("initial", "reevaluation", "challenger")
+                    "state 'pending_kind'",
+                    kind,
+                    ("initial", "reevaluation", "challenger", "migrant"),
                 )
             algo._pending_kind = kind
             algo._pending = (

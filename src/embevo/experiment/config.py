@@ -279,7 +279,7 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> Experim
 
 
 def paper_config(**changes: Any) -> ExperimentConfig:
-    """The paper's protocol (SPEC section 6): both algorithms, 14 runs x 600 slots."""
+    """The paper's protocol (docs/algorithms.md, section 6): both algorithms, 14 runs x 600 slots."""
     raw: dict[str, Any] = {
         "name": "paper",
         "seed": 2009,

@@ -1,4 +1,4 @@
-"""The validation protocol of SPEC section 3: hall-of-fame entries from the reference poses.
+"""The validation protocol of docs/algorithms.md, section 3: hall-of-fame entries from the reference poses.
 
 Each validated entry runs from every reference start pose of the arena for `steps` scored
 steps (no recovery); its validation fitness is the mean over the poses of the summed

@@ -1,4 +1,4 @@
-"""Hardware in the loop (SPEC section 8, paper section 3.1): the algorithm on a board, the robot
+"""Hardware in the loop (docs/algorithms.md section 8, paper section 3.1): the algorithm on a board, the robot
 in the simulator, linked by the line protocol of docs/hil-protocol.md.
 
 Modules: `protocol` (framing, parser, errors), `host` (the host loop, the in-process
