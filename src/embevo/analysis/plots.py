@@ -5,10 +5,16 @@
 - `validation_density_figure`: Fig. 6, the density of the validation fitness of the
   validated hall-of-fame entries of each algorithm, on one plot.
 - `trajectory_figure`: Fig. 8/9, a controller's trajectories from the reference poses.
+- with several robots per run: `lineage_figure`, `mean_champion_figure` (over the active
+  robots) and `active_robots_figure` (the share of robots still running a genome: mEDEA's
+  swarms can go extinct).
+
+Each algorithm keeps one colour in every figure (`colours`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import matplotlib
@@ -20,11 +26,15 @@ import numpy as np  # noqa: E402
 from embevo.analysis.reigns import longest_reign_run  # noqa: E402
 from embevo.experiment.store import Store  # noqa: E402
 
-COLOURS = {"online": "tab:blue", "restart": "tab:red"}
+COLOURS = {"online": "C0", "restart": "C3"}  # blue and red, as in the paper
 
 
-def _colour(label: str, index: int) -> str:
-    return COLOURS.get(label, f"C{index + 2}")
+def colours(labels: list[str]) -> dict[str, str]:
+    """One colour per algorithm label, the same in every figure of an experiment: the
+    paper's two keep theirs, the others take the next free colours in label order."""
+    taken = {c for label, c in COLOURS.items() if label in labels}
+    free = (f"C{k}" for k in range(2, 100) if f"C{k}" not in taken)
+    return {label: COLOURS[label] if label in COLOURS else next(free) for label in labels}
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
@@ -34,11 +44,17 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     return path
 
 
-def dynamics_figure(store: Store, label: str, path: Path) -> Path | None:
+def downward_count(value: float, _position: object = None) -> str:
+    """A tick label of a count drawn downward: no sign, and no "-0"."""
+    return f"{abs(value):.0f}"
+
+
+def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0") -> Path | None:
     found = longest_reign_run(store, label)
     if found is None:
         return None
     _, run_id, rows = found
+    run_index = next(r["run_index"] for r in store.runs() if r["run_id"] == run_id)
     slots = np.array([r[1] for r in rows])
     champion = np.array([np.nan if r[5] is None else r[5] for r in rows])
     reevaluations = np.array([r[7] for r in rows])
@@ -46,7 +62,7 @@ def dynamics_figure(store: Store, label: str, path: Path) -> Path | None:
     fig, (top, bottom) = plt.subplots(
         2, 1, sharex=True, figsize=(9, 5), gridspec_kw={"height_ratios": [2, 1]}
     )
-    top.step(slots, champion, where="post", color=_colour(label, 0), lw=1)
+    top.step(slots, champion, where="post", color=colour, lw=1)
     top.plot(
         new,
         np.full(len(new), np.nanmax(champion) * 1.05 if len(champion) else 1),
@@ -55,20 +71,21 @@ def dynamics_figure(store: Store, label: str, path: Path) -> Path | None:
         ms=6,
     )
     top.set_ylabel("champion fitness")
-    top.set_title(f"{label}: run {run_id} (the longest champion reign); ticks: new champions")
+    top.set_title(f"{label}: run {run_index} (the longest champion reign); ticks: new champions")
     bottom.bar(slots, -reevaluations, width=1.0, color="0.4")
     bottom.set_ylabel("re-evaluations")
     bottom.set_xlabel("evaluation slot")
-    bottom.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{-v:.0f}"))
+    bottom.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(downward_count))
     return _save(fig, path)
 
 
 def validation_density_figure(store: Store, labels: list[str], path: Path) -> Path | None:
     from scipy.stats import gaussian_kde
 
+    palette = colours(labels)
     fig, ax = plt.subplots(figsize=(7, 4))
     drawn = False
-    for i, label in enumerate(labels):
+    for label in labels:
         values = np.array([v for _, v in store.validation(label)])
         if len(values) < 2:
             continue
@@ -78,10 +95,10 @@ def validation_density_figure(store: Store, labels: list[str], path: Path) -> Pa
             ax.plot(
                 grid,
                 gaussian_kde(values)(grid),
-                color=_colour(label, i),
+                color=palette[label],
                 label=f"{label} (n={len(values)})",
             )
-        ax.hist(values, bins=30, density=True, alpha=0.25, color=_colour(label, i))
+        ax.hist(values, bins=30, density=True, alpha=0.25, color=palette[label])
     if not drawn:
         plt.close(fig)
         return None
@@ -101,20 +118,21 @@ def trajectory_figure(
     world.reset(poses)
     genomes = np.repeat(np.asarray(genome, dtype=np.float64)[None, :], len(poses), axis=0)
     fitness, trajectory = world.run_slot(genomes, 0, steps, trajectory=True)
-    fig, ax = plt.subplots(figsize=(6, 6))
-    for x0, y0, x1, y1 in arena.walls:
-        ax.plot([x0, x1], [y0, y1], color="k", lw=2)
-    for k, name in enumerate(arena.pose_names):
-        ax.plot(
-            trajectory[k, :, 0], trajectory[k, :, 1], lw=1.2, label=f"pose {name}: {fitness[k]:.1f}"
-        )
-        ax.plot(trajectory[k, 0, 0], trajectory[k, 0, 1], "o", color="k", ms=4)
-        ax.annotate(
-            name, trajectory[k, 0, :2], textcoords="offset points", xytext=(3, 3), fontsize=8
-        )
-    ax.set_aspect("equal")
-    ax.set_title(title)
-    ax.legend(fontsize=7, loc="upper right")
+    from embevo.sim.render import draw_arena
+
+    fig, ax = plt.subplots(figsize=(8, 6))
+    # Walls, disc obstacles, the numbered start poses and the paths, axes in metres.
+    draw_arena(arena, ax=ax, robot=robot, trajectories=trajectory, title=title)
+    paths = [line for line in ax.get_lines() if line.get_linestyle() == "-"]
+    ax.legend(
+        paths,
+        [f"pose {name}: {fitness[k]:.1f}" for k, name in enumerate(arena.pose_names)],
+        fontsize=8,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),  # beside the arena: it hides no path
+        title="start: validation fitness",
+        title_fontsize=8,
+    )
     return _save(fig, path)
 
 
@@ -145,35 +163,84 @@ def lineage_figure(store: Store, label: str, path: Path) -> Path | None:
 
 
 def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
-    """The mean champion fitness over the robots (and runs) of each algorithm, slot by slot."""
+    """The mean champion fitness over the active robots (and runs) of each algorithm, slot by
+    slot: an inactive mEDEA robot's last value is stale, so it does not count."""
+    palette = colours(labels)
     fig, ax = plt.subplots(figsize=(9, 4))
-    for i, label in enumerate(labels):
+    for label in labels:
         rows = store.db.execute(
             "SELECT s.slot, AVG(COALESCE(s.champion_fitness, 0)) FROM slots s JOIN runs r USING (run_id)"
-            " WHERE r.algorithm = ? GROUP BY s.slot ORDER BY s.slot",
+            " WHERE r.algorithm = ? AND s.kind != 'inactive' GROUP BY s.slot ORDER BY s.slot",
             (label,),
         ).fetchall()
         if rows:
             slots, means = zip(*rows, strict=True)
-            ax.plot(slots, means, color=_colour(label, i), label=label, lw=1.2)
+            ax.plot(slots, means, color=palette[label], label=label, lw=1.2)
     ax.set_xlabel("slot")
-    ax.set_ylabel("mean champion fitness")
+    ax.set_ylabel("mean champion fitness (active robots)")
     ax.legend()
     return _save(fig, path)
 
 
-def all_figures(store: Store, folder: Path) -> list[Path]:
-    """Every figure the database allows (validation figures only once validated)."""
+def active_share(store: Store, label: str) -> tuple[np.ndarray, np.ndarray]:
+    """(slots, share of `label`'s robots over all its runs that ran a genome in each slot)."""
+    rows = store.db.execute(
+        "SELECT s.slot, AVG(s.kind != 'inactive') FROM slots s JOIN runs r USING (run_id)"
+        " WHERE r.algorithm = ? GROUP BY s.slot ORDER BY s.slot",
+        (label,),
+    ).fetchall()
+    if not rows:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    slots, shares = zip(*rows, strict=True)
+    return np.array(slots), np.array(shares, dtype=float)
+
+
+def active_robots_figure(store: Store, labels: list[str], path: Path) -> Path:
+    """The share of active robots over time: 0 is an extinct swarm (mEDEA robots that
+    heard nobody stop and listen)."""
+    palette = colours(labels)
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for label in labels:
+        slots, shares = active_share(store, label)
+        ax.plot(slots, shares, color=palette[label], label=label, lw=1.2)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("slot")
+    ax.set_ylabel("active robots (share)")
+    ax.legend()
+    return _save(fig, path)
+
+
+def all_figures(
+    store: Store, folder: Path, *, on_skip: Callable[[str, str], None] | None = None
+) -> list[Path]:
+    """Every figure the database allows; `on_skip(figure, why)` hears of each one left out
+    (validation figures before a validation, dynamics of mEDEA, which has no champion)."""
     from embevo.experiment.runner import arena_and_robot
+
+    def skip(name: str, why: str) -> None:
+        if on_skip is not None:
+            on_skip(name, why)
 
     config = store.config()
     labels = list(config.algorithms)
+    palette = colours(labels)
     folder.mkdir(parents=True, exist_ok=True)
-    made = [dynamics_figure(store, label, folder / f"dynamics-{label}.png") for label in labels]
+    made: list[Path | None] = []
+    for label in labels:
+        name = f"dynamics-{label}.png"
+        if config.algorithms[label]["type"] == "medea":
+            skip(name, "mEDEA has no champion nor re-evaluations: see active-robots.png")
+            continue
+        made.append(dynamics_figure(store, label, folder / name, colour=palette[label]))
+        if made[-1] is None:
+            skip(name, f"no slot of {label} has run yet")
     if config["robots"] > 1:
         made += [lineage_figure(store, label, folder / f"lineages-{label}.png") for label in labels]
-    made.append(mean_champion_figure(store, labels, folder / "mean-champion-fitness.png"))
+        made.append(mean_champion_figure(store, labels, folder / "mean-champion-fitness.png"))
+        made.append(active_robots_figure(store, labels, folder / "active-robots.png"))
     made.append(validation_density_figure(store, labels, folder / "validation-density.png"))
+    if made[-1] is None:
+        skip("validation-density.png", "not validated yet (embevo validate DIR)")
     best = []
     for label in labels:
         validated = dict(store.validation(label))
@@ -181,6 +248,11 @@ def all_figures(store: Store, folder: Path) -> list[Path]:
             if entry["entry_id"] in validated:
                 best.append((validated[entry["entry_id"]], label, entry))
     best.sort(key=lambda t: -t[0])
+    if not best:
+        skip(
+            "trajectories-best1.png, trajectories-best2.png",
+            "not validated yet (embevo validate DIR)",
+        )
     arena, robot = arena_and_robot(config["arena"], config["robot"])
     for rank, (value, label, entry) in enumerate(best[:2], start=1):
         title = f"best controller #{rank} ({label}, validation {value:.1f})"

@@ -92,7 +92,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
 
     with Store(args.dir) as store:
-        for path in all_figures(store, Path(args.out or args.dir)):
+        paths = all_figures(
+            store,
+            Path(args.out or args.dir),
+            on_skip=lambda name, why: print(f"skipped {name}: {why}"),
+        )
+        for path in paths:
             print(path)
     return 0
 
