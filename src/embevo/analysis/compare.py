@@ -1,8 +1,10 @@
 """A report comparing any number of algorithms of one experiment (`embevo report DIR`).
 
 For each algorithm: its hall-of-fame size, the quartiles of the validation fitness of its
-validated entries, and the mean champion fitness over its last 10% of slots; then a
-Kruskal-Wallis test across all of them and a Mann-Whitney test of each against the first.
+validated entries, and the mean champion fitness of its active robots over its last 10% of
+slots; with several robots per run, the share of robots still active and the swarms that
+went extinct (mEDEA robots that hear nobody stop); then a Kruskal-Wallis test across all of
+them and a Mann-Whitney test of each against the first.
 """
 
 from __future__ import annotations
@@ -26,16 +28,19 @@ def build_comparison(store: Store) -> dict[str, Any]:
     values = {label: [v for _, v in store.validation(label)] for label in labels}
     algorithms = {}
     for label in labels:
-        final = store.db.execute(
-            "SELECT AVG(COALESCE(s.champion_fitness, 0)) FROM slots s JOIN runs r USING (run_id)"
+        final, active = store.db.execute(
+            "SELECT AVG(CASE WHEN s.kind != 'inactive' THEN COALESCE(s.champion_fitness, 0) END),"
+            " AVG(s.kind != 'inactive') FROM slots s JOIN runs r USING (run_id)"
             " WHERE r.algorithm = ? AND s.slot >= ?",
             (label, config["slots"] - tail),
-        ).fetchone()[0]
+        ).fetchone()
         algorithms[label] = {
             "type": config.algorithms[label]["type"],
             "hall_of_fame_size": len(store.hall_of_fame(label)),
             "validation": _quartiles(values[label]),
             "final_mean_champion_fitness": final,
+            "final_active_share": active,
+            "extinct_swarms": _extinct_swarms(store, label) if config["robots"] > 1 else 0,
         }
     report: dict[str, Any] = {"algorithms": algorithms}
     filled = [values[label] for label in labels if len(values[label]) > 0]
@@ -50,6 +55,20 @@ def build_comparison(store: Store) -> dict[str, Any]:
     return report
 
 
+def _extinct_swarms(store: Store, label: str) -> int:
+    """How many of `label`'s swarms have no active robot in their last slot done."""
+    return store.db.execute(
+        "SELECT COUNT(*) FROM (SELECT r.swarm FROM slots s JOIN runs r USING (run_id)"
+        " WHERE r.algorithm = ? AND s.slot = r.slots_done - 1 GROUP BY r.swarm"
+        " HAVING SUM(s.kind != 'inactive') = 0)",
+        (label,),
+    ).fetchone()[0]
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
 def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     p = report["protocol"]
     labels = list(report["algorithms"])
@@ -57,7 +76,8 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     lines = [
         f"# {p['name']}: {', '.join(labels)}",
         "",
-        f"{p['runs']} runs x {p['slots']} slots per algorithm, {p['robots']} robot(s) per run"
+        f"{_plural(p['runs'], 'run')} x {_plural(p['slots'], 'slot')} per algorithm, "
+        f"{_plural(p['robots'], 'robot')} per run"
         f"{' sharing an arena' if p['robots'] > 1 else ''}, arena `{p['arena']}`, radio range "
         f"{p['radio_range']} m, root seed {p['seed']}; validation of the best "
         f"{p['validation']['top'] or 'all'} hall-of-fame entries of each from every reference pose.",
@@ -74,6 +94,18 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
             f"{_fmt(v['q3'])} | {v['n']} | {_fmt(a['final_mean_champion_fitness'])} | {_p(pvals.get(label))} |"
         )
     lines += ["", f"Kruskal-Wallis p across all: {_p(report['kruskal_p'])}.", ""]
+    if p["robots"] > 1:
+        for label, a in report["algorithms"].items():
+            share = a["final_active_share"]
+            if a["extinct_swarms"] or (share is not None and share < 0.5):
+                lines += [
+                    f"**Warning: {label}'s swarms are dying out**: "
+                    f"{a['extinct_swarms']} of {p['runs']} extinct at their last slot, "
+                    f"{_fmt(100 * (share or 0.0))}% of robot-slots active over the last 10% "
+                    "(active-robots.png). Its numbers describe the few robots still running; "
+                    "a larger radio_range or more robots keep a swarm alive.",
+                    "",
+                ]
     best = max(labels, key=lambda k: report["algorithms"][k]["validation"]["median"] or -np.inf)
     lines.append(f"Highest validation median: **{best}**.")
     lines += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figures] + [""]
