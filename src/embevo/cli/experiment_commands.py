@@ -35,6 +35,20 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+def _plural(n: int, word: str, plural: str | None = None) -> str:
+    """A count with its noun: 1 run, 3 runs."""
+    return f"{n} {word}" if n == 1 else f"{n} {plural or word + 's'}"
+
+
+def _reign_text(reign: dict | None) -> str:
+    if reign is None:
+        return "none"
+    return (
+        f"{_plural(reign['slots'], 'slot')} from slot {reign['from_slot']}, "
+        f"{_plural(reign['reevaluations'], 're-evaluation')}"
+    )
+
+
 def _execute(store, args: argparse.Namespace) -> None:
     from embevo.experiment.runner import Progress, execute
 
@@ -67,10 +81,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.quiet:
             from embevo.analysis.report import build_report
 
-            print(f"{len(store.runs())} runs done: {store.folder}")
+            config = store.config()
+            robots = config["robots"]
+            print(
+                f"{_plural(config['runs'] * len(config.algorithms), 'run')} done "
+                f"({config['runs']} per algorithm"
+                f"{f', {robots} robots each' if robots > 1 else ''}): {store.folder}"
+            )
             for label, algo in build_report(store)["algorithms"].items():
-                reign = algo["longest_reign"]
-                print(f"  {label}: hall of fame {algo['hall_of_fame_size']}, longest reign {reign}")
+                print(
+                    f"  {label}: hall of fame {algo['hall_of_fame_size']}, "
+                    f"longest reign {_reign_text(algo['longest_reign'])}"
+                )
     return 0
 
 
@@ -81,9 +103,16 @@ def cmd_validate(args: argparse.Namespace) -> int:
     with Store(args.dir) as store:
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
-            values = [v for _, v in store.validation(label)]
-            median = statistics.median(values) if values else float("nan")
-            print(f"{label}: {n} entries validated, median validation fitness {median:.3f}")
+            # The median of the entries validated now (the best n), not of every entry
+            # some earlier, larger --top validated.
+            now = {e["entry_id"] for e in store.hall_of_fame(label)[:n]}
+            values = [v for entry_id, v in store.validation(label) if entry_id in now]
+            median = f"{statistics.median(values):.2f}" if values else "-"
+            if not args.quiet:
+                print(
+                    f"{label}: {_plural(n, 'entry', 'entries')} validated, "
+                    f"median validation fitness {median}"
+                )
     return 0
 
 
