@@ -390,7 +390,7 @@ def rebuild(state: Any) -> Any:
     if name == STATE_NAME:
         return External.from_state_dict(state)
     if name not in ALGORITHMS:
-        raise EmbevoError(f"checkpoint: its algorithm state names no known algorithm ({name!r})")
+        raise ValueError(f"its algorithm state names no known algorithm ({name!r})")
     return ALGORITHMS[name].from_state_dict(state)
 
 

@@ -335,7 +335,7 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> Experim
 
 
 def paper_config(**changes: Any) -> ExperimentConfig:
-    """The paper's protocol (SPEC section 6): both algorithms, 14 runs x 600 slots."""
+    """The paper's protocol (docs/algorithms.md, section 6): both algorithms, 14 runs x 600 slots."""
     raw: dict[str, Any] = {
         "name": "paper",
         "seed": 2009,
@@ -400,7 +400,7 @@ def schema_markdown() -> str:
         lines.append(f'- `type = "{name}"` ({cls.__name__}): {params}')
     lines.extend(
         [
-            '- `type = "cma-es"` (pycma, needs `pip install \'embevo[peers]\'`): `sigma0` = `1.0`,'
+            "- `type = \"cma-es\"` (pycma, needs `pip install 'embevo[peers]'`): `sigma0` = `1.0`,"
             " `popsize` = pycma's default (4 + 3 ln n), `gene_min` = `-4.0`, `gene_max` = `4.0`, and"
             " any pycma option (`cma.CMAOptions()`) by its name. One candidate per slot; a"
             " generation spans `popsize` slots.",
