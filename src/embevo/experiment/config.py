@@ -409,7 +409,7 @@ def schema_markdown() -> str:
             " `-4.0`, `gene_max` = `4.0`; its budget is the run's `slots`.",
             '- `type = "module:Class"`: a class of your own, imported from an installed module, one'
             " on `PYTHONPATH` or one in the current folder; every other key of the table goes to"
-            " its constructor. The protocol: docs/algorithms.md.",
+            " its constructor. The protocol: docs/platform.md.",
         ]
     )
     lines.append("")
