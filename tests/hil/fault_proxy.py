@@ -11,8 +11,13 @@ Runs the board as a child process and passes lines both ways, except once, at ST
   kill-after-end  drops the board's first END line at or after STEP, then kills the board
                 and starts it again (a board that reset after journaling a slot the host
                 never heard of)
+  lie-end       the board's first END line at or after STEP says NaN fitness (well framed)
+  lie-out       the board's OUT line for STEP says an output of 1e308 (well framed)
+  lie-hof       the board's first HOF line says a NaN score (well framed; STEP unused)
+  lie-final     the board's FINAL line lacks its last gene (well framed; STEP unused)
 """
 
+import binascii
 import subprocess
 import sys
 import threading
@@ -31,6 +36,28 @@ def step_of(line, kind):
     if parts[0] == kind and len(parts) > 1 and parts[1].isdigit():
         return int(parts[1])
     return None
+
+
+NAN = b"000000000000f87f"  # struct.pack("<d", nan).hex()
+HUGE = b"a0c8eb85f3cce17f"  # struct.pack("<d", 1e308).hex()
+
+
+def reframe(parts):
+    payload = b" ".join(parts)
+    return payload + b"*" + b"%08x" % (binascii.crc32(payload) & 0xFFFFFFFF) + b"\n"
+
+
+def lie(line):
+    parts = line.split(b"*")[0].split(b" ")
+    if fault == "lie-end":
+        parts[5] = NAN
+    elif fault == "lie-out":
+        parts[3] = HUGE
+    elif fault == "lie-hof":
+        parts[1] = NAN
+    elif fault == "lie-final":
+        parts = parts[:-1]
+    return reframe(parts)
 
 
 def flip(line):
@@ -52,6 +79,14 @@ def pump(child):
                 if fault == "drop":
                     continue
                 line = flip(line)
+            if not done and (
+                (fault == "lie-end" and (step_of(line, b"END") or -1) >= at)
+                or (fault == "lie-out" and step_of(line, b"OUT") == at)
+                or (fault == "lie-hof" and line.startswith(b"HOF "))
+                or (fault == "lie-final" and line.startswith(b"FINAL "))
+            ):
+                done = True
+                line = lie(line)
             if not done and fault == "drop-end" and (step_of(line, b"END") or -1) >= at:
                 done = True
                 continue

@@ -29,7 +29,7 @@ def test_cpython_board_gives_the_in_process_run(py_board, reference):
     result = run_board(folder, argv)
     assert_same_run(result, reference)
     assert result.warnings == [] and result.resets == 0
-    assert not (folder / "hil_journal.txt").exists()  # FINISH removes the journal
+    assert not (folder / "hil_journal.txt").exists()  # CLOSE, after FINISH, removes the journal
 
 
 @needs_micropython

@@ -93,51 +93,66 @@ def run_firmware(args: argparse.Namespace) -> int:
 
 
 def run_hil(args: argparse.Namespace) -> int:
-    from embevo.hil.host import HilHost, SlotReport
+    """The run; a new run's database is made at its first logged slot, so that a start that
+    fails (no port, a refused connection, a board that dies at boot) leaves nothing."""
+    from embevo.hil.host import HilHost, HilResult, SlotReport, start_pose
 
     if args.timeout <= 0 or args.retries < 0:
         raise EmbevoError("--timeout must be > 0 and --retries >= 0")
     resume: list[SlotReport] | None = None
     given = [key for key in RUN_DEFAULTS if getattr(args, key) is not None]
+    db: dict[str, Any] = {"store": None, "run_id": None}
     if args.resume:
         if given:
             options = ", ".join("--" + key.replace("_", "-") for key in given)
             raise EmbevoError(f"--resume takes the run's settings from its folder: drop {options}")
-        store, run_id, settings, label, resume = _resumable_run(args)
+        db["store"], db["run_id"], settings, label, resume = _resumable_run(args)
+        config = start = None
     else:
         for key, value in RUN_DEFAULTS.items():
             if getattr(args, key) is None:
                 setattr(args, key, value)
         settings = _settings(args)
         label = args.label or f"hil-{args.algorithm}"
-        store = run_id = None
-        if args.out:
-            store, run_id = _open_store(args, settings, label)
+        start = start_pose(settings)  # an unknown pose is refused before any connection
+        config = _config(settings, label) if args.out else None
+        _check_out(args.out)
     from embevo.experiment.runner import Progress
 
     progress = Progress(label, 1, quiet=args.quiet)
 
     def on_slot(report: SlotReport) -> None:
-        if store is not None:
+        if args.out and db["store"] is None:
+            db["store"], db["run_id"] = _open_store(args, settings, label, config, start)
+        if db["store"] is not None:
+            run_id = db["run_id"]
             state = {"hil": True, "step": report.step, "world": report.world}
-            store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
+            db["store"].save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
         progress(report.slot + 1, settings.slots, int(report.slot + 1 == settings.slots))
+
+    def on_finish(result: HilResult) -> None:  # before the board may forget the run
+        if db["store"] is not None:
+            _finish_store(db["store"], db["run_id"], result)
 
     try:
         transport = _transport(args)
         try:
             host = HilHost(
-                transport, settings, timeout=args.timeout, retries=args.retries, on_slot=on_slot
+                transport,
+                settings,
+                timeout=args.timeout,
+                retries=args.retries,
+                on_slot=on_slot,
+                on_finish=on_finish,
             )
             result = host.run(resume=resume)
         finally:
             transport.close()
             progress.close()
-        if store is not None:
-            _finish_store(store, run_id, result)
     finally:
-        if store is not None:
-            store.close()
+        if db["store"] is not None:
+            db["store"].close()
+    store, run_id = db["store"], db["run_id"]
     last = result.slots[-1]
     print(
         f"{len(result.slots)} slots, {result.steps} control steps in {result.seconds:.1f} s"
@@ -231,9 +246,17 @@ def _logged_run(store: Any, args: argparse.Namespace) -> tuple[int, Any, str, li
     return run_id, settings, label, reports
 
 
-def _open_store(args: argparse.Namespace, settings: Any, label: str) -> tuple[Any, int]:
+def _check_out(out: str | None) -> None:
+    """Refuse an --out that cannot hold a results database, before anything is made."""
+    from pathlib import Path
+
+    if out is not None and Path(out).exists() and not Path(out).is_dir():
+        raise EmbevoError(f"--out {out}: is a file, expected a folder")
+
+
+def _config(settings: Any, label: str) -> Any:
+    """The run as an experiment config (validated: nothing is written)."""
     from embevo.experiment.config import validate
-    from embevo.experiment.store import Store
 
     algorithm: dict[str, Any] = {"type": settings.algorithm}
     algorithm["hall_of_fame_size"] = settings.hall_of_fame_size
@@ -254,14 +277,20 @@ def _open_store(args: argparse.Namespace, settings: Any, label: str) -> tuple[An
         },
         where="embevo hil",
     )
+    return config
+
+
+def _open_store(
+    args: argparse.Namespace, settings: Any, label: str, config: Any, start: Any
+) -> tuple[Any, int]:
+    """The results database of --out with this run registered in it."""
+    from embevo.experiment.store import Store
+
     store = Store(args.out, create=True)
     if store.get_meta("config") is None:
         store.set_meta("config", config.to_dict())
     store.set_meta(f"hil:{label}", {"config": config.to_dict(), "link": _link(args)})
     index = sum(1 for r in store.runs() if r["algorithm"] == label)
-    from embevo.hil.host import make_world
-
-    _, start = make_world(settings)
     run_id = store.add_run(label, index, settings.seed, start)
     # Per run: two runs of one label in one folder may differ (--resume reads this).
     store.set_meta(f"hil-run:{run_id}", {"settings": asdict(settings)})

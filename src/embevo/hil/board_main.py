@@ -5,11 +5,14 @@
 # Runs the on-board core (embevo.core) under MicroPython (or CPython) and speaks the line
 # protocol of docs/hil-protocol.md on stdin/stdout (the USB serial line of a board):
 # lines "<payload>*<crc32 hex>\n", floats as 16 hex digits of a little-endian double.
-# After every slot the board adds the slot's fitness to its journal (embevo.core.journal,
-# rewritten as a temporary file, then renamed). After a reset the board says HELLO again.
-# An INIT that names a slot count S > 0 then rebuilds the algorithm by replaying the
-# journal's first S fitnesses through ask/tell, exact because the core is deterministic.
-# That way no state dict and no checkpoint module ever sit in the board's heap.
+# After every slot the board appends the slot's fitness to its journal (embevo.core.journal:
+# one line of 26 bytes per slot). After a reset the board says HELLO again. An INIT that
+# names a slot count S > 0 then rebuilds the algorithm by replaying the journal's first S
+# fitnesses through ask/tell, exact because the core is deterministic. That way no state
+# dict and no checkpoint module ever sit in the board's heap. FINISH keeps the journal;
+# CLOSE, which the host sends once it has accepted everything FINISH sent, deletes it.
+# Input is read as bytes, at most 512 a line (protocol.HOST_MAX_LINE): any bytes get a NAK
+# or an ERR, never kill the board (a longer line is read to its end in pieces and refused).
 # Plain MicroPython: no typing, no dataclasses, no f-strings.
 import binascii
 import gc
@@ -21,7 +24,7 @@ from embevo.core.adapter import OnlineAdapter
 from embevo.core.controller import Perceptron
 from embevo.core.online import OnePlusOneOnline, RestartOnline
 
-JOURNAL = "hil_journal.txt"  # the protocol version, 2, is written out where it is used
+JOURNAL = "hil_journal.txt"  # the protocol version, 3, is written out where it is used
 
 
 def put(text, check=0):
@@ -63,8 +66,8 @@ class Board:
 
     def init(self, fields):
         # INIT <version> <n_in> <n_out> <algorithm> <slots> <step> <key>=<value>...
-        if len(fields) < 7 or fields[1] != "2":
-            send("ERR protocol version mismatch: this board speaks version 2")
+        if len(fields) < 7 or fields[1] != "3":
+            send("ERR protocol version mismatch: this board speaks version 3")
             return
         self.adapter = None
         self.cache = []
@@ -99,7 +102,7 @@ class Board:
         header = " ".join(fields[1:5] + fields[7:])
         algorithm = cls(**algo_params)
         if slots == 0:
-            journal.write(JOURNAL, header, None, 0)  # a new run
+            journal.start(JOURNAL, header)  # a new run
         else:
             try:
                 journal.replay(JOURNAL, header, algorithm, slots)
@@ -152,7 +155,7 @@ class Board:
             self.kind = algorithm.candidate_kind
             self.cache = [end, out]
             gc.collect()
-            journal.write(JOURNAL, self.header, adapter.last_fitness)
+            journal.append(JOURNAL, adapter.last_fitness)
             send(end)
         else:
             if self.kind is None:
@@ -179,43 +182,70 @@ class Board:
         for gene in algorithm._champion:  # the array itself: `champion` would copy it
             check = put(" " + hexd(gene), check)
         send("", check)
-        journal.remove(JOURNAL)  # the run is over: nothing to resume
-        self.adapter = None
+        self.adapter = None  # the journal stays until CLOSE: the host may refuse the answer
+
+
+def answer(board, line):
+    # Act on one line read from the host (bytes, with its line ending).
+    star = line.rfind(b"*")
+    if star < 0:
+        if line.strip():
+            send("NAK corrupted line")
+        return
+    payload = line[:star]
+    check = ("%08x" % (binascii.crc32(payload) & 0xFFFFFFFF)).encode()
+    if check != line[star + 1 :].rstrip(b"\r\n"):
+        send("NAK corrupted line")
+        return
+    fields = payload.decode().split(" ")
+    kind = fields[0]
+    if kind == "STEP":
+        board.step(fields)
+    elif kind == "INIT":
+        board.init(fields)
+    elif kind == "FINISH":
+        board.finish()
+    elif kind == "CLOSE":  # the host has kept the run: nothing to resume any more
+        journal.remove(JOURNAL)
+        send("CLOSED")
+    elif kind == "HELLO":  # the host asks who is there (it opened the line late)
+        send("HELLO 3 embevo")
+    else:
+        send("NAK unknown message")
 
 
 def main():
     board = Board()
-    send("HELLO 2 embevo")
+    send("HELLO 3 embevo")
+    read = sys.stdin.buffer.readline
     while True:
-        line = sys.stdin.readline()
-        if not line:
-            break
-        star = line.rfind("*")
-        if star < 0:
-            if line.strip():
-                send("NAK corrupted line")
-            continue
         try:
-            payload = line[:star]
-            crc = binascii.crc32(payload.encode()) & 0xFFFFFFFF
-            if "%08x" % crc != line[star + 1 :].rstrip("\r\n"):
-                send("NAK corrupted line")
-                continue
-            fields = payload.split(" ")
-            kind = fields[0]
-            if kind == "STEP":
-                board.step(fields)
-            elif kind == "INIT":
-                board.init(fields)
-            elif kind == "FINISH":
-                board.finish()
-            elif kind == "HELLO":  # the host asks who is there (it opened the line late)
-                send("HELLO 2 embevo")
+            # A line of at most 512 bytes ("\r\n" included), read in two pieces at most: a
+            # bigger buffer would need a bigger free block of the heap.
+            line = read(256)
+            if not line:
+                break
+            if line[-1] != 10:
+                line += read(256)
+            if line[-1] != 10 and len(line) == 512:  # too long: skip to its end
+                piece = line
+                line = None
+                while piece and piece[-1] != 10:
+                    piece = read(256)
+                send("NAK line too long")
             else:
-                send("NAK unknown message")
+                answer(board, line)
         except Exception as error:  # a bad line must not kill the board
-            text = str(error).replace("*", " ").replace("\n", " ")
-            send("ERR " + type(error).__name__ + ": " + text[:200])
+            line = None
+            gc.collect()
+            try:  # the message, as printable ASCII without "*"
+                text = bytearray(str(error)[:200].encode())
+                for i in range(len(text)):
+                    if text[i] < 32 or text[i] > 126 or text[i] == 42:
+                        text[i] = 63
+                send("ERR %s: %s" % (type(error).__name__, text.decode()))
+            except MemoryError:
+                send("ERR MemoryError")
 
 
 main()

@@ -4,11 +4,14 @@
 parameters (INIT), then every control step sends the sensor readings and the measured
 speeds (STEP) and applies the motor outputs the board answers (OUT), logging each slot the
 board reports (END). Faults are told apart and said clearly (see `protocol`): a corrupted
-line or a missing answer is asked again (`retries` times, `timeout` seconds each). A board
+line or a missing answer is asked again (`retries` times, `timeout` seconds each); a line
+that says what no honest board can (`checks`) stops the run before it is logged. A board
 that says HELLO again has reset: the run goes on from the last slot the host logged. The
 board replays its journal up to there, and the simulated robot is set back to its state at
 the step that closed that slot. Each slot's report carries that state, so a host that
-stopped can resume too (`run(resume=...)`, `embevo hil --resume DIR`).
+stopped can resume too (`run(resume=...)`, `embevo hil --resume DIR`). At the end, FINISH
+gets the board's hall of fame and champion; only once they pass the checks and `on_finish`
+has kept them does the host send CLOSE, on which the board deletes its journal.
 
 `run_in_process(settings)` is the same loop with the adapter on this CPython, for
 comparison: a board gives the same event trace and champion.
@@ -28,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from embevo.hil import checks
 from embevo.hil import protocol as P
 from embevo.hil.protocol import (
     BoardClosed,
@@ -125,11 +129,24 @@ class HilResult:
         return [(r.slot, r.kind, r.event, r.fitness) for r in self.slots]
 
 
+def start_pose(settings: HilSettings) -> tuple[float, float, float]:
+    """The simulated robot's start pose for `settings` (a clear error for an unknown pose)."""
+    from embevo.sim import get_robot, load_arena
+
+    arena = load_arena(settings.arena)
+    if settings.start == "random":
+        robot = get_robot(settings.robot)
+        pose = arena.random_free_pose(np.random.default_rng(settings.seed), robot.radius)
+    else:
+        pose = arena.pose(settings.start)
+    return (float(pose[0]), float(pose[1]), float(pose[2]))
+
+
 def make_world(settings: HilSettings):
     """The simulated robot's world and its start pose for `settings`."""
-    from embevo.errors import EmbevoError
     from embevo.sim import BatchWorld, get_robot, load_arena
 
+    start = start_pose(settings)
     arena = load_arena(settings.arena)
     robot = get_robot(settings.robot)
     world = BatchWorld(
@@ -140,17 +157,6 @@ def make_world(settings: HilSettings):
         motor_noise=settings.motor_noise,
         noise_seeds=[settings.seed],
     )
-    if settings.start == "random":
-        pose = arena.random_free_pose(np.random.default_rng(settings.seed), robot.radius)
-    else:
-        names = [getattr(p, "name", None) for p in arena.poses]
-        try:
-            pose = arena[settings.start]
-        except (KeyError, ValueError, TypeError, IndexError):
-            raise EmbevoError(
-                f"start: arena {arena.name!r} has no pose {settings.start!r} (poses: {names})"
-            ) from None
-    start = (float(pose[0]), float(pose[1]), float(pose[2]))
     return world, start
 
 
@@ -365,6 +371,7 @@ class HilHost:
         hello_timeout: float = 10.0,
         warn: Callable[[str], None] = _stderr_warn,
         on_slot: Callable[[SlotReport], None] | None = None,
+        on_finish: Callable[[HilResult], None] | None = None,
     ) -> None:
         self.transport = transport
         self.settings = settings
@@ -373,6 +380,8 @@ class HilHost:
         self.hello_timeout = float(hello_timeout)
         self._warn = warn
         self.on_slot = on_slot
+        self.on_finish = on_finish
+        self.limits = checks.limits_for(settings)
         self.warnings: list[str] = []
         self.slots: list[SlotReport] = []
         self.resets = 0
@@ -420,7 +429,7 @@ class HilHost:
             try:
                 msg = P.parse_line(line)
             except CorruptedLine:
-                said = (said + [line.decode("ascii", "replace").strip()])[-4:]
+                said = (said + [P.printable(line.strip())])[-4:]
                 continue
             if msg.type == "HELLO":
                 if msg.int(0) != P.PROTOCOL_VERSION:
@@ -435,7 +444,7 @@ class HilHost:
         lines: list[str] = []
         try:
             while True:
-                lines.append(self.transport.readline(0.5).decode("ascii", "replace").strip())
+                lines.append(P.printable(self.transport.readline(0.5).strip()))
         except ProtocolError:
             return lines[-4:]
 
@@ -443,6 +452,10 @@ class HilHost:
         """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY."""
         mode = "new" if slots == 0 else f"resume at slot {slots}"
         line = P.frame("INIT " + " ".join(self.settings.init_fields(slots, step)))
+        if len(line) > P.HOST_MAX_LINE:
+            raise ProtocolError(
+                f"INIT is {len(line)} bytes, longer than a board reads ({P.HOST_MAX_LINE})"
+            )
         self.transport.write(line)
         deadline = time.monotonic() + self.hello_timeout
         tries = 0
@@ -489,8 +502,17 @@ class HilHost:
             )
         fitness = msg.float(4)
         sigma = msg.float(5)
-        if fitness is None or sigma is None:
-            raise CorruptedLine("END line without fitness or sigma")
+        checks.end(
+            f"END of slot {slot}",
+            self.limits,
+            kind=msg.fields[2],
+            event=msg.fields[3],
+            fitness=fitness,
+            sigma=sigma,
+            reevaluations=msg.int(6),
+            champion_fitness=msg.float(7),
+        )
+        assert fitness is not None and sigma is not None  # (checked)
         report = SlotReport(
             slot=slot,
             kind=msg.fields[2],
@@ -502,6 +524,8 @@ class HilHost:
             step=step,
             world=_plain(self.world.get_state()),
         )
+        if self.slots:
+            self.slots[-1].world = None  # only the last slot's state is ever resumed from
         self.slots.append(report)
         if self.on_slot is not None:
             self.on_slot(report)
@@ -559,7 +583,8 @@ class HilHost:
                     continue
                 if trouble is not None:
                     self.warn(f"step {step}: recovered after {attempts} retries")
-                return [msg.float(k) for k in range(2, len(msg.fields))]  # type: ignore[misc]
+                values = [msg.float(k) for k in range(2, len(msg.fields))]
+                return checks.outputs(f"OUT of step {step}", self.limits, values)
             elif msg.type == "HELLO":
                 self.resets += 1
                 self.warn(
@@ -625,7 +650,7 @@ class HilHost:
                 t0 = time.perf_counter()
         seconds = time.perf_counter() - t0
         champion_fitness, champion, hall = self.finish()
-        return HilResult(
+        result = HilResult(
             slots=list(self.slots),
             champion=champion,
             champion_fitness=champion_fitness,
@@ -637,13 +662,24 @@ class HilHost:
             warnings=list(self.warnings),
             resets=self.resets,
         )
+        if self.on_finish is not None:
+            self.on_finish(result)
+        self.close_board()
+        result.warnings = list(self.warnings)
+        return result
 
     def finish(self) -> tuple[float | None, list[float], list[dict[str, Any]]]:
-        """FINISH the run: the board's final champion and its hall of fame (HOF lines)."""
+        """FINISH the run: the board's final champion and its hall of fame (HOF lines),
+        checked (`BoardLied` if they make no sense); the board keeps its journal."""
         self.send("FINISH")
         hall: list[dict[str, Any]] = []
+        naks = 0
         while True:
             msg = self.receive(self.hello_timeout)
+            if msg.type == "NAK" and not hall and naks < self.retries:
+                naks += 1  # FINISH itself arrived corrupted
+                self.send("FINISH")
+                continue
             if msg.type == "HOF":
                 hall.append(
                     {
@@ -656,12 +692,34 @@ class HilHost:
                 )
                 continue
             if msg.type == "FINAL":
-                fields = msg.fields
-                return msg.float(1), [msg.float(k) for k in range(2, len(fields))], hall  # type: ignore[misc]
+                checks.hall_of_fame(self.limits, hall)
+                genes = [msg.float(k) for k in range(2, len(msg.fields))]
+                checks.final(self.limits, msg.int(0), msg.float(1), genes)
+                return msg.float(1), genes, hall  # type: ignore[return-value]
             if msg.type == "ERR":
                 raise BoardError(f"FINISH: the board failed: {' '.join(msg.fields)}")
             if msg.type in ("OUT", "END"):
                 continue  # late answers to retried steps
+            raise ProtocolError(f"FINISH: unexpected {msg.type} line from the board")
+
+    def close_board(self) -> None:
+        """CLOSE: the board may delete its journal (the run is kept). A board that does not
+        confirm is only warned about: its journal is harmless, a new run replaces it."""
+        for _ in range(self.retries + 1):
+            try:
+                self.send("CLOSE")
+                deadline = time.monotonic() + self.timeout
+                while (left := deadline - time.monotonic()) > 0:
+                    msg = self.receive(left)
+                    if msg.type == "CLOSED":
+                        return
+                    if msg.type in ("ERR", "NAK", "HELLO"):
+                        break
+            except BoardClosed:
+                break
+            except ProtocolError:
+                continue
+        self.warn("the board did not confirm CLOSE: it may still hold the run's journal")
 
 
 def _with_output(message: str, said: list[str]) -> str:

@@ -7,7 +7,9 @@ see the same bits (MicroPython's decimal float parser is not correctly rounded);
 None. The board side (`board_main.py`) implements the same framing in MicroPython.
 
 `parse_line` is the one entry to anything read from the board: whatever bytes it gets, it
-returns a `Message` or raises `CorruptedLine` (a `ProtocolError`, an `EmbevoError`).
+returns a `Message` or raises `CorruptedLine` (a `ProtocolError`, an `EmbevoError`). What a
+well-formed line says is then checked for sense (`embevo.hil.checks`): a board that lies is
+a `BoardLied`. Any text of the board's that goes into a message passes through `printable`.
 """
 
 from __future__ import annotations
@@ -18,13 +20,15 @@ from dataclasses import dataclass
 
 from embevo.errors import EmbevoError
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 MAX_LINE = 1024
+# The longest line the board reads (it refuses longer ones): host lines are short.
+HOST_MAX_LINE = 512
 
 # Board -> host message types, with their field counts (None: variable, checked below).
-BOARD_TYPES = ("HELLO", "READY", "END", "OUT", "NAK", "ERR", "HOF", "FINAL")
+BOARD_TYPES = ("HELLO", "READY", "END", "OUT", "NAK", "ERR", "HOF", "FINAL", "CLOSED")
 # Host -> board message types.
-HOST_TYPES = ("INIT", "STEP", "FINISH")
+HOST_TYPES = ("INIT", "STEP", "FINISH", "CLOSE")
 
 
 class ProtocolError(EmbevoError):
@@ -61,6 +65,23 @@ class BoardError(ProtocolError):
     """The board reported an error of its own (ERR)."""
 
     kind = "board"
+
+
+class BoardLied(ProtocolError):
+    """A well-formed line that says what an honest board cannot (NaN, out of range, ...)."""
+
+    kind = "lie"
+
+
+def printable(text: str | bytes, limit: int = 200) -> str:
+    """`text` (the board's) safe for a terminal: anything but printable ASCII as an escape."""
+    if isinstance(text, (bytes, bytearray)):
+        text = bytes(text).decode("latin-1")
+    shown = "".join(
+        c if " " <= c <= "~" and c != "\\" else c.encode("unicode_escape").decode("ascii")
+        for c in text[:limit]
+    )
+    return shown + ("..." if len(text) > limit else "")
 
 
 @dataclass(frozen=True)
@@ -140,7 +161,17 @@ def encode_param(value: object) -> str:
 
 
 # Minimum field counts after the type, per board message.
-_MIN_FIELDS = {"HELLO": 2, "READY": 2, "END": 8, "OUT": 2, "NAK": 0, "ERR": 0, "HOF": 5, "FINAL": 2}
+_MIN_FIELDS = {
+    "HELLO": 2,
+    "READY": 2,
+    "END": 8,
+    "OUT": 2,
+    "NAK": 0,
+    "ERR": 0,
+    "HOF": 5,
+    "FINAL": 2,
+    "CLOSED": 0,
+}
 
 
 def parse_line(line: bytes | bytearray | str) -> Message:
@@ -212,5 +243,4 @@ def _check_fields(msg: Message) -> None:
 
 
 def _show(data: bytes) -> str:
-    text = data[:60].decode("ascii", "replace")
-    return repr(text + ("..." if len(data) > 60 else ""))
+    return "'" + printable(data, 60) + "'"

@@ -2,8 +2,8 @@
 # embevo on a real robot, with no host: the same OnlineAdapter as in the simulator.
 # Fill in read_sensors() and set_motors() for your robot, copy this folder onto the board
 # (`mpremote cp -r . :`) and run `import robot; robot.run()` (or call it from main.py in
-# place of the hardware-in-the-loop board). Every slot's fitness goes to a journal on the
-# board's filesystem (embevo.core.journal: a temporary file, then a rename). After a reset
+# place of the hardware-in-the-loop board). Every slot's fitness is appended to a journal on
+# the board's filesystem (embevo.core.journal: 26 bytes a slot). After a reset
 # the algorithm is rebuilt by replaying the journal, and the run goes on from the start of
 # the slot that the reset interrupted.
 import gc
@@ -52,7 +52,7 @@ def load():
             # Another run's journal, or a corrupted one: never overwrite a run silently.
             raise ValueError("%s (delete %s to start a new run)" % (error, JOURNAL)) from None
         print("new run")
-        journal.write(JOURNAL, HEADER, None, 0)
+        journal.start(JOURNAL, HEADER)
     return OnlineAdapter(
         algorithm, Perceptron(N_SENSORS, 2), recovery_steps=60, evaluation_steps=60
     )
@@ -67,6 +67,6 @@ def run():
         if adapter.slot_ended:
             print("slot", adapter.algorithm.slots - 1, adapter.last_event, adapter.last_fitness)
             gc.collect()
-            journal.write(JOURNAL, HEADER, adapter.last_fitness)
+            journal.append(JOURNAL, adapter.last_fitness)
         wait_for_next_step()
     set_motors(0.0, 0.0)
