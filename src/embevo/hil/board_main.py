@@ -238,12 +238,16 @@ def main():
         except Exception as error:  # a bad line must not kill the board
             line = None
             gc.collect()
-            try:  # the message, as printable ASCII without "*"
+            if isinstance(error, UnicodeError):  # a checksummed line that is not ASCII
+                send("NAK corrupted line")
+                continue
+            try:  # the message, as printable ASCII without "*" and without empty fields
                 text = bytearray(str(error)[:200].encode())
                 for i in range(len(text)):
                     if text[i] < 32 or text[i] > 126 or text[i] == 42:
                         text[i] = 63
-                send("ERR %s: %s" % (type(error).__name__, text.decode()))
+                text = " ".join(text.decode().split()) or "-"
+                send("ERR %s: %s" % (type(error).__name__, text))
             except MemoryError:
                 send("ERR MemoryError")
 
