@@ -24,3 +24,12 @@ def test_population_algorithms_are_bit_identical_on_micropython(board, kind):  #
     expected = run_cpython("population_run.py")
     assert "mu champion" in expected and "island champion" in expected
     assert_same_run(run_micropython(board(kind), "population_run.py", HEAP_KB[kind]), expected)
+
+
+@needs_micropython
+@needs_mpy_cross
+@pytest.mark.parametrize("kind", ["mpy", "py"])
+def test_mlp_and_elman_are_bit_identical_on_micropython(board, kind):  # noqa: F811
+    expected = run_cpython("networks_run.py")
+    assert expected.count("\n") == 3 * 3 * 20
+    assert_same_run(run_micropython(board(kind), "networks_run.py", 64), expected)

@@ -2,7 +2,7 @@
 
 It imports nothing from the rest of embevo. Modules: `rng` (the deterministic
 generator), `online` (OnePlusOneOnline, RestartOnline, the hall of fame), `controller`
-(Perceptron), `adapter` (OnlineAdapter, the control-loop driver, and the obstacle-avoidance
+(Perceptron), `networks` (MLP, Elman: the other controllers), `adapter` (OnlineAdapter, the control-loop driver, and the obstacle-avoidance
 fitness, also reachable as `fitness.obstacle_avoidance`), `checkpoint` (state dicts),
 `journal` (each slot's fitness in a file, to rebuild a run by replaying them),
 `population` (MuPlusOneOnline), `medea` (MEDEA), `variation` (their mutation),
@@ -20,6 +20,7 @@ _WHERE = (
     " population: MuPlusOneOnline"
     " medea: MEDEA"
     " controller: Perceptron"
+    " networks: MLP Elman make_controller"
     " rng: Rng"
     " registry: ALGORITHMS algorithm_from_state_dict"
     " toy: ToyBox"
