@@ -184,17 +184,34 @@ def host_script(rng: random.Random) -> list[bytes]:
         P.encode("HOF", 1.0, 1, 0, "end", *[0.5] * 18),
         P.encode("FINAL", 3, 1.0, *[0.5] * 18),
     ]
-    for _ in range(rng.randrange(1, 4)):  # the fuzz: replace, insert or garble lines
+    for _ in range(rng.randrange(1, 4)):  # the fuzz: replace, insert, garble or lie
         pos = rng.randrange(len(lines))
-        pick = rng.randrange(3)
+        pick = rng.randrange(4)
         new = host_lines(rng, 1)[0]
         if pick == 0:
             lines[pos] = new
         elif pick == 1:
             lines.insert(pos, new)
-        else:
+        elif pick == 2:
             lines[pos] = garbage(rng, (lines[pos].split(b" ")[0].decode("ascii", "replace"),))
+        else:
+            lines[pos] = lie(rng, lines[pos])
     return lines
+
+
+def lie(rng: random.Random, line: bytes) -> bytes:
+    """`line`, well framed, with one number made impossible or a field dropped or added."""
+    parts = line.split(b"*")[0].split(b" ")
+    numbers = [k for k, part in enumerate(parts) if len(part) == 16]
+    pick = rng.randrange(3)
+    if pick == 0 and numbers:
+        value = rng.choice([float("nan"), float("inf"), -float("inf"), -1.0, 7.0, 1e308])
+        parts[rng.choice(numbers)] = hexd(value)
+    elif pick == 1 and len(parts) > 2:
+        del parts[-1]
+    else:
+        parts.append(hexd(0.5))
+    return framed(b" ".join(parts))
 
 
 def fuzz_host_loop(rng: random.Random, n: int, time_limit: float = 5.0) -> Counter:

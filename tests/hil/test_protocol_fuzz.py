@@ -23,7 +23,7 @@ def test_the_host_loop_fuzzed():
     counts = fuzz_host_loop(random.Random(2), 60)
     assert counts["tracebacks"] == 0 and counts["hangs"] == 0, summary(counts)
     assert counts["success"] + counts["clean errors"] == counts["inputs"] == 60
-    assert counts["clean error: lie"] + counts["clean error: corrupted"] > 0, summary(counts)
+    assert counts["clean error: lie"] > 0 and counts["clean error: corrupted"] > 0, summary(counts)
 
 
 @needs_micropython

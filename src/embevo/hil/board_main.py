@@ -77,9 +77,8 @@ class Board:
             cls = OnePlusOneOnline
         elif name == "restart":
             cls = RestartOnline
-        else:
-            send("ERR unknown algorithm " + name)
-            return
+        else:  # (raised: the handler makes the name printable)
+            raise ValueError("unknown algorithm " + name)
         slots = int(fields[5])
         step = int(fields[6])
         algo_params = {}
