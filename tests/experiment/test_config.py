@@ -33,9 +33,9 @@ BASE = '[algorithms.a]\ntype = "restart"\n'
         ),
         (
             '[algorithms.a]\ntype = "restart"\nrestart_after = 0\n',
-            r"\[algorithms.a\] restart_after must be an int >= 1",
+            r"key 'algorithms.a.restart_after' must be >= 1",
         ),
-        ('[algorithms.a]\ntype = "annealing"\n', r"key 'type' must be one of"),
+        ('[algorithms.a]\ntype = "annealing"\n', r"key 'algorithms.a.type' must be one of"),
         ('[algorithms.a]\ntype = "online"\nseed = 3\n', r"unknown key 'algorithms.a.seed'"),
         ("slots = 5\n", r"needs at least one \[algorithms.<label>\]"),
         ("slots = [\n", r"not valid TOML"),

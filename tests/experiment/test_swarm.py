@@ -118,7 +118,7 @@ def test_report_compares_every_algorithm(tmp_path):
         ),
         (
             {"algorithms": {"m": {"type": "restart", "exchange": "gossip"}}},
-            "key 'exchange' must be one of",
+            "key 'algorithms.m.exchange' must be one of",
         ),
         ({"start": "1"}, "several robots start at random"),
     ],

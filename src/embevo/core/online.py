@@ -33,6 +33,10 @@ from collections import namedtuple
 
 from embevo.core.rng import Rng
 
+# isort: split
+# (imported after rng: in this order the JSON checkpoint fits its board heap)
+from embevo.core.bounce import reflect
+
 # One reign in the hall of fame: `genome` (an array('d'): treat it as read-only), `score`
 # (the sum of its fitnesses as champion), `evaluations` (how many), `adopted_at` (the slot
 # of its first evaluation) and `ended_by` ("replaced", "restart", "end", or None while it
@@ -348,8 +352,8 @@ class OnePlusOneOnline:
         for k in range(len(child)):
             x = champion[k] + rng.gauss(0.0, sigma)
             if bounce:
-                while x < low or x > high:  # reflect, as often as needed
-                    x = 2.0 * high - x if x > high else 2.0 * low - x
+                if x < low or x > high:
+                    x = reflect(x, low, high)
             else:
                 x = low if x < low else (high if x > high else x)
             child[k] = x

@@ -8,6 +8,7 @@ them, so that a caller can reuse its arrays and a board's heap does not fragment
 
 from array import array
 
+from embevo.core.bounce import reflect
 from embevo.core.online import check_choice, check_int, check_number
 
 
@@ -16,8 +17,8 @@ def set_genome_space(algo, n_genes, seed, gene_min, gene_max, bounds, hall_of_fa
     out-of-range rule ("bounce" or "clip") and hall-of-fame bound (None or K >= 1)."""
     algo.n_genes = check_int("n_genes", n_genes, 1)
     algo.seed = check_int("seed", seed, 0)
-    algo.gene_min = check_number("gene_min", gene_min)
-    algo.gene_max = check_number("gene_max", gene_max)
+    algo.gene_min = check_number("gene_min", gene_min, -1e300, 1e300)
+    algo.gene_max = check_number("gene_max", gene_max, -1e300, 1e300)
     if not algo.gene_max > algo.gene_min:
         raise ValueError("gene_max must be > gene_min, got %r <= %r" % (gene_max, gene_min))
     algo.bounds = check_choice("bounds", bounds, ("bounce", "clip"))
@@ -40,12 +41,12 @@ def fill_uniform(target, rng, low, high):
 
 def mutate_into(target, source, rng, sigma, low, high, bounce):
     """`target` = `source` + N(0, sigma) on every gene, reflected into [low, high] when
-    `bounce` (as often as needed), clipped otherwise; returns `target`."""
+    `bounce` (as often as needed: `reflect`), clipped otherwise; returns `target`."""
     for k in range(len(source)):
         x = source[k] + rng.gauss(0.0, sigma)
         if bounce:
-            while x < low or x > high:
-                x = 2.0 * high - x if x > high else 2.0 * low - x
+            if x < low or x > high:
+                x = reflect(x, low, high)
         else:
             x = low if x < low else (high if x > high else x)
         target[k] = x

@@ -9,6 +9,8 @@ was expected.
 from __future__ import annotations
 
 import copy
+import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,10 +19,29 @@ from typing import Any
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 
+# Documented limits (docs/config.md): beyond them a run cannot fit in memory or time, or a
+# number overflows the compiled kernels' 64-bit integers.
+MAX_SEED = 2**63 - 1  # TOML's integers are signed 64-bit
+MAX_RUNS = 100_000  # runs x robots x algorithms, the whole experiment
+MAX_ROBOTS = 10_000
+MAX_SLOTS = 10**9
+MAX_STEPS = 10**12  # recovery_steps, evaluation_steps: a slot's steps
+MAX_VALIDATION_STEPS = 10**6  # a validation trajectory is drawn, so it is held in memory
+MAX_HALL_OF_FAME = 1_000_000
+MAX_MU = 10_000
+MAX_COUNT = 10**9  # checkpoint_every, migration_every, restart_after, validation.top
+GENE_LIMIT = 1e300  # |gene_min|, |gene_max|, sigma: far from overflow when genes are reflected
+MAX_CONFIG_BYTES = 1_000_000
+MAX_DEPTH = 8  # tables within tables, and arrays: a config needs 3
+MAX_NAME_LENGTH = 100
+_SAFE_NAME = re.compile(r"\w[\w.+-]*")
+
 
 @dataclass(frozen=True)
 class Key:
-    """One config key: its type, default, allowed range or choices, and what it means."""
+    """One config key: its type, default, allowed range or choices, and what it means.
+
+    Numbers must be finite; `name_like` strings must be a single safe folder name."""
 
     name: str
     kind: type | tuple[type, ...]
@@ -29,6 +50,31 @@ class Key:
     minimum: float | None = None
     maximum: float | None = None
     choices: tuple[Any, ...] | None = None
+    name_like: bool = False
+
+    def allowed(self) -> str:
+        """The allowed values, as the docs state them."""
+        if self.choices:
+            return ", ".join(f"`{c}`" for c in self.choices)
+        if self.name_like:
+            return (
+                f"a folder name: letters, digits, `_`, `.`, `+`, `-`, starting with a letter,"
+                f" digit or `_`, at most {MAX_NAME_LENGTH} characters"
+            )
+        low = "" if self.minimum is None else _number(self.minimum)
+        high = "" if self.maximum is None else _number(self.maximum)
+        if low and high:
+            return f"{low} to {high}"
+        return f">= {low}" if low else (f"<= {high}" if high else "")
+
+
+def _number(value: float) -> str:
+    """A limit as the docs and errors write it: 10**9 as 1e+09, 2**63 - 1 as such."""
+    if value == MAX_SEED:
+        return "2**63 - 1"
+    if isinstance(value, int) and value >= 10**6 and str(value).rstrip("0") == "1":
+        return f"1e+{len(str(value)) - 1:02d}"
+    return f"{value:g}" if isinstance(value, float) else f"{value:,}"
 
 
 TOP_LEVEL = [
@@ -37,6 +83,7 @@ TOP_LEVEL = [
         str,
         "experiment",
         "Name of the experiment (the default output folder is runs/<name>-<timestamp>).",
+        name_like=True,
     ),
     Key(
         "seed",
@@ -44,12 +91,14 @@ TOP_LEVEL = [
         2009,
         "Root seed: every run's seeds are spawned from it (numpy SeedSequence).",
         minimum=0,
+        maximum=MAX_SEED,
     ),
     Key(
         "arena",
         str,
         "maze",
-        "A shipped arena name (see `embevo arenas`) or a path to a .toml or .txt arena file.",
+        "A shipped arena name (see `embevo arenas`) or a path to a .toml or .txt arena file"
+        " (limits: docs/sim.md).",
     ),
     Key(
         "robot",
@@ -58,10 +107,38 @@ TOP_LEVEL = [
         "Robot preset.",
         choices=("paper-sim", "bioloid", "epuck", "thymio"),
     ),
-    Key("runs", int, 14, "Independent runs per algorithm.", minimum=1),
-    Key("slots", int, 600, "Evaluation slots per run.", minimum=1),
-    Key("recovery_steps", int, 60, "Unscored steps at the start of each slot.", minimum=0),
-    Key("evaluation_steps", int, 60, "Scored steps of each slot.", minimum=1),
+    Key(
+        "runs",
+        int,
+        14,
+        f"Independent runs per algorithm (runs x robots x algorithms at most {MAX_RUNS:,}).",
+        minimum=1,
+        maximum=MAX_RUNS,
+    ),
+    Key(
+        "slots",
+        int,
+        600,
+        "Evaluation slots per run (a run refuses to start when its slots would not fit on the disk).",
+        minimum=1,
+        maximum=MAX_SLOTS,
+    ),
+    Key(
+        "recovery_steps",
+        int,
+        60,
+        "Unscored steps at the start of each slot.",
+        minimum=0,
+        maximum=MAX_STEPS,
+    ),
+    Key(
+        "evaluation_steps",
+        int,
+        60,
+        "Scored steps of each slot.",
+        minimum=1,
+        maximum=MAX_STEPS,
+    ),
     Key(
         "start",
         str,
@@ -88,6 +165,7 @@ TOP_LEVEL = [
         1,
         "Robots per run. With more than one, they share one arena (they see and bump into each other).",
         minimum=1,
+        maximum=MAX_ROBOTS,
     ),
     Key(
         "radio_range",
@@ -102,6 +180,7 @@ TOP_LEVEL = [
         50,
         "Slots between checkpoints in the database (a killed run resumes from its last one).",
         minimum=1,
+        maximum=MAX_COUNT,
     ),
 ]
 
@@ -112,8 +191,16 @@ VALIDATION = [
         628,
         "Validate the best K hall-of-fame entries of each algorithm by score (0: all).",
         minimum=0,
+        maximum=MAX_COUNT,
     ),
-    Key("steps", int, 120, "Scored steps from each reference pose.", minimum=1),
+    Key(
+        "steps",
+        int,
+        120,
+        "Scored steps from each reference pose.",
+        minimum=1,
+        maximum=MAX_VALIDATION_STEPS,
+    ),
 ]
 
 ALGORITHM_KEYS = [
@@ -126,10 +213,124 @@ ALGORITHM_KEYS = [
         " sends its champion to the robots in range, where it is the next challenger). mEDEA always broadcasts.",
         choices=("none", "island"),
     ),
-    Key("migration_every", int, 10, "Slots between migrations of the island model.", minimum=1),
+    Key(
+        "migration_every",
+        int,
+        10,
+        "Slots between migrations of the island model.",
+        minimum=1,
+        maximum=MAX_COUNT,
+    ),
 ]
 EXPERIMENT_ALGORITHM_KEYS = tuple(k.name for k in ALGORITHM_KEYS)
 ISLAND_TYPES = ("online", "restart", "mu-plus-one")  # the algorithms that take a migrant
+SET_BY_EXPERIMENT = ("seed", "n_genes")  # every algorithm's, never in a config
+
+# The algorithms' constructor parameters that a config may set, by name (shared by every
+# algorithm that has one). The schema checks type and range; the constructor then checks
+# how they relate (gene_min < gene_max, sigma_min <= sigma_init <= sigma_max, ...). An
+# algorithm's parameter missing here is checked by its constructor alone.
+PARAMETERS = {
+    k.name: k
+    for k in [
+        Key(
+            "gene_min",
+            (int, float),
+            None,
+            "Lower bound of every gene; the first genomes are uniform in [gene_min, gene_max).",
+            minimum=-GENE_LIMIT,
+            maximum=GENE_LIMIT,
+        ),
+        Key(
+            "gene_max",
+            (int, float),
+            None,
+            "Upper bound of every gene (> gene_min).",
+            minimum=-GENE_LIMIT,
+            maximum=GENE_LIMIT,
+        ),
+        Key(
+            "sigma_init",
+            (int, float),
+            None,
+            "Mutation step size at the start (sigma_min <= sigma_init <= sigma_max).",
+            minimum=1e-300,
+            maximum=GENE_LIMIT,
+        ),
+        Key(
+            "sigma_min",
+            (int, float),
+            None,
+            "Step size after an adoption.",
+            minimum=1e-300,
+            maximum=GENE_LIMIT,
+        ),
+        Key(
+            "sigma_max",
+            (int, float),
+            None,
+            "Bound of the step size, which doubles after each rejection (>= sigma_min).",
+            minimum=1e-300,
+            maximum=GENE_LIMIT,
+        ),
+        Key("sigma", (int, float), None, "Mutation step size.", minimum=0, maximum=GENE_LIMIT),
+        Key(
+            "p_reevaluate",
+            (int, float),
+            None,
+            "Probability that a slot re-evaluates the champion.",
+            minimum=0,
+            maximum=1,
+        ),
+        Key(
+            "reevaluation",
+            str,
+            None,
+            "What a re-evaluation does: 'overwrite' (the new fitness replaces the champion's) or"
+            " 'average' (the champion's fitness is the mean of its evaluations as champion).",
+            choices=("overwrite", "average"),
+        ),
+        Key(
+            "bounds",
+            str,
+            None,
+            "A mutated gene out of [gene_min, gene_max]: 'bounce' (reflected back in) or 'clip'.",
+            choices=("bounce", "clip"),
+        ),
+        Key(
+            "hall_of_fame_size",
+            int,
+            None,
+            "Keep the best K hall-of-fame entries of each run (unset: keep every entry).",
+            minimum=1,
+            maximum=MAX_HALL_OF_FAME,
+        ),
+        Key(
+            "restart_after",
+            int,
+            None,
+            "Re-evaluations of a champion without a replacement before a restart.",
+            minimum=1,
+            maximum=MAX_COUNT,
+        ),
+        Key(
+            "restart_sigma",
+            str,
+            None,
+            "Step size after a restart: 'init' (sigma_init) or 'min' (sigma_min).",
+            choices=("init", "min"),
+        ),
+        Key("mu", int, None, "Population size.", minimum=2, maximum=MAX_MU),
+        Key(
+            "rho",
+            (int, float),
+            None,
+            "Probability that a slot re-evaluates a member.",
+            minimum=0,
+            maximum=1,
+        ),
+    ]
+}
 
 
 @dataclass(frozen=True)
@@ -150,20 +351,57 @@ class ExperimentConfig:
         return copy.deepcopy(self.data)
 
 
-def _check(where: str, key: Key, value: Any) -> Any:
+def _check(where: str, key: Key, value: Any, prefix: str = "") -> Any:
+    name = prefix + key.name
     kinds = key.kind if isinstance(key.kind, tuple) else (key.kind,)
     if isinstance(value, bool) or not isinstance(value, kinds):
         names = " or ".join(k.__name__ for k in kinds)
-        raise EmbevoError(f"{where}: key '{key.name}' must be {names}, got {value!r}")
+        raise EmbevoError(f"{where}: key '{name}' must be {names}, got {_show(value)}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise EmbevoError(f"{where}: key '{name}' must be a finite number, got {value!r}")
     if key.minimum is not None and value < key.minimum:
-        raise EmbevoError(f"{where}: key '{key.name}' must be >= {key.minimum}, got {value!r}")
+        raise EmbevoError(
+            f"{where}: key '{name}' must be >= {_number(key.minimum)}, got {_show(value)}"
+        )
     if key.maximum is not None and value > key.maximum:
-        raise EmbevoError(f"{where}: key '{key.name}' must be <= {key.maximum}, got {value!r}")
+        raise EmbevoError(
+            f"{where}: key '{name}' must be <= {_number(key.maximum)}, got {_show(value)}"
+        )
     if key.choices is not None and value not in key.choices:
         raise EmbevoError(
-            f"{where}: key '{key.name}' must be one of {list(key.choices)}, got {value!r}"
+            f"{where}: key '{name}' must be one of {list(key.choices)}, got {_show(value)}"
         )
+    if key.name_like:
+        problem = name_problem(value)
+        if problem:
+            raise EmbevoError(f"{where}: key '{name}' {problem}")
     return float(value) if key.kind == (int, float) else value
+
+
+def _show(value: Any) -> str:
+    """`value` for an error message: its repr, cut short (a value may be a whole file)."""
+    if isinstance(value, int) and abs(value) > 10**30:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
+
+
+def name_problem(name: str) -> str:
+    """Why `name` is not a single safe folder name ('' when it is one).
+
+    Experiment names and algorithm labels become folder and file names, so they may not
+    climb out of their folder ("../x"), be absolute ("/x"), hold a separator ("a/b") or be
+    longer than a file system allows."""
+    if not isinstance(name, str) or not name:
+        return "must be a non-empty folder name"
+    if len(name) > MAX_NAME_LENGTH or len(name.encode("utf-8", "replace")) > 2 * MAX_NAME_LENGTH:
+        return f"must be at most {MAX_NAME_LENGTH} characters, got {len(name)}"
+    if not _SAFE_NAME.fullmatch(name):
+        return (
+            "must be a single folder name of letters, digits, '_', '.', '+' and '-' starting"
+            f" with a letter, digit or '_' (no '/', no '..'), got {_show(name)}"
+        )
+    return ""
 
 
 def _section(where: str, raw: dict[str, Any], keys: list[Key], section: str = "") -> dict[str, Any]:
@@ -172,19 +410,32 @@ def _section(where: str, raw: dict[str, Any], keys: list[Key], section: str = ""
     for name in raw:
         if name not in known:
             valid = ", ".join(sorted(known))
-            raise EmbevoError(f"{where}: unknown key '{section}{name}' (valid keys: {valid})")
+            raise EmbevoError(
+                f"{where}: unknown key '{section}{_plain(name)}' (valid keys: {valid})"
+            )
     for key in keys:
-        out[key.name] = _check(where, key, raw[key.name]) if key.name in raw else key.default
+        out[key.name] = (
+            _check(where, key, raw[key.name], section) if key.name in raw else key.default
+        )
     return out
 
 
+def _plain(name: str) -> str:
+    """A key name from a file, safe to print: cut short, control characters escaped."""
+    text = name if len(name) <= 60 else name[:60] + "..."
+    return text.encode("unicode_escape").decode("ascii") if not text.isprintable() else text
+
+
 def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
+    problem = name_problem(label)
+    if problem:
+        raise EmbevoError(f"{where}: algorithm label '{_plain(label)}' {problem}")
     prefix = f"algorithms.{label}"
     if not isinstance(raw, dict):
         raise EmbevoError(f"{where}: [{prefix}] must be a table with at least 'type'")
     if "type" not in raw:
         raise EmbevoError(f"{where}: [{prefix}] lacks 'type' (one of {sorted(ALGORITHMS)})")
-    kind = _check(where, ALGORITHM_KEYS[0], raw["type"])
+    kind = _check(where, ALGORITHM_KEYS[0], raw["type"], prefix + ".")
     cls = ALGORITHMS[kind]
     settings = _section(
         where,
@@ -193,33 +444,40 @@ def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
         prefix + ".",
     )
     params = {k: v for k, v in raw.items() if k not in EXPERIMENT_ALGORITHM_KEYS}
-    for name in params:
-        if name not in cls.param_names or name in ("seed", "n_genes"):
+    for name, value in params.items():
+        if name not in cls.param_names or name in SET_BY_EXPERIMENT:
             valid = ", ".join(
                 list(EXPERIMENT_ALGORITHM_KEYS)
-                + [n for n in cls.param_names if n not in ("seed", "n_genes")]
+                + [n for n in cls.param_names if n not in SET_BY_EXPERIMENT]
             )
             raise EmbevoError(
-                f"{where}: unknown key '{prefix}.{name}' for type '{kind}' (valid keys: {valid})"
+                f"{where}: unknown key '{prefix}.{_plain(name)}' for type '{kind}' (valid keys: {valid})"
             )
+        if name in PARAMETERS:
+            params[name] = _check(where, PARAMETERS[name], value, prefix + ".")
     if settings["exchange"] == "island" and kind not in ISLAND_TYPES:
         raise EmbevoError(
             f"{where}: [{prefix}] exchange = 'island' needs an algorithm that takes proposals, not '{kind}'"
         )
     try:
         cls(**params)
-    except ValueError as error:
+    except (ValueError, TypeError, OverflowError) as error:
         raise EmbevoError(f"{where}: [{prefix}] {error}") from None
     return {**settings, **params}
 
 
 def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
-    """Check a raw config (as parsed from TOML) and fill in the defaults."""
+    """Check a raw config (as parsed from TOML) and fill in the defaults.
+
+    The one entry point for every config (files, --set, sweeps, the database's copy)."""
+    if not isinstance(raw, dict):
+        raise EmbevoError(f"{where}: expected a table of config keys, got {_show(raw)}")
+    _check_depth(where, raw)
     sections = {k.name for k in TOP_LEVEL} | {"algorithms", "validation"}
     for name in raw:
         if name not in sections:
             raise EmbevoError(
-                f"{where}: unknown key '{name}' (valid keys: {', '.join(sorted(sections))})"
+                f"{where}: unknown key '{_plain(str(name))}' (valid keys: {', '.join(sorted(sections))})"
             )
     top = {k: v for k, v in raw.items() if k not in ("algorithms", "validation")}
     data = _section(where, top, TOP_LEVEL)
@@ -233,6 +491,13 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     data["algorithms"] = {
         label: _algorithm(where, label, spec) for label, spec in algorithms.items()
     }
+    total = data["runs"] * data["robots"] * len(data["algorithms"])
+    if total > MAX_RUNS:
+        raise EmbevoError(
+            f"{where}: {data['runs']} runs x {data['robots']} robots x {len(data['algorithms'])}"
+            f" algorithms make {total:,} robot runs, more than the limit {MAX_RUNS:,}"
+            " (keys 'runs', 'robots')"
+        )
     for label, spec in data["algorithms"].items():
         if spec["type"] == "medea" and data["robots"] < 2:
             raise EmbevoError(
@@ -241,11 +506,34 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     return ExperimentConfig(data)
 
 
+def _check_depth(where: str, raw: Any) -> None:
+    """Refuse tables and arrays nested deeper than MAX_DEPTH (without recursing)."""
+    stack = [(raw, 1, "")]
+    while stack:
+        value, depth, path = stack.pop()
+        if depth > MAX_DEPTH:
+            raise EmbevoError(
+                f"{where}: key '{_plain(path)}' is nested {depth} tables or arrays deep,"
+                f" expected at most {MAX_DEPTH}"
+            )
+        if isinstance(value, dict):
+            for name, item in value.items():
+                stack.append((item, depth + 1, f"{path}.{name}" if path else str(name)))
+        elif isinstance(value, list):
+            stack.extend((item, depth + 1, f"{path}[{k}]") for k, item in enumerate(value))
+
+
 def parse_value(text: str) -> Any:
     """A --set value: TOML syntax (1, 0.5, true, "text"), or a bare word taken as a string."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except RecursionError:
+        raise EmbevoError(
+            f"--set value {_show(text)}: nested too deeply (at most {MAX_DEPTH} levels)"
+        ) from None
+    except ValueError:  # TOMLDecodeError, or an integer too long to convert
+        if "\n" in text or "\r" in text:
+            raise EmbevoError(f"--set value {_show(text)}: expected one line") from None
         return text
 
 
@@ -254,14 +542,20 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str]) -> dict[str, Any]
     raw = copy.deepcopy(raw)
     for item in overrides:
         if "=" not in item:
-            raise EmbevoError(f"--set {item!r}: expected KEY=VALUE, e.g. --set slots=100")
+            raise EmbevoError(f"--set {_show(item)}: expected KEY=VALUE, e.g. --set slots=100")
         path, text = item.split("=", 1)
         parts = path.strip().split(".")
+        if len(parts) > MAX_DEPTH or not all(part.strip() for part in parts):
+            raise EmbevoError(
+                f"--set {_show(item)}: expected KEY as name or table.name (at most"
+                f" {MAX_DEPTH} parts, none empty), e.g. --set validation.top=50"
+            )
+        parts = [part.strip() for part in parts]
         node = raw
         for part in parts[:-1]:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
-                raise EmbevoError(f"--set {item!r}: '{part}' is not a table")
+                raise EmbevoError(f"--set {_show(item)}: '{_plain(part)}' is not a table")
         node[parts[-1]] = parse_value(text.strip())
     return raw
 
@@ -270,10 +564,32 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> Experim
     """Read and validate a TOML config file, with optional --set overrides."""
     path = Path(path)
     try:
-        raw = tomllib.loads(path.read_text())
+        if path.is_dir():
+            raise EmbevoError(f"{path}: is a folder, expected a TOML config file")
+        data = path.read_bytes() if path.stat().st_size <= MAX_CONFIG_BYTES else None
     except FileNotFoundError:
         raise EmbevoError(f"{path}: no such config file") from None
+    except OSError as error:
+        raise EmbevoError(f"{path}: cannot read the config file ({error.strerror})") from None
+    if data is None:
+        raise EmbevoError(
+            f"{path}: is larger than {MAX_CONFIG_BYTES:,} bytes, expected a small TOML config file"
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise EmbevoError(
+            f"{path}: not UTF-8 text (byte {error.start}: {error.reason}), expected a TOML config file"
+        ) from None
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
+        raise EmbevoError(f"{path}: not valid TOML: {error}") from None
+    except RecursionError:
+        raise EmbevoError(
+            f"{path}: not valid TOML: nested too deeply (at most {MAX_DEPTH} levels)"
+        ) from None
+    except ValueError as error:  # e.g. an integer of more digits than Python converts
         raise EmbevoError(f"{path}: not valid TOML: {error}") from None
     return validate(apply_overrides(raw, overrides or []), where=str(path))
 
@@ -299,9 +615,15 @@ def schema_markdown() -> str:
         "",
         "Generated from `embevo.experiment.config` (`python -m embevo.experiment.config > docs/config.md`).",
         "",
+        "Every number must be finite (no `nan`, no `inf`) and within its allowed range. A config",
+        "that breaks a rule is refused, with the file, the key and what was expected, before any",
+        "folder or database exists. So is one whose runs would not fit: `embevo run` estimates the",
+        "memory a run needs and the disk its slots take, and refuses (saying how much) what this",
+        "machine cannot hold.",
+        "",
     ]
 
-    def table(title: str, keys: list[Key], prefix: str = "") -> None:
+    def table(title: str, keys: list[Key], prefix: str = "", defaults: dict | None = None) -> None:
         lines.extend(
             [
                 f"## {title}",
@@ -312,16 +634,20 @@ def schema_markdown() -> str:
         )
         for k in keys:
             kinds = k.kind if isinstance(k.kind, tuple) else (k.kind,)
-            allowed = (
-                ", ".join(map(str, k.choices))
-                if k.choices
-                else (f">= {k.minimum}" if k.minimum is not None else "")
-            )
             kind = " or ".join(t.__name__ for t in kinds)
-            lines.append(f"| `{prefix}{k.name}` | {kind} | `{k.default!r}` | {allowed} | {k.doc} |")
+            default = k.default if defaults is None else defaults[k.name]
+            shown = "unset" if default is None else f"`{default!r}`"
+            lines.append(f"| `{prefix}{k.name}` | {kind} | {shown} | {k.allowed()} | {k.doc} |")
         lines.append("")
 
     table("Top level", TOP_LEVEL)
+    lines.extend(
+        [
+            f"The whole experiment holds at most {MAX_RUNS:,} robot runs (runs x robots x",
+            "algorithms). Algorithm labels follow the rule of `name`: they name figure files.",
+            "",
+        ]
+    )
     table("[validation]", VALIDATION, "validation.")
     lines.extend(
         [
@@ -338,11 +664,11 @@ def schema_markdown() -> str:
     for name in sorted(ALGORITHMS):
         cls = ALGORITHMS[name]
         defaults = cls().get_params()
-        params = ", ".join(
-            f"`{p}` = `{defaults[p]!r}`" for p in cls.param_names if p not in ("seed", "n_genes")
-        )
-        lines.append(f'- `type = "{name}"` ({cls.__name__}): {params}')
-    lines.append("")
+        names = [p for p in cls.param_names if p not in SET_BY_EXPERIMENT]
+        keys = [
+            PARAMETERS.get(p, Key(p, object, None, "(checked by the algorithm)")) for p in names
+        ]
+        table(f'type = "{name}" ({cls.__name__})', keys, "", defaults)
     return "\n".join(lines)
 
 
