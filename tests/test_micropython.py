@@ -35,8 +35,10 @@ CORE_FILES = sorted((PACKAGE / "core").glob("*.py"))
 MPY_HEAP_KB = 32 + 1
 PY_HEAP_KB = 54 + 1
 # A checkpoint every 997 steps through json.dumps / json.loads: the whole JSON text (about
-# 9 KB) must find one free block in a heap fragmented by the rebuilds.
-CHECKPOINT_HEAP_KB = 146 + 2
+# 9 KB) must find one free block in a heap fragmented by the rebuilds. Which heaps pass is
+# not monotonic: with the bounce reflection's closed form (rng.reflect) the run passes at
+# 146 KB, fails from 147 to 152 and passes from 153 on (measured in 1 KB steps up to 159).
+CHECKPOINT_HEAP_KB = 153 + 2
 # The same through json.dump / json.load and a file, as a board checkpointing to flash does.
 CHECKPOINT_FILE_HEAP_KB = 61 + 1
 

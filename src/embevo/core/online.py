@@ -31,11 +31,7 @@ checks that the other core modules share.
 from array import array
 from collections import namedtuple
 
-from embevo.core.rng import Rng
-
-# isort: split
-# (imported after rng: in this order the JSON checkpoint fits its board heap)
-from embevo.core.bounce import reflect
+from embevo.core.rng import Rng, reflect
 
 # One reign in the hall of fame: `genome` (an array('d'): treat it as read-only), `score`
 # (the sum of its fitnesses as champion), `evaluations` (how many), `adopted_at` (the slot

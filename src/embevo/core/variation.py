@@ -8,8 +8,8 @@ them, so that a caller can reuse its arrays and a board's heap does not fragment
 
 from array import array
 
-from embevo.core.bounce import reflect
 from embevo.core.online import check_choice, check_int, check_number
+from embevo.core.rng import reflect
 
 
 def set_genome_space(algo, n_genes, seed, gene_min, gene_max, bounds, hall_of_fame_size):
