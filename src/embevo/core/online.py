@@ -31,7 +31,7 @@ checks that the other core modules share.
 from array import array
 from collections import namedtuple
 
-from embevo.core.rng import Rng
+from embevo.core.rng import Rng, reflect
 
 # One reign in the hall of fame: `genome` (an array('d'): treat it as read-only), `score`
 # (the sum of its fitnesses as champion), `evaluations` (how many), `adopted_at` (the slot
@@ -351,8 +351,8 @@ class OnePlusOneOnline:
         for k in range(len(child)):
             x = champion[k] + rng.gauss(0.0, sigma)
             if bounce:
-                while x < low or x > high:  # reflect, as often as needed
-                    x = 2.0 * high - x if x > high else 2.0 * low - x
+                if x < low or x > high:
+                    x = reflect(x, low, high)
             else:
                 x = low if x < low else (high if x > high else x)
             child[k] = x
