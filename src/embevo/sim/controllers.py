@@ -1,0 +1,146 @@
+"""The controllers of `embevo.core` (Perceptron, MLP, Elman) as compiled (numba) twins.
+
+A controller is described to the compiled code by a small int64 array, its *spec*:
+``[kind, n_layers, size_0, size_1, ..., size_L]`` with ``kind`` one of `PERCEPTRON`,
+`MLP`, `ELMAN` and the sizes from the inputs to the outputs (``[8, 2]`` for the perceptron,
+``[8, 8, 2]`` for an MLP with hidden=[8], ``[8, 6, 2]`` for an Elman network with
+hidden=[6]). Each robot also has a *context* row (the Elman network's hidden values of the
+previous step; unused by the others), which the slot drivers clear at each slot's start.
+
+The weight layout, and the order of every sum, are the core's (see `embevo.core.networks`),
+so that a genome gives the same outputs bit for bit here and on a board.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
+
+from embevo.errors import EmbevoError
+
+PERCEPTRON = 0
+MLP = 1
+ELMAN = 2
+KINDS = {"perceptron": PERCEPTRON, "mlp": MLP, "elman": ELMAN}
+DEFAULT_HIDDEN = {"perceptron": (), "mlp": (8,), "elman": (6,)}
+MAX_HIDDEN_LAYERS = 4
+MAX_UNITS = 256  # per hidden layer: far beyond what evolves online, small enough to stay fast
+
+
+def controller_spec(
+    kind: str = "perceptron",
+    n_inputs: int = 8,
+    n_outputs: int = 2,
+    hidden: Sequence[int] | None = None,
+) -> np.ndarray:
+    """The spec array of a controller (see the module docstring), its arguments checked."""
+    if kind not in KINDS:
+        raise EmbevoError(f"controller must be one of {', '.join(KINDS)}, got {kind!r}")
+    sizes = tuple(DEFAULT_HIDDEN[kind] if hidden is None else hidden)
+    if kind == "perceptron" and sizes:
+        raise EmbevoError(f"a perceptron has no hidden layer; got hidden = {list(sizes)}")
+    if kind == "elman" and len(sizes) != 1:
+        raise EmbevoError(f"an Elman network has one hidden layer; got hidden = {list(sizes)}")
+    if kind == "mlp" and not 1 <= len(sizes) <= MAX_HIDDEN_LAYERS:
+        raise EmbevoError(
+            f"an MLP has 1 to {MAX_HIDDEN_LAYERS} hidden layers; got hidden = {list(sizes)}"
+        )
+    for size in sizes:
+        if isinstance(size, bool) or not isinstance(size, int) or not 1 <= size <= MAX_UNITS:
+            raise EmbevoError(
+                f"hidden: each layer size must be an int from 1 to {MAX_UNITS}, got {size!r}"
+            )
+    layers = (n_inputs, *sizes, n_outputs)
+    return np.array([KINDS[kind], len(layers) - 1, *layers], dtype=np.int64)
+
+
+def spec_genes(spec: np.ndarray) -> int:
+    """The genome length of a controller spec."""
+    kind, n_layers = int(spec[0]), int(spec[1])
+    sizes = [int(s) for s in spec[2 : 3 + n_layers]]
+    genes = sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:], strict=True))
+    if kind == ELMAN:
+        genes += sizes[1] * sizes[1]  # the context weights
+    return genes
+
+
+def context_width(spec: np.ndarray) -> int:
+    """The length of a robot's context row (at least 1, so that arrays are never empty)."""
+    return int(spec[3]) if int(spec[0]) == ELMAN else 1
+
+
+@njit(cache=True)
+def _dense(
+    genome: np.ndarray,
+    base: int,
+    inputs: np.ndarray,
+    n_in: int,
+    outputs: np.ndarray,
+    n_out: int,
+) -> int:
+    """``outputs[u] = tanh(sum_i w * inputs[i] + bias)`` unit by unit; returns the next base."""
+    for u in range(n_out):
+        total = 0.0
+        for i in range(n_in):
+            total += genome[base + i] * inputs[i]
+        total += genome[base + n_in]
+        outputs[u] = math.tanh(total)
+        base += n_in + 1
+    return base
+
+
+@njit(cache=True)
+def control(
+    genome: np.ndarray, readings: np.ndarray, spec: np.ndarray, context: np.ndarray, out: np.ndarray
+) -> None:
+    """The controller's outputs ``out`` for these readings; an Elman network updates ``context``."""
+    kind = spec[0]
+    n_layers = spec[1]
+    n_in = spec[2]
+    if kind == ELMAN:
+        h = spec[3]
+        state = np.empty(h)
+        base = 0
+        for u in range(h):
+            total = 0.0
+            for i in range(n_in):
+                total += genome[base + i] * readings[i]
+            base += n_in
+            for j in range(h):
+                total += genome[base + j] * context[j]
+            total += genome[base + h]
+            state[u] = math.tanh(total)
+            base += h + 1
+        for j in range(h):
+            context[j] = state[j]
+        _dense(genome, base, state, h, out, spec[4])
+        return
+    if n_layers == 1:  # the perceptron (or an MLP without hidden layers): no scratch
+        _dense(genome, 0, readings, n_in, out, spec[3])
+        return
+    widest = 0
+    for k in range(1, n_layers):
+        if spec[2 + k] > widest:
+            widest = spec[2 + k]
+    a = np.empty(widest)
+    b = np.empty(widest)
+    base = _dense(genome, 0, readings, n_in, a, spec[3])
+    for k in range(1, n_layers - 1):
+        base = _dense(genome, base, a, spec[2 + k], b, spec[3 + k])
+        a, b = b, a
+    _dense(genome, base, a, spec[1 + n_layers], out, spec[2 + n_layers])
+
+
+@njit(cache=True)
+def control_batch(
+    genomes: np.ndarray, readings: np.ndarray, spec: np.ndarray, contexts: np.ndarray
+) -> np.ndarray:
+    """The outputs ``(n, n_outputs)`` of each robot's controller on its readings."""
+    n = readings.shape[0]
+    outputs = np.empty((n, spec[2 + spec[1]]))
+    for i in range(n):
+        control(genomes[i], readings[i], spec, contexts[i], outputs[i])
+    return outputs

@@ -1,0 +1,108 @@
+"""A fitness of your own: `fitness = "module:function"`, compiled by numba for the slot kernels.
+
+The function is called once per scored step (each step of a slot's evaluation period, after
+the robot has moved and sensed), and a slot's fitness is the sum of what it returns:
+
+    def my_fitness(readings, speeds, pose, start, step) -> float
+
+- ``readings``: float64[S], the sensor readings after the move (1 = nothing in range,
+  0 = touching);
+- ``speeds``: float64[2], the speeds the robot actually moved, normalised by their maxima
+  (translational ``|v| / v_max`` and rotational ``|w| / w_max``);
+- ``pose``: float64[3], ``x, y`` (metres) and ``heading`` (radians) after the move;
+- ``start``: float64[3], the pose at the start of the evaluation period;
+- ``step``: int, the index of this scored step in the evaluation period (0 first).
+
+It must compile in numba's nopython mode (plain loops and arithmetic, `math`, numpy
+arrays; no Python objects) and must not change its arguments. A plain function is compiled
+with `numba.njit`; an `@njit` one as it is. The paper's fitness in this form is
+`obstacle_avoidance`, the default.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import re
+import sys
+from collections.abc import Callable
+from functools import lru_cache
+from typing import Any
+
+import numba
+import numpy as np
+from numba import njit
+
+from embevo.errors import EmbevoError
+from embevo.sim import kernels as K
+
+DEFAULT = "obstacle-avoidance"
+SIGNATURE = numba.float64(
+    numba.float64[::1], numba.float64[::1], numba.float64[::1], numba.float64[::1], numba.int64
+)
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+@njit(cache=True)
+def obstacle_avoidance(
+    readings: np.ndarray, speeds: np.ndarray, pose: np.ndarray, start: np.ndarray, step: int
+) -> float:
+    """The paper's fitness, ``V_t * (1 - V_r) * i``, in the user-fitness signature."""
+    return K.fitness(speeds[0], speeds[1], readings)
+
+
+def _numba_reason(error: Exception) -> str:
+    """numba's reason in one line: the first line that says what is wrong."""
+    lines = [_ANSI.sub("", line).strip() for line in str(error).splitlines()]
+    useful = [
+        line
+        for line in lines
+        if line and not line.startswith(("Failed in ", "During: ", "File ", "^", "- argument"))
+    ]
+    reason = useful[0] if useful else type(error).__name__
+    where = next((line for line in lines if line.startswith("File ")), "")
+    return f"{reason} ({where})" if where else reason
+
+
+@lru_cache(maxsize=16)
+def load_fitness(path: str) -> Callable[..., float]:
+    """The compiled fitness that `path` ("module:function", or the default) names."""
+    if path == DEFAULT:
+        return obstacle_avoidance
+    module_name, _, name = path.partition(":")
+    if not module_name or not name:
+        raise EmbevoError(
+            f"fitness {path!r}: expected {DEFAULT!r} or 'module:function', e.g. 'my_task:score'"
+        )
+    if os.getcwd() not in sys.path:
+        sys.path.append(os.getcwd())
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        if error.name is not None and module_name.startswith(error.name):
+            raise EmbevoError(
+                f"fitness {path!r}: no module named {module_name!r} (it must be importable:"
+                " installed, on PYTHONPATH or in the current folder)"
+            ) from None
+        raise EmbevoError(f"fitness {path!r}: importing {module_name!r} failed: {error}") from None
+    except Exception as error:
+        raise EmbevoError(
+            f"fitness {path!r}: importing {module_name!r} raised {type(error).__name__}: {error}"
+        ) from None
+    function: Any = getattr(module, name, None)
+    if function is None or not callable(function):
+        raise EmbevoError(f"fitness {path!r}: module {module_name!r} has no function {name!r}")
+    dispatcher = function if isinstance(function, numba.core.registry.CPUDispatcher) else None
+    try:
+        if dispatcher is None:
+            dispatcher = njit(function)
+        dispatcher.compile(SIGNATURE.args)
+    except Exception as error:  # numba's typing and lowering errors, of many classes
+        raise EmbevoError(
+            f"fitness {path!r} is not numba-compilable as (readings, speeds, pose, start, step)"
+            f" -> float: {_numba_reason(error)}"
+        ) from None
+    returns = dispatcher.overloads[tuple(SIGNATURE.args)].signature.return_type
+    if not isinstance(returns, numba.types.Float | numba.types.Integer | numba.types.Boolean):
+        raise EmbevoError(f"fitness {path!r} returns {returns}, expected a float")
+    return dispatcher
