@@ -6,6 +6,9 @@ Run: .venv/bin/python benchmarks/hil_heap.py [--runs 3]
     MicroPython unix port gives the in-process run of the HIL tests (100 slots of 5 + 5
     steps, hall of fame 4), uninterrupted and with the board killed and restarted at
     step 555 (so that it resumes from its journal);
+  * with --scan LOW HIGH, every heap from LOW to HIGH KB for four runs (uninterrupted, and
+    killed at steps 101, 437 and 555), since fragmentation can make a run fail at one heap
+    and pass at a smaller one, which the bisection cannot see;
   * control steps per second through the --spawn link on the paper's 60 + 60 steps
     (median of --runs runs of 30 slots);
   * the bundle's size with --mpy.
@@ -62,6 +65,7 @@ def steps_per_second(folder: Path, runs: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--scan", type=int, nargs=2, metavar=("LOW", "HIGH"), default=None)
     args = parser.parse_args()
     reference = run_in_process(SETTINGS)
     with tempfile.TemporaryDirectory() as tmp:
@@ -73,6 +77,16 @@ def main() -> None:
                 partial(board_passes, folder, reference=reference, kill_at=kill_at), 16, 128
             )
             print(f"smallest board heap, {title}: {heap} KB")
+        if args.scan:
+            for kill_at in (None, 101, 437, 555):
+                heaps = range(args.scan[0], args.scan[1] + 1)
+                row = [
+                    f"{kb}:{'ok' if board_passes(folder, kb, reference, kill_at) else 'x'}"
+                    for kb in heaps
+                ]
+                print(
+                    f"scan, {'uninterrupted' if kill_at is None else f'killed at step {kill_at}'}: {' '.join(row)}"
+                )
         print(f"{steps_per_second(folder, args.runs):.0f} control steps/s (median of {args.runs})")
 
 

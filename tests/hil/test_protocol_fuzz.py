@@ -4,11 +4,14 @@ every fuzzed line with a protocol line, never dies, never hangs. benchmarks/hil_
 more cases and prints the counts."""
 
 import random
+import subprocess
+import sys
 
 import pytest
-from hil_helpers import BOARD_HEAP_KB, MICROPYTHON, needs_micropython
-from protocol_fuzz import fuzz_board, fuzz_host_loop, fuzz_parser, summary
+from hil_helpers import BOARD_HEAP_KB, MICROPYTHON, SETTINGS, needs_micropython
+from protocol_fuzz import framed, fuzz_board, fuzz_host_loop, fuzz_parser, summary
 
+from embevo.hil import protocol as P
 from embevo.hil.firmware import write_bundle
 
 
@@ -37,3 +40,38 @@ def test_the_micropython_board_fuzzed(tmp_path, seed):
     # Every kind of answer was reached: refusals, and real runs among the fuzz.
     for kind in ("NAK", "ERR", "READY", "OUT", "END", "FINAL", "CLOSED"):
         assert counts[f"answer {kind}"] > 0, summary(counts)
+
+
+def board_argv(folder, micropython):
+    if micropython:
+        write_bundle(folder, mpy=True)
+        return [str(MICROPYTHON), "-X", f"heapsize={BOARD_HEAP_KB}k", "main.py"]
+    write_bundle(folder)
+    return [sys.executable, "main.py"]
+
+
+@pytest.mark.parametrize(
+    "micropython",
+    [
+        pytest.param(True, marks=needs_micropython, id="micropython"),
+        pytest.param(False, id="cpython"),
+    ],
+)
+def test_the_issues_inputs_get_a_nak_and_the_board_goes_on(tmp_path, micropython):
+    # Non-UTF-8 bytes (a UnicodeError in readline() once) and a 5,000-byte line (a
+    # MemoryError once), then a real run's first lines.
+    argv = board_argv(tmp_path, micropython)
+    lines = [b"\xff\xfe\x80 STEP 1\n", framed(b"STEP \xff\xfe 1")]  # the second checksummed
+    init = P.frame("INIT " + " ".join(SETTINGS.init_fields(0, 0)))
+    step = P.encode("STEP", 0, *[0.5] * 10)
+    data = lines[0] + lines[1] + b"x" * 5000 + b"\n" + b"\xc3" * 401 + b"\n" + init + step
+    result = subprocess.run(argv, input=data, capture_output=True, cwd=tmp_path, timeout=30)
+    answers = [P.parse_line(line) for line in result.stdout.splitlines()]
+    assert [m.type for m in answers] == ["HELLO", "NAK", "NAK", "NAK", "NAK", "READY", "OUT"]
+    assert [" ".join(m.fields) for m in answers[1:5]] == [
+        "corrupted line",
+        "corrupted line",
+        "line too long",
+        "line too long",
+    ]
+    assert result.returncode == 0

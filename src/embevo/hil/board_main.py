@@ -11,7 +11,7 @@
 # fitnesses through ask/tell, exact because the core is deterministic. That way no state
 # dict and no checkpoint module ever sit in the board's heap. FINISH keeps the journal;
 # CLOSE, which the host sends once it has accepted everything FINISH sent, deletes it.
-# Input is read as bytes, at most 512 a line (protocol.HOST_MAX_LINE): any bytes get a NAK
+# Input is read as bytes, at most 400 a line (protocol.HOST_MAX_LINE): any bytes get a NAK
 # or an ERR, never kill the board (a longer line is read to its end in pieces and refused).
 # Plain MicroPython: no typing, no dataclasses, no f-strings.
 import binascii
@@ -50,7 +50,7 @@ def hexd(x):
 
 def unhexd(text):
     if len(text) != 16:
-        raise ValueError("bad float " + text)
+        raise ValueError("bad float %r" % text)
     return struct.unpack("<d", binascii.unhexlify(text))[0]
 
 
@@ -77,8 +77,8 @@ class Board:
             cls = OnePlusOneOnline
         elif name == "restart":
             cls = RestartOnline
-        else:  # (raised: the handler makes the name printable)
-            raise ValueError("unknown algorithm " + name)
+        else:
+            raise ValueError("unknown algorithm %r" % name)
         slots = int(fields[5])
         step = int(fields[6])
         algo_params = {}
@@ -108,6 +108,7 @@ class Board:
             except ValueError as error:
                 send("ERR cannot resume at slot %d: %s" % (slots, error))
                 return
+        gc.collect()  # the replay's garbage, before the run's lasting objects are made
         self.n_inputs = int(fields[2])
         self.readings = [0.0] * self.n_inputs
         self.adapter = OnlineAdapter(
@@ -217,35 +218,33 @@ def main():
     board = Board()
     send("HELLO 3 embevo")
     read = sys.stdin.buffer.readline
+    line = None
     while True:
         try:
-            # A line of at most 512 bytes ("\r\n" included), read in two pieces at most: a
+            # A line of at most 400 bytes ("\r\n" included), read in two pieces at most: a
             # bigger buffer would need a bigger free block of the heap.
-            line = read(256)
+            line = read(200)
             if not line:
                 break
             if line[-1] != 10:
-                line += read(256)
-            if line[-1] != 10 and len(line) == 512:  # too long: skip to its end
+                line += read(200)
+            if line[-1] != 10 and len(line) == 400:  # too long: skip to its end
                 piece = line
                 line = None
                 while piece and piece[-1] != 10:
-                    piece = read(256)
+                    piece = read(200)
                 send("NAK line too long")
             else:
                 answer(board, line)
+                line = None  # not alive while the next line is read
         except Exception as error:  # a bad line must not kill the board
             line = None
             gc.collect()
             if isinstance(error, UnicodeError):  # a checksummed line that is not ASCII
                 send("NAK corrupted line")
                 continue
-            try:  # the message, as printable ASCII without "*" and without empty fields
-                text = bytearray(str(error)[:200].encode())
-                for i in range(len(text)):
-                    if text[i] < 32 or text[i] > 126 or text[i] == 42:
-                        text[i] = 63
-                text = " ".join(text.decode().split()) or "-"
+            try:  # one line without "*" or empty fields (input is only ever shown as repr)
+                text = " ".join(str(error)[:200].replace("*", "?").split()) or "-"
                 send("ERR %s: %s" % (type(error).__name__, text))
             except MemoryError:
                 send("ERR MemoryError")

@@ -23,7 +23,7 @@ from embevo.errors import EmbevoError
 PROTOCOL_VERSION = 3
 MAX_LINE = 1024
 # The longest line the board reads (it refuses longer ones): host lines are short.
-HOST_MAX_LINE = 512
+HOST_MAX_LINE = 400
 
 # Board -> host message types, with their field counts (None: variable, checked below).
 BOARD_TYPES = ("HELLO", "READY", "END", "OUT", "NAK", "ERR", "HOF", "FINAL", "CLOSED")
