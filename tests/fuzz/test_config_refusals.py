@@ -95,7 +95,7 @@ def test_a_huge_config(tmp_path):
         ("validation" + ".a" * 5000 + "=1", r"at most 8 parts"),
         ("validation..top=1", r"none empty"),
         ("recovery_steps=100000000000000000000", r"'recovery_steps' must be <= 1e\+12"),
-        ("algorithms.a.hall_of_fame_size=1000000000", r"hall_of_fame_size' must be <= 1e\+06"),
+        ("algorithms.a.hall_of_fame_size=1000000000", r"hall_of_fame_size' must be <= 100,000"),
         ("algorithms.a=3", r"\[algorithms.a\] must be a table"),
         ("slots.x=3", r"'slots' is not a table"),
     ],

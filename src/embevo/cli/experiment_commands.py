@@ -12,17 +12,22 @@ from pathlib import Path
 
 from embevo.errors import EmbevoError
 
+MAX_JOBS = 1024  # worker processes: each holds its own compiled simulator (~200 MB)
 
-def _count(minimum: int):
-    """An argparse type: an int >= `minimum`, else a clear usage error."""
+
+def _count(minimum: int, maximum: int | None = None):
+    """An argparse type: an int in [`minimum`, `maximum`], else a clear usage error."""
 
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+            shown = text if len(text) <= 40 else text[:30] + "..."
+            raise argparse.ArgumentTypeError(f"expected an integer, got {shown!r}") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"expected an integer <= {maximum}, got {value}")
         return value
 
     return parse
@@ -219,7 +224,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _add_execution(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--jobs", type=_count(1), default=1, help="processes (or Ray CPUs) to use (default 1)"
+        "--jobs",
+        type=_count(1, MAX_JOBS),
+        default=1,
+        help=f"processes (or Ray CPUs) to use (default 1, at most {MAX_JOBS})",
     )
     p.add_argument("--backend", choices=("local", "ray"), default="local")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")

@@ -650,6 +650,7 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
     returned store holds the folder's lock (a second writer is refused)."""
     from embevo import __version__
     from embevo.experiment.lock import FolderLock
+    from embevo.experiment.preflight import check_resources
 
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
@@ -658,6 +659,7 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
         raise EmbevoError(
             f"{folder}: already holds an experiment (use `embevo run --resume {folder}`)"
         )
+    check_resources(config, folder)  # memory and disk: refused before anything is written
     plans = plan_runs(config)
     made_folder = not folder.exists()
     try:

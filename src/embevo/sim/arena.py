@@ -34,6 +34,17 @@ ASCII_OBSTACLE_FRACTION = 0.4  # an ASCII 'o' is a disc of radius 0.4 cells, cen
 _TOML_KEYS = ("name", "description", "boundary", "walls", "obstacles", "poses", "clearance")
 _ASCII_CHARS = "#.o123456789"
 
+# Documented limits (docs/sim.md): an arena beyond them would take minutes to load, or
+# memory and numbers the simulator cannot hold.
+MAX_ARENA_BYTES = 16_000_000  # an arena file
+MAX_GRID_SIDE = 1000  # rows, and columns, of an ASCII grid
+MAX_POINTS = 100_000  # boundary and wall points of a TOML arena
+MAX_OBSTACLES = 10_000
+COORDINATE_LIMIT = 1e5  # metres: |x| and |y| of every point, extent of a grid
+MIN_SEGMENT = 1e-6  # metres: a shorter wall segment is a zero-length wall
+HEADING_LIMIT = 360.0  # degrees
+MIN_CELL = 1e-3  # metres
+
 
 class ArenaError(EmbevoError):
     """A malformed arena file or an unknown arena name; the message says where and what."""
@@ -202,9 +213,21 @@ def load_arena(name_or_path: str | Path | Arena = DEFAULT_ARENA) -> Arena:
         return name_or_path
     text_name = str(name_or_path)
     path = Path(text_name)
-    if path.suffix in (".toml", ".txt") or path.exists():
-        if not path.is_file():
-            raise ArenaError(f"{text_name}: no such arena file")
+    shown = (
+        text_name if len(text_name) <= 80 else text_name[:60] + f"... ({len(text_name)} characters)"
+    )
+    try:
+        is_file = path.suffix in (".toml", ".txt") or path.exists()
+        if is_file and not path.is_file():
+            if path.is_dir():
+                raise ArenaError(f"{shown}: is a folder, expected an arena file (.toml or .txt)")
+            raise ArenaError(f"{shown}: no such arena file")
+    except OSError as error:  # a name too long for a file name, ...
+        raise ArenaError(
+            f"unknown arena {shown!r}: not a shipped name, nor a usable file name"
+            f" ({error.strerror})"
+        ) from None
+    if is_file:
         return _load_file(path, display=text_name)
     folder = resources.files("embevo.sim") / "arenas"
     for suffix in (".toml", ".txt"):
@@ -212,13 +235,18 @@ def load_arena(name_or_path: str | Path | Arena = DEFAULT_ARENA) -> Arena:
         if entry.is_file():
             return _load_text(entry.read_text(encoding="utf-8"), suffix, display=entry.name)
     raise ArenaError(
-        f"unknown arena {text_name!r} (expected a shipped name: {', '.join(list_arenas())};"
+        f"unknown arena {shown!r} (expected a shipped name: {', '.join(list_arenas())};"
         " or a path to a .toml or .txt file)"
     )
 
 
 def _load_file(path: Path, display: str) -> Arena:
     try:
+        if path.stat().st_size > MAX_ARENA_BYTES:
+            raise ArenaError(
+                f"{display}: {path.stat().st_size:,} bytes, more than the limit of"
+                f" {MAX_ARENA_BYTES:,} for an arena file"
+            )
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as error:
         raise ArenaError(f"{display}: not UTF-8 text ({error.reason})") from None
@@ -229,6 +257,11 @@ def _load_file(path: Path, display: str) -> Arena:
 
 
 def _load_text(text: str, suffix: str, display: str) -> Arena:
+    if len(text) > MAX_ARENA_BYTES:
+        raise ArenaError(
+            f"{display}: {len(text):,} characters, more than the limit of {MAX_ARENA_BYTES:,}"
+            " for an arena file"
+        )
     if suffix == ".toml":
         return parse_toml_arena(text, display=display)
     return parse_ascii_arena(text, display=display)
@@ -240,6 +273,10 @@ def _load_text(text: str, suffix: str, display: str) -> Arena:
 
 def _is_number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _is_coordinate(value: object) -> bool:
+    return _is_number(value) and abs(value) <= COORDINATE_LIMIT
 
 
 def _key_line(text: str, key: str) -> str:
@@ -267,21 +304,47 @@ class _TomlContext:
     def points(self, value: object, key: str, min_points: int) -> np.ndarray:
         if not isinstance(value, list) or len(value) < min_points:
             raise self.error(
-                key, f"expected a list of at least {min_points} points [x, y], got {value!r}"
+                key,
+                f"expected a list of at least {min_points} points [x, y], got {_short(value)}",
             )
         for k, point in enumerate(value):
             if not (isinstance(point, list) and len(point) == 2 and all(map(_is_number, point))):
                 raise self.error(
-                    f"{key}[{k}]", f"expected a point [x, y] of two numbers, got {point!r}", key
+                    f"{key}[{k}]",
+                    f"expected a point [x, y] of two numbers, got {_short(point)}",
+                    key,
                 )
-        return np.asarray(value, dtype=np.float64)
+            if not all(map(_is_coordinate, point)):
+                raise self.error(
+                    f"{key}[{k}]",
+                    f"expected coordinates within +-{COORDINATE_LIMIT:g} m, got {_short(point)}",
+                    key,
+                )
+        points = np.asarray(value, dtype=np.float64)
+        lengths = np.hypot(np.diff(points[:, 0]), np.diff(points[:, 1]))
+        if np.any(lengths < MIN_SEGMENT):
+            k = int(np.argmax(lengths < MIN_SEGMENT))
+            raise self.error(
+                key,
+                f"points {k} and {k + 1} ({points[k].tolist()}, {points[k + 1].tolist()}) make a"
+                f" zero-length wall: expected consecutive points at least {MIN_SEGMENT:g} m apart",
+            )
+        return points
+
+
+def _short(value: object) -> str:
+    """`value` for an error message, cut short (it may be a whole array of the file)."""
+    text = repr(value)
+    return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
 
 
 def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
     """An arena from the text of a TOML arena file; ``display`` names the file in errors."""
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
+    except RecursionError:
+        raise ArenaError(f"{display}: invalid TOML: nested too deeply") from None
+    except ValueError as error:  # TOMLDecodeError, or an integer too long to convert
         message = str(error)
         match = re.search(r"\(at line (\d+), column (\d+)\)", message)
         where = f"line {match.group(1)}, column {match.group(2)}: " if match else ""
@@ -294,13 +357,17 @@ def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
     stem = Path(display).stem
     name = data.get("name", stem)
     if not isinstance(name, str) or not name:
-        raise ctx.error("name", f"expected a non-empty string, got {name!r}")
+        raise ctx.error("name", f"expected a non-empty string, got {_short(name)}")
     description = data.get("description", "")
     if not isinstance(description, str):
-        raise ctx.error("description", f"expected a string, got {description!r}")
+        raise ctx.error("description", f"expected a string, got {_short(description)}")
     clearance = data.get("clearance", DEFAULT_CLEARANCE)
-    if not _is_number(clearance) or clearance <= 0:
-        raise ctx.error("clearance", f"expected a positive number in metres, got {clearance!r}")
+    if not _is_coordinate(clearance) or clearance <= 0:
+        raise ctx.error(
+            "clearance",
+            f"expected a positive number in metres (at most {COORDINATE_LIMIT:g}), got"
+            f" {_short(clearance)}",
+        )
     clearance = float(clearance)
 
     if "boundary" not in data:
@@ -323,7 +390,12 @@ def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
 
     walls = data.get("walls", [])
     if not isinstance(walls, list):
-        raise ctx.error("walls", f"expected a list of polylines [[x, y], ...], got {walls!r}")
+        raise ctx.error("walls", f"expected a list of polylines [[x, y], ...], got {_short(walls)}")
+    n_points = len(data["boundary"]) + sum(len(w) if isinstance(w, list) else 1 for w in walls)
+    if n_points > MAX_POINTS:
+        raise ctx.error(
+            "walls", f"{n_points:,} boundary and wall points, more than the limit {MAX_POINTS:,}"
+        )
     solids: list[np.ndarray] = []
     for w, polyline in enumerate(walls):
         key = f"walls[{w}]"
@@ -335,23 +407,30 @@ def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
                     f"wall point ({x:g}, {y:g}) is outside the bounds (the outer boundary)",
                     "walls",
                 )
-        lengths = np.hypot(np.diff(points[:, 0]), np.diff(points[:, 1]))
-        if np.any(lengths == 0):
-            raise ctx.error(key, "expected consecutive points to differ (a zero-length wall)")
         if len(points) >= 4 and np.array_equal(points[0], points[-1]):
             solids.append(points)
         segments.append(_polyline_segments(points))
 
     obstacles_value = data.get("obstacles", [])
     if not isinstance(obstacles_value, list):
-        raise ctx.error("obstacles", f"expected a list of [x, y, r], got {obstacles_value!r}")
+        raise ctx.error("obstacles", f"expected a list of [x, y, r], got {_short(obstacles_value)}")
+    if len(obstacles_value) > MAX_OBSTACLES:
+        raise ctx.error(
+            "obstacles",
+            f"{len(obstacles_value):,} obstacles, more than the limit {MAX_OBSTACLES:,}",
+        )
     obstacles = np.zeros((len(obstacles_value), 3))
     for k, item in enumerate(obstacles_value):
         key = f"obstacles[{k}]"
-        if not (isinstance(item, list) and len(item) == 3 and all(map(_is_number, item))):
-            raise ctx.error(key, f"expected [x, y, r] of three numbers, got {item!r}", "obstacles")
+        if not (isinstance(item, list) and len(item) == 3 and all(map(_is_coordinate, item))):
+            raise ctx.error(
+                key,
+                f"expected [x, y, r] of three numbers within +-{COORDINATE_LIMIT:g} m,"
+                f" got {_short(item)}",
+                "obstacles",
+            )
         x, y, r = (float(v) for v in item)
-        if r <= 0:
+        if r < MIN_SEGMENT:
             raise ctx.error(key, f"expected a positive radius, got {r:g}", "obstacles")
         if not _point_in_polygon(x, y, boundary):
             raise ctx.error(
@@ -366,11 +445,23 @@ def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
         raise ctx.error("poses", "expected a table of at least one name = [x, y, heading_deg]")
     poses: list[Pose] = []
     names: list[str] = []
+    if len(poses_value) > MAX_OBSTACLES:
+        raise ctx.error(
+            "poses", f"{len(poses_value):,} poses, more than the limit {MAX_OBSTACLES:,}"
+        )
     for pose_name, value in poses_value.items():
         key = f"poses.{pose_name}"
         if not (isinstance(value, list) and len(value) == 3 and all(map(_is_number, value))):
             raise ctx.error(
-                key, f"expected [x, y, heading_deg] of three numbers, got {value!r}", pose_name
+                key,
+                f"expected [x, y, heading_deg] of three numbers, got {_short(value)}",
+                pose_name,
+            )
+        if abs(value[2]) > HEADING_LIMIT:
+            raise ctx.error(
+                key,
+                f"expected a heading in degrees within +-{HEADING_LIMIT:g}, got {value[2]!r}",
+                pose_name,
             )
         poses.append(Pose(float(value[0]), float(value[1]), math.radians(float(value[2]))))
         names.append(str(pose_name))
@@ -435,18 +526,21 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
             heading = re.fullmatch(r"heading\s+([1-9])", key)
             if heading:
                 try:
-                    headings[heading.group(1)] = (float(value), number)
+                    degrees = float(value)
                 except ValueError:
+                    degrees = math.nan
+                if not abs(degrees) <= HEADING_LIMIT:
                     raise ArenaError(
-                        f"{display}: line {number}: key '{key}': expected a heading in degrees,"
-                        f" got {value!r}"
-                    ) from None
+                        f"{display}: line {number}: key '{key}': expected a heading in degrees"
+                        f" within +-{HEADING_LIMIT:g}, got {_short(value)}"
+                    )
+                headings[heading.group(1)] = (degrees, number)
             elif key in ("name", "cell", "clearance"):
                 header[key] = (value, number)
             else:
                 raise ArenaError(
-                    f"{display}: line {number}: unknown key {key!r} (expected one of: name, cell,"
-                    " clearance, heading N)"
+                    f"{display}: line {number}: unknown key {_short(key)} (expected one of: name,"
+                    " cell, clearance, heading N)"
                 )
             continue
         rows.append((raw.rstrip(), number))
@@ -464,10 +558,10 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
             result = float(value)
         except ValueError:
             result = math.nan
-        if not math.isfinite(result) or result <= 0:
+        if not math.isfinite(result) or not MIN_CELL <= result <= COORDINATE_LIMIT:
             raise ArenaError(
                 f"{display}: line {number}: key '{key}': expected a positive number in metres,"
-                f" got {value!r}"
+                f" got {_short(value)} (from {MIN_CELL:g} to {COORDINATE_LIMIT:g})"
             )
         return result
 
@@ -476,7 +570,22 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
     name = header.get("name", (Path(display).stem, 0))[0]
     if not rows:
         raise ArenaError(f"{display}: no grid rows (expected rows of '#', '.', 'o', '1'-'9')")
+    if len(rows) > MAX_GRID_SIDE:
+        raise ArenaError(
+            f"{display}: line {rows[MAX_GRID_SIDE][1]}: the grid has {len(rows):,} rows, more"
+            f" than the limit {MAX_GRID_SIDE}"
+        )
     width = len(rows[0][0].strip())
+    if width > MAX_GRID_SIDE:
+        raise ArenaError(
+            f"{display}: line {rows[0][1]}: the grid has {width:,} columns, more than the"
+            f" limit {MAX_GRID_SIDE}"
+        )
+    if max(len(rows), width) * cell > COORDINATE_LIMIT:
+        raise ArenaError(
+            f"{display}: the grid is {max(len(rows), width) * cell:g} m across, more than the"
+            f" limit {COORDINATE_LIMIT:g} m (key 'cell')"
+        )
     grid: list[str] = []
     for raw, number in rows:
         row = raw.strip()
@@ -566,45 +675,31 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
 
 
 def _grid_segments(mask: np.ndarray, cell: float) -> np.ndarray:
-    """The edges between wall and free cells, merged into maximal straight segments."""
+    """The edges between wall and free cells, merged into maximal straight segments.
+
+    In a fixed order (horizontal edges row by row, then vertical ones column by column;
+    wall above/left before wall below/right), found a row of cells at a time."""
     n_rows, n_cols = mask.shape
     ymax = n_rows * cell
     segments: list[tuple[float, float, float, float]] = []
 
-    def wall(r: int, c: int) -> bool:
-        return 0 <= r < n_rows and 0 <= c < n_cols and bool(mask[r, c])
-
-    def inside(r: int, c: int) -> bool:
-        return 0 <= r < n_rows and 0 <= c < n_cols
+    def runs(edge: np.ndarray) -> list[tuple[int, int]]:
+        """The [start, end) index ranges where `edge` is True."""
+        steps = np.diff(np.concatenate([[0], edge.astype(np.int8), [0]]))
+        return list(zip(np.flatnonzero(steps == 1), np.flatnonzero(steps == -1), strict=True))
 
     # Horizontal edges: the line below row r (between rows r and r + 1), for both facings.
-    for r in range(-1, n_rows):
-        for facing in (0, 1):
-            start = None
-            for c in range(n_cols + 1):
-                edge = False
-                if c < n_cols and inside(r, c) and inside(r + 1, c):
-                    upper, lower = wall(r, c), wall(r + 1, c)
-                    edge = (upper and not lower) if facing == 0 else (lower and not upper)
-                if edge and start is None:
-                    start = c
-                elif not edge and start is not None:
-                    y = ymax - (r + 1) * cell
-                    segments.append((start * cell, y, c * cell, y))
-                    start = None
+    for r in range(n_rows - 1):
+        upper, lower = mask[r], mask[r + 1]
+        y = ymax - (r + 1) * cell
+        for edge in (upper & ~lower, lower & ~upper):
+            segments.extend((int(a) * cell, y, int(b) * cell, y) for a, b in runs(edge))
     # Vertical edges: the line right of column c.
-    for c in range(-1, n_cols):
-        for facing in (0, 1):
-            start = None
-            for r in range(n_rows + 1):
-                edge = False
-                if r < n_rows and inside(r, c) and inside(r, c + 1):
-                    left, right = wall(r, c), wall(r, c + 1)
-                    edge = (left and not right) if facing == 0 else (right and not left)
-                if edge and start is None:
-                    start = r
-                elif not edge and start is not None:
-                    x = (c + 1) * cell
-                    segments.append((x, ymax - start * cell, x, ymax - r * cell))
-                    start = None
+    for c in range(n_cols - 1):
+        left, right = mask[:, c], mask[:, c + 1]
+        x = (c + 1) * cell
+        for edge in (left & ~right, right & ~left):
+            segments.extend(
+                (x, ymax - int(a) * cell, x, ymax - int(b) * cell) for a, b in runs(edge)
+            )
     return np.array(segments, dtype=np.float64).reshape(-1, 4)

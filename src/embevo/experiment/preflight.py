@@ -1,0 +1,108 @@
+"""Checks before an experiment writes anything: will its runs fit in memory and on disk?
+
+`embevo run` (and every other way of starting an experiment) calls `check_resources`
+before it makes a folder, so that an experiment that cannot fit is refused at once,
+saying how much it would need, instead of failing after a minute of swapping or a
+filled disk. The estimates are lower bounds, from measured sizes (see the constants).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+from embevo.errors import EmbevoError
+
+SLOT_ROW_BYTES = 64  # measured: the slots table holds 64 bytes per slot
+LINEAGE_ROW_BYTES = 24  # a swarm also records each slot's lineage
+GRID_TEMPORARIES = 10  # measured: building the wall grid peaks at ~10 (cells, walls) arrays
+RUN_BASE_BYTES = 20_000  # a run's algorithm, state and checkpoint, kept while it runs
+ARRAY_OVERHEAD = 64  # an array('d') object besides its doubles
+
+
+def physical_memory() -> int:
+    """The machine's memory in bytes (0 when the system does not say)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def free_disk(folder: Path) -> int:
+    """Free bytes on the file system that `folder` is (or will be) on."""
+    path = Path(os.path.abspath(folder))
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    try:
+        return shutil.disk_usage(path).free
+    except OSError:
+        return 0
+
+
+def grid_bytes(arena: Any, robot: Any) -> int:
+    """Peak memory of the simulator's broad phase for `arena` (BatchWorld._build_grid):
+    per grid cell, the distance to every wall and obstacle."""
+    try:
+        from embevo.sim.world import _GRID_MAX_CELLS as max_cells
+    except ImportError:  # pragma: no cover - the simulator renamed it
+        max_cells = 40_000
+    reach = robot.radius + max(max(robot.sensor_ranges), robot.v_max * robot.dt) + 1e-6
+    xmin, ymin, xmax, ymax = arena.bounds
+    width, height = xmax - xmin, ymax - ymin
+    h = max(reach / 2.0, math.sqrt(width * height / max_cells))
+    cells = max(1, math.ceil(width / h)) * max(1, math.ceil(height / h))
+    items = arena.n_walls + int(arena.obstacles.shape[0])
+    return cells * items * 8 * GRID_TEMPORARIES
+
+
+def run_bytes(spec: dict[str, Any], n_genes: int) -> int:
+    """Memory that one run of the algorithm `spec` holds from its start."""
+    genome = n_genes * 8 + ARRAY_OVERHEAD
+    kept = 0
+    if spec["type"] in ("online", "restart") and spec.get("hall_of_fame_size"):
+        kept += (spec["hall_of_fame_size"] + 1) * genome  # made at the start, reused
+    if spec["type"] == "mu-plus-one":
+        kept += spec.get("mu", 5) * genome * 2
+    return RUN_BASE_BYTES + kept
+
+
+def _size(n: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= scale:
+            return f"{n / scale:,.1f} {unit}"
+    return f"{n / 1e3:,.0f} KB"
+
+
+def check_resources(config: Any, folder: Path) -> None:
+    """Refuse (an EmbevoError) an experiment whose runs cannot fit in this machine's memory
+    or on the disk of `folder`; nothing is written."""
+    from embevo.experiment.runner import arena_and_robot
+
+    arena, robot = arena_and_robot(config["arena"], config["robot"])
+    memory = physical_memory()
+    grid = grid_bytes(arena, robot)
+    if memory and grid > memory:
+        raise EmbevoError(
+            f"config key 'arena': the simulator would need about {_size(grid)} of memory for"
+            f" the wall grid of arena '{arena.name}' ({arena.n_walls:,} walls), more than"
+            f" this machine's {_size(memory)}; use an arena with fewer walls"
+        )
+    robots = config["runs"] * config["robots"]
+    runs = sum(robots * run_bytes(spec, robot.n_genes) for spec in config.algorithms.values())
+    if memory and runs + grid > memory:
+        raise EmbevoError(
+            f"config keys 'runs', 'robots', 'hall_of_fame_size', 'mu': the runs would hold"
+            f" about {_size(runs + grid)} of memory, more than this machine's {_size(memory)}"
+        )
+    per_slot = SLOT_ROW_BYTES + (LINEAGE_ROW_BYTES if config["robots"] > 1 else 0)
+    disk = robots * len(config.algorithms) * config["slots"] * per_slot
+    free = free_disk(folder)
+    if disk > free:
+        raise EmbevoError(
+            f"config keys 'slots', 'runs': {robots * len(config.algorithms):,} runs x"
+            f" {config['slots']:,} slots need at least {_size(disk)} of disk for their slot"
+            f" rows, more than the {_size(free)} free at {folder}"
+        )
