@@ -18,7 +18,9 @@ each other: the cost of a swarm.
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import os
 import subprocess
 import sys
@@ -179,6 +181,39 @@ def run_bench(
         **compile_info,
     }
     return result
+
+
+SWARM_ROBOTS_PER_FIELD = 50  # the density of ``embevo bench --swarm``: 50 robots in the field
+
+
+def swarm_arena(n_robots: int) -> Arena:
+    """The field for up to 75 robots; beyond, copies of it side by side (closed rooms), about
+    :data:`SWARM_ROBOTS_PER_FIELD` robots to each, so that a swarm keeps the field's density."""
+    field = load_arena(SWARM_ARENA)
+    tiles = max(1, round(n_robots / SWARM_ROBOTS_PER_FIELD))
+    if tiles == 1:
+        return field
+    rows = math.isqrt(tiles)
+    cols = math.ceil(tiles / rows)
+    xmin, ymin, xmax, ymax = field.bounds
+    w, h = xmax - xmin, ymax - ymin
+    walls, obstacles, solids = [], [], []
+    for r in range(rows):
+        for c in range(cols):
+            shift = np.array([c * w, r * h])
+            walls.append(field.walls + np.tile(shift, 2))
+            obstacles.append(field.obstacles + np.append(shift, 0.0))
+            solids += [polygon + shift for polygon in field.solid_polygons]
+    boundary = np.array([[xmin, ymin], [xmin + cols * w, ymin], [xmin + cols * w, ymin + rows * h],
+                         [xmin, ymin + rows * h], [xmin, ymin]])  # fmt: skip
+    return dataclasses.replace(
+        field,
+        name=f"{field.name}-{rows}x{cols}",
+        walls=np.concatenate(walls),
+        obstacles=np.concatenate(obstacles),
+        boundary=boundary,
+        solid_polygons=solids,
+    )
 
 
 def _open_arena_with_walls(n_walls: int, seed: int) -> Arena:

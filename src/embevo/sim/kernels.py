@@ -1,47 +1,43 @@
 """Compiled (numba) kernels: perceptron, ray-cast sensors, swept-circle motion, fitness.
 
-Everything a step does for one robot lives in the ``@njit`` functions below, and both the
-per-step driver (:func:`step_batch`) and the whole-slot drivers (:func:`slot_independent`,
-:func:`slot_independent_parallel`, :func:`slot_shared`) call the same ones, so that the two
-paths give bit-identical results. ``cache=True`` keeps the machine code on disk.
+Everything a step does for one robot lives in the functions below, and the per-step driver
+(:func:`step_batch`) and the whole-slot drivers (:func:`slot_independent`,
+:func:`slot_independent_parallel`, :func:`slot_shared`) all call the same ones, so the paths
+give bit-identical results. The serial and threaded slot drivers are one Python function
+(a ``prange`` loop) compiled twice. Every kernel is compiled on its first call and cached on
+disk (``cache=True``).
 
-Data layout (built by :mod:`embevo.sim.world`):
+A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo.sim.world`):
 
-* ``segs`` ``(W, 7)``: wall segments ``ax, ay, ex, ey, nx, ny, length`` (start point,
-  direction ``B - A``, unit normal, length).
-* ``circs`` ``(K, 3)``: round obstacles ``x, y, r``.
-* broad phase: a uniform grid of cells; cell ``c`` lists the walls ``seg_idx[seg_start[c]:
-  seg_start[c + 1]]`` and obstacles ``circ_idx[circ_start[c]:circ_start[c + 1]]`` that lie
-  within sensing or moving reach of any point of the cell.
-* ``sensors`` ``(S, 3)``: ``cos(angle), sin(angle), range``.
-* ``params``: the float parameters indexed by the ``P_*`` constants.
-* ``rng`` ``(n,)`` uint64: one splitmix64 noise stream per robot.
+* :class:`Geometry`: the arena's walls ``segs (W, 7)`` (``ax, ay, ex, ey, nx, ny, length``:
+  start, direction ``B - A``, unit normal, length), discs ``circs (K, 3)`` (``x, y, r``) and
+  the broad-phase grid: cell ``c`` lists the walls ``seg_idx[seg_start[c]:seg_start[c + 1]]``
+  and discs ``circ_idx[circ_start[c]:circ_start[c + 1]]`` within sensing or moving reach.
+* :class:`Model`: the robot model (sensors ``(S, 3)`` = ``cos, sin, range``; body, drive,
+  noise levels).
+* :class:`State`: what moves: poses, readings, measured speeds, one splitmix64 noise stream
+  per robot.
+* :class:`Crowd`: robots sharing an arena: a cell list of the robots (rebuilt each phase of
+  a step, cells at least as wide as any neighbour search, so a search reads 3 x 3 cells at
+  most) and a scratch list of neighbours.
+
+The controller and the reward are plugged in as compiled functions (``controller(genomes,
+readings, i, out)``, ``reward(readings, i, translational, rotational)``): :func:`compile_drivers`
+compiles the drivers' Python source around them; the module's entry points (and their disk
+cache) bind the perceptron and the obstacle-avoidance fitness. ``error_model="numpy"``
+everywhere: a float division never checks for zero (none here can divide by zero).
 """
 
 from __future__ import annotations
 
 import math
+from types import FunctionType
+from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit, prange
-
-P_RADIUS = 0
-P_VMAX = 1
-P_WMAX = 2
-P_DT = 3
-P_WHEELS = 4  # 1.0 for the wheel drive, 0.0 for v-w
-P_AXLE = 5
-P_SENSOR_NOISE = 6
-P_MOTOR_NOISE = 7
-P_GRID_X0 = 8
-P_GRID_Y0 = 9
-P_GRID_INV_H = 10
-P_GRID_NX = 11
-P_GRID_NY = 12
-P_SKIN = 13
-P_SHARED = 14  # 1.0 when robots share the arena (see and hit each other)
-P_HASH = 15  # 1.0 when shared robots are found through the spatial hash (many robots)
-N_PARAMS = 16
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 SKIN = 1e-7  # metres: the gap a stopped robot keeps from what it touched
 _NO_HIT = 2.0  # a sweep fraction meaning "no contact within this move"
@@ -55,12 +51,110 @@ _S31 = np.uint64(31)
 _S11 = np.uint64(11)
 _TWO_PI = 2.0 * math.pi
 
+_OPTIONS = {"cache": True, "error_model": "numpy"}
+kernel = njit(**_OPTIONS)
+
+
+@intrinsic
+def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
+    """The bundle (or array) again, its arrays without an owner (a null meminfo).
+
+    Why: numba counts references to every array it passes to a function, with atomic
+    increments and decrements that also keep the compiler from holding values in registers
+    across the call. The slot drivers borrow their bundles once, while the caller keeps
+    them alive, so the calls of the robot loop count nothing; numba's threaded loops do the
+    same to their arrays, which is why ``prange`` was fast on one thread and ``range`` not.
+    """
+
+    def plain(context, builder, ty, value):
+        if not isinstance(ty, types.Array):
+            return value
+        ary = context.make_array(ty)(context, builder, value=value)
+        out = context.make_array(ty)(context, builder)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(out, name, getattr(ary, name))
+        out.meminfo = cgutils.get_null_value(out.meminfo.type)
+        out.parent = cgutils.get_null_value(out.parent.type)
+        return out._getvalue()
+
+    def codegen(context, builder, signature, args):
+        ty = signature.args[0]
+        if not isinstance(ty, types.BaseTuple):
+            return plain(context, builder, ty, args[0])
+        values = [
+            plain(context, builder, t, builder.extract_value(args[0], k))
+            for k, t in enumerate(ty.types)
+        ]
+        return context.make_tuple(builder, ty, values)
+
+    return bundle(bundle), codegen
+
+
+class Geometry(NamedTuple):
+    """The arena: walls, discs and the broad-phase grid that lists them per cell."""
+
+    segs: np.ndarray
+    circs: np.ndarray
+    seg_start: np.ndarray
+    seg_idx: np.ndarray
+    circ_start: np.ndarray
+    circ_idx: np.ndarray
+    x0: float
+    y0: float
+    inv_h: float
+    nx: int
+    ny: int
+
+
+class Model(NamedTuple):
+    """The robot model: sensors ``(S, 3)``, body, drive and noise levels."""
+
+    sensors: np.ndarray
+    radius: float
+    v_max: float
+    w_max: float
+    dt: float
+    wheels: bool
+    axle: float
+    sensor_noise: float
+    motor_noise: float
+    skin: float
+
+
+class State(NamedTuple):
+    """What changes from step to step, one row per robot."""
+
+    pos: np.ndarray
+    readings: np.ndarray
+    speeds: np.ndarray
+    rng: np.ndarray
+
+
+class Crowd(NamedTuple):
+    """Robots sharing one arena: who sees and bumps into whom.
+
+    ``shared`` False: robots in their own arena copies (nothing else is read). ``hashed``:
+    neighbours come from the cell list (``cell_start``, ``cell_items``) over the grid
+    ``x0, y0, inv_h, nx, ny``; otherwise every robot is scanned.
+    """
+
+    shared: bool
+    hashed: bool
+    x0: float
+    y0: float
+    inv_h: float
+    nx: int
+    ny: int
+    cell_start: np.ndarray
+    cell_items: np.ndarray
+    near: np.ndarray
+
 
 # ---------------------------------------------------------------------------------------------
 # Noise: splitmix64 per robot, Box-Muller normals
 
 
-@njit(cache=True)
+@kernel
 def _next_u64(rng: np.ndarray, i: int) -> np.uint64:
     z = rng[i] + _GOLDEN
     rng[i] = z
@@ -69,13 +163,13 @@ def _next_u64(rng: np.ndarray, i: int) -> np.uint64:
     return z ^ (z >> _S31)
 
 
-@njit(cache=True)
+@kernel
 def _uniform(rng: np.ndarray, i: int) -> float:
     """A float in (0, 1]: never 0, so that Box-Muller's log is finite."""
     return (float(_next_u64(rng, i) >> _S11) + 1.0) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True)
+@kernel
 def normal(rng: np.ndarray, i: int) -> float:
     """A standard normal draw from robot ``i``'s stream (one Box-Muller pair, cosine half)."""
     u1 = _uniform(rng, i)
@@ -87,7 +181,7 @@ def normal(rng: np.ndarray, i: int) -> float:
 # Controller and fitness (twins of embevo.core.controller.Perceptron and core.fitness)
 
 
-@njit(cache=True)
+@kernel
 def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np.ndarray) -> None:
     """``out[o] = tanh(sum_k genome[o*(S+1)+k] * readings[k] + genome[o*(S+1)+S])``."""
     base = 0
@@ -100,13 +194,29 @@ def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np
         base += n_sensors + 1
 
 
-@njit(cache=True)
+@kernel
+def perceptron_controller(
+    genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray
+) -> None:
+    """The controller hook: robot ``i``'s perceptron outputs into ``out[0:2]`` (no views)."""
+    n_sensors = readings.shape[1]
+    base = 0
+    for o in range(2):
+        total = 0.0
+        for k in range(n_sensors):
+            total += genomes[i, base + k] * readings[i, k]
+        total += genomes[i, base + n_sensors]
+        out[o] = math.tanh(total)
+        base += n_sensors + 1
+
+
+@kernel
 def _unit(x: float) -> float:
     x = -x if x < 0.0 else x
     return 1.0 if x > 1.0 else x
 
 
-@njit(cache=True)
+@kernel
 def fitness(translational: float, rotational: float, readings: np.ndarray) -> float:
     """``V_t * (1 - V_r) * i`` with ``i`` the smallest reading, as in core.fitness."""
     nearest = 1.0
@@ -118,70 +228,80 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
     return _unit(translational) * (1.0 - _unit(rotational)) * nearest
 
 
+@kernel
+def obstacle_avoidance(
+    readings: np.ndarray, i: int, translational: float, rotational: float
+) -> float:
+    """The reward hook: :func:`fitness` of robot ``i``'s row of ``readings``."""
+    nearest = 1.0
+    for k in range(readings.shape[1]):
+        if readings[i, k] < nearest:
+            nearest = readings[i, k]
+    if nearest < 0.0:
+        nearest = 0.0
+    return _unit(translational) * (1.0 - _unit(rotational)) * nearest
+
+
 # ---------------------------------------------------------------------------------------------
-# Shared arenas: a per-step spatial hash of robots on the walls' grid
+# Grids: the walls' broad phase and the robots' cell list
 
 
-@njit(cache=True)
-def hash_robots(
-    pos: np.ndarray, params: np.ndarray, rstart: np.ndarray, ritems: np.ndarray
-) -> None:
-    """Sort robots by grid cell: cell ``c`` holds ``ritems[rstart[c]:rstart[c + 1]]``."""
-    n_cells = rstart.shape[0] - 1
-    rstart[:] = 0
+@kernel
+def _cell(x: float, y: float, x0: float, y0: float, inv_h: float, nx: int, ny: int) -> int:
+    ix = int(math.floor((x - x0) * inv_h))
+    iy = int(math.floor((y - y0) * inv_h))
+    ix = 0 if ix < 0 else (nx - 1 if ix >= nx else ix)
+    iy = 0 if iy < 0 else (ny - 1 if iy >= ny else iy)
+    return iy * nx + ix
+
+
+@kernel
+def hash_robots(crowd: Crowd, pos: np.ndarray) -> None:
+    """Sort robots by cell (counting sort, in index order within a cell)."""
+    start = crowd.cell_start
+    items = crowd.cell_items
+    n_cells = start.shape[0] - 1
+    start[:] = 0
     for i in range(pos.shape[0]):
-        rstart[_cell(pos[i, 0], pos[i, 1], params) + 1] += 1
+        c = _cell(pos[i, 0], pos[i, 1], crowd.x0, crowd.y0, crowd.inv_h, crowd.nx, crowd.ny)
+        start[c + 1] += 1
     for c in range(n_cells):
-        rstart[c + 1] += rstart[c]
-    fill = rstart[:-1].copy()
+        start[c + 1] += start[c]
     for i in range(pos.shape[0]):
-        c = _cell(pos[i, 0], pos[i, 1], params)
-        ritems[fill[c]] = i
-        fill[c] += 1
+        c = _cell(pos[i, 0], pos[i, 1], crowd.x0, crowd.y0, crowd.inv_h, crowd.nx, crowd.ny)
+        items[start[c]] = i
+        start[c] += 1
+    for c in range(n_cells, 0, -1):  # the fill moved every start one cell on: move it back
+        start[c] = start[c - 1]
+    start[0] = 0
 
 
-@njit(cache=True)
-def near_robots(
-    i: int,
-    x: float,
-    y: float,
-    reach: float,
-    pos: np.ndarray,
-    params: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-) -> int:
-    """Fill ``near`` with the other robots within ``reach`` of (x, y); return how many.
-
-    With the hash (``P_HASH``), only robots hashed in the cells around (x, y) are looked at;
-    without it (few robots), all of them.
-    """
+@kernel
+def near_robots(crowd: Crowd, i: int, x: float, y: float, reach: float, pos: np.ndarray) -> int:
+    """Fill ``crowd.near`` with the other robots within ``reach`` of (x, y); return how many."""
     reach2 = reach * reach
+    near = crowd.near
     m = 0
-    if params[P_HASH] == 0.0:
+    if not crowd.hashed:
         for j in range(pos.shape[0]):
             if j != i and (pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2:
                 near[m] = j
                 m += 1
         return m
-    nx = int(params[P_GRID_NX])
-    ny = int(params[P_GRID_NY])
-    inv_h = params[P_GRID_INV_H]
-    x0 = params[P_GRID_X0]
-    y0 = params[P_GRID_Y0]
-    ix0 = max(0, int(math.floor((x - reach - x0) * inv_h)))
-    ix1 = min(nx - 1, int(math.floor((x + reach - x0) * inv_h)))
-    iy0 = max(0, int(math.floor((y - reach - y0) * inv_h)))
-    iy1 = min(ny - 1, int(math.floor((y + reach - y0) * inv_h)))
+    inv_h = crowd.inv_h
+    ix0 = max(0, int(math.floor((x - reach - crowd.x0) * inv_h)))
+    ix1 = min(crowd.nx - 1, int(math.floor((x + reach - crowd.x0) * inv_h)))
+    iy0 = max(0, int(math.floor((y - reach - crowd.y0) * inv_h)))
+    iy1 = min(crowd.ny - 1, int(math.floor((y + reach - crowd.y0) * inv_h)))
+    start = crowd.cell_start
+    items = crowd.cell_items
     for iy in range(iy0, iy1 + 1):
-        for ix in range(ix0, ix1 + 1):
-            c = iy * nx + ix
-            for k in range(rstart[c], rstart[c + 1]):
-                j = ritems[k]
-                if j != i and (pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2:
-                    near[m] = j
-                    m += 1
+        row = iy * crowd.nx
+        for k in range(start[row + ix0], start[row + ix1 + 1]):  # a row's cells are contiguous
+            j = items[k]
+            if j != i and (pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2:
+                near[m] = j
+                m += 1
     return m
 
 
@@ -189,19 +309,7 @@ def near_robots(
 # Sensors
 
 
-@njit(cache=True)
-def _cell(x: float, y: float, params: np.ndarray) -> int:
-    nx = int(params[P_GRID_NX])
-    ny = int(params[P_GRID_NY])
-    inv_h = params[P_GRID_INV_H]
-    ix = int(math.floor((x - params[P_GRID_X0]) * inv_h))
-    iy = int(math.floor((y - params[P_GRID_Y0]) * inv_h))
-    ix = 0 if ix < 0 else (nx - 1 if ix >= nx else ix)
-    iy = 0 if iy < 0 else (ny - 1 if iy >= ny else iy)
-    return iy * nx + ix
-
-
-@njit(cache=True)
+@kernel
 def _ray_circle(x: float, y: float, dx: float, dy: float, cx: float, cy: float, r: float) -> float:
     """Distance along the unit ray to a circle's near side, or -1 when it misses."""
     mx = cx - x
@@ -215,46 +323,27 @@ def _ray_circle(x: float, y: float, dx: float, dy: float, cx: float, cy: float, 
     return t if t > 0.0 else 0.0
 
 
-@njit(cache=True)
-def sense_one(
-    i: int,
-    pos: np.ndarray,
-    readings: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    sensors: np.ndarray,
-    params: np.ndarray,
-) -> None:
+@kernel
+def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
     """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots."""
-    radius = params[P_RADIUS]
+    pos = state.pos
+    best = state.readings  # row i is scratch: the nearest hit distance of each ray so far
+    sensors = model.sensors
+    segs = geo.segs
+    radius = model.radius
     x = pos[i, 0]
     y = pos[i, 1]
     ch = math.cos(pos[i, 2])
     sh = math.sin(pos[i, 2])
-    cell = _cell(x, y, params)
-    s0 = seg_start[cell]
-    s1 = seg_start[cell + 1]
-    c0 = circ_start[cell]
-    c1 = circ_start[cell + 1]
-    shared = params[P_SHARED] != 0.0
-    noise = params[P_SENSOR_NOISE]
+    cell = _cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
     n_sensors = sensors.shape[0]
-    best = readings[i]  # used as scratch: the nearest hit distance of each ray so far
     far = 0.0
     for k in range(n_sensors):
-        best[k] = radius + sensors[k, 2]
-        if best[k] > far:
-            far = best[k]
-    for j in range(s0, s1):  # walls outside, rays inside: a far wall is skipped once
-        w = seg_idx[j]
+        best[i, k] = radius + sensors[k, 2]
+        if best[i, k] > far:
+            far = best[i, k]
+    for j in range(geo.seg_start[cell], geo.seg_start[cell + 1]):  # a far wall is skipped once
+        w = geo.seg_idx[j]
         qx = segs[w, 0] - x
         qy = segs[w, 1] - y
         ex = segs[w, 2]
@@ -269,37 +358,41 @@ def sense_one(
             if den == 0.0:
                 continue
             t = (qx * ey - qy * ex) / den
-            if t < 0.0 or t >= best[k]:
+            if t < 0.0 or t >= best[i, k]:
                 continue
             u = (qx * dy - qy * dx) / den
             if u >= 0.0 and u <= 1.0:
-                best[k] = t
-    m = near_robots(i, x, y, far + radius, pos, params, rstart, ritems, near) if shared else 0
+                best[i, k] = t
+    m = near_robots(crowd, i, x, y, far + radius, pos) if crowd.shared else 0
+    c0 = geo.circ_start[cell]
+    c1 = geo.circ_start[cell + 1]
+    if c1 > c0 or m > 0:
+        for k in range(n_sensors):
+            dx = ch * sensors[k, 0] - sh * sensors[k, 1]
+            dy = sh * sensors[k, 0] + ch * sensors[k, 1]
+            for j in range(c0, c1):
+                o = geo.circ_idx[j]
+                t = _ray_circle(x, y, dx, dy, geo.circs[o, 0], geo.circs[o, 1], geo.circs[o, 2])
+                if t >= 0.0 and t < best[i, k]:
+                    best[i, k] = t
+            for q in range(m):
+                j = crowd.near[q]
+                t = _ray_circle(x, y, dx, dy, pos[j, 0], pos[j, 1], radius)
+                if t >= 0.0 and t < best[i, k]:
+                    best[i, k] = t
+    noise = model.sensor_noise
     for k in range(n_sensors):
-        dx = ch * sensors[k, 0] - sh * sensors[k, 1]
-        dy = sh * sensors[k, 0] + ch * sensors[k, 1]
-        for j in range(c0, c1):
-            o = circ_idx[j]
-            t = _ray_circle(x, y, dx, dy, circs[o, 0], circs[o, 1], circs[o, 2])
-            if t >= 0.0 and t < best[k]:
-                best[k] = t
-        for q in range(m):
-            j = near[q]
-            t = _ray_circle(x, y, dx, dy, pos[j, 0], pos[j, 1], radius)
-            if t >= 0.0 and t < best[k]:
-                best[k] = t
-    for k in range(n_sensors):
-        value = (best[k] - radius) / sensors[k, 2]
+        value = (best[i, k] - radius) / sensors[k, 2]
         if noise > 0.0:
-            value += noise * normal(rng, i)
-        readings[i, k] = 0.0 if value < 0.0 else (1.0 if value > 1.0 else value)
+            value += noise * normal(state.rng, i)
+        best[i, k] = 0.0 if value < 0.0 else (1.0 if value > 1.0 else value)
 
 
 # ---------------------------------------------------------------------------------------------
 # Motion: swept circle against capsules (walls), discs (obstacles, robots); slide on contact
 
 
-@njit(cache=True)
+@kernel
 def _sweep_disc(
     x: float, y: float, dx: float, dy: float, cx: float, cy: float, rr: float, best: float
 ) -> float:
@@ -324,34 +417,28 @@ def _sweep_disc(
     return t if t < best else best
 
 
-@njit(cache=True)
+@kernel
+def _contact_normal(x: float, y: float, dx: float, dy: float, t: float, cx: float, cy: float):
+    """The unit normal at the contact point of a sweep that touched a disc centred (cx, cy)."""
+    hx = x + t * dx - cx
+    hy = y + t * dy - cy
+    hl = math.sqrt(hx * hx + hy * hy)
+    return (hx / hl if hl > 0.0 else 0.0), (hy / hl if hl > 0.0 else 0.0)
+
+
+@kernel
 def _earliest_contact(
-    i: int,
-    x: float,
-    y: float,
-    dx: float,
-    dy: float,
-    pos: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    s0: int,
-    s1: int,
-    seg_idx: np.ndarray,
-    c0: int,
-    c1: int,
-    circ_idx: np.ndarray,
-    near: np.ndarray,
-    m: int,
-    params: np.ndarray,
-) -> tuple[float, float, float]:
+    x: float, y: float, dx: float, dy: float, cell: int, geo: Geometry, radius: float,
+    pos: np.ndarray, near: np.ndarray, m: int,
+) -> tuple[float, float, float]:  # fmt: skip
     """The first contact ``(fraction, normal_x, normal_y)`` of the move; fraction 2 = none."""
-    radius = params[P_RADIUS]
+    segs = geo.segs
     best = _NO_HIT
     bnx = 0.0
     bny = 0.0
     reach = radius + math.sqrt(dx * dx + dy * dy)
-    for j in range(s0, s1):
-        w = seg_idx[j]
+    for j in range(geo.seg_start[cell], geo.seg_start[cell + 1]):
+        w = geo.seg_idx[j]
         ax = segs[w, 0]
         ay = segs[w, 1]
         nx = segs[w, 4]
@@ -383,59 +470,34 @@ def _earliest_contact(
             t = _sweep_disc(x, y, dx, dy, px, py, radius, best)
             if t < best:
                 best = t
-                hx = x + t * dx - px
-                hy = y + t * dy - py
-                hl = math.sqrt(hx * hx + hy * hy)
-                bnx = hx / hl if hl > 0.0 else 0.0
-                bny = hy / hl if hl > 0.0 else 0.0
-    for j in range(c0, c1):
-        o = circ_idx[j]
+                bnx, bny = _contact_normal(x, y, dx, dy, t, px, py)
+    circs = geo.circs
+    for j in range(geo.circ_start[cell], geo.circ_start[cell + 1]):
+        o = geo.circ_idx[j]
         t = _sweep_disc(x, y, dx, dy, circs[o, 0], circs[o, 1], radius + circs[o, 2], best)
         if t < best:
             best = t
-            hx = x + t * dx - circs[o, 0]
-            hy = y + t * dy - circs[o, 1]
-            hl = math.sqrt(hx * hx + hy * hy)
-            bnx = hx / hl if hl > 0.0 else 0.0
-            bny = hy / hl if hl > 0.0 else 0.0
+            bnx, bny = _contact_normal(x, y, dx, dy, t, circs[o, 0], circs[o, 1])
     for q in range(m):
         j = near[q]
-        ox = pos[j, 0]
-        oy = pos[j, 1]
-        t = _sweep_disc(x, y, dx, dy, ox, oy, 2.0 * radius, best)
+        t = _sweep_disc(x, y, dx, dy, pos[j, 0], pos[j, 1], 2.0 * radius, best)
         if t < best:
             best = t
-            hx = x + t * dx - ox
-            hy = y + t * dy - oy
-            hl = math.sqrt(hx * hx + hy * hy)
-            bnx = hx / hl if hl > 0.0 else 0.0
-            bny = hy / hl if hl > 0.0 else 0.0
+            bnx, bny = _contact_normal(x, y, dx, dy, t, pos[j, 0], pos[j, 1])
     return best, bnx, bny
 
 
-@njit(cache=True)
+@kernel
 def clearance(
-    i: int,
-    x: float,
-    y: float,
-    pos: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    s0: int,
-    s1: int,
-    seg_idx: np.ndarray,
-    c0: int,
-    c1: int,
-    circ_idx: np.ndarray,
-    near: np.ndarray,
-    m: int,
-    params: np.ndarray,
-) -> float:
-    """The gap between robot ``i`` placed at (x, y) and the nearest candidate wall or body."""
-    radius = params[P_RADIUS]
+    x: float, y: float, cell: int, geo: Geometry, radius: float, pos: np.ndarray,
+    near: np.ndarray, m: int,
+) -> float:  # fmt: skip
+    """The gap between a robot placed at (x, y) and the nearest candidate wall or body."""
+    segs = geo.segs
+    circs = geo.circs
     gap = math.inf
-    for j in range(s0, s1):
-        w = seg_idx[j]
+    for j in range(geo.seg_start[cell], geo.seg_start[cell + 1]):
+        w = geo.seg_idx[j]
         ax = segs[w, 0]
         ay = segs[w, 1]
         ex = segs[w, 2]
@@ -445,8 +507,8 @@ def clearance(
         d = math.sqrt((ax + u * ex - x) ** 2 + (ay + u * ey - y) ** 2) - radius
         if d < gap:
             gap = d
-    for j in range(c0, c1):
-        o = circ_idx[j]
+    for j in range(geo.circ_start[cell], geo.circ_start[cell + 1]):
+        o = geo.circ_idx[j]
         d = math.sqrt((circs[o, 0] - x) ** 2 + (circs[o, 1] - y) ** 2) - radius - circs[o, 2]
         if d < gap:
             gap = d
@@ -458,40 +520,27 @@ def clearance(
     return gap
 
 
-@njit(cache=True)
+@kernel
 def move_one(
-    i: int,
-    out0: float,
-    out1: float,
-    pos: np.ndarray,
-    speeds: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    params: np.ndarray,
+    i: int, out0: float, out1: float, geo: Geometry, model: Model, state: State, crowd: Crowd
 ) -> None:
     """Drive robot ``i`` by its two outputs for one dt; record the speeds it actually moved."""
-    noise = params[P_MOTOR_NOISE]
+    pos = state.pos
+    noise = model.motor_noise
     if noise > 0.0:
-        out0 += noise * normal(rng, i)
-        out1 += noise * normal(rng, i)
+        out0 += noise * normal(state.rng, i)
+        out1 += noise * normal(state.rng, i)
     out0 = -1.0 if out0 < -1.0 else (1.0 if out0 > 1.0 else out0)
     out1 = -1.0 if out1 < -1.0 else (1.0 if out1 > 1.0 else out1)
-    v_max = params[P_VMAX]
-    w_max = params[P_WMAX]
-    dt = params[P_DT]
-    if params[P_WHEELS] != 0.0:
+    v_max = model.v_max
+    w_max = model.w_max
+    dt = model.dt
+    radius = model.radius
+    if model.wheels:
         left = out0 * v_max
         right = out1 * v_max
         v = 0.5 * (left + right)
-        w = (right - left) / params[P_AXLE]
+        w = (right - left) / model.axle
     else:
         v = out0 * v_max
         w = out1 * w_max
@@ -501,33 +550,26 @@ def move_one(
     mid = heading + 0.5 * w * dt
     dx = v * dt * math.cos(mid)
     dy = v * dt * math.sin(mid)
-    cell = _cell(x0, y0, params)
-    s0 = seg_start[cell]
-    s1 = seg_start[cell + 1]
-    c0 = circ_start[cell]
-    c1 = circ_start[cell + 1]
-    skin = params[P_SKIN]
+    cell = _cell(x0, y0, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
     m = 0
-    if params[P_SHARED] != 0.0:
-        # Others moved at most v_max dt since the hash was built: widen the search by that.
-        reach = 2.0 * params[P_RADIUS] + 2.0 * v_max * dt
-        m = near_robots(i, x0, y0, reach, pos, params, rstart, ritems, near)
+    if crowd.shared:
+        # Others moved at most v_max dt since the cell list was built: widen the search by that.
+        m = near_robots(crowd, i, x0, y0, 2.0 * radius + 2.0 * v_max * dt, pos)
+    near = crowd.near
     x = x0
     y = y0
     touched = False
     for _ in range(3):  # move, then slide along up to two contacts
         if dx * dx + dy * dy == 0.0:  # nothing (representable) left to move
             break
-        t, nx, ny = _earliest_contact(
-            i, x, y, dx, dy, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, near, m, params
-        )
+        t, nx, ny = _earliest_contact(x, y, dx, dy, cell, geo, radius, pos, near, m)
         if t >= 1.0:
             x += dx
             y += dy
             break
         touched = True
         rate = -(dx * nx + dy * ny)  # approach speed along the contact normal, per unit fraction
-        safe = t - skin / rate if rate > 0.0 else t
+        safe = t - model.skin / rate if rate > 0.0 else t
         if safe < 0.0:
             safe = 0.0
         x += safe * dx
@@ -540,16 +582,10 @@ def move_one(
             dx -= dn * nx
             dy -= dn * ny
     if touched and (x != x0 or y != y0):
-        gap = clearance(
-            i, x, y, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, near, m, params
-        )
-        if gap < 0.0:
-            gap0 = clearance(
-                i, x0, y0, pos, segs, circs, s0, s1, seg_idx, c0, c1, circ_idx, near, m, params
-            )
-            if gap < gap0:  # never end deeper than we started (rounding guard)
-                x = x0
-                y = y0
+        gap = clearance(x, y, cell, geo, radius, pos, near, m)
+        if gap < 0.0 and gap < clearance(x0, y0, cell, geo, radius, pos, near, m):
+            x = x0  # never end deeper than we started (rounding guard)
+            y = y0
     heading += w * dt
     while heading > math.pi:
         heading -= _TWO_PI
@@ -559,252 +595,180 @@ def move_one(
     pos[i, 1] = y
     pos[i, 2] = heading
     moved = math.sqrt((x - x0) ** 2 + (y - y0) ** 2)
-    speeds[i, 0] = moved / dt / v_max
-    speeds[i, 1] = abs(w) / w_max
+    state.speeds[i, 0] = moved / dt / v_max
+    state.speeds[i, 1] = abs(w) / w_max
 
 
 # ---------------------------------------------------------------------------------------------
 # Drivers
+#
+# The drivers below are plain Python functions that name the hooks ``controller`` and
+# ``reward`` as globals; :func:`compile_drivers` compiles them in a namespace where those
+# names are the wanted compiled functions (a hook is then a constant of the machine code:
+# passed as an argument instead, it would be a run-time address that numba cannot cache).
 
 
-@njit(cache=True)
-def sense_all(
-    pos: np.ndarray,
-    readings: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    sensors: np.ndarray,
-    params: np.ndarray,
-) -> None:
+@kernel
+def sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
     """The readings of every robot at its current pose (used by reset)."""
-    if params[P_HASH] != 0.0:
-        hash_robots(pos, params, rstart, ritems)
-    for i in range(pos.shape[0]):
-        sense_one(
-            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near,
-            sensors, params,
-        )  # fmt: skip
+    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
+    if crowd.hashed:
+        hash_robots(crowd, state.pos)
+    for i in range(state.pos.shape[0]):
+        sense_one(i, geo, model, state, crowd)
 
 
-@njit(cache=True)
-def step_batch(
-    outputs: np.ndarray,
-    pos: np.ndarray,
-    readings: np.ndarray,
-    speeds: np.ndarray,
-    rewards: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    sensors: np.ndarray,
-    params: np.ndarray,
-) -> None:
+@kernel
+def _record(traj: np.ndarray, i: int, step: int, pos: np.ndarray) -> None:
+    traj[i, step, 0] = pos[i, 0]
+    traj[i, step, 1] = pos[i, 1]
+    traj[i, step, 2] = pos[i, 2]
+
+
+def _step_all(
+    outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model, state: State,
+    crowd: Crowd,
+) -> None:  # fmt: skip
     """One step of every robot: all move (in index order), then all sense, then rewards."""
-    n = pos.shape[0]
-    hashed = params[P_HASH] != 0.0
-    if hashed:
-        hash_robots(pos, params, rstart, ritems)
+    n = state.pos.shape[0]
+    if crowd.hashed:
+        hash_robots(crowd, state.pos)
     for i in range(n):
-        move_one(
-            i, outputs[i, 0], outputs[i, 1], pos, speeds, rng, segs, circs, seg_start, seg_idx,
-            circ_start, circ_idx, rstart, ritems, near, params,
-        )  # fmt: skip
-    if hashed:
-        hash_robots(pos, params, rstart, ritems)
+        move_one(i, outputs[i, 0], outputs[i, 1], geo, model, state, crowd)
+    if crowd.hashed:
+        hash_robots(crowd, state.pos)
     for i in range(n):
-        sense_one(
-            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near,
-            sensors, params,
-        )  # fmt: skip
-        rewards[i] = fitness(speeds[i, 0], speeds[i, 1], readings[i])
+        sense_one(i, geo, model, state, crowd)
+        rewards[i] = reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
 
 
-@njit(cache=True)
+def _step_batch(
+    outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model, state: State,
+    crowd: Crowd,
+) -> None:  # fmt: skip
+    """:func:`_step_all` on borrowed bundles (the per-step entry point)."""
+    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
+    _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd)  # noqa: F821
+
+
 def _slot_robot(
-    i: int,
-    genomes: np.ndarray,
-    recovery: int,
-    evaluation: int,
-    pos: np.ndarray,
-    readings: np.ndarray,
-    speeds: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    sensors: np.ndarray,
-    params: np.ndarray,
-    traj: np.ndarray,
-    record: bool,
-) -> float:
+    i: int, genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
+    state: State, crowd: Crowd, traj: np.ndarray, record: bool,
+) -> float:  # fmt: skip
     """A whole slot of robot ``i`` alone in its copy of the arena; returns its fitness."""
-    n_sensors = sensors.shape[0]
     out = np.empty(2)
     total = 0.0
     if record:
-        traj[i, 0, 0] = pos[i, 0]
-        traj[i, 0, 1] = pos[i, 1]
-        traj[i, 0, 2] = pos[i, 2]
+        _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
-        perceptron(genomes[i], readings[i], n_sensors, out)
-        move_one(
-            i, out[0], out[1], pos, speeds, rng, segs, circs, seg_start, seg_idx, circ_start,
-            circ_idx, rstart, ritems, near, params,
-        )  # fmt: skip
-        sense_one(
-            i, pos, readings, rng, segs, circs, seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near,
-            sensors, params,
-        )  # fmt: skip
+        controller(genomes, state.readings, i, out)  # noqa: F821
+        move_one(i, out[0], out[1], geo, model, state, crowd)
+        sense_one(i, geo, model, state, crowd)
         if step >= recovery:
-            total += fitness(speeds[i, 0], speeds[i, 1], readings[i])
+            total += reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
         if record:
-            traj[i, step + 1, 0] = pos[i, 0]
-            traj[i, step + 1, 1] = pos[i, 1]
-            traj[i, step + 1, 2] = pos[i, 2]
+            _record(traj, i, step + 1, state.pos)
     return total
 
 
-@njit(cache=True)
-def slot_independent(
-    genomes: np.ndarray,
-    recovery: int,
-    evaluation: int,
-    pos: np.ndarray,
-    readings: np.ndarray,
-    speeds: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    sensors: np.ndarray,
-    params: np.ndarray,
-    traj: np.ndarray,
-    record: bool,
-    fit: np.ndarray,
-) -> None:
-    """A slot for robots in their own arena copies, one after the other (one thread)."""
-    for i in range(pos.shape[0]):
-        fit[i] = _slot_robot(
-            i, genomes, recovery, evaluation, pos, readings, speeds, rng, segs, circs,
-            seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near, sensors, params, traj, record,
-        )  # fmt: skip
+def _slot_loop(
+    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
+    state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
+) -> None:  # fmt: skip
+    """Every robot's slot; robots in their own arena copies never interact: any order does."""
+    for i in prange(state.pos.shape[0]):
+        fit[i] = _slot_robot(  # noqa: F821
+            i, genomes, recovery, evaluation, geo, model, state, crowd, traj, record
+        )
 
 
-@njit(cache=True, parallel=True)
-def slot_independent_parallel(
-    genomes: np.ndarray,
-    recovery: int,
-    evaluation: int,
-    pos: np.ndarray,
-    readings: np.ndarray,
-    speeds: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    sensors: np.ndarray,
-    params: np.ndarray,
-    traj: np.ndarray,
-    record: bool,
-    fit: np.ndarray,
-) -> None:
-    """The same slot with robots spread over numba's threads (they never interact)."""
-    for i in prange(pos.shape[0]):
-        fit[i] = _slot_robot(
-            i, genomes, recovery, evaluation, pos, readings, speeds, rng, segs, circs,
-            seg_start, seg_idx, circ_start, circ_idx, rstart, ritems, near, sensors, params, traj, record,
-        )  # fmt: skip
+def _slot_independent(
+    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
+    state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
+) -> None:  # fmt: skip
+    """A slot of robots in their own arena copies: ``_slot_loop`` on borrowed bundles."""
+    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
+    _slot_loop(  # noqa: F821 (one thread or numba's threads: see compile_drivers)
+        borrow(genomes), recovery, evaluation, geo, model, state, crowd, borrow(traj), record,
+        borrow(fit),
+    )  # fmt: skip
 
 
-@njit(cache=True)
-def slot_shared(
-    genomes: np.ndarray,
-    recovery: int,
-    evaluation: int,
-    pos: np.ndarray,
-    readings: np.ndarray,
-    speeds: np.ndarray,
-    rng: np.ndarray,
-    segs: np.ndarray,
-    circs: np.ndarray,
-    seg_start: np.ndarray,
-    seg_idx: np.ndarray,
-    circ_start: np.ndarray,
-    circ_idx: np.ndarray,
-    rstart: np.ndarray,
-    ritems: np.ndarray,
-    near: np.ndarray,
-    sensors: np.ndarray,
-    params: np.ndarray,
-    traj: np.ndarray,
-    record: bool,
-    fit: np.ndarray,
-) -> None:
+def _slot_shared(
+    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
+    state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
+) -> None:  # fmt: skip
     """A slot for robots sharing one arena: each step all decide, all move in order, all sense."""
-    n = pos.shape[0]
-    n_sensors = sensors.shape[0]
+    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
+    genomes, traj, fit = borrow(genomes), borrow(traj), borrow(fit)
+    n = state.pos.shape[0]
     outputs = np.empty((n, 2))
+    out = np.empty(2)
     rewards = np.empty(n)
     for i in range(n):
         fit[i] = 0.0
         if record:
-            traj[i, 0, 0] = pos[i, 0]
-            traj[i, 0, 1] = pos[i, 1]
-            traj[i, 0, 2] = pos[i, 2]
+            _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
         for i in range(n):
-            perceptron(genomes[i], readings[i], n_sensors, outputs[i])
-        step_batch(
-            outputs, pos, readings, speeds, rewards, rng, segs, circs, seg_start, seg_idx,
-            circ_start, circ_idx, rstart, ritems, near, sensors, params,
-        )  # fmt: skip
+            controller(genomes, state.readings, i, out)  # noqa: F821
+            outputs[i, 0] = out[0]
+            outputs[i, 1] = out[1]
+        _step_all(outputs, rewards, geo, model, state, crowd)  # noqa: F821
         for i in range(n):
             if step >= recovery:
                 fit[i] += rewards[i]
             if record:
-                traj[i, step + 1, 0] = pos[i, 0]
-                traj[i, step + 1, 1] = pos[i, 1]
-                traj[i, step + 1, 2] = pos[i, 2]
+                _record(traj, i, step + 1, state.pos)
 
 
-@njit(cache=True)
+class Drivers(NamedTuple):
+    """The compiled entry points for one controller and one reward."""
+
+    step_batch: Any
+    slot_independent: Any
+    slot_independent_parallel: Any
+    slot_shared: Any
+
+
+def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = "") -> Drivers:
+    """The drivers with ``controller(genomes, readings, i, out)`` (robot ``i``'s two outputs
+    into ``out``) and ``reward(readings, i, translational, rotational)`` (a step's reward)
+    plugged in, both numba-compiled functions. Each driver is compiled on its first call.
+    ``cache``: keep the machine code on disk; only for functions of this package, since
+    numba's cache does not notice when a hook defined elsewhere changes."""
+    namespace = dict(globals(), controller=controller, reward=reward)
+
+    def jit(function: FunctionType, name: str, space: dict, **options: Any) -> Any:
+        copy = FunctionType(function.__code__, space, name + suffix)
+        copy.__qualname__ = name + suffix  # numba's cache tells compilations apart by name
+        copy.__doc__ = function.__doc__
+        space[name] = njit(cache=cache, error_model="numpy", **options)(copy)
+        return space[name]
+
+    jit(_slot_robot, "_slot_robot", namespace)
+    jit(_step_all, "_step_all", namespace)
+    threaded = dict(namespace)
+    jit(_slot_loop, "_slot_loop", namespace)
+    jit(_slot_loop, "_slot_loop_parallel", threaded, parallel=True)
+    threaded["_slot_loop"] = threaded["_slot_loop_parallel"]
+    return Drivers(
+        step_batch=jit(_step_batch, "step_batch", namespace),
+        slot_independent=jit(_slot_independent, "slot_independent", namespace),
+        slot_independent_parallel=jit(_slot_independent, "slot_independent_parallel", threaded),
+        slot_shared=jit(_slot_shared, "slot_shared", namespace),
+    )
+
+
+DEFAULT_DRIVERS = compile_drivers(perceptron_controller, obstacle_avoidance, cache=True)
+step_batch, slot_independent, slot_independent_parallel, slot_shared = DEFAULT_DRIVERS
+
+
+@kernel
 def perceptron_batch(genomes: np.ndarray, readings: np.ndarray) -> np.ndarray:
     """The outputs ``(n, 2)`` of each robot's perceptron on its readings (compiled twin)."""
     n = readings.shape[0]
     outputs = np.empty((n, 2))
     for i in range(n):
-        perceptron(genomes[i], readings[i], readings.shape[1], outputs[i])
+        perceptron_controller(genomes, readings, i, outputs[i])
     return outputs

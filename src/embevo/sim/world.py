@@ -75,6 +75,9 @@ class BatchWorld:
     between one thread and numba's threads by timing both now and then (threads lose badly
     when other processes keep the cores busy), ``True`` always uses the threads, ``False``
     never. Results are the same either way.
+    ``drivers``: the compiled entry points, from :func:`embevo.sim.kernels.compile_drivers`
+    with another controller or reward plugged in (default: the perceptron and the
+    obstacle-avoidance fitness).
     """
 
     def __init__(
@@ -87,6 +90,7 @@ class BatchWorld:
         motor_noise: float = 0.0,
         noise_seeds: Sequence[int | np.random.SeedSequence] | None = None,
         parallel: bool | None = None,
+        drivers: K.Drivers | None = None,
     ) -> None:
         self.arena = load_arena(arena) if not isinstance(arena, Arena) else arena
         self.robot = get_robot(robot)
@@ -100,52 +104,39 @@ class BatchWorld:
         self.sensor_noise = float(sensor_noise)
         self.motor_noise = float(motor_noise)
         robot_spec = self.robot
-        self._sensors = np.ascontiguousarray(
-            np.column_stack(
-                [
-                    np.cos(robot_spec.sensor_angles),
-                    np.sin(robot_spec.sensor_angles),
-                    robot_spec.sensor_ranges,
-                ]
-            ),
-            dtype=np.float64,
+        sensors = np.column_stack(
+            [
+                np.cos(robot_spec.sensor_angles),
+                np.sin(robot_spec.sensor_angles),
+                robot_spec.sensor_ranges,
+            ]
         )
-        walls = self.arena.walls
-        ex, ey = walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]
-        length = np.hypot(ex, ey)
-        self._segs = np.ascontiguousarray(
-            np.column_stack([walls[:, 0], walls[:, 1], ex, ey, -ey / length, ex / length, length]),
-            dtype=np.float64,
-        ).reshape(-1, 7)
-        self._circs = np.ascontiguousarray(self.arena.obstacles, dtype=np.float64).reshape(-1, 3)
-        self._params = np.zeros(K.N_PARAMS)
-        p = self._params
-        p[K.P_RADIUS] = robot_spec.radius
-        p[K.P_VMAX] = robot_spec.v_max
-        p[K.P_WMAX] = robot_spec.w_max
-        p[K.P_DT] = robot_spec.dt
-        p[K.P_WHEELS] = 1.0 if robot_spec.drive == "wheels" else 0.0
-        p[K.P_AXLE] = robot_spec.axle
-        p[K.P_SENSOR_NOISE] = self.sensor_noise
-        p[K.P_MOTOR_NOISE] = self.motor_noise
-        p[K.P_SKIN] = K.SKIN
-        p[K.P_SHARED] = 1.0 if self.shared else 0.0
-        p[K.P_HASH] = 1.0 if self.shared and self.n_robots >= HASH_MIN_ROBOTS else 0.0
-        self._build_grid()
-        self._rng = np.zeros(self.n_robots, dtype=np.uint64)
+        self._model = K.Model(
+            sensors=np.ascontiguousarray(sensors, dtype=np.float64),
+            radius=float(robot_spec.radius),
+            v_max=float(robot_spec.v_max),
+            w_max=float(robot_spec.w_max),
+            dt=float(robot_spec.dt),
+            wheels=robot_spec.drive == "wheels",
+            axle=float(robot_spec.axle),
+            sensor_noise=self.sensor_noise,
+            motor_noise=self.motor_noise,
+            skin=K.SKIN,
+        )
+        self._geo = self._build_grid()
+        self._state = K.State(
+            pos=np.zeros((self.n_robots, 3)),
+            readings=np.ones((self.n_robots, robot_spec.n_sensors)),
+            speeds=np.zeros((self.n_robots, 2)),
+            rng=np.zeros(self.n_robots, dtype=np.uint64),
+        )
         self.seed_noise(noise_seeds)
-        self._pos = np.zeros((self.n_robots, 3))
-        self._readings = np.ones((self.n_robots, robot_spec.n_sensors))
-        self._speeds = np.zeros((self.n_robots, 2))
+        self._crowd = self._build_crowd()
         self._rewards = np.zeros(self.n_robots)
         self._fit = np.zeros(self.n_robots)
         self._no_traj = np.zeros((1, 1, 3))
-        # Shared arenas: the robots' spatial hash (cell starts, robot indices) and a scratch
-        # list of neighbours; unused (but passed) when each robot has its own arena copy.
-        self._rstart = np.zeros(len(self._seg_start), dtype=np.int64)
-        self._ritems = np.zeros(self.n_robots, dtype=np.int64)
-        self._near = np.zeros(self.n_robots, dtype=np.int64)
         self._is_reset = False
+        self._drivers = K.DEFAULT_DRIVERS if drivers is None else drivers
         self.parallel = parallel
         # Adaptive kernel choice: seconds per robot-step of each kernel (None = not timed yet).
         self._cost: dict[bool, float | None] = {False: None, True: None}
@@ -156,9 +147,17 @@ class BatchWorld:
 
     # -- set-up --------------------------------------------------------------------------------
 
-    def _build_grid(self) -> None:
+    def _build_grid(self) -> K.Geometry:
         """The broad phase: per grid cell, the walls and obstacles within reach of the cell."""
         robot = self.robot
+        walls = self.arena.walls
+        ex, ey = walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]
+        length = np.hypot(ex, ey)
+        segs = np.ascontiguousarray(
+            np.column_stack([walls[:, 0], walls[:, 1], ex, ey, -ey / length, ex / length, length]),
+            dtype=np.float64,
+        ).reshape(-1, 7)
+        obs = np.ascontiguousarray(self.arena.obstacles, dtype=np.float64).reshape(-1, 3)
         reach = robot.radius + max(max(robot.sensor_ranges), robot.v_max * robot.dt) + 1e-6
         xmin, ymin, xmax, ymax = self.arena.bounds
         width, height = xmax - xmin, ymax - ymin
@@ -173,7 +172,6 @@ class BatchWorld:
             near = _segment_rect_distance(self.arena.walls, x0, y0, x1, y1) <= reach
         else:
             near = np.zeros((nx * ny, 0), dtype=bool)
-        obs = self._circs
         if obs.shape[0]:
             dx = np.maximum(
                 np.maximum(x0[:, None] - obs[None, :, 0], obs[None, :, 0] - x1[:, None]), 0
@@ -184,23 +182,56 @@ class BatchWorld:
             near_obs = np.hypot(dx, dy) - obs[None, :, 2] <= reach
         else:
             near_obs = np.zeros((nx * ny, 0), dtype=bool)
-        self._seg_start = np.concatenate([[0], np.cumsum(near.sum(axis=1))]).astype(np.int64)
-        self._seg_idx = np.nonzero(near)[1].astype(np.int64)
-        self._circ_start = np.concatenate([[0], np.cumsum(near_obs.sum(axis=1))]).astype(np.int64)
-        self._circ_idx = np.nonzero(near_obs)[1].astype(np.int64)
-        p = self._params
-        p[K.P_GRID_X0] = xmin
-        p[K.P_GRID_Y0] = ymin
-        p[K.P_GRID_INV_H] = 1.0 / h
-        p[K.P_GRID_NX] = nx
-        p[K.P_GRID_NY] = ny
+        seg_start = np.concatenate([[0], np.cumsum(near.sum(axis=1))]).astype(np.int64)
+        circ_start = np.concatenate([[0], np.cumsum(near_obs.sum(axis=1))]).astype(np.int64)
         self.grid_cell = h
         self.grid_shape = (ny, nx)
+        return K.Geometry(
+            segs=segs,
+            circs=obs,
+            seg_start=seg_start,
+            seg_idx=np.nonzero(near)[1].astype(np.int64),
+            circ_start=circ_start,
+            circ_idx=np.nonzero(near_obs)[1].astype(np.int64),
+            x0=float(xmin),
+            y0=float(ymin),
+            inv_h=1.0 / h,
+            nx=int(nx),
+            ny=int(ny),
+        )
+
+    def _build_crowd(self) -> K.Crowd:
+        """Shared arenas: the robots' cell list, its cells as wide as the widest neighbour
+        search (so a search reads at most 3 x 3 cells) and never many more than robots."""
+        robot = self.robot
+        reach = max(
+            2.0 * robot.radius + max(robot.sensor_ranges),
+            2.0 * (robot.radius + robot.v_max * robot.dt),
+        )
+        xmin, ymin, xmax, ymax = self.arena.bounds
+        width, height = xmax - xmin, ymax - ymin
+        h = max(reach, math.sqrt(width * height / (4 * self.n_robots + 16)))
+        nx = max(1, math.ceil(width / h))
+        ny = max(1, math.ceil(height / h))
+        hashed = self.shared and self.n_robots >= HASH_MIN_ROBOTS
+        cells = nx * ny if hashed else 0
+        return K.Crowd(
+            shared=self.shared,
+            hashed=hashed,
+            x0=float(xmin),
+            y0=float(ymin),
+            inv_h=1.0 / h,
+            nx=int(nx),
+            ny=int(ny),
+            cell_start=np.zeros(cells + 1, dtype=np.int64),
+            cell_items=np.zeros(self.n_robots if hashed else 0, dtype=np.int64),
+            near=np.zeros(self.n_robots if self.shared else 0, dtype=np.int64),
+        )
 
     @property
     def mean_walls_per_cell(self) -> float:
         """How many walls a step tests on average (the broad phase's effect)."""
-        return float(len(self._seg_idx)) / max(1, len(self._seg_start) - 1)
+        return float(len(self._geo.seg_idx)) / max(1, len(self._geo.seg_start) - 1)
 
     def seed_noise(self, noise_seeds: Sequence[int | np.random.SeedSequence] | None) -> None:
         """(Re)start the per-robot noise streams from one seed per robot."""
@@ -224,28 +255,28 @@ class BatchWorld:
                         f"noise_seeds[{k}]: expected an int >= 0 or a numpy SeedSequence, got {seed!r}"
                     )
         for i, seq in enumerate(seqs):
-            self._rng[i] = seq.generate_state(1, dtype=np.uint64)[0]
+            self._state.rng[i] = seq.generate_state(1, dtype=np.uint64)[0]
 
     # -- state ---------------------------------------------------------------------------------
 
     @property
     def poses(self) -> np.ndarray:
         """A copy of the poses ``(n, 3)``: x, y in metres, heading in radians."""
-        return self._pos.copy()
+        return self._state.pos.copy()
 
     @property
     def readings(self) -> np.ndarray:
         """A copy of the current observation ``(n, S)``: the readings at the current poses."""
-        return self._readings.copy()
+        return self._state.readings.copy()
 
     # What moves as the robots move, by the names `get_state` gives them.
-    _STATE = {"poses": "_pos", "readings": "_readings", "speeds": "_speeds", "noise": "_rng"}
+    _STATE = {"poses": "pos", "readings": "readings", "speeds": "speeds", "noise": "rng"}
 
     def get_state(self) -> dict[str, np.ndarray]:
         """A copy of all that changes from step to step (poses, current readings, last
         speeds, noise generators), for `set_state`: a world set back to a state it had goes
         on exactly as it did from there (hardware in the loop rewinds so after a board reset)."""
-        return {key: getattr(self, name).copy() for key, name in self._STATE.items()}
+        return {key: getattr(self._state, name).copy() for key, name in self._STATE.items()}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Put the world back into a state from `get_state`."""
@@ -255,18 +286,12 @@ class BatchWorld:
             )
         for key, name in self._STATE.items():
             value = np.asarray(state[key])
-            target = getattr(self, name)
+            target = getattr(self._state, name)
             if value.shape != target.shape:
                 raise EmbevoError(
                     f"world state '{key}': expected shape {target.shape}, got {value.shape}"
                 )
             target[...] = value
-
-    def _geometry(self) -> tuple[np.ndarray, ...]:
-        return (
-            self._segs, self._circs, self._seg_start, self._seg_idx, self._circ_start,
-            self._circ_idx, self._rstart, self._ritems, self._near,
-        )  # fmt: skip
 
     def reset(self, poses: np.ndarray | Sequence[Pose] | Sequence[Sequence[float]]) -> np.ndarray:
         """Place the robots (``(n, 3)`` x, y, heading in radians, or Poses); return the readings."""
@@ -299,13 +324,15 @@ class BatchWorld:
                     f"poses[{i}] and poses[{j}] overlap: {dist[i, j]:.3g} m apart, robots of"
                     f" radius {radius} m need {2 * radius:g} m in a shared arena"
                 )
-        self._pos[:] = array
-        K.sense_all(
-            self._pos, self._readings, self._rng, *self._geometry(), self._sensors, self._params
-        )
-        self._speeds[:] = 0.0
+        self._state.pos[:] = array
+        K.sense_all(*self._bundles())
+        self._state.speeds[:] = 0.0
         self._is_reset = True
-        return self._readings.copy()
+        return self._state.readings.copy()
+
+    def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
+        """What every kernel takes: the arena, the robot model, the state, the crowd."""
+        return self._geo, self._model, self._state, self._crowd
 
     def _require_reset(self) -> None:
         if not self._is_reset:
@@ -325,11 +352,9 @@ class BatchWorld:
         if not np.all(np.isfinite(out)):
             raise EmbevoError("outputs: expected finite numbers in [-1, 1]")
         out = np.ascontiguousarray(np.clip(out, -1.0, 1.0))
-        K.step_batch(
-            out, self._pos, self._readings, self._speeds, self._rewards, self._rng,
-            *self._geometry(), self._sensors, self._params,
-        )  # fmt: skip
-        return self._readings.copy(), self._speeds.copy(), self._rewards.copy()
+        self._drivers.step_batch(out, self._rewards, *self._bundles())
+        st = self._state
+        return st.readings.copy(), st.speeds.copy(), self._rewards.copy()
 
     def run_slot(
         self,
@@ -361,16 +386,15 @@ class BatchWorld:
         traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
         use_threads = self._use_threads()
         if self.shared:
-            kernel = K.slot_shared
+            kernel = self._drivers.slot_shared
         elif use_threads:
-            kernel = K.slot_independent_parallel
+            kernel = self._drivers.slot_independent_parallel
         else:
-            kernel = K.slot_independent
+            kernel = self._drivers.slot_independent
         compiled = bool(kernel.signatures)  # a first call (compiling, loading) is not timed
         start = time.perf_counter()
         kernel(
-            g, int(recovery_steps), int(evaluation_steps), self._pos, self._readings, self._speeds,
-            self._rng, *self._geometry(), self._sensors, self._params, traj, bool(trajectory),
+            g, int(recovery_steps), int(evaluation_steps), *self._bundles(), traj, bool(trajectory),
             self._fit,
         )  # fmt: skip
         if self.parallel is None and not self.shared and steps > 0 and compiled:
@@ -418,4 +442,4 @@ class BatchWorld:
             raise EmbevoError(
                 f"genomes: expected shape ({self.n_robots}, {self.robot.n_genes}), got {g.shape}"
             )
-        return K.perceptron_batch(g, self._readings)
+        return K.perceptron_batch(g, self._state.readings)

@@ -1,0 +1,106 @@
+"""The kernels' shape: plugged-in hooks, the robots' cell list, borrowed bundles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numba import njit
+
+from embevo.sim import BatchWorld, free_start_poses, get_robot, load_arena
+from embevo.sim import kernels as K
+from embevo.sim import world as world_module
+
+PAPER = get_robot("paper-sim")
+FIELD = load_arena("field")
+
+
+@njit(cache=False)
+def _speed_reward(readings: np.ndarray, i: int, translational: float, rotational: float) -> float:
+    return translational
+
+
+@njit(cache=False)
+def _straight_controller(genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray):
+    out[0] = genomes[i, 0]
+    out[1] = 0.0
+
+
+def test_plugged_in_reward_and_controller_drive_every_path() -> None:
+    drivers = K.compile_drivers(_straight_controller, _speed_reward, cache=False, suffix="_t")
+    n = 4
+    poses = np.array([[0.3, 1.0, 1.0], [0.8, 2.7, 0.0], [1.5, 0.3, 3.0], [0.3, 1.0, 1.0]])
+    g = np.zeros((n, PAPER.n_genes))
+    g[:, 0] = [1.0, 0.5, -0.25, 0.0]
+    slot = BatchWorld("maze", PAPER, n, drivers=drivers)
+    slot.reset(poses)
+    fit = slot.run_slot(g, 3, 5)
+    stepped = BatchWorld("maze", PAPER, n, drivers=drivers)
+    stepped.reset(poses)
+    total = np.zeros(n)
+    for step in range(8):
+        _, speeds, rewards = stepped.step(np.column_stack([g[:, 0], np.zeros(n)]))
+        assert np.array_equal(rewards, speeds[:, 0])  # the plugged reward, not the fitness
+        total += rewards if step >= 3 else 0.0
+    assert np.array_equal(fit, total) and np.array_equal(slot.poses, stepped.poses)
+    assert fit[3] == 0.0 and fit[0] > fit[1] > 0.0  # speed 0, 1 and 0.5 of v_max
+    threads = BatchWorld("maze", PAPER, n, drivers=drivers, parallel=True)
+    threads.reset(poses)
+    assert np.array_equal(threads.run_slot(g, 3, 5), fit)
+
+
+def test_the_default_hooks_compiled_again_give_the_same_runs() -> None:
+    drivers = K.compile_drivers(
+        K.perceptron_controller, K.obstacle_avoidance, cache=False, suffix="_again"
+    )
+    rng = np.random.default_rng(3)
+    poses = free_start_poses(FIELD, 12, rng, PAPER.radius, 2.5 * PAPER.radius)
+    g = rng.uniform(-4, 4, (12, PAPER.n_genes))
+    runs = []
+    for d in (None, drivers):
+        world = BatchWorld(FIELD, PAPER, 12, shared=True, motor_noise=0.1, drivers=d)
+        world.reset(poses)
+        runs.append(world.run_slot(g, 10, 20, trajectory=True))
+    assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][1], runs[1][1])
+
+
+@pytest.mark.parametrize("n", [60, 150])
+def test_the_cell_list_finds_what_a_scan_of_all_robots_finds(
+    n: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rng = np.random.default_rng(n)
+    poses = free_start_poses(FIELD, n, rng, PAPER.radius)  # touching allowed: crowded
+    g = rng.uniform(-4, 4, (n, PAPER.n_genes))
+    results = []
+    for threshold in (world_module.HASH_MIN_ROBOTS, n + 1):
+        monkeypatch.setattr(world_module, "HASH_MIN_ROBOTS", threshold)
+        world = BatchWorld(FIELD, PAPER, n, shared=True, sensor_noise=0.02, motor_noise=0.05)
+        assert world._crowd.hashed == (threshold <= n)
+        first = world.reset(poses)
+        fit, traj = world.run_slot(g, 10, 30, trajectory=True)
+        results.append((first, fit, traj, world.readings))
+    for a, b in zip(*results, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_cells_cover_the_widest_search_and_grow_with_the_swarm() -> None:
+    small = BatchWorld(FIELD, PAPER, 60, shared=True)._crowd
+    big = BatchWorld(FIELD, PAPER, 2000, shared=True)._crowd
+    reach = 2 * PAPER.radius + max(PAPER.sensor_ranges)
+    assert 1.0 / small.inv_h >= reach and 1.0 / big.inv_h >= reach
+    assert small.nx * small.ny <= 4 * 60 + 16 and len(big.cell_start) > len(small.cell_start)
+    assert not BatchWorld(FIELD, PAPER, 60)._crowd.shared  # independent: no cell list at all
+    assert len(BatchWorld(FIELD, PAPER, 60)._crowd.cell_start) == 1
+
+
+def test_borrow_keeps_the_data_and_drops_the_owner() -> None:
+    @njit
+    def total(bundle: K.State) -> float:
+        b = K.borrow(bundle)
+        b.pos[0, 0] += 1.0  # writes reach the caller's array
+        return b.pos.sum() + b.readings.sum() + b.speeds.sum()
+
+    state = K.State(
+        pos=np.ones((2, 3)), readings=np.ones((2, 8)), speeds=np.zeros((2, 2)),
+        rng=np.zeros(2, dtype=np.uint64),
+    )  # fmt: skip
+    assert total(state) == 7.0 + 16.0 and state.pos[0, 0] == 2.0
