@@ -1,5 +1,6 @@
 """Algorithms from outside the core: a user's class from a module, CMA-ES and nevergrad."""
 
+import json
 import re
 import sqlite3
 import sys
@@ -305,3 +306,51 @@ def test_cma_generation_spans_popsize_slots():
     # pycma updates its step size once per generation: after slots 5, 10, 15.
     changes = [k for k in range(1, 15) if sigmas[k] != sigmas[k - 1]]
     assert changes == [4, 9, 14]
+
+
+FITNESS = """
+import math
+
+
+def covered(readings, speeds, pose, start, step):
+    return math.hypot(pose[0] - start[0], pose[1] - start[1])
+"""
+
+
+def test_a_user_algorithm_fitness_and_controller_in_one_embevo_run(tmp_path, user_module):
+    (tmp_path / "user_fitness_mod.py").write_text(FITNESS)
+    (tmp_path / "c.toml").write_text(
+        textwrap.dedent(
+            """
+            runs = 2
+            slots = 6
+            recovery_steps = 3
+            evaluation_steps = 4
+            controller = "elman"
+            fitness = "user_fitness_mod:covered"
+            [validation]
+            top = 2
+            steps = 5
+            [algorithms.hill]
+            type = "user_algos:Hill"
+            [algorithms.online]
+            type = "online"
+            """
+        )
+    )
+    try:
+        assert main(["run", "c.toml", "--out", "out", "--quiet"]) == 0
+        assert main(["validate", "out", "--quiet"]) == 0
+    finally:
+        sys.modules.pop("user_fitness_mod", None)
+    db = sqlite3.connect(tmp_path / "out" / "results.sqlite")
+    genomes = [json.loads(g) for (g,) in db.execute("SELECT genome FROM hall_of_fame")]
+    fitness = [f for (f,) in db.execute("SELECT fitness FROM slots")]
+    validated = db.execute("SELECT COUNT(*) FROM validation").fetchone()[0]
+    db.close()
+    assert genomes and {len(g) for g in genomes} == {6 * (8 + 6 + 1) + 2 * (6 + 1)}  # Elman 8-6-2
+    # Distances from the evaluation's start: at most 4 steps of v_max dt (0.02 m) away.
+    assert len(fitness) == 2 * 2 * 6 and all(
+        0.0 <= f <= 0.02 * (1 + 2 + 3 + 4) + 1e-9 for f in fitness
+    )
+    assert max(fitness) > 0.0 and validated > 0

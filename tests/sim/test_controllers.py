@@ -101,3 +101,69 @@ def test_a_bad_user_fitness_is_refused_in_one_line(fitness_module, path, message
     with pytest.raises(EmbevoError, match=message) as error:
         load_fitness(path)
     assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("kind, hidden", [("perceptron", None), ("mlp", [8, 8]), ("elman", [6])])
+def test_the_slot_kernel_drives_the_robot_as_the_core_controller_does(kind, hidden):
+    """Two slots in compiled code, then the same two slots stepped from Python with the core's
+    controller (MicroPython's code, run by CPython): the same poses and fitness, bit for bit.
+    The core's network is set at each slot's start, as the on-board adapter does: so the
+    compiled Elman network clears its context there too."""
+    from embevo.sim import BatchWorld
+
+    rng = np.random.default_rng(5)
+    poses = [[0.3, 1.0, 1.0], [0.8, 2.7, 0.0]]
+    slot = BatchWorld("maze", "paper-sim", 2, controller=kind, hidden=hidden, motor_noise=0.05)
+    stepped = BatchWorld("maze", "paper-sim", 2, controller=kind, hidden=hidden, motor_noise=0.05)
+    slot.reset(poses)
+    stepped.reset(poses)
+    nets = [make_controller(kind, 8, 2, hidden) for _ in range(2)]
+    for _ in range(2):
+        genomes = rng.uniform(-4, 4, (2, slot.n_genes))
+        fit = slot.run_slot(genomes, 4, 6)
+        for net, genome in zip(nets, genomes, strict=True):
+            net.set_weights(list(genome))
+        total = np.zeros(2)
+        for step in range(10):
+            readings = stepped.readings
+            outputs = np.array(
+                [list(net.forward(list(r))) for net, r in zip(nets, readings, strict=True)]
+            )
+            _, _, rewards = stepped.step(outputs)
+            total += rewards if step >= 4 else 0.0
+        assert np.array_equal(slot.poses, stepped.poses)
+        assert np.array_equal(fit, total)
+
+
+def test_a_genome_of_the_wrong_length_for_the_controller_is_refused():
+    from embevo.sim import BatchWorld
+
+    world = BatchWorld("maze", "paper-sim", 1, controller="mlp")
+    world.reset([[0.3, 1.0, 1.0]])
+    with pytest.raises(EmbevoError, match=r"expected shape \(1, 90\) for the mlp"):
+        world.run_slot(np.zeros((1, 18)), 1, 1)
+
+
+def test_a_user_fitness_drives_the_slot_path_and_the_gymnasium_face(fitness_module):
+    import gymnasium
+
+    from embevo.sim import BatchWorld
+
+    poses = [[0.3, 1.0, 1.0], [1.5, 0.3, 3.0]]
+    genomes = np.random.default_rng(1).uniform(-4, 4, (2, 18))
+    world = BatchWorld("maze", "paper-sim", 2, fitness="my_fitnesses:distance")
+    world.reset(poses)
+    fit, trajectory = world.run_slot(genomes, 3, 5, trajectory=True)
+    start = trajectory[:, 3, :2]  # where the evaluation period began
+    expected = np.hypot(*(trajectory[:, 4:, :2] - start[:, None, :]).transpose(2, 0, 1)).sum(axis=1)
+    assert np.allclose(fit, expected, rtol=0, atol=1e-12)
+    late = BatchWorld("maze", "paper-sim", 2, fitness="my_fitnesses:late")
+    late.reset(poses)
+    assert late.run_slot(genomes, 3, 5).tolist() == [sum(range(5))] * 2  # step counts from 0
+    env = gymnasium.make("embevo/Maze-v0", start="4", fitness="my_fitnesses:distance")
+    _, info = env.reset(seed=0)
+    origin = info["pose"][:2]
+    for _ in range(5):
+        _, reward, _, _, info = env.step(np.array([1.0, 0.2], dtype=np.float32))
+        assert reward == pytest.approx(float(np.hypot(*(info["pose"][:2] - origin))), abs=1e-12)
+    env.close()

@@ -15,12 +15,16 @@ FIELD = load_arena("field")
 
 
 @njit(cache=False)
-def _speed_reward(readings: np.ndarray, i: int, translational: float, rotational: float) -> float:
-    return translational
+def _speed_reward(
+    readings: np.ndarray, speeds: np.ndarray, pos: np.ndarray, i: int, start: np.ndarray, step: int
+) -> float:
+    return speeds[i, 0]
 
 
 @njit(cache=False)
-def _straight_controller(genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray):
+def _straight_controller(
+    genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray, memory: np.ndarray
+):
     out[0] = genomes[i, 0]
     out[1] = 0.0
 

@@ -109,12 +109,19 @@ def validation_density_figure(store: Store, labels: list[str], path: Path) -> Pa
 
 
 def trajectory_figure(
-    arena, robot, genome: list[float], title: str, path: Path, *, steps: int
+    arena,
+    robot,
+    genome: list[float],
+    title: str,
+    path: Path,
+    *,
+    steps: int,
+    brain: dict | None = None,
 ) -> Path:
     from embevo.sim import BatchWorld
 
     poses = np.array([[p.x, p.y, p.heading] for p in arena.poses], dtype=np.float64)
-    world = BatchWorld(arena, robot, len(poses))
+    world = BatchWorld(arena, robot, len(poses), **(brain or {}))
     world.reset(poses)
     genomes = np.repeat(np.asarray(genome, dtype=np.float64)[None, :], len(poses), axis=0)
     fitness, trajectory = world.run_slot(genomes, 0, steps, trajectory=True)
@@ -215,7 +222,7 @@ def all_figures(
 ) -> list[Path]:
     """Every figure the database allows; `on_skip(figure, why)` hears of each one left out
     (validation figures before a validation, dynamics of mEDEA, which has no champion)."""
-    from embevo.experiment.runner import arena_and_robot
+    from embevo.experiment.runner import arena_and_robot, brain
 
     def skip(name: str, why: str) -> None:
         if on_skip is not None:
@@ -264,6 +271,7 @@ def all_figures(
                 title,
                 folder / f"trajectories-best{rank}.png",
                 steps=config["validation"]["steps"],
+                brain=brain(config),
             )
         )
     return [p for p in made if p is not None]

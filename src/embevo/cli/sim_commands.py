@@ -87,6 +87,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         result["conditions"]["cold_compile_s"] = round(cold_compile_seconds(), 2)
     if args.scaling:
         result["scaling_ns_per_robot_step"] = scaling(min_time=args.min_time)
+    if args.controllers:
+        from embevo.sim.bench import controller_costs
+
+        result["controllers"] = controller_costs(min_time=args.min_time, repeats=args.repeats)
     if args.json:
         print(json.dumps(result))
         return 0
@@ -111,6 +115,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(f"{n:>7} {result[f'slot.{n}']:>16,} {result[f'step.{n}']:>16,}")
     if args.scaling:
         print("ns per robot-step:", json.dumps(result["scaling_ns_per_robot_step"]))
+    if args.controllers:
+        print(
+            f"{'controller':>14} {'genes':>6} {'ns/robot-step':>14} {'ns/weight':>10}   (slot path, 100 robots)"
+        )
+        for name, row in result["controllers"].items():
+            per_weight = row["controller_ns_per_weight"]
+            print(
+                f"{name:>14} {row['genes']:>6} {row['ns_per_robot_step']:>14,}"
+                f" {'-' if per_weight is None else per_weight:>10}"
+            )
     return 0
 
 
@@ -150,6 +164,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     bench.add_argument(
         "--scaling", action="store_true", help="also time steps as robots and walls grow"
+    )
+    bench.add_argument(
+        "--controllers",
+        action="store_true",
+        help="also time the slot path with each controller (perceptron, mlp, elman)",
     )
     bench.add_argument(
         "--swarm", action="store_true",

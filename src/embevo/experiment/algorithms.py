@@ -395,7 +395,13 @@ def rebuild(state: Any) -> Any:
 
 
 def genome_length(data: dict[str, Any]) -> int:
-    """The genome length of a config's runs (plain data, as validated): its robot's."""
+    """The genome length of a config's runs (plain data, as validated): the weights of its
+    controller for its robot's sensors and two outputs."""
+    from embevo.sim.controllers import controller_spec, spec_genes
     from embevo.sim.robot import get_robot
 
-    return get_robot(data["robot"]).n_genes
+    robot = get_robot(data["robot"])
+    spec = controller_spec(
+        data.get("controller", "perceptron"), robot.n_sensors, robot.n_outputs, data.get("hidden")
+    )
+    return spec_genes(spec)

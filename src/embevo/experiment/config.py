@@ -185,6 +185,35 @@ TOP_LEVEL = [
     ),
 ]
 
+# The robot's brain and its task (issue 11): kept apart from TOP_LEVEL, as `hidden` is a list
+# and `fitness` is compiled when checked (`_controller_and_fitness`).
+CONTROLLER_KEYS = [
+    Key(
+        "controller",
+        str,
+        "perceptron",
+        "The controller whose weights the genome holds: 'perceptron' (the paper's), 'mlp' (tanh"
+        " hidden layers) or 'elman' (one recurrent hidden layer); the genome length follows from"
+        " the robot and the controller (docs/platform.md).",
+        choices=("perceptron", "mlp", "elman"),
+    ),
+    Key(
+        "hidden",
+        list,
+        None,
+        "Hidden layer sizes: unset for the default ([] for the perceptron, [8] for 'mlp', [6] for"
+        " 'elman'); 'mlp' takes 1 to 4 layers, 'elman' one; 1 to 256 units each.",
+    ),
+    Key(
+        "fitness",
+        str,
+        "obstacle-avoidance",
+        "The fitness of a scored step: 'obstacle-avoidance' (the paper's) or 'module:function',"
+        " a numba-compilable function of (readings, speeds, pose, start, step) (docs/platform.md).",
+    ),
+]
+CONTROLLER_NAMES = tuple(k.name for k in CONTROLLER_KEYS)
+
 VALIDATION = [
     Key(
         "top",
@@ -475,6 +504,31 @@ def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
     return {**settings, **params}
 
 
+# -- the controller and the fitness: `controller`, `hidden`, `fitness` ------------------------
+
+
+def _controller_and_fitness(where: str, raw: dict[str, Any]) -> dict[str, Any]:
+    """The controller keys, checked; `hidden` filled in with its kind's default, and a user
+    fitness imported and compiled now, so that one numba refuses is reported before a run."""
+    from embevo.sim.controllers import DEFAULT_HIDDEN, controller_spec
+
+    out = _section(where, {k: raw[k] for k in CONTROLLER_NAMES if k in raw}, CONTROLLER_KEYS)
+    if out["hidden"] is None:
+        out["hidden"] = list(DEFAULT_HIDDEN[out["controller"]])
+    try:
+        controller_spec(out["controller"], 1, 1, out["hidden"])
+    except EmbevoError as error:
+        raise EmbevoError(f"{where}: key 'hidden': {error}") from None
+    if out["fitness"] != CONTROLLER_KEYS[2].default:
+        from embevo.sim.user_fitness import load_fitness
+
+        try:
+            load_fitness(out["fitness"])
+        except EmbevoError as error:
+            raise EmbevoError(f"{where}: key 'fitness': {error}") from None
+    return out
+
+
 # -- algorithms outside the core: `type = "cma-es"`, `"nevergrad"` or `"module:Class"` ------
 
 
@@ -528,14 +582,19 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     if not isinstance(raw, dict):
         raise EmbevoError(f"{where}: expected a table of config keys, got {_show(raw)}")
     _check_depth(where, raw)
-    sections = {k.name for k in TOP_LEVEL} | {"algorithms", "validation"}
+    sections = {k.name for k in TOP_LEVEL + CONTROLLER_KEYS} | {"algorithms", "validation"}
     for name in raw:
         if name not in sections:
             raise EmbevoError(
                 f"{where}: unknown key '{_plain(str(name))}' (valid keys: {', '.join(sorted(sections))})"
             )
-    top = {k: v for k, v in raw.items() if k not in ("algorithms", "validation")}
+    top = {
+        k: v
+        for k, v in raw.items()
+        if k not in ("algorithms", "validation") and k not in CONTROLLER_NAMES
+    }
     data = _section(where, top, TOP_LEVEL)
+    data.update(_controller_and_fitness(where, raw))
     validation = raw.get("validation", {})
     if not isinstance(validation, dict):
         raise EmbevoError(f"{where}: [validation] must be a table")
@@ -704,6 +763,7 @@ def schema_markdown() -> str:
             "",
         ]
     )
+    table("Controller and fitness", CONTROLLER_KEYS)
     table("[validation]", VALIDATION, "validation.")
     lines.extend(
         [

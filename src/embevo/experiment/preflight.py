@@ -91,7 +91,10 @@ def check_resources(config: Any, folder: Path) -> None:
             f" this machine's {_size(memory)}; use an arena with fewer walls"
         )
     robots = config["runs"] * config["robots"]
-    runs = sum(robots * run_bytes(spec, robot.n_genes) for spec in config.algorithms.values())
+    from embevo.experiment.algorithms import genome_length
+
+    genes = genome_length(config.data)  # the controller's weights for this robot
+    runs = sum(robots * run_bytes(spec, genes) for spec in config.algorithms.values())
     if memory and runs + grid > memory:
         raise EmbevoError(
             f"config keys 'runs', 'robots', 'hall_of_fame_size', 'mu': the runs would hold"

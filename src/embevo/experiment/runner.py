@@ -133,6 +133,17 @@ def slot_row(run_id: int, slot: int, kind: str, fitness: float, event: str, algo
     )
 
 
+def brain(config: ExperimentConfig | dict[str, Any]) -> dict[str, Any]:
+    """The BatchWorld keywords of a config's controller and fitness (older databases hold
+    neither key: the paper's perceptron and fitness)."""
+    data = config.data if isinstance(config, ExperimentConfig) else config
+    return {
+        "controller": data.get("controller", "perceptron"),
+        "hidden": data.get("hidden") or None,
+        "fitness": data.get("fitness"),
+    }
+
+
 def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool = False) -> Any:
     """One batch world for these runs, each robot exactly as its checkpoint left it: pose,
     current readings, last speeds and noise stream. So a run goes on the same whatever
@@ -149,6 +160,7 @@ def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool
         sensor_noise=config["sensor_noise"],
         motor_noise=config["motor_noise"],
         noise_seeds=[seeding.noise_sequence(config["seed"], c.label, c.run_index) for c in chunks],
+        **brain(config),
     )
     world.reset(np.array([c.pose for c in chunks], dtype=np.float64))
     state = world.get_state()
@@ -181,7 +193,7 @@ class IndependentBatch:
         self.slot = chunks[0].slot
         self.algorithms = [rebuild_algorithm(c.state["algorithm"]) for c in chunks]
         self.world = make_world(config, chunks)
-        self.n_genes = arena_and_robot(config["arena"], config["robot"])[1].n_genes
+        self.n_genes = algorithms.genome_length(config.data)
 
     @property
     def done(self) -> bool:
@@ -302,7 +314,9 @@ def plan_runs(config: ExperimentConfig) -> list[dict[str, Any]]:
             poses = _start_poses(config, arena, robot, label, index)
             for k in range(n):
                 run_index = index * n + k  # each robot its own seeds
-                algo = make_algorithm(config, label, run_index, robot.n_genes)
+                algo = make_algorithm(
+                    config, label, run_index, algorithms.genome_length(config.data)
+                )
                 plans.append(
                     {
                         "label": label,

@@ -22,11 +22,11 @@ from typing import Any
 import numpy as np
 
 from embevo.core.island import propose
+from embevo.experiment import algorithms
 from embevo.experiment.config import ExperimentConfig
 from embevo.experiment.runner import (
     ChunkResult,
     RunChunk,
-    arena_and_robot,
     chunk_span,
     finish_chunk,
     make_world,
@@ -46,7 +46,7 @@ class SwarmBatch:
         self.members = members
         self.slot = members[0].slot
         self.spec = config.algorithms[members[0].label]
-        self.n_genes = arena_and_robot(config["arena"], config["robot"])[1].n_genes
+        self.n_genes = algorithms.genome_length(config.data)
         self.algos = [rebuild_algorithm(m.state["algorithm"]) for m in members]
         self.lineage = [int(m.state["lineage"]) for m in members]
         # the lineage of a pending proposal
@@ -160,8 +160,11 @@ def _run_broadcasting(
     n = len(genomes)
     fitness = np.zeros(n)
     heard = np.zeros((n, n), dtype=bool)
+    world.reset_controllers()  # a new lifetime starts from rest (an Elman network's context)
     for step in range(recovery + evaluation):
-        outputs = world.perceptron_outputs(genomes)
+        if step == recovery:
+            world.begin_evaluation()  # a user fitness's `start` and `step` count from here
+        outputs = world.controller_outputs(genomes)
         outputs[~active] = 0.0
         _, _, reward = world.step(outputs)
         if step >= recovery:

@@ -26,8 +26,10 @@ def validation_fitness(
     sensor_noise: float = 0.0,
     motor_noise: float = 0.0,
     noise_seeds: list | None = None,
+    brain: dict | None = None,
 ) -> np.ndarray:
-    """(entries, poses) summed fitness of each genome from each of the arena's poses."""
+    """(entries, poses) summed fitness of each genome from each of the arena's poses
+    (``brain``: the BatchWorld's controller and fitness keywords, default the paper's)."""
     from embevo.sim import BatchWorld
 
     poses = np.array([[p.x, p.y, p.heading] for p in arena.poses], dtype=np.float64)
@@ -44,6 +46,7 @@ def validation_fitness(
             sensor_noise=sensor_noise,
             motor_noise=motor_noise,
             noise_seeds=None if noise_seeds is None else noise_seeds[lo:hi],
+            **(brain or {}),
         )
         world.reset(all_poses[lo:hi])
         out[lo:hi] = world.run_slot(all_genomes[lo:hi], 0, steps)
@@ -55,6 +58,7 @@ def validate_experiment(
 ) -> dict[str, int]:
     """Validate the best `top` entries of each algorithm (config's `validation.top` if None; 0: all)."""
     from embevo.experiment.runner import arena_and_robot
+    from embevo.experiment.runner import brain as runner_brain
 
     config = store.config()
     arena, robot = arena_and_robot(config["arena"], config["robot"])
@@ -84,6 +88,7 @@ def validate_experiment(
             sensor_noise=config["sensor_noise"],
             motor_noise=config["motor_noise"],
             noise_seeds=seeds,
+            brain=runner_brain(config),
         )
         rows = [
             (e["entry_id"], name, float(fitness[i, j]))

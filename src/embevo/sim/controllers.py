@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -144,3 +145,67 @@ def control_batch(
     for i in range(n):
         control(genomes[i], readings[i], spec, contexts[i], outputs[i])
     return outputs
+
+
+# -- the hooks of the slot drivers (`embevo.sim.kernels.compile_drivers`) ----------------------
+
+
+def controller_hook(spec: np.ndarray) -> Any:
+    """The drivers' controller hook for this spec (the spec compiled in as a constant)."""
+    frozen = np.array(spec, dtype=np.int64)
+
+    @njit(error_model="numpy")
+    def hook(
+        genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray, memory: np.ndarray
+    ) -> None:
+        control(genomes[i], readings[i], frozen, memory, out)
+
+    return hook
+
+
+def reward_hook(fitness: Any) -> Any:
+    """The drivers' reward hook around a user fitness of the signature of
+    `embevo.sim.user_fitness` (readings, speeds, pose, start, step)."""
+
+    @njit(error_model="numpy")
+    def hook(
+        readings: np.ndarray, speeds: np.ndarray, pos: np.ndarray, i: int, start: np.ndarray,
+        step: int,
+    ) -> float:  # fmt: skip
+        return fitness(readings[i], speeds[i], pos[i], start, step)
+
+    return hook
+
+
+_DRIVERS: dict[tuple, Any] = {}
+
+
+def drivers_for(spec: np.ndarray, fitness: Any = None) -> Any:
+    """The compiled slot drivers for a controller spec and a fitness (None or the default
+    name: the paper's; else a name "module:function" or a compiled function). The paper's
+    perceptron with the paper's fitness is the kernels' own, cached on disk; any other pair is
+    compiled once per process on its first slot."""
+    from embevo.sim import kernels as K
+    from embevo.sim.user_fitness import DEFAULT, load_fitness
+
+    default_fitness = fitness is None or fitness == DEFAULT
+    perceptron = int(spec[0]) == PERCEPTRON or int(spec[1]) == 1
+    if perceptron and default_fitness:
+        return K.DEFAULT_DRIVERS
+    function = (
+        None
+        if default_fitness
+        else (load_fitness(fitness) if isinstance(fitness, str) else fitness)
+    )
+    key = (tuple(int(s) for s in spec), "paper" if function is None else id(function))
+    if key not in _DRIVERS:
+        _DRIVERS[key] = K.compile_drivers(
+            K.perceptron_controller if perceptron else controller_hook(spec),
+            K.obstacle_avoidance if function is None else reward_hook(function),
+            cache=False,
+            suffix="_"
+            + "_".join(str(k) for k in key[0])
+            + ("" if function is None else f"_f{len(_DRIVERS)}"),
+            memory=context_width(spec),
+        )
+    return _DRIVERS[key]

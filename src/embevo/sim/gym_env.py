@@ -5,6 +5,10 @@ Observation: the sensor readings (float32 Box in [0, 1]); action: the robot's tw
 ``max_steps`` steps. Registered by ``import embevo.sim``::
 
     env = gymnasium.make("embevo/Maze-v0", arena="maze", start="4", render_mode="rgb_array")
+
+``fitness``: the reward of a step, the paper's by default, or a user fitness
+(``"module:function"`` or a compiled function, see `embevo.sim.user_fitness`), whose
+``start`` is the pose at the last reset and ``step`` the steps since then.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ class MazeEnv(gymnasium.Env):
         start: str = "random",
         sensor_noise: float = 0.0,
         motor_noise: float = 0.0,
+        fitness: Any = None,
         render_mode: str | None = None,
         render_size: int = 400,
     ) -> None:
@@ -60,7 +65,12 @@ class MazeEnv(gymnasium.Env):
         self.render_mode = render_mode
         self.render_size = render_size
         self.world = BatchWorld(
-            self.arena, self.robot, 1, sensor_noise=sensor_noise, motor_noise=motor_noise
+            self.arena,
+            self.robot,
+            1,
+            sensor_noise=sensor_noise,
+            motor_noise=motor_noise,
+            fitness=fitness,
         )
         n = self.robot.n_sensors
         self.observation_space = spaces.Box(0.0, 1.0, shape=(n,), dtype=np.float32)
@@ -86,7 +96,7 @@ class MazeEnv(gymnasium.Env):
         return readings[0].astype(np.float32), {"pose": self.world.poses[0]}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Apply the two outputs for one dt; reward = the step's obstacle-avoidance fitness."""
+        """Apply the two outputs for one dt; reward = the step's fitness (the paper's by default)."""
         outputs = np.asarray(action, dtype=np.float64).reshape(1, 2)
         readings, speeds, rewards = self.world.step(outputs)
         self._steps += 1

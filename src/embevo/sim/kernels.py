@@ -196,9 +196,10 @@ def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np
 
 @kernel
 def perceptron_controller(
-    genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray
+    genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray, memory: np.ndarray
 ) -> None:
-    """The controller hook: robot ``i``'s perceptron outputs into ``out[0:2]`` (no views)."""
+    """The controller hook: robot ``i``'s perceptron outputs into ``out[0:2]`` (no views).
+    ``memory``: the robot's controller state, cleared at each slot's start (unused here)."""
     n_sensors = readings.shape[1]
     base = 0
     for o in range(2):
@@ -230,9 +231,14 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
 
 @kernel
 def obstacle_avoidance(
-    readings: np.ndarray, i: int, translational: float, rotational: float
-) -> float:
-    """The reward hook: :func:`fitness` of robot ``i``'s row of ``readings``."""
+    readings: np.ndarray, speeds: np.ndarray, pos: np.ndarray, i: int, start: np.ndarray,
+    step: int,
+) -> float:  # fmt: skip
+    """The reward hook: :func:`fitness` of robot ``i``'s rows of ``readings`` and ``speeds``
+    (``pos``, ``start``, the evaluation period's start pose, and ``step``, the scored step's
+    index, are for other rewards)."""
+    translational = speeds[i, 0]
+    rotational = speeds[i, 1]
     nearest = 1.0
     for k in range(readings.shape[1]):
         if readings[i, k] < nearest:
@@ -626,10 +632,12 @@ def _record(traj: np.ndarray, i: int, step: int, pos: np.ndarray) -> None:
 
 
 def _step_all(
-    outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model, state: State,
-    crowd: Crowd,
+    outputs: np.ndarray, rewards: np.ndarray, starts: np.ndarray, scored: int, geo: Geometry,
+    model: Model, state: State, crowd: Crowd,
 ) -> None:  # fmt: skip
-    """One step of every robot: all move (in index order), then all sense, then rewards."""
+    """One step of every robot: all move (in index order), then all sense, then rewards
+    (``starts``: each robot's pose at the start of its evaluation period; ``scored``: the
+    index of this step in that period)."""
     n = state.pos.shape[0]
     if crowd.hashed:
         hash_robots(crowd, state.pos)
@@ -639,33 +647,39 @@ def _step_all(
         hash_robots(crowd, state.pos)
     for i in range(n):
         sense_one(i, geo, model, state, crowd)
-        rewards[i] = reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
+        rewards[i] = reward(state.readings, state.speeds, state.pos, i, starts[i], scored)  # noqa: F821
 
 
 def _step_batch(
-    outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model, state: State,
-    crowd: Crowd,
+    outputs: np.ndarray, rewards: np.ndarray, starts: np.ndarray, scored: int, geo: Geometry,
+    model: Model, state: State, crowd: Crowd,
 ) -> None:  # fmt: skip
     """:func:`_step_all` on borrowed bundles (the per-step entry point)."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
-    _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd)  # noqa: F821
+    _step_all(borrow(outputs), borrow(rewards), borrow(starts), scored, geo, model, state, crowd)  # noqa: F821
 
 
 def _slot_robot(
     i: int, genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
     state: State, crowd: Crowd, traj: np.ndarray, record: bool,
 ) -> float:  # fmt: skip
-    """A whole slot of robot ``i`` alone in its copy of the arena; returns its fitness."""
+    """A whole slot of robot ``i`` alone in its copy of the arena; returns its fitness.
+    The controller's memory starts cleared: where the slot, and its recovery period, begin."""
     out = np.empty(2)
+    memory = np.zeros(MEMORY)  # noqa: F821 (the controller's state size: see compile_drivers)
+    start = np.empty(3)
     total = 0.0
     if record:
         _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
-        controller(genomes, state.readings, i, out)  # noqa: F821
+        if step == recovery:
+            for k in range(3):
+                start[k] = state.pos[i, k]
+        controller(genomes, state.readings, i, out, memory)  # noqa: F821
         move_one(i, out[0], out[1], geo, model, state, crowd)
         sense_one(i, geo, model, state, crowd)
         if step >= recovery:
-            total += reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
+            total += reward(state.readings, state.speeds, state.pos, i, start, step - recovery)  # noqa: F821
         if record:
             _record(traj, i, step + 1, state.pos)
     return total
@@ -705,16 +719,22 @@ def _slot_shared(
     outputs = np.empty((n, 2))
     out = np.empty(2)
     rewards = np.empty(n)
+    memory = np.zeros((n, MEMORY))  # noqa: F821 (cleared at the slot's start)
+    starts = np.empty((n, 3))
     for i in range(n):
         fit[i] = 0.0
         if record:
             _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
+        if step == recovery:
+            for i in range(n):
+                for k in range(3):
+                    starts[i, k] = state.pos[i, k]
         for i in range(n):
-            controller(genomes, state.readings, i, out)  # noqa: F821
+            controller(genomes, state.readings, i, out, memory[i])  # noqa: F821
             outputs[i, 0] = out[0]
             outputs[i, 1] = out[1]
-        _step_all(outputs, rewards, geo, model, state, crowd)  # noqa: F821
+        _step_all(outputs, rewards, starts, step - recovery, geo, model, state, crowd)  # noqa: F821
         for i in range(n):
             if step >= recovery:
                 fit[i] += rewards[i]
@@ -731,13 +751,18 @@ class Drivers(NamedTuple):
     slot_shared: Any
 
 
-def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = "") -> Drivers:
-    """The drivers with ``controller(genomes, readings, i, out)`` (robot ``i``'s two outputs
-    into ``out``) and ``reward(readings, i, translational, rotational)`` (a step's reward)
-    plugged in, both numba-compiled functions. Each driver is compiled on its first call.
+def compile_drivers(
+    controller: Any, reward: Any, *, cache: bool, suffix: str = "", memory: int = 1
+) -> Drivers:
+    """The drivers with ``controller(genomes, readings, i, out, memory)`` (robot ``i``'s two
+    outputs into ``out``; ``memory``, a float array of ``memory`` values, is the robot's
+    controller state, cleared at each slot's start) and ``reward(readings, speeds, pos, i,
+    start, step)`` (a scored step's reward; ``start``: the pose where the evaluation period
+    began, ``step``: the step's index in it) plugged in, both numba-compiled functions
+    (`embevo.sim.controllers` makes them). Each driver is compiled on its first call.
     ``cache``: keep the machine code on disk; only for functions of this package, since
     numba's cache does not notice when a hook defined elsewhere changes."""
-    namespace = dict(globals(), controller=controller, reward=reward)
+    namespace = dict(globals(), controller=controller, reward=reward, MEMORY=memory)
 
     def jit(function: FunctionType, name: str, space: dict, **options: Any) -> Any:
         copy = FunctionType(function.__code__, space, name + suffix)
@@ -769,6 +794,7 @@ def perceptron_batch(genomes: np.ndarray, readings: np.ndarray) -> np.ndarray:
     """The outputs ``(n, 2)`` of each robot's perceptron on its readings (compiled twin)."""
     n = readings.shape[0]
     outputs = np.empty((n, 2))
+    memory = np.zeros(1)
     for i in range(n):
-        perceptron_controller(genomes, readings, i, outputs[i])
+        perceptron_controller(genomes, readings, i, outputs[i], memory)
     return outputs

@@ -4,7 +4,8 @@ A :class:`pettingzoo.ParallelEnv` (every live agent acts at every step): agents 
 ``robot_{N-1}``, all in one :class:`BatchWorld` with ``shared=True``, so they see each other
 with their sensors and bump into each other. Per agent, the observation is its sensor
 readings (float32 Box in [0, 1]^S), the action its two outputs (float32 Box in [-1, 1]^2) and
-the reward the step's obstacle-avoidance fitness (what the world computes); never terminated,
+the reward the step's fitness (what the world computes: the paper's obstacle avoidance, or
+``fitness="module:function"`` as in `embevo.sim.gym_env`); never terminated,
 all truncated together after ``max_steps`` steps::
 
     env = MultiMazeEnv(arena="field", n_robots=20, render_mode="rgb_array")
@@ -55,6 +56,7 @@ class MultiMazeEnv(ParallelEnv):
         max_steps: int = DEFAULT_MAX_STEPS,
         sensor_noise: float = 0.0,
         motor_noise: float = 0.0,
+        fitness: Any = None,
         render_mode: str | None = None,
         render_size: int = 400,
     ) -> None:
@@ -78,6 +80,7 @@ class MultiMazeEnv(ParallelEnv):
             shared=True,
             sensor_noise=sensor_noise,
             motor_noise=motor_noise,
+            fitness=fitness,
         )
         self.possible_agents = [f"robot_{i}" for i in range(self.n_robots)]
         self.agents: list[str] = []

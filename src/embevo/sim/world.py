@@ -10,12 +10,20 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from embevo.errors import EmbevoError
 from embevo.sim import kernels as K
 from embevo.sim.arena import Arena, Pose, load_arena
+from embevo.sim.controllers import (
+    context_width,
+    control_batch,
+    controller_spec,
+    drivers_for,
+    spec_genes,
+)
 from embevo.sim.robot import RobotSpec, get_robot
 
 PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking numba's pool
@@ -75,9 +83,16 @@ class BatchWorld:
     between one thread and numba's threads by timing both now and then (threads lose badly
     when other processes keep the cores busy), ``True`` always uses the threads, ``False``
     never. Results are the same either way.
+    ``controller``, ``hidden``: the robots' controller, whose weights a genome holds:
+    ``"perceptron"`` (default), ``"mlp"`` or ``"elman"`` with its hidden layer sizes (see
+    `embevo.sim.controllers`); ``n_genes`` is its genome length.
+    ``fitness``: the reward of a scored step: ``"obstacle-avoidance"`` (default), a
+    ``"module:function"`` name or a compiled function of `embevo.sim.user_fitness`'s
+    signature. With :meth:`step`, its ``start`` is the pose at the last :meth:`reset` and its
+    ``step`` the steps since then.
     ``drivers``: the compiled entry points, from :func:`embevo.sim.kernels.compile_drivers`
-    with another controller or reward plugged in (default: the perceptron and the
-    obstacle-avoidance fitness).
+    with another controller or reward plugged in (default: those of ``controller`` and
+    ``fitness``).
     """
 
     def __init__(
@@ -91,6 +106,9 @@ class BatchWorld:
         noise_seeds: Sequence[int | np.random.SeedSequence] | None = None,
         parallel: bool | None = None,
         drivers: K.Drivers | None = None,
+        controller: str = "perceptron",
+        hidden: Sequence[int] | None = None,
+        fitness: Any = None,
     ) -> None:
         self.arena = load_arena(arena) if not isinstance(arena, Arena) else arena
         self.robot = get_robot(robot)
@@ -136,7 +154,13 @@ class BatchWorld:
         self._fit = np.zeros(self.n_robots)
         self._no_traj = np.zeros((1, 1, 3))
         self._is_reset = False
-        self._drivers = K.DEFAULT_DRIVERS if drivers is None else drivers
+        self._spec = controller_spec(controller, robot_spec.n_sensors, robot_spec.n_outputs, hidden)
+        self.controller = controller
+        self.n_genes = spec_genes(self._spec)
+        self._memory = np.zeros((self.n_robots, context_width(self._spec)))
+        self._starts = np.zeros((self.n_robots, 3))  # step(): the poses at the last reset
+        self._steps = 0  # step(): steps since the last reset
+        self._drivers = drivers_for(self._spec, fitness) if drivers is None else drivers
         self.parallel = parallel
         # Adaptive kernel choice: seconds per robot-step of each kernel (None = not timed yet).
         self._cost: dict[bool, float | None] = {False: None, True: None}
@@ -328,6 +352,9 @@ class BatchWorld:
         K.sense_all(*self._bundles())
         self._state.speeds[:] = 0.0
         self._is_reset = True
+        self._starts[:] = self._state.pos
+        self._steps = 0
+        self._memory[:] = 0.0
         return self._state.readings.copy()
 
     def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
@@ -343,7 +370,7 @@ class BatchWorld:
 
         Returns the new readings ``(n, S)``, the measured normalised speeds ``(n, 2)``
         (``|v| / v_max``, ``|w| / w_max`` of the move actually made) and the rewards ``(n,)``
-        (the obstacle-avoidance fitness of this step).
+        (the world's fitness of this step: obstacle avoidance by default).
         """
         self._require_reset()
         out = np.asarray(outputs, dtype=np.float64)
@@ -352,7 +379,8 @@ class BatchWorld:
         if not np.all(np.isfinite(out)):
             raise EmbevoError("outputs: expected finite numbers in [-1, 1]")
         out = np.ascontiguousarray(np.clip(out, -1.0, 1.0))
-        self._drivers.step_batch(out, self._rewards, *self._bundles())
+        self._drivers.step_batch(out, self._rewards, self._starts, self._steps, *self._bundles())
+        self._steps += 1
         st = self._state
         return st.readings.copy(), st.speeds.copy(), self._rewards.copy()
 
@@ -371,11 +399,7 @@ class BatchWorld:
         ``(n, steps + 1, 3)`` from the start pose on.
         """
         self._require_reset()
-        g = np.ascontiguousarray(genomes, dtype=np.float64)
-        if g.shape != (self.n_robots, self.robot.n_genes):
-            raise EmbevoError(
-                f"genomes: expected shape ({self.n_robots}, {self.robot.n_genes}), got {g.shape}"
-            )
+        g = self._genomes(genomes)
         for label, value in (
             ("recovery_steps", recovery_steps),
             ("evaluation_steps", evaluation_steps),
@@ -435,11 +459,32 @@ class BatchWorld:
             )
             self._next_probe = self._calls + self._probe_every
 
+    def _genomes(self, genomes: np.ndarray) -> np.ndarray:
+        g = np.ascontiguousarray(genomes, dtype=np.float64)
+        if g.shape != (self.n_robots, self.n_genes):
+            raise EmbevoError(
+                f"genomes: expected shape ({self.n_robots}, {self.n_genes}) for the"
+                f" {self.controller} of robot {self.robot.name!r}, got {g.shape}"
+            )
+        return g
+
     def perceptron_outputs(self, genomes: np.ndarray) -> np.ndarray:
         """The compiled perceptron's outputs ``(n, 2)`` for the current readings."""
-        g = np.ascontiguousarray(genomes, dtype=np.float64)
-        if g.shape != (self.n_robots, self.robot.n_genes):
-            raise EmbevoError(
-                f"genomes: expected shape ({self.n_robots}, {self.robot.n_genes}), got {g.shape}"
-            )
-        return K.perceptron_batch(g, self._state.readings)
+        if self.controller != "perceptron":
+            raise EmbevoError(f"perceptron_outputs: this world's controller is {self.controller}")
+        return K.perceptron_batch(self._genomes(genomes), self._state.readings)
+
+    def controller_outputs(self, genomes: np.ndarray) -> np.ndarray:
+        """The controller's outputs ``(n, 2)`` for the current readings, step by step: an
+        Elman network's context goes on from the last call (see `reset_controllers`)."""
+        return control_batch(self._genomes(genomes), self._state.readings, self._spec, self._memory)
+
+    def begin_evaluation(self) -> None:
+        """For :meth:`step`'s rewards: an evaluation period starts now (the fitness's
+        ``start`` is the current poses, its ``step`` counts from 0 again)."""
+        self._starts[:] = self._state.pos
+        self._steps = 0
+
+    def reset_controllers(self) -> None:
+        """Clear the controllers' state (an Elman network's context) for `controller_outputs`."""
+        self._memory[:] = 0.0
