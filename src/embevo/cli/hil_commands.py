@@ -115,7 +115,8 @@ def run_hil(args: argparse.Namespace) -> int:
         settings = _settings(args)
         label = args.label or f"hil-{args.algorithm}"
         start = start_pose(settings)  # an unknown pose is refused before any connection
-        config = _config(settings, label) if args.out else None
+        config = _config(settings, label)  # the limits of docs/config.md, --out or not
+        config = config if args.out else None
         _check_out(args.out)
     from embevo.experiment.runner import Progress
 
@@ -275,7 +276,7 @@ def _config(settings: Any, label: str) -> Any:
             "motor_noise": settings.motor_noise,
             "algorithms": {label: algorithm},
         },
-        where="embevo hil",
+        where="the run's options",
     )
     return config
 
