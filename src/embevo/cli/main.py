@@ -21,6 +21,7 @@ COMMAND_MODULES = [
     "embevo.cli.sim_commands",
     "embevo.cli.experiment_commands",
     "embevo.cli.hil_commands",
+    "embevo.cli.thymio_commands",
 ]
 
 

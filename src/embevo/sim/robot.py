@@ -143,13 +143,15 @@ THYMIO = _wheels(
     radius=0.056,
     # prox.horizontal[0..4] front, left to right; [5], [6] rear left and rear right.
     angles=_deg(40, 20, 0, -20, -40, 165, -165),
-    sensor_range=0.10,
-    wheel_max=0.20,
-    axle=0.095,
+    sensor_range=0.14,
+    wheel_max=0.166,
+    axle=0.094,
     dt=0.1,
     description=(
-        "Thymio II: radius 5.6 cm, 5 front sensors (40, 20, 0, -20, -40 degrees) and 2 rear"
-        " (165, -165), 10 cm range, wheel speed up to 0.2 m/s, axle 9.5 cm, dt 0.1 s."
+        "Thymio II as Aseba Playground models it (embevo.thymio drives the real one with the"
+        " same numbers): radius 5.6 cm, 5 front sensors (40, 20, 0, -20, -40 degrees) and 2"
+        " rear (165, -165), 14 cm range, wheel speed up to 0.166 m/s (motor target 500),"
+        " axle 9.4 cm, dt 0.1 s (10 Hz)."
     ),
 )
 

@@ -1,0 +1,239 @@
+"""`embevo thymio`: the algorithm on this computer driving a Thymio II in real time.
+
+The results database, its logging and `--resume` are `embevo hil`'s (the functions of
+`hil_commands`), so a Thymio run sits in a results folder like any HIL run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+from typing import Any
+
+from embevo.errors import EmbevoError
+
+# The options that shape a run (None in argparse, so that --resume can refuse them).
+RUN_DEFAULTS = {
+    "slots": 300,
+    "algorithm": "restart",
+    "seed": 2009,
+    "recovery_steps": 60,
+    "evaluation_steps": 60,
+    "hall_of_fame_size": 4,
+    "rate": 10.0,
+    "watchdog": 0.5,
+}
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "thymio",
+        help="the algorithm driving a Thymio II (USB serial, or Aseba Playground over TCP)",
+        description=(
+            "Run (1+1)-online or (1+1)-restart-online on this computer, driving a Thymio II"
+            " over its Aseba protocol at a fixed control rate, and log the slots to a results"
+            " database as `embevo hil` does (docs/commands/thymio.md). The centre button"
+            " pauses and resumes the run."
+        ),
+    )
+    link = p.add_mutually_exclusive_group(required=True)
+    link.add_argument("--port", metavar="DEVICE", help="serial port of the Thymio (USB cable)")
+    link.add_argument("--tcp", metavar="HOST:PORT", help="TCP address (Aseba Playground)")
+    run = p.add_argument_group("the run (taken from DIR with --resume)")
+    run.add_argument("--slots", type=int, help="evaluation slots (300)")
+    run.add_argument("--algorithm", choices=("restart", "online"), help="(restart)")
+    run.add_argument("--seed", type=int, help="(2009)")
+    run.add_argument("--recovery-steps", type=int, help="(60)")
+    run.add_argument("--evaluation-steps", type=int, help="(60)")
+    run.add_argument("--hall-of-fame-size", type=int, help="(4)")
+    run.add_argument("--rate", type=float, help="control steps per second (10)")
+    run.add_argument(
+        "--watchdog", type=float, help="seconds without a command before the robot stops (0.5)"
+    )
+    p.add_argument("--timeout", type=float, default=1.0, help="seconds to wait for the robot (1)")
+    p.add_argument("--retries", type=int, default=2, help="asks again before giving up (2)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--out", metavar="DIR", help="results folder (its results database)")
+    where.add_argument(
+        "--resume", metavar="DIR", help="go on with the unfinished Thymio run logged in DIR"
+    )
+    p.add_argument("--label", default=None, help="algorithm label in the database (thymio-ALGO)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="connect, print the robot's readings and the link's round trip, stop, exit",
+    )
+    p.set_defaults(func=run_thymio)
+
+
+def _link(args: argparse.Namespace, watchdog: float) -> Any:
+    from embevo.thymio.link import ThymioLink
+
+    options = {"timeout": args.timeout, "retries": args.retries, "watchdog": watchdog}
+    if args.port:
+        return ThymioLink.serial(args.port, **options)
+    return ThymioLink.tcp(args.tcp, **options)
+
+
+def run_check(args: argparse.Namespace) -> int:
+    """`--check`: what the controller would see, and how fast the link answers."""
+    from embevo.thymio.model import ThymioModel
+    from embevo.thymio.run import median_round_trip
+
+    model = ThymioModel()
+    with _link(args, RUN_DEFAULTS["watchdog"]) as link:
+        for _ in range(20):
+            state = link.read()
+        rtt = median_round_trip(link)
+    readings = ", ".join(f"{r:.2f}" for r in model.readings(state.prox))
+    print(f"{link.description}: node {link.node_name!r}")
+    print(f"prox.horizontal {state.prox} -> readings [{readings}] (1 = nothing in range)")
+    print(
+        f"motor speeds {state.left_speed} {state.right_speed}; button.center {state.button_center}"
+    )
+    print(f"round trip {1000 * rtt:.1f} ms (median of 20): up to {1 / rtt:.0f} control steps/s")
+    return 0
+
+
+def run_thymio(args: argparse.Namespace) -> int:
+    from embevo.cli import hil_commands as hil
+
+    if args.timeout <= 0 or args.retries < 0:
+        raise EmbevoError("--timeout must be > 0 and --retries >= 0")
+    if args.check:
+        return run_check(args)
+    # `embevo hil`'s store functions read these.
+    args.spawn, args.baud = None, 115200
+    given = [key for key in RUN_DEFAULTS if getattr(args, key) is not None]
+    if args.resume:
+        if given:
+            options = ", ".join("--" + key.replace("_", "-") for key in given)
+            raise EmbevoError(f"--resume takes the run's settings from its folder: drop {options}")
+        if args.label is None:
+            args.label = _unfinished_label(args.resume)
+        store, run_id, settings, label, resume = hil._resumable_run(args)
+        extra = store.get_meta(f"thymio-run:{run_id}")
+        if extra is None:
+            store.close()
+            raise EmbevoError(
+                f"--resume {args.resume}: run {label!r} is a HIL run, not a Thymio run"
+                " (resume it with `embevo hil --resume`)"
+            )
+        rate, watchdog = extra["rate"], extra["watchdog"]
+    else:
+        for key, value in RUN_DEFAULTS.items():
+            if getattr(args, key) is None:
+                setattr(args, key, value)
+        settings = _settings(args)
+        rate, watchdog = args.rate, args.watchdog
+        label = args.label or f"thymio-{args.algorithm}"
+        store = run_id = None
+        resume = None
+        if args.out:
+            store, run_id = hil._open_store(args, settings, label)
+            store.set_meta(f"thymio-run:{run_id}", {"rate": rate, "watchdog": watchdog})
+    try:
+        result, link = _drive(args, settings, rate, watchdog, store, run_id, label, resume)
+        if store is not None:
+            hil._finish_store(store, run_id, result)
+    finally:
+        if store is not None:
+            store.close()
+    from embevo.thymio.run import median_round_trip
+
+    rtt = median_round_trip(link)
+    print(
+        f"{len(result.slots)} slots, {result.steps} control steps in {result.seconds:.1f} s"
+        f" ({result.steps_per_second:.1f} steps/s, asked {rate:g}) on {link.description};"
+        f" round trip {1000 * rtt:.1f} ms (median); champion fitness"
+        f" {result.champion_fitness!r}; last event {result.slots[-1].event}"
+    )
+    if result.warnings:
+        print(f"{len(result.warnings)} notices (pauses, stalls): see above")
+    if store is not None:
+        print(f"logged to {args.out or args.resume} as algorithm {label!r} (run id {run_id})")
+    return 0
+
+
+def _drive(
+    args: argparse.Namespace,
+    settings: Any,
+    rate: float,
+    watchdog: float,
+    store: Any,
+    run_id: int | None,
+    label: str,
+    resume: list[Any] | None,
+) -> tuple[Any, Any]:
+    """Open the link, run, close the link (motors 0) whatever happens."""
+    from embevo.experiment.runner import Progress
+    from embevo.thymio.link import ThymioLinkError
+    from embevo.thymio.run import ThymioHost
+
+    progress = Progress(label, 1, quiet=args.quiet)
+
+    def on_slot(report: Any) -> None:
+        if store is not None:
+            state = {"hil": True, "thymio": True, "step": report.step, "world": report.world}
+            store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
+        progress(report.slot + 1, settings.slots, int(report.slot + 1 == settings.slots))
+
+    def on_term(signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt  # the same clean stop as Ctrl-C: motors 0, database closed
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    link = _link(args, watchdog)
+    try:
+        link.open()
+        host = ThymioHost(link, settings, rate=rate, on_slot=on_slot)
+        result = host.run(resume=resume)
+    except ThymioLinkError as error:
+        where = args.out or args.resume
+        hint = f"; the slots done are in {where}: go on with `embevo thymio --resume {where}`"
+        raise ThymioLinkError(f"{error}{hint if where else ''}") from None
+    finally:
+        link.close()
+        progress.close()
+        signal.signal(signal.SIGTERM, previous)
+    return result, link
+
+
+def _unfinished_label(folder: str) -> str:
+    """The label of the last unfinished Thymio run in `folder` (so that --resume finds it)."""
+    from embevo.experiment.store import Store
+
+    with Store(folder) as store:
+        runs = [
+            r
+            for r in store.runs()
+            if store.get_meta(f"thymio-run:{r['run_id']}") is not None and not r["finished"]
+        ]
+    if not runs:
+        raise EmbevoError(f"--resume {folder}: no unfinished Thymio run to resume")
+    return runs[-1]["algorithm"]
+
+
+def _settings(args: argparse.Namespace) -> Any:
+    from embevo.hil.host import HilSettings
+
+    for name in ("slots", "evaluation_steps", "hall_of_fame_size"):
+        if getattr(args, name) < 1:
+            raise EmbevoError(f"--{name.replace('_', '-')} must be >= 1")
+    if args.recovery_steps < 0:
+        raise EmbevoError("--recovery-steps must be >= 0")
+    for name in ("rate", "watchdog"):
+        value = getattr(args, name)
+        if not (value > 0 and math.isfinite(value)):
+            raise EmbevoError(f"--{name} must be a finite number > 0, got {value!r}")
+    return HilSettings(
+        algorithm=args.algorithm,
+        seed=args.seed,
+        slots=args.slots,
+        recovery_steps=args.recovery_steps,
+        evaluation_steps=args.evaluation_steps,
+        hall_of_fame_size=args.hall_of_fame_size,
+        robot="thymio",
+        params={"n_genes": 16},
+    )

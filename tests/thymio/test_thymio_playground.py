@@ -1,0 +1,155 @@
+"""`embevo thymio` against Aseba Playground, the Thymio's official simulator: short runs,
+the results database, a host killed and resumed, Ctrl-C, the simulator killed mid-run.
+
+Short slots (10 + 10 steps) at 20 Hz: the Playground answers a read in about 30 ms."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from thymio_helpers import Playground, free_ports, needs_playground, read_robot, wait_for
+
+from embevo.cli.main import main
+from embevo.experiment.store import Store
+
+pytestmark = needs_playground
+
+EVENTS = {"initial", "adopted", "rejected", "reevaluated", "restart"}
+SHORT = ["--recovery-steps", "10", "--evaluation-steps", "10", "--rate", "20", "--quiet"]
+SHORTER = ["--recovery-steps", "5", "--evaluation-steps", "5", "--rate", "20", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def playground(tmp_path_factory):
+    sim = Playground(tmp_path_factory.mktemp("playground"), free_ports(3))
+    yield sim
+    sim.stop()
+
+
+def start_host(address, *args):
+    """`embevo thymio` in a process of its own (to be killed)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "embevo.cli.main", "thymio", "--tcp", address, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def slots_logged(folder):
+    if not (folder / "results.sqlite").exists():
+        return 0
+    with Store(folder) as store:
+        return sum(r["slots_done"] for r in store.runs())
+
+
+def motors_stopped(address):
+    state = read_robot(address)
+    return state.left_speed == 0 and state.right_speed == 0
+
+
+def test_a_run_logs_slots_events_and_hall_of_fame_and_leaves_the_motors_at_zero(
+    playground, tmp_path, capsys
+):
+    out = tmp_path / "run"
+    address = playground.address(0)
+    assert main(["thymio", "--tcp", address, "--slots", "5", *SHORT, "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "5 slots, 101 control steps" in said and "steps/s" in said and "round trip" in said
+    with Store(out) as store:
+        (run,) = store.runs()
+        assert run["algorithm"] == "thymio-restart" and run["finished"]
+        rows = store.slot_rows(run["run_id"])
+        assert [r[1] for r in rows] == list(range(5))
+        assert rows[0][4] == "initial" and {r[4] for r in rows} <= EVENTS
+        hall = store.hall_of_fame("thymio-restart")
+        assert hall and all(len(e["genome"]) == 16 for e in hall)
+        assert store.config()["robot"] == "thymio"
+        assert store.get_meta(f"thymio-run:{run['run_id']}") == {"rate": 20.0, "watchdog": 0.5}
+    assert motors_stopped(address)
+
+
+def test_a_killed_host_stops_the_robot_and_resumes(playground, tmp_path, capsys):
+    out = tmp_path / "killed"
+    address = playground.address(1)
+    host = start_host(address, "--slots", "6", *SHORTER, "--out", str(out))
+    try:
+        wait_for(lambda: slots_logged(out) >= 2, 60, "two slots logged")
+        os.kill(host.pid, signal.SIGKILL)
+        host.wait(10)
+    finally:
+        host.kill()
+        host.wait()
+    # The robot's own watchdog stops it within half a second of the last command. (Asked
+    # after a while: Playground 1.6.99 can crash when a client connects just as another's
+    # connection is being torn down, aseba-community/aseba#593.)
+    time.sleep(1.5)
+    assert motors_stopped(address)
+    with Store(out) as store:
+        (run,) = store.runs()
+        before = store.slot_rows(run["run_id"])
+        assert not run["finished"] and len(before) >= 2
+    assert main(["thymio", "--tcp", address, "--resume", str(out), "--quiet"]) == 0
+    assert "resuming run 'thymio-restart'" in capsys.readouterr().out
+    with Store(out) as store:
+        (run,) = store.runs()
+        rows = store.slot_rows(run["run_id"])
+        assert run["finished"] and [r[1] for r in rows] == list(range(6))
+        assert rows[: len(before)] == before
+        assert store.hall_of_fame("thymio-restart")
+    assert motors_stopped(address)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_and_sigterm_stop_the_motors_at_once(playground, tmp_path, sig):
+    out = tmp_path / "interrupted"
+    address = playground.address(2)
+    host = start_host(address, "--slots", "50", *SHORTER, "--watchdog", "5", "--out", str(out))
+    try:
+        wait_for(lambda: slots_logged(out) >= 1, 60, "a slot logged")
+        host.send_signal(sig)
+        _, err = host.communicate(timeout=20)
+    finally:
+        host.kill()
+        host.wait()
+    assert host.returncode == 130 and "interrupted" in err
+    # Stopped by the host itself: the watchdog (5 s here) has not expired yet.
+    assert motors_stopped(address)
+    assert slots_logged(out) >= 1
+
+
+def test_the_simulator_killed_mid_run_is_a_clear_error_and_the_run_resumes(tmp_path):
+    ports = free_ports(1)
+    sim = Playground(tmp_path / "sim", ports)
+    out = tmp_path / "lost"
+    try:
+        host = start_host(sim.address(), "--slots", "6", *SHORTER, "--out", str(out))
+        try:
+            wait_for(lambda: slots_logged(out) >= 2, 60, "two slots logged")
+            sim.stop()
+            _, err = host.communicate(timeout=30)
+        finally:
+            host.kill()
+            host.wait()
+        assert host.returncode == 2
+        assert "link is lost" in err and f"embevo thymio --resume {out}" in err
+        assert "Traceback" not in err
+        done = slots_logged(out)
+        assert done >= 2
+        sim = Playground(tmp_path / "sim2", ports)
+        assert main(["thymio", "--tcp", sim.address(), "--resume", str(out), "--quiet"]) == 0
+        with Store(out) as store:
+            (run,) = store.runs()
+            assert run["finished"]
+            assert [r[1] for r in store.slot_rows(run["run_id"])] == list(range(6))
+    finally:
+        sim.stop()
+
+
+def test_check_prints_the_readings_and_the_round_trip(playground, capsys):
+    assert main(["thymio", "--tcp", playground.address(0), "--check"]) == 0
+    said = capsys.readouterr().out
+    assert "prox.horizontal" in said and "round trip" in said and "control steps/s" in said
