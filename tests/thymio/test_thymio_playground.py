@@ -13,6 +13,7 @@ import pytest
 from thymio_helpers import Playground, free_ports, needs_playground, read_robot, wait_for
 
 from embevo.cli.main import main
+from embevo.errors import EmbevoError
 from embevo.experiment.store import Store
 
 pytestmark = needs_playground
@@ -40,10 +41,11 @@ def start_host(address, *args):
 
 
 def slots_logged(folder):
-    if not (folder / "results.sqlite").exists():
+    try:
+        with Store(folder) as store:
+            return sum(r["slots_done"] for r in store.runs())
+    except EmbevoError:  # not made yet, or being made
         return 0
-    with Store(folder) as store:
-        return sum(r["slots_done"] for r in store.runs())
 
 
 def motors_stopped(address):

@@ -3,6 +3,7 @@ headless under xvfb-run on free 127.0.0.1 ports, stopped (its whole process grou
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import os
 import shutil
@@ -134,10 +135,8 @@ class Playground:
             except subprocess.TimeoutExpired:
                 continue
         # xvfb-run's children (Xvfb, asebaplayground) share its process group: gone too.
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(self.proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
         self.proc = None
 
 

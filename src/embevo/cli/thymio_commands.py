@@ -13,6 +13,8 @@ from typing import Any
 
 from embevo.errors import EmbevoError
 
+UNKNOWN_START = (0.0, 0.0, 0.0)  # a real robot's start pose, which nobody measured
+
 # The options that shape a run (None in argparse, so that --resume can refuse them).
 RUN_DEFAULTS = {
     "slots": 300,
@@ -107,16 +109,19 @@ def run_thymio(args: argparse.Namespace) -> int:
     # `embevo hil`'s store functions read these.
     args.spawn, args.baud = None, 115200
     given = [key for key in RUN_DEFAULTS if getattr(args, key) is not None]
+    # The database: `embevo hil`'s, made at the first logged slot (a start that fails,
+    # no robot on the port say, leaves nothing).
+    db: dict[str, Any] = {"store": None, "run_id": None, "open": None}
     if args.resume:
         if given:
             options = ", ".join("--" + key.replace("_", "-") for key in given)
             raise EmbevoError(f"--resume takes the run's settings from its folder: drop {options}")
         if args.label is None:
             args.label = _unfinished_label(args.resume)
-        store, run_id, settings, label, resume = hil._resumable_run(args)
-        extra = store.get_meta(f"thymio-run:{run_id}")
+        db["store"], db["run_id"], settings, label, resume = hil._resumable_run(args)
+        extra = db["store"].get_meta(f"thymio-run:{db['run_id']}")
         if extra is None:
-            store.close()
+            db["store"].close()
             raise EmbevoError(
                 f"--resume {args.resume}: run {label!r} is a HIL run, not a Thymio run"
                 " (resume it with `embevo hil --resume`)"
@@ -129,18 +134,27 @@ def run_thymio(args: argparse.Namespace) -> int:
         settings = _settings(args)
         rate, watchdog = args.rate, args.watchdog
         label = args.label or f"thymio-{args.algorithm}"
-        store = run_id = None
         resume = None
         if args.out:
-            store, run_id = hil._open_store(args, settings, label)
-            store.set_meta(f"thymio-run:{run_id}", {"rate": rate, "watchdog": watchdog})
+            hil._check_out(args.out)
+            config = hil._config(settings, label)
+
+            def open_store() -> None:
+                db["store"], db["run_id"] = hil._open_store(
+                    args, settings, label, config, UNKNOWN_START
+                )
+                db["store"].set_meta(
+                    f"thymio-run:{db['run_id']}", {"rate": rate, "watchdog": watchdog}
+                )
+
+            db["open"] = open_store
     try:
-        result, link = _drive(args, settings, rate, watchdog, store, run_id, label, resume)
-        if store is not None:
-            hil._finish_store(store, run_id, result)
+        result, link = _drive(args, settings, rate, watchdog, db, label, resume)
+        if db["store"] is not None:
+            hil._finish_store(db["store"], db["run_id"], result)
     finally:
-        if store is not None:
-            store.close()
+        if db["store"] is not None:
+            db["store"].close()
     from embevo.thymio.run import median_round_trip
 
     rtt = median_round_trip(link)
@@ -148,12 +162,12 @@ def run_thymio(args: argparse.Namespace) -> int:
         f"{len(result.slots)} slots, {result.steps} control steps in {result.seconds:.1f} s"
         f" ({result.steps_per_second:.1f} steps/s, asked {rate:g}) on {link.description};"
         f" round trip {1000 * rtt:.1f} ms (median); champion fitness"
-        f" {result.champion_fitness!r}; last event {result.slots[-1].event}"
+        f" {result.champion_fitness:.2f}; last event {result.slots[-1].event}"
     )
     if result.warnings:
         print(f"{len(result.warnings)} notices (pauses, stalls): see above")
-    if store is not None:
-        print(f"logged to {args.out or args.resume} as algorithm {label!r} (run id {run_id})")
+    if db["store"] is not None:
+        print(f"logged to {args.out or args.resume} as algorithm {label!r} (run id {db['run_id']})")
     return 0
 
 
@@ -162,8 +176,7 @@ def _drive(
     settings: Any,
     rate: float,
     watchdog: float,
-    store: Any,
-    run_id: int | None,
+    db: dict[str, Any],
     label: str,
     resume: list[Any] | None,
 ) -> tuple[Any, Any]:
@@ -175,6 +188,9 @@ def _drive(
     progress = Progress(label, 1, quiet=args.quiet)
 
     def on_slot(report: Any) -> None:
+        if db["store"] is None and db["open"] is not None:
+            db["open"]()
+        store, run_id = db["store"], db["run_id"]
         if store is not None:
             state = {"hil": True, "thymio": True, "step": report.step, "world": report.world}
             store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
@@ -190,7 +206,7 @@ def _drive(
         host = ThymioHost(link, settings, rate=rate, on_slot=on_slot)
         result = host.run(resume=resume)
     except ThymioLinkError as error:
-        where = args.out or args.resume
+        where = (args.out or args.resume) if db["store"] is not None else None
         hint = f"; the slots done are in {where}: go on with `embevo thymio --resume {where}`"
         raise ThymioLinkError(f"{error}{hint if where else ''}") from None
     finally:

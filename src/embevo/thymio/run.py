@@ -26,7 +26,6 @@ from typing import Any
 from embevo.core.adapter import OnlineAdapter
 from embevo.core.controller import Perceptron
 from embevo.core.registry import ALGORITHMS
-from embevo.experiment.runner import hall_of_fame_dicts
 from embevo.hil.host import HilResult, HilSettings, SlotReport
 from embevo.thymio.model import N_PROX, ThymioModel
 
@@ -177,13 +176,19 @@ class ThymioHost:
             slots=slots,
             champion=list(algorithm.champion),
             champion_fitness=algorithm.champion_fitness,
-            hall_of_fame=hall_of_fame_dicts(algorithm),
+            hall_of_fame=[_entry(e) for e in algorithm.hall_of_fame],
             steps=steps_done,
             seconds=last - first - paused_for,  # from the first step's start to the last's
             timed_steps=max(steps_done - 1, 0),
             start=(0.0, 0.0, 0.0),
             warnings=list(self.warnings),
         )
+
+
+def _entry(entry: Any) -> dict[str, Any]:
+    """A hall-of-fame entry as the results database stores it."""
+    keys = ("score", "evaluations", "adopted_at", "ended_by")
+    return {"genome": list(entry.genome), **{key: getattr(entry, key) for key in keys}}
 
 
 def median_round_trip(link: Any) -> float | None:
