@@ -1,16 +1,18 @@
 """`embevo thymio` against Aseba Playground, the Thymio's official simulator: short runs,
 the results database, a host killed and resumed, Ctrl-C, the simulator killed mid-run.
 
-Short slots (10 + 10 steps) at 20 Hz: the Playground answers a read in about 30 ms."""
+Short slots (10 + 10 steps) at 20 Hz: the Playground answers a read in about 30 ms. The
+hosts reach Playground through relays (thymio_helpers.AsebaRelay) that keep one
+connection to it: Playground 1.6.99 can crash when a killed client's connection is torn
+down while another connects, which a real Thymio does not."""
 
 import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
-from thymio_helpers import Playground, free_ports, needs_playground, read_robot, wait_for
+from thymio_helpers import RelayedPlayground, needs_playground, read_robot, wait_for
 
 from embevo.cli.main import main
 from embevo.errors import EmbevoError
@@ -25,7 +27,7 @@ SHORTER = ["--recovery-steps", "5", "--evaluation-steps", "5", "--rate", "20", "
 
 @pytest.fixture(scope="module")
 def playground(tmp_path_factory):
-    sim = Playground(tmp_path_factory.mktemp("playground"), free_ports(3))
+    sim = RelayedPlayground(tmp_path_factory.mktemp("playground"), 3)
     yield sim
     sim.stop()
 
@@ -85,11 +87,8 @@ def test_a_killed_host_stops_the_robot_and_resumes(playground, tmp_path, capsys)
     finally:
         host.kill()
         host.wait()
-    # The robot's own watchdog stops it within half a second of the last command. (Asked
-    # after a while: Playground 1.6.99 can crash when a client connects just as another's
-    # connection is being torn down, aseba-community/aseba#593.)
-    time.sleep(1.5)
-    assert motors_stopped(address)
+    # The robot's own watchdog stops it within half a second of the last command.
+    wait_for(lambda: motors_stopped(address), 3, "the robot's watchdog to stop the motors")
     with Store(out) as store:
         (run,) = store.runs()
         before = store.slot_rows(run["run_id"])
@@ -124,8 +123,7 @@ def test_ctrl_c_and_sigterm_stop_the_motors_at_once(playground, tmp_path, sig):
 
 
 def test_the_simulator_killed_mid_run_is_a_clear_error_and_the_run_resumes(tmp_path):
-    ports = free_ports(1)
-    sim = Playground(tmp_path / "sim", ports)
+    sim = RelayedPlayground(tmp_path / "sim", 1)
     out = tmp_path / "lost"
     try:
         host = start_host(sim.address(), "--slots", "6", *SHORTER, "--out", str(out))
@@ -141,7 +139,7 @@ def test_the_simulator_killed_mid_run_is_a_clear_error_and_the_run_resumes(tmp_p
         assert "Traceback" not in err
         done = slots_logged(out)
         assert done >= 2
-        sim = Playground(tmp_path / "sim2", ports)
+        sim = RelayedPlayground(tmp_path / "sim2", 1)
         assert main(["thymio", "--tcp", sim.address(), "--resume", str(out), "--quiet"]) == 0
         with Store(out) as store:
             (run,) = store.runs()

@@ -1,17 +1,13 @@
-"""Aseba Playground for the tests: a world file with one walled box per Thymio, started
-headless under xvfb-run on free 127.0.0.1 ports, stopped (its whole process group) after."""
+"""The Thymio tests' helpers: what they skip without, and reading the robot afterwards."""
 
 from __future__ import annotations
 
 import contextlib
 import importlib.util
-import os
 import shutil
-import signal
 import socket
-import subprocess
+import threading
 import time
-from pathlib import Path
 
 import pytest
 
@@ -27,117 +23,6 @@ MISSING = [
 needs_playground = pytest.mark.skipif(
     bool(MISSING), reason="the Thymio simulator tests need " + ", ".join(MISSING)
 )
-
-BOX = 80  # cm: each robot in a box of its own, 100 cm apart
-
-
-def free_ports(n: int) -> list[int]:
-    sockets = []
-    for _ in range(n):
-        s = socket.socket()
-        s.bind(("127.0.0.1", 0))
-        sockets.append(s)
-    ports = [s.getsockname()[1] for s in sockets]
-    for s in sockets:
-        s.close()
-    return ports
-
-
-def listening_ports() -> set[int]:
-    """The TCP ports listened on here, from /proc/net/tcp: a connection to ask would not do,
-    as one made while asebaplayground is starting can crash it."""
-    ports = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        try:
-            lines = Path(table).read_text().splitlines()[1:]
-        except OSError:
-            continue
-        for line in lines:
-            fields = line.split()
-            if len(fields) > 3 and fields[3] == "0A":  # LISTEN
-                ports.add(int(fields[1].rsplit(":", 1)[1], 16))
-    return ports
-
-
-def world_xml(ports: list[int]) -> str:
-    """One 80 x 80 cm box per port, the Thymio in its middle facing +x."""
-    lines = [
-        "<!DOCTYPE aseba-playground>",
-        "<aseba-playground>",
-        f'<world w="{100 * len(ports)}" h="100"/>',
-    ]
-    for k, port in enumerate(ports):
-        x0, y0 = 100 * k + 10, 10
-        c = BOX / 2
-        lines += [
-            f'<wall x="{x0 + c}" y="{y0 + 1}" l1="{BOX}" l2="2" h="10"/>',
-            f'<wall x="{x0 + c}" y="{y0 + BOX - 1}" l1="{BOX}" l2="2" h="10"/>',
-            f'<wall x="{x0 + 1}" y="{y0 + c}" l1="2" l2="{BOX}" h="10"/>',
-            f'<wall x="{x0 + BOX - 1}" y="{y0 + c}" l1="2" l2="{BOX}" h="10"/>',
-            f'<robot type="thymio2" x="{x0 + c}" y="{y0 + c}" angle="0" port="{port}"'
-            f' name="thymio{k}"/>',
-        ]
-    lines.append("</aseba-playground>")
-    return "\n".join(lines) + "\n"
-
-
-class Playground:
-    """asebaplayground serving len(ports) Thymios; `stop()` kills it and its X server."""
-
-    def __init__(self, folder: Path, ports: list[int]) -> None:
-        self.folder = Path(folder)
-        self.folder.mkdir(parents=True, exist_ok=True)
-        self.ports = ports
-        self.world = self.folder / "world.playground"
-        self.world.write_text(world_xml(ports))
-        self.log = self.folder / "playground.log"
-        self.proc: subprocess.Popen | None = None
-        for _attempt in range(3):  # xvfb-run -a can race with another one for a display
-            if self._start():
-                return
-            self.stop()
-        raise RuntimeError(f"asebaplayground did not serve {ports}: {self.log.read_text()[-800:]}")
-
-    def _start(self, wait: float = 20.0) -> bool:
-        env = dict(os.environ, HOME=str(self.folder))  # its settings and files go there
-        with open(self.log, "ab") as log:
-            self.proc = subprocess.Popen(
-                ["xvfb-run", "-a", "asebaplayground", str(self.world)],
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL,
-                env=env,
-                start_new_session=True,
-            )
-        deadline = time.monotonic() + wait
-        waiting = set(self.ports)
-        while waiting and time.monotonic() < deadline:
-            if self.proc.poll() is not None:
-                return False
-            waiting -= listening_ports()
-            time.sleep(0.1)
-        return not waiting
-
-    def address(self, k: int = 0) -> str:
-        return f"127.0.0.1:{self.ports[k]}"
-
-    def stop(self) -> None:
-        if self.proc is None:
-            return
-        for sig, wait in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
-            try:
-                os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(timeout=wait)
-                break
-            except subprocess.TimeoutExpired:
-                continue
-        # xvfb-run's children (Xvfb, asebaplayground) share its process group: gone too.
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        self.proc = None
 
 
 def read_robot(address: str):
@@ -159,3 +44,109 @@ def wait_for(predicate, timeout: float, what: str):
             return value
         time.sleep(0.1)
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def _recv_exact(sock: socket.socket, n: int) -> bytes | None:
+    data = b""
+    while len(data) < n:
+        try:
+            chunk = sock.recv(n - len(data))
+        except OSError:
+            return None
+        if not chunk:
+            return None
+        data += chunk
+    return data
+
+
+def _recv_message(sock: socket.socket) -> bytes | None:
+    """One whole Aseba message (length, source, type: 3 little-endian words, then payload)."""
+    header = _recv_exact(sock, 6)
+    if header is None:
+        return None
+    payload = _recv_exact(sock, header[0] + 256 * header[1]) if header[0] or header[1] else b""
+    return None if payload is None else header + payload
+
+
+class AsebaRelay:
+    """One lasting connection to a Playground robot, lent to clients that come and go.
+
+    Playground 1.6.99 can crash when a client's connection is torn down (a killed host)
+    and another connects (aseba-community/aseba#593): through this relay, it sees one
+    client from start to end. Whole messages only, so a client killed mid-way corrupts
+    nothing. When Playground goes, the relay closes its client and stops listening.
+    """
+
+    def __init__(self, address: str) -> None:
+        host, _, port = address.rpartition(":")
+        self.upstream = socket.create_connection((host, int(port)), timeout=10)
+        self.upstream.settimeout(None)
+        self.server = socket.socket()
+        self.server.bind(("127.0.0.1", 0))
+        self.server.listen(4)
+        self.address = f"127.0.0.1:{self.server.getsockname()[1]}"
+        self.client: socket.socket | None = None
+        self.lock = threading.Lock()
+        for target in (self._accept, self._from_playground):
+            threading.Thread(target=target, daemon=True).start()
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                client, _ = self.server.accept()
+            except OSError:
+                return
+            with self.lock:
+                if self.client is not None:
+                    self.client.close()
+                self.client = client
+            threading.Thread(target=self._from_client, args=(client,), daemon=True).start()
+
+    def _from_client(self, client: socket.socket) -> None:
+        while (message := _recv_message(client)) is not None:
+            with contextlib.suppress(OSError):
+                self.upstream.sendall(message)
+        with self.lock:
+            if self.client is client:
+                self.client = None
+        client.close()
+
+    def _from_playground(self) -> None:
+        while (message := _recv_message(self.upstream)) is not None:
+            with self.lock:
+                client = self.client
+            if client is not None:
+                with contextlib.suppress(OSError):
+                    client.sendall(message)
+        self.close()  # Playground is gone
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError):
+            self.server.close()
+        with self.lock:
+            if self.client is not None:
+                with contextlib.suppress(OSError):
+                    self.client.shutdown(socket.SHUT_RDWR)
+                self.client.close()
+                self.client = None
+        with contextlib.suppress(OSError):
+            self.upstream.close()
+
+
+class RelayedPlayground:
+    """A Playground whose robots are reached through `AsebaRelay`s (`address(k)`)."""
+
+    def __init__(self, folder, n_robots: int) -> None:
+        from embevo.thymio.playground import Playground, free_ports
+
+        self.playground = Playground(folder, free_ports(n_robots))
+        time.sleep(1.0)  # connecting while Playground starts can crash it too
+        self.relays = [AsebaRelay(self.playground.address(k)) for k in range(n_robots)]
+
+    def address(self, k: int = 0) -> str:
+        return self.relays[k].address
+
+    def stop(self) -> None:
+        self.playground.stop()
+        for relay in self.relays:
+            relay.close()
