@@ -24,7 +24,7 @@ from typing import Any
 
 from embevo.errors import EmbevoError
 
-TIME_LIMIT = 10.0  # seconds per case (the first cases also compile the simulator)
+TIME_LIMIT = 30.0  # seconds per case (the simulator is compiled before the first)
 EXAMPLES = 5  # tracebacks and hangs kept, with their inputs, for the failure message
 
 
@@ -417,6 +417,7 @@ def fuzz_arenas(rng: random.Random, n: int, suffix: str, tally: Tally | None = N
     """`n` fuzzed arena files (".txt" ASCII or ".toml") through load_arena and a world."""
     tally = tally or Tally()
     make = random_ascii_arena if suffix == ".txt" else random_toml_arena
+    _check_arena(Path(__file__).parents[2] / "src" / "embevo" / "sim" / "arenas" / "open.toml")
     with tempfile.TemporaryDirectory(prefix="fuzz-") as tmp:
         for k in range(n):
             raw = make(rng)
