@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import math
 import re
+import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -706,7 +707,24 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> Experim
         ) from None
     except ValueError as error:  # e.g. an integer of more digits than Python converts
         raise EmbevoError(f"{path}: not valid TOML: {error}") from None
-    return validate(apply_overrides(raw, overrides or []), where=str(path))
+    raw = apply_overrides(raw, overrides or [])
+    _search_beside(path, raw)
+    return validate(raw, where=str(path))
+
+
+def _search_beside(path: Path, raw: dict[str, Any]) -> None:
+    """A config that names a module of its own (`fitness` or an algorithm `type` with a
+    colon) finds it beside the file too, as `python script.py` finds a module beside it."""
+    algorithms = raw.get("algorithms")
+    types = (
+        [t.get("type") for t in algorithms.values() if isinstance(t, dict)]
+        if isinstance(algorithms, dict)
+        else []
+    )
+    named = [v for v in [raw.get("fitness"), *types] if isinstance(v, str) and ":" in v]
+    folder = str(path.resolve().parent)
+    if named and folder not in sys.path:
+        sys.path.append(folder)
 
 
 def paper_config(**changes: Any) -> ExperimentConfig:
