@@ -66,7 +66,6 @@ def first_calls() -> dict[str, Any]:
             "step_batch",
             "sense_all",
             "slot_independent",
-            "slot_independent_parallel",
             "slot_shared",
         )
     ]

@@ -1,11 +1,11 @@
 """Compiled (numba) kernels: perceptron, ray-cast sensors, swept-circle motion, fitness.
 
 Everything a step does for one robot lives in the functions below, and the per-step driver
-(:func:`step_batch`) and the whole-slot drivers (:func:`slot_independent`,
-:func:`slot_independent_parallel`, :func:`slot_shared`) all call the same ones, so the paths
-give bit-identical results. The serial and threaded slot drivers are one Python function
-(a ``prange`` loop) compiled twice. Every kernel is compiled on its first call and cached on
-disk (``cache=True``).
+(:func:`step_batch`) and the whole-slot drivers (:func:`slot_independent`, :func:`slot_shared`)
+all call the same ones, so the paths give bit-identical results. There is no separate
+threaded kernel: :func:`slot_independent` runs a range of robots and releases the GIL, so
+:mod:`embevo.sim.world` runs disjoint ranges on a few Python threads at once. Every kernel is
+compiled on its first call and cached on disk (``cache=True``).
 
 A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo.sim.world`):
 
@@ -35,7 +35,7 @@ from types import FunctionType
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -63,7 +63,8 @@ def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
     increments and decrements that also keep the compiler from holding values in registers
     across the call. The slot drivers borrow their bundles once, while the caller keeps
     them alive, so the calls of the robot loop count nothing; numba's threaded loops do the
-    same to their arrays, which is why ``prange`` was fast on one thread and ``range`` not.
+    same to their arrays, which is why a ``prange`` loop was fast on one thread and a
+    ``range`` loop was not.
     """
 
     def plain(context, builder, ty, value):
@@ -671,27 +672,18 @@ def _slot_robot(
     return total
 
 
-def _slot_loop(
-    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
-    state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
+def _slot_independent(
+    lo: int, hi: int, genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry,
+    model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
 ) -> None:  # fmt: skip
-    """Every robot's slot; robots in their own arena copies never interact: any order does."""
-    for i in prange(state.pos.shape[0]):
+    """A slot of robots ``lo`` to ``hi - 1``, each in its own arena copy. Such robots never
+    interact, so threads may run disjoint ranges at once (the GIL is released)."""
+    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
+    genomes, traj, fit = borrow(genomes), borrow(traj), borrow(fit)
+    for i in range(lo, hi):
         fit[i] = _slot_robot(  # noqa: F821
             i, genomes, recovery, evaluation, geo, model, state, crowd, traj, record
         )
-
-
-def _slot_independent(
-    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
-    state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
-) -> None:  # fmt: skip
-    """A slot of robots in their own arena copies: ``_slot_loop`` on borrowed bundles."""
-    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
-    _slot_loop(  # noqa: F821 (one thread or numba's threads: see compile_drivers)
-        borrow(genomes), recovery, evaluation, geo, model, state, crowd, borrow(traj), record,
-        borrow(fit),
-    )  # fmt: skip
 
 
 def _slot_shared(
@@ -727,7 +719,6 @@ class Drivers(NamedTuple):
 
     step_batch: Any
     slot_independent: Any
-    slot_independent_parallel: Any
     slot_shared: Any
 
 
@@ -739,29 +730,24 @@ def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = 
     numba's cache does not notice when a hook defined elsewhere changes."""
     namespace = dict(globals(), controller=controller, reward=reward)
 
-    def jit(function: FunctionType, name: str, space: dict, **options: Any) -> Any:
+    def jit(function: FunctionType, name: str, space: dict) -> Any:
         copy = FunctionType(function.__code__, space, name + suffix)
         copy.__qualname__ = name + suffix  # numba's cache tells compilations apart by name
         copy.__doc__ = function.__doc__
-        space[name] = njit(cache=cache, error_model="numpy", **options)(copy)
+        space[name] = njit(cache=cache, error_model="numpy", nogil=True)(copy)
         return space[name]
 
     jit(_slot_robot, "_slot_robot", namespace)
     jit(_step_all, "_step_all", namespace)
-    threaded = dict(namespace)
-    jit(_slot_loop, "_slot_loop", namespace)
-    jit(_slot_loop, "_slot_loop_parallel", threaded, parallel=True)
-    threaded["_slot_loop"] = threaded["_slot_loop_parallel"]
     return Drivers(
         step_batch=jit(_step_batch, "step_batch", namespace),
         slot_independent=jit(_slot_independent, "slot_independent", namespace),
-        slot_independent_parallel=jit(_slot_independent, "slot_independent_parallel", threaded),
         slot_shared=jit(_slot_shared, "slot_shared", namespace),
     )
 
 
 DEFAULT_DRIVERS = compile_drivers(perceptron_controller, obstacle_avoidance, cache=True)
-step_batch, slot_independent, slot_independent_parallel, slot_shared = DEFAULT_DRIVERS
+step_batch, slot_independent, slot_shared = DEFAULT_DRIVERS
 
 
 @kernel

@@ -8,8 +8,10 @@ once per evaluation slot (:meth:`run_slot`).
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -23,6 +25,26 @@ _PROBE_FIRST = 16  # slots between re-timings of the slower kernel (doubling whi
 _PROBE_MAX = 1024
 HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
 _GRID_MAX_CELLS = 40_000
+_CHUNKS_PER_THREAD = 4  # robot ranges per thread and slot: a slow range delays less
+_pool: ThreadPoolExecutor | None = None
+_pool_lock = threading.Lock()
+
+
+def thread_count() -> int:
+    """How many threads a slot of independent robots may use: numba's setting
+    (``NUMBA_NUM_THREADS``, by default the CPU count)."""
+    import numba
+
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def _thread_pool() -> ThreadPoolExecutor:
+    """One pool for every world, as many threads as :func:`thread_count`."""
+    global _pool
+    with _pool_lock:
+        if _pool is None or _pool._max_workers != thread_count():
+            _pool = ThreadPoolExecutor(thread_count(), thread_name_prefix="embevo-sim")
+        return _pool
 
 
 def _segment_rect_distance(
@@ -385,18 +407,29 @@ class BatchWorld:
         steps = int(recovery_steps) + int(evaluation_steps)
         traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
         use_threads = self._use_threads()
-        if self.shared:
-            kernel = self._drivers.slot_shared
-        elif use_threads:
-            kernel = self._drivers.slot_independent_parallel
-        else:
-            kernel = self._drivers.slot_independent
+        run = (g, int(recovery_steps), int(evaluation_steps), *self._bundles(), traj)
+        run += (bool(trajectory), self._fit)
+        kernel = self._drivers.slot_shared if self.shared else self._drivers.slot_independent
         compiled = bool(kernel.signatures)  # a first call (compiling, loading) is not timed
         start = time.perf_counter()
-        kernel(
-            g, int(recovery_steps), int(evaluation_steps), *self._bundles(), traj, bool(trajectory),
-            self._fit,
-        )  # fmt: skip
+        if self.shared:
+            kernel(*run)
+        elif use_threads and compiled:
+            # Disjoint robot ranges on the pool's threads: the same compiled kernel (which
+            # releases the GIL), so threads cost no compilation and give the same results.
+            edges = np.linspace(
+                0, self.n_robots, min(self.n_robots, _CHUNKS_PER_THREAD * thread_count()) + 1
+            )
+            bounds = edges.astype(np.int64).tolist()
+            pool = _thread_pool()
+            jobs = [
+                pool.submit(kernel, lo, hi, *run)
+                for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)
+            ]
+            for job in jobs:
+                job.result()
+        else:
+            kernel(0, self.n_robots, *run)
         if self.parallel is None and not self.shared and steps > 0 and compiled:
             self._record_cost(use_threads, (time.perf_counter() - start) / (steps * self.n_robots))
         fit = self._fit.copy()
@@ -409,7 +442,7 @@ class BatchWorld:
             return False
         if self.parallel is not None:
             return self.parallel
-        if self.n_robots < PARALLEL_MIN_ROBOTS:
+        if self.n_robots < PARALLEL_MIN_ROBOTS or thread_count() < 2:
             return False
         serial, threads = self._cost[False], self._cost[True]
         if serial is None or threads is None:
