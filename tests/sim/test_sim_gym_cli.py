@@ -114,11 +114,22 @@ def test_cli_reports_a_bad_arena_file_in_one_line(
 def test_cli_bench_json_has_the_specified_keys(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--json", "--sizes", "1,3", "--min-time", "0.01", "--repeats", "1"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) == {"slot.1", "slot.3", "step.1", "step.3", "conditions"}
-    assert all(result[k] > 0 for k in result if k != "conditions")
+    assert set(result) == {
+        "slot.1",
+        "slot.3",
+        "step.1",
+        "step.3",
+        "conditions",
+        "ns_per_robot_step",
+    }
+    rates = {k: v for k, v in result.items() if k not in ("conditions", "ns_per_robot_step")}
+    assert all(v > 0 for v in rates.values())
+    assert result["ns_per_robot_step"] == {k: round(1e9 / v, 1) for k, v in rates.items()}
     cond = result["conditions"]
     for key in ("robots", "sensors", "walls", "threads", "cpu_count", "first_call_s"):
         assert key in cond
     assert cond["robots"] == [1, 3] and cond["sensors"] == 8 and cond["arena"] == "maze"
-    assert main(["bench", "--sizes", "2", "--min-time", "0.01", "--repeats", "1"]) == 0
-    assert "robot-steps/s" in capsys.readouterr().out
+    assert main(["bench", "--sizes", "2", "--min-time", "0.01", "--repeats", "1", "--profile"]) == 0
+    out = capsys.readouterr().out
+    assert "robot-steps/s" in out and " ns " in out
+    assert "where a step goes" in out and "rays" in out and "collision" in out

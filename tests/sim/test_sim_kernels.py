@@ -104,3 +104,27 @@ def test_borrow_keeps_the_data_and_drops_the_owner() -> None:
         rng=np.zeros(2, dtype=np.uint64),
     )  # fmt: skip
     assert total(state) == 7.0 + 16.0 and state.pos[0, 0] == 2.0
+
+
+def test_swarm_arena_keeps_the_fields_density() -> None:
+    from embevo.sim.bench import SWARM_ROBOTS_PER_FIELD, swarm_arena
+
+    assert swarm_arena(50) is not None and swarm_arena(50).name == "field"
+    for n in (500, 1024):
+        arena = swarm_arena(n)
+        xmin, ymin, xmax, ymax = arena.bounds
+        tiles = (xmax - xmin) * (ymax - ymin) / 64.0
+        assert arena.n_walls == tiles * FIELD.n_walls
+        assert 0.8 < n / tiles / SWARM_ROBOTS_PER_FIELD < 1.25
+        assert arena.free_mask(np.array([[8.5, 0.5], [8.0, 0.5]]), PAPER.radius).tolist() == [
+            True,
+            False,  # the rooms' shared side is a wall
+        ]
+
+
+def test_profile_names_every_part_of_a_step() -> None:
+    from embevo.sim.bench import PROFILE_PARTS, profile
+
+    parts = profile(n_robots=4, repeats=1)
+    assert set(parts) == {"whole_step", "other", *PROFILE_PARTS}
+    assert all(parts[p] > 0 for p in ("whole_step", *PROFILE_PARTS))

@@ -190,7 +190,8 @@ def test_cli_bench_swarm(capsys: pytest.CaptureFixture[str]) -> None:
     args = ["bench", "--swarm", "--sizes", "4", "--min-time", "0.01", "--repeats", "1"]
     assert main([*args, "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) == {"slot.4", "step.4", "conditions"} and result["slot.4"] > 0
+    assert set(result) == {"slot.4", "step.4", "conditions", "ns_per_robot_step"}
+    assert result["slot.4"] > 0
     assert result["conditions"]["shared"] is True and result["conditions"]["arena"] == "field"
     assert main(args) == 0
     assert "sharing 'field'" in capsys.readouterr().out

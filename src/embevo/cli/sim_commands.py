@@ -69,7 +69,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         DEFAULT_SIZES,
         SWARM_ARENA,
         SWARM_SIZES,
-        cold_compile_seconds,
+        cold_compile,
+        profile,
         run_bench,
         scaling,
     )
@@ -84,7 +85,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         sizes = args.sizes or list(DEFAULT_SIZES)
         result = run_bench(sizes=sizes, min_time=args.min_time, repeats=args.repeats)
     if args.cold_compile:
-        result["conditions"]["cold_compile_s"] = round(cold_compile_seconds(), 2)
+        result["conditions"].update(cold_compile())
+    if args.profile:
+        result["profile_ns_per_robot_step"] = profile(repeats=args.repeats)
     if args.scaling:
         result["scaling_ns_per_robot_step"] = scaling(min_time=args.min_time)
     if args.json:
@@ -104,11 +107,26 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(
         f"threads {cond['threads']}, CPUs {cond['cpu_count']}, numba {cond['numba']};"
         f" first call {cond['first_call_s']} s ({'cached kernels' if cond['from_cache'] else 'compiled'})"
-        + (f"; cold compile {cond['cold_compile_s']} s" if "cold_compile_s" in cond else "")
+        + (
+            f"; cold compile {cond['cold_compile_s']} s ({cond['cold_compile_cpu_s']} s CPU)"
+            if "cold_compile_s" in cond
+            else ""
+        )
+        + f"; load average {cond['load_average_1min']}"
     )
-    print(f"{'robots':>7} {'slot path':>16} {'step path':>16}   (robot-steps/s)")
+    ns = result["ns_per_robot_step"]
+    print(f"{'robots':>7} {'slot path':>24} {'step path':>24}   (robot-steps/s, ns per robot-step)")
     for n in sizes:
-        print(f"{n:>7} {result[f'slot.{n}']:>16,} {result[f'step.{n}']:>16,}")
+        slot, step = f"slot.{n}", f"step.{n}"
+        print(
+            f"{n:>7} {result[slot]:>14,} {ns[slot]:>7.0f} ns {result[step]:>14,} {ns[step]:>7.0f} ns"
+        )
+    if args.profile:
+        parts = result["profile_ns_per_robot_step"]
+        print(
+            "where a step goes (CPU ns per robot-step, 256 robots, one thread): "
+            + ", ".join(f"{key} {value:g}" for key, value in parts.items())
+        )
     if args.scaling:
         print("ns per robot-step:", json.dumps(result["scaling_ns_per_robot_step"]))
     return 0
@@ -151,6 +169,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bench.add_argument(
         "--scaling", action="store_true", help="also time steps as robots and walls grow"
     )
+    bench.add_argument(
+        "--profile", action="store_true",
+        help="also time the parts of a step: controller, collision, rays, fitness",
+    )  # fmt: skip
     bench.add_argument(
         "--swarm", action="store_true",
         help="robots sharing one arena (the 8 m 'field'), seeing and bumping into each other",

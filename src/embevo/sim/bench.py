@@ -50,6 +50,7 @@ def first_calls() -> dict[str, Any]:
     robot = get_robot(DEFAULT_ROBOT)
     rng = np.random.default_rng(0)
     start = time.perf_counter()
+    cpu = time.process_time()
     for n, shared in ((1, False), (PARALLEL_MIN_ROBOTS, False), (2, True)):
         world = BatchWorld(arena, robot, n, shared=shared)
         world.reset(
@@ -60,6 +61,7 @@ def first_calls() -> dict[str, Any]:
         world.run_slot(genomes, 1, 1, trajectory=True)
         world.step(world.perceptron_outputs(genomes))
     seconds = time.perf_counter() - start
+    cpu = time.process_time() - cpu
     dispatchers = [
         getattr(kernels, name)
         for name in (
@@ -71,18 +73,27 @@ def first_calls() -> dict[str, Any]:
     ]
     hits = sum(sum(d.stats.cache_hits.values()) for d in dispatchers)
     misses = sum(sum(d.stats.cache_misses.values()) for d in dispatchers)
-    return {"first_call_s": round(seconds, 3), "from_cache": hits > 0 and misses == 0}
+    return {
+        "first_call_s": round(seconds, 3),
+        "first_call_cpu_s": round(cpu, 3),
+        "from_cache": hits > 0 and misses == 0,
+    }
 
 
-def cold_compile_seconds() -> float:
-    """The first-call time in a fresh interpreter with an empty numba cache (true compile time)."""
+def cold_compile() -> dict[str, float]:
+    """The first calls in a fresh interpreter with an empty numba cache (true compile time):
+    wall-clock and CPU seconds (the CPU time is what a busy machine does not inflate)."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         code = "import json; from embevo.sim.bench import first_calls; print(json.dumps(first_calls()))"
         result = subprocess.run(
             [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
         )
-    return float(json.loads(result.stdout.strip().splitlines()[-1])["first_call_s"])
+    calls = json.loads(result.stdout.strip().splitlines()[-1])
+    return {
+        "cold_compile_s": calls["first_call_s"],
+        "cold_compile_cpu_s": calls["first_call_cpu_s"],
+    }
 
 
 def _free_poses(arena: Arena, radius: float, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -120,7 +131,7 @@ def run_bench(
     import numba
 
     from embevo.sim.radio import free_start_poses
-    from embevo.sim.world import HASH_MIN_ROBOTS, PARALLEL_MIN_ROBOTS, BatchWorld
+    from embevo.sim.world import HASH_MIN_ROBOTS, PARALLEL_MIN_ROBOTS, BatchWorld, thread_count
 
     compile_info = first_calls()
     the_arena = load_arena(arena)
@@ -128,10 +139,13 @@ def run_bench(
     rng = np.random.default_rng(seed)
     steps = RECOVERY_STEPS + EVALUATION_STEPS
     result: dict[str, Any] = {}
+    arenas = {}
     for n in sizes:
-        world = BatchWorld(the_arena, spec, n, shared=shared)
+        size_arena = swarm_arena(n) if shared and arena == SWARM_ARENA else the_arena
+        arenas[n] = size_arena.name
+        world = BatchWorld(size_arena, spec, n, shared=shared)
         if shared:
-            world.reset(free_start_poses(the_arena, n, rng, spec.radius, 2.5 * spec.radius))
+            world.reset(free_start_poses(size_arena, n, rng, spec.radius, 2.5 * spec.radius))
         else:
             world.reset(_free_poses(the_arena, spec.radius, n, rng))
         genomes = rng.uniform(-4.0, 4.0, (n, spec.n_genes))
@@ -154,6 +168,9 @@ def run_bench(
                 readings = w.step(outputs)[0]
 
         result[f"step.{n}"] = round(_rate(step_run, n * steps, min_time, repeats))
+    result["ns_per_robot_step"] = {
+        key: round(1e9 / value, 1) for key, value in result.items() if value > 0
+    }
     world = BatchWorld(the_arena, spec, 1)
     result["conditions"] = {
         "arena": the_arena.name,
@@ -164,13 +181,16 @@ def run_bench(
         "sensors": spec.n_sensors,
         "robots": list(sizes),
         "shared": shared,
+        "arena_per_size": arenas,
         "steps_per_slot": steps,
-        "threads": numba.get_num_threads(),
+        "threads": thread_count(),
         "parallel_from_robots": PARALLEL_MIN_ROBOTS,
         "kernel_choice": (
-            f"one thread (shared arena; neighbours by a spatial hash from {HASH_MIN_ROBOTS} robots)"
+            f"one thread (shared arena; neighbours by a cell list from {HASH_MIN_ROBOTS} robots;"
+            f" beyond {SWARM_ROBOTS_PER_FIELD * 3 // 2} robots, copies of '{SWARM_ARENA}' side by"
+            f" side, about {SWARM_ROBOTS_PER_FIELD} robots each)"
             if shared
-            else "adaptive: one thread or numba's threads, whichever times faster"
+            else "adaptive: one thread or a thread pool, whichever times faster"
         ),
         "load_average_1min": round(os.getloadavg()[0], 2),
         "cpu_count": os.cpu_count(),
@@ -280,3 +300,73 @@ def scaling(min_time: float = 0.3, seed: int = 0) -> dict[str, Any]:
             "walls_per_grid_cell": round(world.mean_walls_per_cell, 2),
         }
     return table
+
+
+PROFILE_PARTS = ("controller", "collision", "rays", "fitness")
+
+
+def _part_kernel() -> Any:
+    """A compiled loop that runs one part of a step for every robot, ``repeats`` times."""
+    from numba import njit
+
+    from embevo.sim import kernels as K
+
+    @njit(error_model="numpy")
+    def run_part(part, repeats, genomes, outputs, geo, model, state, crowd):  # noqa: ANN001, ANN202
+        geo, model, state, crowd = K.borrow(geo), K.borrow(model), K.borrow(state), K.borrow(crowd)
+        out = np.empty(2)
+        total = 0.0
+        for _ in range(repeats):
+            for i in range(state.pos.shape[0]):
+                if part == 0:
+                    K.perceptron_controller(genomes, state.readings, i, out)
+                    total += out[0]
+                elif part == 1:
+                    K.move_one(i, outputs[i, 0], outputs[i, 1], geo, model, state, crowd)
+                elif part == 2:
+                    K.sense_one(i, geo, model, state, crowd)
+                else:
+                    total += K.obstacle_avoidance(
+                        state.readings, i, state.speeds[i, 0], state.speeds[i, 1]
+                    )
+        return total
+
+    return run_part
+
+
+def profile(
+    n_robots: int = 256, repeats: int = 5, arena: str = DEFAULT_ARENA, seed: int = 0
+) -> dict[str, float]:
+    """Where a robot-step's time goes, in CPU ns per robot-step (medians of ``repeats``): the
+    controller, the move with its collision tests, the rays, the fitness, and the whole step
+    of the one-thread slot kernel; ``other`` is the whole less the parts (loop, bookkeeping).
+
+    Each part runs alone over the robots' poses after a slot (the move drives them on with
+    the perceptron's outputs of that moment), each robot in its own copy of the arena."""
+    from embevo.sim.world import BatchWorld
+
+    the_arena = load_arena(arena)
+    spec = get_robot(DEFAULT_ROBOT)
+    rng = np.random.default_rng(seed)
+    world = BatchWorld(the_arena, spec, n_robots, parallel=False)
+    world.reset(_free_poses(the_arena, spec.radius, n_robots, rng))
+    genomes = rng.uniform(-4.0, 4.0, (n_robots, spec.n_genes))
+    steps = RECOVERY_STEPS + EVALUATION_STEPS
+    run_part = _part_kernel()
+    bundles = world._bundles()
+    times: dict[str, list[float]] = {key: [] for key in ("whole_step", *PROFILE_PARTS)}
+    world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS)  # compile, and spread the robots
+    for k in range(len(PROFILE_PARTS)):
+        run_part(k, 1, genomes, world.perceptron_outputs(genomes), *bundles)
+    for _ in range(max(1, repeats)):
+        start = time.process_time()
+        world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS)
+        times["whole_step"].append((time.process_time() - start) / (steps * n_robots))
+        outputs = world.perceptron_outputs(genomes)
+        for k, part in enumerate(PROFILE_PARTS):
+            start = time.process_time()
+            run_part(k, steps, genomes, outputs, *bundles)
+            times[part].append((time.process_time() - start) / (steps * n_robots))
+    result = {key: round(float(np.median(value)) * 1e9, 1) for key, value in times.items()}
+    result["other"] = round(result["whole_step"] - sum(result[p] for p in PROFILE_PARTS), 1)
+    return result
