@@ -15,12 +15,12 @@ FIELD = load_arena("field")
 
 
 @njit(cache=False)
-def _speed_reward(readings: np.ndarray, i: int, translational: float, rotational: float) -> float:
-    return translational
+def _speed_reward(state: K.State, i: int, step: int) -> float:
+    return state.speeds[i, 0]
 
 
 @njit(cache=False)
-def _straight_controller(genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray):
+def _straight_controller(genomes: np.ndarray, state: K.State, i: int, out: np.ndarray):
     out[0] = genomes[i, 0]
     out[1] = 0.0
 
@@ -46,6 +46,20 @@ def test_plugged_in_reward_and_controller_drive_every_path() -> None:
     threads = BatchWorld("maze", PAPER, n, drivers=drivers, parallel=True)
     threads.reset(poses)
     assert np.array_equal(threads.run_slot(g, 3, 5), fit)
+
+
+@njit(cache=False)
+def _step_reward(state: K.State, i: int, step: int) -> float:
+    return float(step) + state.pos[i, 0] * 0.0
+
+
+def test_a_reward_sees_the_step_of_the_slot_and_the_shared_path_too() -> None:
+    drivers = K.compile_drivers(K.perceptron_controller, _step_reward, cache=False, suffix="_s")
+    for shared in (False, True):
+        world = BatchWorld("field", PAPER, 2, shared=shared, drivers=drivers)
+        world.reset(np.array([[1.0, 1.0, 0.0], [3.0, 3.0, 0.0]]))
+        assert world.run_slot(np.zeros((2, PAPER.n_genes)), 2, 3).tolist() == [9.0, 9.0]
+        assert world.step(np.zeros((2, 2)))[2].tolist() == [0.0, 0.0]
 
 
 def test_the_default_hooks_compiled_again_give_the_same_runs() -> None:

@@ -319,16 +319,14 @@ def _part_kernel() -> Any:
         for _ in range(repeats):
             for i in range(state.pos.shape[0]):
                 if part == 0:
-                    K.perceptron_controller(genomes, state.readings, i, out)
+                    K.perceptron_controller(genomes, state, i, out)
                     total += out[0]
                 elif part == 1:
                     K.move_one(i, outputs[i, 0], outputs[i, 1], geo, model, state, crowd)
                 elif part == 2:
                     K.sense_one(i, geo, model, state, crowd)
                 else:
-                    total += K.obstacle_avoidance(
-                        state.readings, i, state.speeds[i, 0], state.speeds[i, 1]
-                    )
+                    total += K.obstacle_avoidance(state, i, 0)
         return total
 
     return run_part

@@ -22,7 +22,7 @@ A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo
   most) and a scratch list of neighbours.
 
 The controller and the reward are plugged in as compiled functions (``controller(genomes,
-readings, i, out)``, ``reward(readings, i, translational, rotational)``): :func:`compile_drivers`
+state, i, out)``, ``reward(state, i, step)``): :func:`compile_drivers`
 compiles the drivers' Python source around them; the module's entry points (and their disk
 cache) bind the perceptron and the obstacle-avoidance fitness. ``error_model="numpy"``
 everywhere: a float division never checks for zero (none here can divide by zero).
@@ -196,10 +196,9 @@ def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np
 
 
 @kernel
-def perceptron_controller(
-    genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray
-) -> None:
+def perceptron_controller(genomes: np.ndarray, state: State, i: int, out: np.ndarray) -> None:
     """The controller hook: robot ``i``'s perceptron outputs into ``out[0:2]`` (no views)."""
+    readings = state.readings
     n_sensors = readings.shape[1]
     base = 0
     for o in range(2):
@@ -230,17 +229,16 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
 
 
 @kernel
-def obstacle_avoidance(
-    readings: np.ndarray, i: int, translational: float, rotational: float
-) -> float:
-    """The reward hook: :func:`fitness` of robot ``i``'s row of ``readings``."""
+def obstacle_avoidance(state: State, i: int, step: int) -> float:
+    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and readings."""
+    readings = state.readings
     nearest = 1.0
     for k in range(readings.shape[1]):
         if readings[i, k] < nearest:
             nearest = readings[i, k]
     if nearest < 0.0:
         nearest = 0.0
-    return _unit(translational) * (1.0 - _unit(rotational)) * nearest
+    return _unit(state.speeds[i, 0]) * (1.0 - _unit(state.speeds[i, 1])) * nearest
 
 
 # ---------------------------------------------------------------------------------------------
@@ -628,7 +626,7 @@ def _record(traj: np.ndarray, i: int, step: int, pos: np.ndarray) -> None:
 
 def _step_all(
     outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model, state: State,
-    crowd: Crowd,
+    crowd: Crowd, step: int,
 ) -> None:  # fmt: skip
     """One step of every robot: all move (in index order), then all sense, then rewards."""
     n = state.pos.shape[0]
@@ -640,7 +638,7 @@ def _step_all(
         hash_robots(crowd, state.pos)
     for i in range(n):
         sense_one(i, geo, model, state, crowd)
-        rewards[i] = reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
+        rewards[i] = reward(state, i, step)  # noqa: F821
 
 
 def _step_batch(
@@ -649,7 +647,7 @@ def _step_batch(
 ) -> None:  # fmt: skip
     """:func:`_step_all` on borrowed bundles (the per-step entry point)."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
-    _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd)  # noqa: F821
+    _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd, 0)  # noqa: F821
 
 
 def _slot_robot(
@@ -662,11 +660,11 @@ def _slot_robot(
     if record:
         _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
-        controller(genomes, state.readings, i, out)  # noqa: F821
+        controller(genomes, state, i, out)  # noqa: F821
         move_one(i, out[0], out[1], geo, model, state, crowd)
         sense_one(i, geo, model, state, crowd)
         if step >= recovery:
-            total += reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
+            total += reward(state, i, step)  # noqa: F821
         if record:
             _record(traj, i, step + 1, state.pos)
     return total
@@ -703,10 +701,10 @@ def _slot_shared(
             _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
         for i in range(n):
-            controller(genomes, state.readings, i, out)  # noqa: F821
+            controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
             outputs[i, 1] = out[1]
-        _step_all(outputs, rewards, geo, model, state, crowd)  # noqa: F821
+        _step_all(outputs, rewards, geo, model, state, crowd, step)  # noqa: F821
         for i in range(n):
             if step >= recovery:
                 fit[i] += rewards[i]
@@ -723,9 +721,10 @@ class Drivers(NamedTuple):
 
 
 def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = "") -> Drivers:
-    """The drivers with ``controller(genomes, readings, i, out)`` (robot ``i``'s two outputs
-    into ``out``) and ``reward(readings, i, translational, rotational)`` (a step's reward)
-    plugged in, both numba-compiled functions. Each driver is compiled on its first call.
+    """The drivers with ``controller(genomes, state, i, out)`` (robot ``i``'s two outputs
+    into ``out``) and ``reward(state, i, step)`` (the reward of robot ``i``'s step ``step``
+    of the slot, 0 in :func:`step_batch`, read from ``state``: new readings, measured
+    speeds, pose) plugged in, both numba-compiled functions. Each driver is compiled on its first call.
     ``cache``: keep the machine code on disk; only for functions of this package, since
     numba's cache does not notice when a hook defined elsewhere changes."""
     namespace = dict(globals(), controller=controller, reward=reward)
@@ -756,5 +755,5 @@ def perceptron_batch(genomes: np.ndarray, readings: np.ndarray) -> np.ndarray:
     n = readings.shape[0]
     outputs = np.empty((n, 2))
     for i in range(n):
-        perceptron_controller(genomes, readings, i, outputs[i])
+        perceptron(genomes[i], readings[i], readings.shape[1], outputs[i])
     return outputs
