@@ -57,9 +57,9 @@ def board_argv(folder, micropython):
         pytest.param(False, id="cpython"),
     ],
 )
-def test_the_issues_inputs_get_a_nak_and_the_board_goes_on(tmp_path, micropython):
-    # Non-UTF-8 bytes (a UnicodeError in readline() once) and a 5,000-byte line (a
-    # MemoryError once), then a real run's first lines.
+def test_the_issues_inputs_are_refused_and_the_board_goes_on(tmp_path, micropython):
+    # Non-UTF-8 bytes (a UnicodeError in readline() once; checksummed, an ERR), a 5,000-byte
+    # line (a MemoryError once) and a 402-byte one, then a real run's first lines.
     argv = board_argv(tmp_path, micropython)
     lines = [b"\xff\xfe\x80 STEP 1\n", framed(b"STEP \xff\xfe 1")]  # the second checksummed
     init = P.frame("INIT " + " ".join(SETTINGS.init_fields(0, 0)))
@@ -67,11 +67,8 @@ def test_the_issues_inputs_get_a_nak_and_the_board_goes_on(tmp_path, micropython
     data = lines[0] + lines[1] + b"x" * 5000 + b"\n" + b"\xc3" * 401 + b"\n" + init + step
     result = subprocess.run(argv, input=data, capture_output=True, cwd=tmp_path, timeout=30)
     answers = [P.parse_line(line) for line in result.stdout.splitlines()]
-    assert [m.type for m in answers] == ["HELLO", "NAK", "NAK", "NAK", "NAK", "READY", "OUT"]
-    assert [" ".join(m.fields) for m in answers[1:5]] == [
-        "corrupted line",
-        "corrupted line",
-        "line too long",
-        "line too long",
-    ]
+    assert [m.type for m in answers] == ["HELLO", "NAK", "ERR", "NAK", "NAK", "READY", "OUT"]
+    assert [" ".join(m.fields) for m in answers[1:5:2]] == ["corrupted line", "line too long"]
+    assert answers[2].fields[0] in ("UnicodeError:", "UnicodeDecodeError:")
+    assert answers[4].fields == ("line", "too", "long")
     assert result.returncode == 0

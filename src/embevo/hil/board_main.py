@@ -240,11 +240,8 @@ def main():
         except Exception as error:  # a bad line must not kill the board
             line = None
             gc.collect()
-            if isinstance(error, UnicodeError):  # a checksummed line that is not ASCII
-                send("NAK corrupted line")
-                continue
-            try:  # one line without "*" or empty fields (input is only ever shown as repr)
-                text = " ".join(str(error)[:200].replace("*", "?").split()) or "-"
+            try:  # printable ASCII (repr escapes the rest), one line, no "*", no empty field
+                text = " ".join(repr(str(error)[:200])[1:-1].replace("*", "?").split()) or "-"
                 send("ERR %s: %s" % (type(error).__name__, text))
             except MemoryError:
                 send("ERR MemoryError")
