@@ -428,6 +428,80 @@ def fuzz_arenas(rng: random.Random, n: int, suffix: str, tally: Tally | None = N
     return tally
 
 
+# -- command lines -----------------------------------------------------------------------
+
+
+def _main_exit(argv: list[str]) -> str:
+    """`embevo ARGV` in this process: 'success' on exit 0, EmbevoError on exit 2 (a usage
+    error or a refusal, which must leave its --out missing)."""
+    import contextlib
+    import io
+
+    from embevo.cli.main import main
+
+    out = argv[argv.index("--out") + 1] if "--out" in argv else None
+    existed = out is not None and _exists(out)
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(argv)
+        except SystemExit as stop:  # argparse
+            code = stop.code
+    if code == 0:
+        return "exit 0"
+    if code != 2:
+        raise AssertionError(f"exit status {code}: {stderr.getvalue()[-300:]}")
+    message = stderr.getvalue().strip().splitlines()[-1]
+    if out is not None and not existed and _exists(out) and argv[0] == "run":
+        raise AssertionError(f"a refusal left {out}: {message}")
+    raise EmbevoError(message)
+
+
+def _exists(path: str) -> bool:
+    try:
+        return Path(path).exists()
+    except OSError:  # a name too long to be a file
+        return False
+
+
+def fuzz_cli(rng: random.Random, n: int, tally: Tally | None = None) -> Tally:
+    """`n` fuzzed command lines of `embevo run`, `validate` and `show`, in this process."""
+    tally = tally or Tally()
+    with tempfile.TemporaryDirectory(prefix="fuzz-") as tmp:
+        root = Path(tmp)
+        (root / "file").write_text("x")
+        (root / "folder").mkdir()
+        (root / "bad.toml").write_bytes(b"slots = \xff\n")
+        (root / "ok.toml").write_text(
+            'runs = 1\nslots = 1\nrecovery_steps = 1\nevaluation_steps = 1\narena = "open"\n'
+            '[algorithms.a]\ntype = "online"\n'
+        )
+        places = [str(root / p) for p in ("file", "folder", "file/x", "new", "x" * 300, "")]
+        places += ["/proc/x", str(root / ("y" * 300) / "z")]
+        for k in range(n):
+            command = rng.choice(["run", "validate", "show"])
+            if command == "show":
+                arena = rng.choice(["open", "maze", "nope", "x" * 300, str(root / "file"),
+                                    str(root / "folder"), str(root / "bad.toml"), ""])  # fmt: skip
+                out = rng.choice(places) + rng.choice([".png", "", "/a.png", ".PNG"])
+                argv = ["show", arena, "--out", out] + rng.choice(
+                    [[], ["--rays"], ["--robot", "zz"]]
+                )
+            elif command == "validate":
+                argv = ["validate", rng.choice(places)]
+                argv += rng.choice([[], ["--top", rng.choice(["0", "-1", "3", "x", "9" * 5000])]])
+            else:
+                config = rng.choice([str(root / "ok.toml"), str(root / "bad.toml"),
+                                     str(root / "folder"), str(root / "nope.toml")])  # fmt: skip
+                out = rng.choice(places) + (f"-{k}" if rng.random() < 0.5 else "")
+                argv = ["run", config, "--out", out, "--quiet"]
+                argv += rng.choice([[], ["--jobs", rng.choice(["0", "2000", "x", "1"])]])
+                if rng.random() < 0.5:
+                    argv += ["--set", random_override(rng)]
+            tally.run(f"embevo {command}", lambda argv=argv: _main_exit(argv), argv)
+    return tally
+
+
 def fuzz_all(seed: int, n: int) -> Tally:
     """`n` cases of each kind, from one seed."""
     tally = Tally()
@@ -436,6 +510,7 @@ def fuzz_all(seed: int, n: int) -> Tally:
     fuzz_overrides(rng, n, tally)
     fuzz_arenas(rng, n, ".txt", tally)
     fuzz_arenas(rng, n, ".toml", tally)
+    fuzz_cli(rng, n, tally)
     return tally
 
 

@@ -12,12 +12,13 @@ from input_fuzz import (
     Tally,
     config_bytes,
     fuzz_arenas,
+    fuzz_cli,
     fuzz_configs,
     fuzz_overrides,
     random_config,
 )
 
-CASES = 500  # per kind: 2,000 inputs in all
+CASES = 500  # per kind of file: 2,000 inputs, and 200 command lines
 
 
 def assert_clean(tally: Tally, n: int) -> None:
@@ -53,6 +54,13 @@ def test_toml_arenas_fuzzed():
     tally = fuzz_arenas(random.Random(14), CASES, ".toml")
     assert_clean(tally, CASES)
     print("\nTOML arenas:", dict(tally.counts))
+
+
+@pytest.mark.slow
+def test_command_lines_fuzzed():
+    tally = fuzz_cli(random.Random(16), 200)
+    assert_clean(tally, 200)
+    print("\ncommand lines:", dict(tally.counts))
 
 
 def test_the_tally_catches_tracebacks_and_hangs(monkeypatch):

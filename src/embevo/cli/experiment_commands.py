@@ -33,6 +33,16 @@ def _count(minimum: int, maximum: int | None = None):
     return parse
 
 
+def _usable(folder: str, option: str = "DIR") -> str:
+    """`folder` if the system can look it up, else a clear error (a name too long, ...)."""
+    try:
+        Path(folder).exists()
+    except OSError as error:
+        shown = folder if len(folder) <= 80 else folder[:60] + f"... ({len(folder)} characters)"
+        raise EmbevoError(f"{option} {shown}: not a usable path ({error.strerror})") from None
+    return folder
+
+
 def _default_folder(name: str) -> Path:
     return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
@@ -90,6 +100,7 @@ def _interruptible(folder: Path):
 
 def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config
+    from embevo.experiment.preflight import check_out_path
     from embevo.experiment.runner import new_experiment
     from embevo.experiment.store import Store
 
@@ -98,12 +109,13 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise EmbevoError(
                 "--resume takes the config from the experiment's database; give no CONFIG or --set"
             )
-        store = Store(args.resume, lock=True)
+        store = Store(_usable(args.resume, "--resume"), lock=True)
     else:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
         config = load_config(args.config, args.set)
         folder = Path(args.out) if args.out else _default_folder(config["name"])
+        check_out_path(folder)
         store = new_experiment(folder, config)
     try:
         with store:
@@ -133,7 +145,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
     from embevo.experiment.validate import validate_experiment
 
-    with Store(args.dir) as store:
+    with Store(_usable(args.dir)) as store:
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
             # The median of the entries validated now (the best n), not of every entry
@@ -153,7 +165,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from embevo.analysis.plots import all_figures
     from embevo.experiment.store import Store
 
-    with Store(args.dir) as store:
+    with Store(_usable(args.dir)) as store:
         paths = all_figures(
             store,
             Path(args.out or args.dir),
@@ -168,7 +180,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from embevo.experiment.export import export
     from embevo.experiment.store import Store
 
-    with Store(args.dir) as store:
+    with Store(_usable(args.dir)) as store:
         store.config()  # refuse a database that holds no experiment before writing anything
         for path in export(store, Path(args.out or Path(args.dir) / "export"), args.format):
             print(path)
@@ -181,7 +193,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
     from embevo.experiment.validate import validate_experiment
 
-    with Store(args.dir) as store:
+    with Store(_usable(args.dir)) as store:
         if store.get_meta("validation") is None:
             validate_experiment(store, progress=lambda t: _say(args, t))
         figures = all_figures(store, store.folder)
@@ -198,6 +210,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from embevo.analysis.plots import all_figures
     from embevo.analysis.report import write_report
     from embevo.experiment.config import paper_config
+    from embevo.experiment.preflight import check_out_path
     from embevo.experiment.runner import new_experiment
     from embevo.experiment.validate import validate_experiment
 
@@ -207,6 +220,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         config = paper_config()
     folder = Path(args.out) if args.out else _default_folder(config["name"])
+    check_out_path(folder)
     with new_experiment(folder, config) as store:
         _execute(store, args)
         validate_experiment(store, progress=lambda t: _say(args, t))

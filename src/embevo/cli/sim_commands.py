@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from embevo.errors import EmbevoError
 
@@ -39,6 +40,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
+    from embevo.experiment.preflight import check_out_path
     from embevo.sim import get_robot, load_arena
     from embevo.sim.render import save_picture
 
@@ -46,8 +48,16 @@ def _cmd_show(args: argparse.Namespace) -> int:
     robot = get_robot(args.robot)
     if not str(args.out).lower().endswith(".png"):
         raise EmbevoError(f"--out {args.out}: expected a .png file name")
+    check_out_path(args.out)
+    if Path(args.out).is_dir():
+        raise EmbevoError(f"--out {args.out}: is a folder, expected a .png file name")
     robots = arena.poses if args.rays else None
-    path = save_picture(args.out, arena, robots=robots, rays=args.rays, robot=robot)
+    try:
+        path = save_picture(args.out, arena, robots=robots, rays=args.rays, robot=robot)
+    except OSError as error:
+        raise EmbevoError(
+            f"--out {args.out}: cannot write the picture ({error.strerror})"
+        ) from None
     print(
         f"wrote {path} ({arena.name}: {arena.n_walls} walls, poses {', '.join(arena.pose_names)})"
     )

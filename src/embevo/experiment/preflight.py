@@ -106,3 +106,28 @@ def check_resources(config: Any, folder: Path) -> None:
             f" {config['slots']:,} slots need at least {_size(disk)} of disk for their slot"
             f" rows, more than the {_size(free)} free at {folder}"
         )
+
+
+def check_out_path(path: str | Path, option: str = "--out") -> None:
+    """Refuse (an EmbevoError) an output path that cannot be made: a name longer than file
+    systems allow, a parent that is a file, a folder this user may not write in."""
+    text = str(path)
+    shown = text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
+    try:
+        for part in Path(text).parts:
+            if len(os.fsencode(part)) > 255:
+                raise EmbevoError(
+                    f"{option} {shown}: a name of {len(os.fsencode(part))} bytes, longer than"
+                    " the 255 that file systems allow"
+                )
+        target = Path(os.path.abspath(text))
+        ancestor = target
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if ancestor != target and not ancestor.is_dir():
+            raise EmbevoError(f"{option} {shown}: {ancestor} is a file, not a folder")
+        folder = ancestor if ancestor.is_dir() else ancestor.parent
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise EmbevoError(f"{option} {shown}: this user may not write in {folder}")
+    except OSError as error:
+        raise EmbevoError(f"{option} {shown}: not a usable path ({error.strerror})") from None
