@@ -15,16 +15,12 @@ FIELD = load_arena("field")
 
 
 @njit(cache=False)
-def _speed_reward(
-    readings: np.ndarray, speeds: np.ndarray, pos: np.ndarray, i: int, start: np.ndarray, step: int
-) -> float:
-    return speeds[i, 0]
+def _speed_reward(state: K.State, i: int, step: int) -> float:
+    return state.speeds[i, 0]
 
 
 @njit(cache=False)
-def _straight_controller(
-    genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray, memory: np.ndarray
-):
+def _straight_controller(genomes: np.ndarray, state: K.State, i: int, out: np.ndarray):
     out[0] = genomes[i, 0]
     out[1] = 0.0
 
@@ -50,6 +46,23 @@ def test_plugged_in_reward_and_controller_drive_every_path() -> None:
     threads = BatchWorld("maze", PAPER, n, drivers=drivers, parallel=True)
     threads.reset(poses)
     assert np.array_equal(threads.run_slot(g, 3, 5), fit)
+
+
+@njit(cache=False)
+def _step_reward(state: K.State, i: int, step: int) -> float:
+    return float(step) + state.pos[i, 0] * 0.0
+
+
+def test_a_reward_sees_the_step_of_the_slot_and_the_shared_path_too() -> None:
+    drivers = K.compile_drivers(K.perceptron_controller, _step_reward, cache=False, suffix="_s")
+    for shared in (False, True):
+        world = BatchWorld("field", PAPER, 2, shared=shared, drivers=drivers)
+        world.reset(np.array([[1.0, 1.0, 0.0], [3.0, 3.0, 0.0]]))
+        # The scored steps' indices in the evaluation period: 0 + 1 + 2.
+        assert world.run_slot(np.zeros((2, PAPER.n_genes)), 2, 3).tolist() == [3.0, 3.0]
+        world.reset(np.array([[1.0, 1.0, 0.0], [3.0, 3.0, 0.0]]))
+        assert world.step(np.zeros((2, 2)))[2].tolist() == [0.0, 0.0]
+        assert world.step(np.zeros((2, 2)))[2].tolist() == [1.0, 1.0]  # steps since reset
 
 
 def test_the_default_hooks_compiled_again_give_the_same_runs() -> None:
@@ -105,6 +118,30 @@ def test_borrow_keeps_the_data_and_drops_the_owner() -> None:
 
     state = K.State(
         pos=np.ones((2, 3)), readings=np.ones((2, 8)), speeds=np.zeros((2, 2)),
-        rng=np.zeros(2, dtype=np.uint64),
+        rng=np.zeros(2, dtype=np.uint64), start=np.zeros((2, 3)), memory=np.zeros((2, 1)),
     )  # fmt: skip
     assert total(state) == 7.0 + 16.0 and state.pos[0, 0] == 2.0
+
+
+def test_swarm_arena_keeps_the_fields_density() -> None:
+    from embevo.sim.bench import SWARM_ROBOTS_PER_FIELD, swarm_arena
+
+    assert swarm_arena(50) is not None and swarm_arena(50).name == "field"
+    for n in (500, 1024):
+        arena = swarm_arena(n)
+        xmin, ymin, xmax, ymax = arena.bounds
+        tiles = (xmax - xmin) * (ymax - ymin) / 64.0
+        assert arena.n_walls == tiles * FIELD.n_walls
+        assert 0.8 < n / tiles / SWARM_ROBOTS_PER_FIELD < 1.25
+        assert arena.free_mask(np.array([[8.5, 0.5], [8.0, 0.5]]), PAPER.radius).tolist() == [
+            True,
+            False,  # the rooms' shared side is a wall
+        ]
+
+
+def test_profile_names_every_part_of_a_step() -> None:
+    from embevo.sim.bench import PROFILE_PARTS, profile
+
+    parts = profile(n_robots=4, repeats=1)
+    assert set(parts) == {"whole_step", "other", *PROFILE_PARTS}
+    assert all(parts[p] > 0 for p in ("whole_step", *PROFILE_PARTS))

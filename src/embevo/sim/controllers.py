@@ -151,14 +151,13 @@ def control_batch(
 
 
 def controller_hook(spec: np.ndarray) -> Any:
-    """The drivers' controller hook for this spec (the spec compiled in as a constant)."""
+    """The drivers' controller hook for this spec (compiled in as a constant); the robot's
+    context lives in its row of ``state.memory``."""
     frozen = np.array(spec, dtype=np.int64)
 
     @njit(error_model="numpy")
-    def hook(
-        genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray, memory: np.ndarray
-    ) -> None:
-        control(genomes[i], readings[i], frozen, memory, out)
+    def hook(genomes: np.ndarray, state: Any, i: int, out: np.ndarray) -> None:
+        control(genomes[i], state.readings[i], frozen, state.memory[i], out)
 
     return hook
 
@@ -168,11 +167,8 @@ def reward_hook(fitness: Any) -> Any:
     `embevo.sim.user_fitness` (readings, speeds, pose, start, step)."""
 
     @njit(error_model="numpy")
-    def hook(
-        readings: np.ndarray, speeds: np.ndarray, pos: np.ndarray, i: int, start: np.ndarray,
-        step: int,
-    ) -> float:  # fmt: skip
-        return fitness(readings[i], speeds[i], pos[i], start, step)
+    def hook(state: Any, i: int, step: int) -> float:
+        return fitness(state.readings[i], state.speeds[i], state.pos[i], state.start[i], step)
 
     return hook
 

@@ -8,8 +8,10 @@ once per evaluation slot (:meth:`run_slot`).
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -31,6 +33,26 @@ _PROBE_FIRST = 16  # slots between re-timings of the slower kernel (doubling whi
 _PROBE_MAX = 1024
 HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
 _GRID_MAX_CELLS = 40_000
+_CHUNKS_PER_THREAD = 4  # robot ranges per thread and slot: a slow range delays less
+_pool: ThreadPoolExecutor | None = None
+_pool_lock = threading.Lock()
+
+
+def thread_count() -> int:
+    """How many threads a slot of independent robots may use: numba's setting
+    (``NUMBA_NUM_THREADS``, by default the CPU count)."""
+    import numba
+
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def _thread_pool() -> ThreadPoolExecutor:
+    """One pool for every world, as many threads as :func:`thread_count`."""
+    global _pool
+    with _pool_lock:
+        if _pool is None or _pool._max_workers != thread_count():
+            _pool = ThreadPoolExecutor(thread_count(), thread_name_prefix="embevo-sim")
+        return _pool
 
 
 def _segment_rect_distance(
@@ -88,8 +110,8 @@ class BatchWorld:
     `embevo.sim.controllers`); ``n_genes`` is its genome length.
     ``fitness``: the reward of a scored step: ``"obstacle-avoidance"`` (default), a
     ``"module:function"`` name or a compiled function of `embevo.sim.user_fitness`'s
-    signature. With :meth:`step`, its ``start`` is the pose at the last :meth:`reset` and its
-    ``step`` the steps since then.
+    signature. With :meth:`step`, its ``start`` is the pose at the last :meth:`reset` (or
+    :meth:`begin_evaluation`) and its ``step`` the steps since then.
     ``drivers``: the compiled entry points, from :func:`embevo.sim.kernels.compile_drivers`
     with another controller or reward plugged in (default: those of ``controller`` and
     ``fitness``).
@@ -142,11 +164,16 @@ class BatchWorld:
             skin=K.SKIN,
         )
         self._geo = self._build_grid()
+        self._spec = controller_spec(controller, robot_spec.n_sensors, robot_spec.n_outputs, hidden)
+        self.controller = controller
+        self.n_genes = spec_genes(self._spec)
         self._state = K.State(
             pos=np.zeros((self.n_robots, 3)),
             readings=np.ones((self.n_robots, robot_spec.n_sensors)),
             speeds=np.zeros((self.n_robots, 2)),
             rng=np.zeros(self.n_robots, dtype=np.uint64),
+            start=np.zeros((self.n_robots, 3)),
+            memory=np.zeros((self.n_robots, context_width(self._spec))),
         )
         self.seed_noise(noise_seeds)
         self._crowd = self._build_crowd()
@@ -154,12 +181,7 @@ class BatchWorld:
         self._fit = np.zeros(self.n_robots)
         self._no_traj = np.zeros((1, 1, 3))
         self._is_reset = False
-        self._spec = controller_spec(controller, robot_spec.n_sensors, robot_spec.n_outputs, hidden)
-        self.controller = controller
-        self.n_genes = spec_genes(self._spec)
-        self._memory = np.zeros((self.n_robots, context_width(self._spec)))
-        self._starts = np.zeros((self.n_robots, 3))  # step(): the poses at the last reset
-        self._steps = 0  # step(): steps since the last reset
+        self._steps = 0  # step(): steps since the last reset, the reward's `step`
         self._drivers = drivers_for(self._spec, fitness) if drivers is None else drivers
         self.parallel = parallel
         # Adaptive kernel choice: seconds per robot-step of each kernel (None = not timed yet).
@@ -352,9 +374,8 @@ class BatchWorld:
         K.sense_all(*self._bundles())
         self._state.speeds[:] = 0.0
         self._is_reset = True
-        self._starts[:] = self._state.pos
-        self._steps = 0
-        self._memory[:] = 0.0
+        self.begin_evaluation()
+        self.reset_controllers()
         return self._state.readings.copy()
 
     def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
@@ -370,7 +391,7 @@ class BatchWorld:
 
         Returns the new readings ``(n, S)``, the measured normalised speeds ``(n, 2)``
         (``|v| / v_max``, ``|w| / w_max`` of the move actually made) and the rewards ``(n,)``
-        (the world's fitness of this step: obstacle avoidance by default).
+        (the obstacle-avoidance fitness of this step).
         """
         self._require_reset()
         out = np.asarray(outputs, dtype=np.float64)
@@ -379,7 +400,7 @@ class BatchWorld:
         if not np.all(np.isfinite(out)):
             raise EmbevoError("outputs: expected finite numbers in [-1, 1]")
         out = np.ascontiguousarray(np.clip(out, -1.0, 1.0))
-        self._drivers.step_batch(out, self._rewards, self._starts, self._steps, *self._bundles())
+        self._drivers.step_batch(out, self._rewards, *self._bundles(), self._steps)
         self._steps += 1
         st = self._state
         return st.readings.copy(), st.speeds.copy(), self._rewards.copy()
@@ -409,18 +430,29 @@ class BatchWorld:
         steps = int(recovery_steps) + int(evaluation_steps)
         traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
         use_threads = self._use_threads()
-        if self.shared:
-            kernel = self._drivers.slot_shared
-        elif use_threads:
-            kernel = self._drivers.slot_independent_parallel
-        else:
-            kernel = self._drivers.slot_independent
+        run = (g, int(recovery_steps), int(evaluation_steps), *self._bundles(), traj)
+        run += (bool(trajectory), self._fit)
+        kernel = self._drivers.slot_shared if self.shared else self._drivers.slot_independent
         compiled = bool(kernel.signatures)  # a first call (compiling, loading) is not timed
         start = time.perf_counter()
-        kernel(
-            g, int(recovery_steps), int(evaluation_steps), *self._bundles(), traj, bool(trajectory),
-            self._fit,
-        )  # fmt: skip
+        if self.shared:
+            kernel(*run)
+        elif use_threads and compiled:
+            # Disjoint robot ranges on the pool's threads: the same compiled kernel (which
+            # releases the GIL), so threads cost no compilation and give the same results.
+            edges = np.linspace(
+                0, self.n_robots, min(self.n_robots, _CHUNKS_PER_THREAD * thread_count()) + 1
+            )
+            bounds = edges.astype(np.int64).tolist()
+            pool = _thread_pool()
+            jobs = [
+                pool.submit(kernel, lo, hi, *run)
+                for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)
+            ]
+            for job in jobs:
+                job.result()
+        else:
+            kernel(0, self.n_robots, *run)
         if self.parallel is None and not self.shared and steps > 0 and compiled:
             self._record_cost(use_threads, (time.perf_counter() - start) / (steps * self.n_robots))
         fit = self._fit.copy()
@@ -433,7 +465,7 @@ class BatchWorld:
             return False
         if self.parallel is not None:
             return self.parallel
-        if self.n_robots < PARALLEL_MIN_ROBOTS:
+        if self.n_robots < PARALLEL_MIN_ROBOTS or thread_count() < 2:
             return False
         serial, threads = self._cost[False], self._cost[True]
         if serial is None or threads is None:
@@ -477,14 +509,16 @@ class BatchWorld:
     def controller_outputs(self, genomes: np.ndarray) -> np.ndarray:
         """The controller's outputs ``(n, 2)`` for the current readings, step by step: an
         Elman network's context goes on from the last call (see `reset_controllers`)."""
-        return control_batch(self._genomes(genomes), self._state.readings, self._spec, self._memory)
+        return control_batch(
+            self._genomes(genomes), self._state.readings, self._spec, self._state.memory
+        )
 
     def begin_evaluation(self) -> None:
         """For :meth:`step`'s rewards: an evaluation period starts now (the fitness's
         ``start`` is the current poses, its ``step`` counts from 0 again)."""
-        self._starts[:] = self._state.pos
+        self._state.start[:] = self._state.pos
         self._steps = 0
 
     def reset_controllers(self) -> None:
         """Clear the controllers' state (an Elman network's context) for `controller_outputs`."""
-        self._memory[:] = 0.0
+        self._state.memory[:] = 0.0
