@@ -199,9 +199,6 @@ def drivers_for(spec: np.ndarray, fitness: Any = None) -> Any:
             K.perceptron_controller if perceptron else controller_hook(spec),
             K.obstacle_avoidance if function is None else reward_hook(function),
             cache=False,
-            suffix="_"
-            + "_".join(str(k) for k in key[0])
-            + ("" if function is None else f"_f{len(_DRIVERS)}"),
-            memory=context_width(spec),
+            suffix="_" + "_".join(str(k) for k in key[0]) + f"_{len(_DRIVERS)}",
         )
     return _DRIVERS[key]
