@@ -502,21 +502,34 @@ def fuzz_cli(rng: random.Random, n: int, tally: Tally | None = None) -> Tally:
     return tally
 
 
-def fuzz_all(seed: int, n: int) -> Tally:
-    """`n` cases of each kind, from one seed."""
+def fuzz_all(seed: int, n: int, report: Callable[[str], None] | None = None) -> Tally:
+    """`n` cases of each kind of file and `n` command lines, from one seed; `report` is told
+    the counts so far after each kind."""
     tally = Tally()
     rng = random.Random(seed)
-    fuzz_configs(rng, n, tally)
-    fuzz_overrides(rng, n, tally)
-    fuzz_arenas(rng, n, ".txt", tally)
-    fuzz_arenas(rng, n, ".toml", tally)
-    fuzz_cli(rng, n, tally)
+    steps: list[tuple[str, Callable[[], Any]]] = [
+        ("configs", lambda: fuzz_configs(rng, n, tally)),
+        ("--set", lambda: fuzz_overrides(rng, n, tally)),
+        ("ASCII arenas", lambda: fuzz_arenas(rng, n, ".txt", tally)),
+        ("TOML arenas", lambda: fuzz_arenas(rng, n, ".toml", tally)),
+        ("command lines", lambda: fuzz_cli(rng, n, tally)),
+    ]
+    for name, step in steps:
+        before = Counter(tally.counts)
+        step()
+        if report:
+            done = {
+                k: v - before.get(k, 0) for k, v in tally.counts.items() if v > before.get(k, 0)
+            }
+            report(f"{name}: {done}")
     return tally
 
 
 if __name__ == "__main__":
     cases = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     start = time.perf_counter()
-    result = fuzz_all(int(sys.argv[2]) if len(sys.argv) > 2 else 1, cases)
+    result = fuzz_all(
+        int(sys.argv[2]) if len(sys.argv) > 2 else 1, cases, lambda t: print(t, flush=True)
+    )
     print(result.summary())
     print(f"{time.perf_counter() - start:.1f} s")

@@ -174,6 +174,10 @@ def test_grid_memory_grows_with_the_walls():
             },
             r"the runs would hold about [\d,.]+ TB of memory",
         ),
+        (
+            {"runs": 1000, "slots": 10**9, "checkpoint_every": 10**9},
+            r"'checkpoint_every'.*would hold about [\d,.]+ TB of memory",
+        ),
     ],
 )
 def test_runs_that_cannot_fit_are_refused_before_any_folder(tmp_path, change, match):

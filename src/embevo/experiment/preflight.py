@@ -21,6 +21,7 @@ LINEAGE_ROW_BYTES = 24  # a swarm also records each slot's lineage
 GRID_TEMPORARIES = 10  # measured: building the wall grid peaks at ~10 (cells, walls) arrays
 RUN_BASE_BYTES = 20_000  # a run's algorithm, state and checkpoint, kept while it runs
 ARRAY_OVERHEAD = 64  # an array('d') object besides its doubles
+HELD_ROW_BYTES = 200  # a slot's row (a tuple of 8) held in memory until its chunk is saved
 
 
 def physical_memory() -> int:
@@ -92,10 +93,14 @@ def check_resources(config: Any, folder: Path) -> None:
         )
     robots = config["runs"] * config["robots"]
     runs = sum(robots * run_bytes(spec, robot.n_genes) for spec in config.algorithms.values())
+    # A chunk's slot rows are held until the chunk is saved (all runs in one task at worst).
+    held = robots * len(config.algorithms) * min(config["checkpoint_every"], config["slots"])
+    runs += held * HELD_ROW_BYTES
     if memory and runs + grid > memory:
         raise EmbevoError(
-            f"config keys 'runs', 'robots', 'hall_of_fame_size', 'mu': the runs would hold"
-            f" about {_size(runs + grid)} of memory, more than this machine's {_size(memory)}"
+            f"config keys 'runs', 'robots', 'checkpoint_every', 'hall_of_fame_size', 'mu': the"
+            f" runs would hold about {_size(runs + grid)} of memory, more than this machine's"
+            f" {_size(memory)}"
         )
     per_slot = SLOT_ROW_BYTES + (LINEAGE_ROW_BYTES if config["robots"] > 1 else 0)
     disk = robots * len(config.algorithms) * config["slots"] * per_slot
