@@ -86,8 +86,9 @@ def simulate(facing: str) -> list[list[float]]:
     """embevo's thymio preset at the same distances (from its disc's rim) from a wall."""
     robot = get_robot("thymio")
     arena = parse_toml_arena(
-        "boundary = [[-1, -1], [3, -1], [3, 1], [-1, 1]]\n"
-        f"walls = [[[{WALL_X_CM / 100}, -0.9], [{WALL_X_CM / 100}, 0.9]]]\n",
+        "boundary = [[-1, -1], [3, -1], [3, 1], [-1, 1], [-1, -1]]\n"
+        f"walls = [[[{WALL_X_CM / 100}, -0.9], [{WALL_X_CM / 100}, 0.9]]]\n"
+        "[poses]\nstart = [0, 0, 0]\n",
         "<thymio benchmark arena>",
     )
     poses = []
@@ -174,12 +175,13 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     model = ThymioModel()
+    simulated = {f: simulate(f) for f in ("front", "rear")}
     prox = measure_playground(out / "playground", args.reads)
     data = {
         "distances_cm": DISTANCES_CM,
         "playground_prox": prox,
         "playground_readings": {f: [model.readings(r) for r in rows] for f, rows in prox.items()},
-        "simulator": {f: simulate(f) for f in ("front", "rear")},
+        "simulator": simulated,
     }
     data["link"] = time_link(
         out / "playground", [float(r) for r in args.rates.split(",")], args.steps

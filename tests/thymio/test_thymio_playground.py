@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from thymio_helpers import RelayedPlayground, needs_playground, read_robot, wait_for
@@ -17,6 +18,7 @@ from thymio_helpers import RelayedPlayground, needs_playground, read_robot, wait
 from embevo.cli.main import main
 from embevo.errors import EmbevoError
 from embevo.experiment.store import Store
+from embevo.thymio.link import ThymioLink
 
 pytestmark = needs_playground
 
@@ -27,7 +29,7 @@ SHORTER = ["--recovery-steps", "5", "--evaluation-steps", "5", "--rate", "20", "
 
 @pytest.fixture(scope="module")
 def playground(tmp_path_factory):
-    sim = RelayedPlayground(tmp_path_factory.mktemp("playground"), 3)
+    sim = RelayedPlayground(tmp_path_factory.mktemp("playground"), 4)
     yield sim
     sim.stop()
 
@@ -147,6 +149,55 @@ def test_the_simulator_killed_mid_run_is_a_clear_error_and_the_run_resumes(tmp_p
             assert [r[1] for r in store.slot_rows(run["run_id"])] == list(range(6))
     finally:
         sim.stop()
+
+
+def test_the_centre_button_pauses_the_run_and_it_goes_on_where_it_was(playground, tmp_path):
+    out = tmp_path / "paused"
+    address, relay = playground.address(3), playground.relays[3]
+    link = ThymioLink.tcp(address).open(control=False)
+    node, offsets = link.node, dict(link._offset)
+    link.close()
+    button, motors = offsets["button.center"], offsets["motor.left.target"]
+
+    def press():
+        relay.set_variables(node, button, [1])
+        time.sleep(0.4)  # held for several control steps: one press
+        relay.set_variables(node, button, [0])
+
+    host = start_host(address, "--slots", "4", *SHORTER, "--out", str(out))
+    try:
+        wait_for(lambda: slots_logged(out) >= 1, 60, "a slot logged")
+        press()
+        paused_at = slots_logged(out)
+        time.sleep(1.5)
+        assert slots_logged(out) == paused_at  # the run waits
+        recent = [w for t, o, w in relay.writes if o == motors and t > time.monotonic() - 1.0]
+        assert recent and all(w == [0, 0] for w in recent)  # motors held at 0
+        press()
+        said, err = host.communicate(timeout=60)
+    finally:
+        host.kill()
+        host.wait()
+    assert host.returncode == 0, err
+    assert "paused, motors stopped" in err and "going on" in err
+    assert "4 slots, 41 control steps" in said  # no step lost or added by the pause
+
+
+def test_a_stalled_host_is_said_and_its_run_goes_on(playground, tmp_path):
+    out = tmp_path / "stalled"
+    host = start_host(playground.address(2), "--slots", "3", *SHORTER, "--out", str(out))
+    try:
+        wait_for(lambda: slots_logged(out) >= 1, 60, "a slot logged")
+        host.send_signal(signal.SIGSTOP)  # a frozen computer: the robot's watchdog acts
+        time.sleep(1.5)
+        host.send_signal(signal.SIGCONT)
+        said, err = host.communicate(timeout=60)
+    finally:
+        host.kill()
+        host.wait()
+    assert host.returncode == 0, err
+    assert "the loop stalled" in err and "3 slots, 31 control steps" in said
+    assert slots_logged(out) == 3
 
 
 def test_check_prints_the_readings_and_the_round_trip(playground, capsys):

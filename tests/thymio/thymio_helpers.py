@@ -46,6 +46,9 @@ def wait_for(predicate, timeout: float, what: str):
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
+SET_VARIABLES = 0xA00C  # the Aseba message type
+
+
 def _recv_exact(sock: socket.socket, n: int) -> bytes | None:
     data = b""
     while len(data) < n:
@@ -87,6 +90,7 @@ class AsebaRelay:
         self.address = f"127.0.0.1:{self.server.getsockname()[1]}"
         self.client: socket.socket | None = None
         self.lock = threading.Lock()
+        self.writes: list[tuple[float, int, list[int]]] = []  # (time, offset, words) set
         for target in (self._accept, self._from_playground):
             threading.Thread(target=target, daemon=True).start()
 
@@ -104,12 +108,27 @@ class AsebaRelay:
 
     def _from_client(self, client: socket.socket) -> None:
         while (message := _recv_message(client)) is not None:
+            self._note(message)
             with contextlib.suppress(OSError):
                 self.upstream.sendall(message)
         with self.lock:
             if self.client is client:
                 self.client = None
         client.close()
+
+    def _note(self, message: bytes) -> None:
+        """Keep what the clients write (SET_VARIABLES: node, offset, values...)."""
+        if int.from_bytes(message[4:6], "little") == SET_VARIABLES:
+            words = [
+                int.from_bytes(message[k : k + 2], "little") for k in range(6, len(message), 2)
+            ]
+            self.writes.append((time.monotonic(), words[1], words[2:]))
+
+    def set_variables(self, node: int, offset: int, values: list[int]) -> None:
+        """Write the robot's variables as a client would (to press its buttons, say)."""
+        payload = b"".join((w & 0xFFFF).to_bytes(2, "little") for w in [node, offset, *values])
+        header = len(payload).to_bytes(2, "little") + (1).to_bytes(2, "little")
+        self.upstream.sendall(header + SET_VARIABLES.to_bytes(2, "little") + payload)
 
     def _from_playground(self) -> None:
         while (message := _recv_message(self.upstream)) is not None:
