@@ -100,7 +100,8 @@ def simulate(facing: str) -> list[list[float]]:
 
 
 def time_link(folder: Path, rates: list[float], steps: int) -> dict[str, object]:
-    """The round trip of a read, and the rate a 1-slot run reaches at each asked rate."""
+    """Reads back to back, then a 1-slot run at each asked rate: the rate it reaches and
+    its median round trip."""
     import subprocess
 
     ports = free_ports(1)
@@ -124,15 +125,20 @@ def time_link(folder: Path, rates: list[float], steps: int) -> dict[str, object]
                  str(steps - half), "--rate", str(rate), "--quiet"],
                 capture_output=True, text=True, check=True,
             )  # fmt: skip
-            line = done.stdout.strip().splitlines()[-1]
-            reached[str(rate)] = float(line.split("(")[1].split(" steps/s")[0])
+            line = next(x for x in done.stdout.splitlines() if "control steps in" in x)
+            reached[str(rate)] = {
+                "steps_per_second": float(line.split("(")[1].split(" steps/s")[0]),
+                "round_trip_ms_median": float(line.split("round trip ")[1].split(" ms")[0]),
+            }
         return {
-            "round_trip_ms": {
+            # Reads back to back: Playground answers at once while busy; in a control loop
+            # (idle between steps) a read waits for its next tick: see reached[...].
+            "back_to_back_round_trip_ms": {
                 "median": 1000 * statistics.median(rtt),
                 "p90": 1000 * float(np.percentile(rtt, 90)),
                 "max": 1000 * max(rtt),
             },
-            "reached_steps_per_second": reached,
+            "control_loop": reached,
         }
     finally:
         sim.stop()
@@ -171,12 +177,20 @@ def main() -> None:
     parser.add_argument("--reads", type=int, default=40)
     parser.add_argument("--rates", default="10,20,30,40")
     parser.add_argument("--steps", type=int, default=100, help="steps per timed run")
+    parser.add_argument(
+        "--reuse", action="store_true", help="take Playground's readings from --out's JSON"
+    )
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     model = ThymioModel()
     simulated = {f: simulate(f) for f in ("front", "rear")}
-    prox = measure_playground(out / "playground", args.reads)
+    saved = out / "thymio-sensors.json"
+    if args.reuse and saved.exists():  # Playground's readings of an earlier measurement
+        prox = json.loads(saved.read_text())["playground_prox"]
+    else:
+        prox = measure_playground(out / "playground", args.reads)
+        saved.write_text(json.dumps({"playground_prox": prox}))
     data = {
         "distances_cm": DISTANCES_CM,
         "playground_prox": prox,

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import signal
+import time
 from typing import Any
 
 from embevo.errors import EmbevoError
@@ -86,8 +87,9 @@ def run_check(args: argparse.Namespace) -> int:
 
     model = ThymioModel()
     with _link(args, RUN_DEFAULTS["watchdog"]) as link:
-        for _ in range(20):
+        for _ in range(10):  # spaced as in a 10 Hz control loop (a busy link answers faster)
             state = link.read()
+            time.sleep(0.1)
         rtt = median_round_trip(link)
     readings = ", ".join(f"{r:.2f}" for r in model.readings(state.prox))
     print(f"{link.description}: node {link.node_name!r}")
@@ -95,7 +97,10 @@ def run_check(args: argparse.Namespace) -> int:
     print(
         f"motor speeds {state.left_speed} {state.right_speed}; button.center {state.button_center}"
     )
-    print(f"round trip {1000 * rtt:.1f} ms (median of 20): up to {1 / rtt:.0f} control steps/s")
+    print(
+        f"round trip {1000 * rtt:.1f} ms (median of 10 reads at 10 Hz):"
+        f" up to about {1 / rtt:.0f} control steps/s"
+    )
     return 0
 
 
