@@ -1,11 +1,11 @@
 """Compiled (numba) kernels: perceptron, ray-cast sensors, swept-circle motion, fitness.
 
 Everything a step does for one robot lives in the functions below, and the per-step driver
-(:func:`step_batch`) and the whole-slot drivers (:func:`slot_independent`,
-:func:`slot_independent_parallel`, :func:`slot_shared`) all call the same ones, so the paths
-give bit-identical results. The serial and threaded slot drivers are one Python function
-(a ``prange`` loop) compiled twice. Every kernel is compiled on its first call and cached on
-disk (``cache=True``).
+(:func:`step_batch`) and the whole-slot drivers (:func:`slot_independent`, :func:`slot_shared`)
+all call the same ones, so the paths give bit-identical results. There is no separate
+threaded kernel: :func:`slot_independent` runs a range of robots and releases the GIL, so
+:mod:`embevo.sim.world` runs disjoint ranges on a few Python threads at once. Every kernel is
+compiled on its first call and cached on disk (``cache=True``).
 
 A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo.sim.world`):
 
@@ -22,7 +22,7 @@ A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo
   most) and a scratch list of neighbours.
 
 The controller and the reward are plugged in as compiled functions (``controller(genomes,
-readings, i, out)``, ``reward(readings, i, translational, rotational)``): :func:`compile_drivers`
+state, i, out)``, ``reward(state, i, step)``): :func:`compile_drivers`
 compiles the drivers' Python source around them; the module's entry points (and their disk
 cache) bind the perceptron and the obstacle-avoidance fitness. ``error_model="numpy"``
 everywhere: a float division never checks for zero (none here can divide by zero).
@@ -35,7 +35,7 @@ from types import FunctionType
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -63,7 +63,8 @@ def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
     increments and decrements that also keep the compiler from holding values in registers
     across the call. The slot drivers borrow their bundles once, while the caller keeps
     them alive, so the calls of the robot loop count nothing; numba's threaded loops do the
-    same to their arrays, which is why ``prange`` was fast on one thread and ``range`` not.
+    same to their arrays, which is why a ``prange`` loop was fast on one thread and a
+    ``range`` loop was not.
     """
 
     def plain(context, builder, ty, value):
@@ -195,10 +196,9 @@ def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np
 
 
 @kernel
-def perceptron_controller(
-    genomes: np.ndarray, readings: np.ndarray, i: int, out: np.ndarray
-) -> None:
+def perceptron_controller(genomes: np.ndarray, state: State, i: int, out: np.ndarray) -> None:
     """The controller hook: robot ``i``'s perceptron outputs into ``out[0:2]`` (no views)."""
+    readings = state.readings
     n_sensors = readings.shape[1]
     base = 0
     for o in range(2):
@@ -229,17 +229,16 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
 
 
 @kernel
-def obstacle_avoidance(
-    readings: np.ndarray, i: int, translational: float, rotational: float
-) -> float:
-    """The reward hook: :func:`fitness` of robot ``i``'s row of ``readings``."""
+def obstacle_avoidance(state: State, i: int, step: int) -> float:
+    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and readings."""
+    readings = state.readings
     nearest = 1.0
     for k in range(readings.shape[1]):
         if readings[i, k] < nearest:
             nearest = readings[i, k]
     if nearest < 0.0:
         nearest = 0.0
-    return _unit(translational) * (1.0 - _unit(rotational)) * nearest
+    return _unit(state.speeds[i, 0]) * (1.0 - _unit(state.speeds[i, 1])) * nearest
 
 
 # ---------------------------------------------------------------------------------------------
@@ -627,7 +626,7 @@ def _record(traj: np.ndarray, i: int, step: int, pos: np.ndarray) -> None:
 
 def _step_all(
     outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model, state: State,
-    crowd: Crowd,
+    crowd: Crowd, step: int,
 ) -> None:  # fmt: skip
     """One step of every robot: all move (in index order), then all sense, then rewards."""
     n = state.pos.shape[0]
@@ -639,7 +638,7 @@ def _step_all(
         hash_robots(crowd, state.pos)
     for i in range(n):
         sense_one(i, geo, model, state, crowd)
-        rewards[i] = reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
+        rewards[i] = reward(state, i, step)  # noqa: F821
 
 
 def _step_batch(
@@ -648,7 +647,7 @@ def _step_batch(
 ) -> None:  # fmt: skip
     """:func:`_step_all` on borrowed bundles (the per-step entry point)."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
-    _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd)  # noqa: F821
+    _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd, 0)  # noqa: F821
 
 
 def _slot_robot(
@@ -661,37 +660,28 @@ def _slot_robot(
     if record:
         _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
-        controller(genomes, state.readings, i, out)  # noqa: F821
+        controller(genomes, state, i, out)  # noqa: F821
         move_one(i, out[0], out[1], geo, model, state, crowd)
         sense_one(i, geo, model, state, crowd)
         if step >= recovery:
-            total += reward(state.readings, i, state.speeds[i, 0], state.speeds[i, 1])  # noqa: F821
+            total += reward(state, i, step)  # noqa: F821
         if record:
             _record(traj, i, step + 1, state.pos)
     return total
 
 
-def _slot_loop(
-    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
-    state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
+def _slot_independent(
+    lo: int, hi: int, genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry,
+    model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
 ) -> None:  # fmt: skip
-    """Every robot's slot; robots in their own arena copies never interact: any order does."""
-    for i in prange(state.pos.shape[0]):
+    """A slot of robots ``lo`` to ``hi - 1``, each in its own arena copy. Such robots never
+    interact, so threads may run disjoint ranges at once (the GIL is released)."""
+    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
+    genomes, traj, fit = borrow(genomes), borrow(traj), borrow(fit)
+    for i in range(lo, hi):
         fit[i] = _slot_robot(  # noqa: F821
             i, genomes, recovery, evaluation, geo, model, state, crowd, traj, record
         )
-
-
-def _slot_independent(
-    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
-    state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
-) -> None:  # fmt: skip
-    """A slot of robots in their own arena copies: ``_slot_loop`` on borrowed bundles."""
-    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
-    _slot_loop(  # noqa: F821 (one thread or numba's threads: see compile_drivers)
-        borrow(genomes), recovery, evaluation, geo, model, state, crowd, borrow(traj), record,
-        borrow(fit),
-    )  # fmt: skip
 
 
 def _slot_shared(
@@ -711,10 +701,10 @@ def _slot_shared(
             _record(traj, i, 0, state.pos)
     for step in range(recovery + evaluation):
         for i in range(n):
-            controller(genomes, state.readings, i, out)  # noqa: F821
+            controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
             outputs[i, 1] = out[1]
-        _step_all(outputs, rewards, geo, model, state, crowd)  # noqa: F821
+        _step_all(outputs, rewards, geo, model, state, crowd, step)  # noqa: F821
         for i in range(n):
             if step >= recovery:
                 fit[i] += rewards[i]
@@ -727,41 +717,36 @@ class Drivers(NamedTuple):
 
     step_batch: Any
     slot_independent: Any
-    slot_independent_parallel: Any
     slot_shared: Any
 
 
 def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = "") -> Drivers:
-    """The drivers with ``controller(genomes, readings, i, out)`` (robot ``i``'s two outputs
-    into ``out``) and ``reward(readings, i, translational, rotational)`` (a step's reward)
-    plugged in, both numba-compiled functions. Each driver is compiled on its first call.
+    """The drivers with ``controller(genomes, state, i, out)`` (robot ``i``'s two outputs
+    into ``out``) and ``reward(state, i, step)`` (the reward of robot ``i``'s step ``step``
+    of the slot, 0 in :func:`step_batch`, read from ``state``: new readings, measured
+    speeds, pose) plugged in, both numba-compiled functions. Each driver is compiled on its first call.
     ``cache``: keep the machine code on disk; only for functions of this package, since
     numba's cache does not notice when a hook defined elsewhere changes."""
     namespace = dict(globals(), controller=controller, reward=reward)
 
-    def jit(function: FunctionType, name: str, space: dict, **options: Any) -> Any:
+    def jit(function: FunctionType, name: str, space: dict) -> Any:
         copy = FunctionType(function.__code__, space, name + suffix)
         copy.__qualname__ = name + suffix  # numba's cache tells compilations apart by name
         copy.__doc__ = function.__doc__
-        space[name] = njit(cache=cache, error_model="numpy", **options)(copy)
+        space[name] = njit(cache=cache, error_model="numpy", nogil=True)(copy)
         return space[name]
 
     jit(_slot_robot, "_slot_robot", namespace)
     jit(_step_all, "_step_all", namespace)
-    threaded = dict(namespace)
-    jit(_slot_loop, "_slot_loop", namespace)
-    jit(_slot_loop, "_slot_loop_parallel", threaded, parallel=True)
-    threaded["_slot_loop"] = threaded["_slot_loop_parallel"]
     return Drivers(
         step_batch=jit(_step_batch, "step_batch", namespace),
         slot_independent=jit(_slot_independent, "slot_independent", namespace),
-        slot_independent_parallel=jit(_slot_independent, "slot_independent_parallel", threaded),
         slot_shared=jit(_slot_shared, "slot_shared", namespace),
     )
 
 
 DEFAULT_DRIVERS = compile_drivers(perceptron_controller, obstacle_avoidance, cache=True)
-step_batch, slot_independent, slot_independent_parallel, slot_shared = DEFAULT_DRIVERS
+step_batch, slot_independent, slot_shared = DEFAULT_DRIVERS
 
 
 @kernel
@@ -770,5 +755,5 @@ def perceptron_batch(genomes: np.ndarray, readings: np.ndarray) -> np.ndarray:
     n = readings.shape[0]
     outputs = np.empty((n, 2))
     for i in range(n):
-        perceptron_controller(genomes, readings, i, outputs[i])
+        perceptron(genomes[i], readings[i], readings.shape[1], outputs[i])
     return outputs
