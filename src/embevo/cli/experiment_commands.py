@@ -83,6 +83,17 @@ def _interruptible(folder: Path):
         signal.signal(signal.SIGTERM, previous)
 
 
+@contextlib.contextmanager
+def _readable(store):
+    """A damaged or foreign database is a clear error naming it, not a traceback."""
+    import sqlite3
+
+    try:
+        yield
+    except sqlite3.DatabaseError as error:
+        raise EmbevoError(f"{store.path}: not a readable embevo database ({error})") from None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config
     from embevo.experiment.runner import new_experiment
@@ -101,7 +112,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         folder = Path(args.out) if args.out else _default_folder(config["name"])
         store = new_experiment(folder, config)
     try:
-        with store:
+        with store, _readable(store):
             _execute(store, args)
             if not args.quiet:
                 from embevo.analysis.report import build_report
@@ -163,7 +174,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from embevo.experiment.export import export
     from embevo.experiment.store import Store
 
-    with Store(args.dir) as store:
+    with Store(args.dir) as store, _readable(store):
         store.config()  # refuse a database that holds no experiment before writing anything
         for path in export(store, Path(args.out or Path(args.dir) / "export"), args.format):
             print(path)

@@ -154,6 +154,11 @@ def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool
     state = world.get_state()
     for i, chunk in enumerate(chunks):
         for key, value in chunk.state.get("world", {}).items():
+            if key not in state or np.shape(value) != state[key][i].shape:
+                raise EmbevoError(
+                    f"run {chunk.run_id}: its checkpoint's world state {key!r} is not one of"
+                    f" {sorted(state)} with the shape {state.get(key, state['poses'])[i].shape}"
+                )
             state[key][i] = value
     world.set_state(state)
     return world
@@ -527,6 +532,17 @@ def _stream_ray(
             ray.kill(a)
 
 
+# A slot of more robot-steps than this runs in a worker process even with --jobs 1: compiled
+# code never looks at Ctrl-C, but this process does while it waits, and stops the worker at
+# once (about 0.1 to 1 s of compiled work per slot at this size).
+LONG_SLOT_STEPS = 2_000_000
+
+
+def _long_slots(config: ExperimentConfig, groups: list[list[RunChunk]]) -> bool:
+    steps = config["recovery_steps"] + config["evaluation_steps"]
+    return steps * max(len(g) for g in groups) > LONG_SLOT_STEPS
+
+
 def start_ray(jobs: int) -> None:
     """Join the cluster at RAY_ADDRESS, or start a local Ray bound to 127.0.0.1 only."""
     try:
@@ -565,7 +581,14 @@ def execute(
     try:
         config = store.config()
         config_data = config.to_dict()
-        total_slots = len(store.runs()) * config["slots"]
+        planned = len(config.algorithms) * config["runs"] * config["robots"]
+        n_runs = len(store.runs())
+        if n_runs != planned:
+            raise EmbevoError(
+                f"{store.path}: holds {n_runs} runs but its config plans {planned} "
+                "(a damaged database, or not made by `embevo run`)"
+            )
+        total_slots = n_runs * config["slots"]
         chunks = pending_chunks(store)
         store.save_progress([])  # an experiment whose runs all ended gets its hall of fame
         if not chunks:
@@ -574,7 +597,7 @@ def execute(
         if backend == "ray":
             start_ray(jobs)
             stream = _stream_ray(config_data, groups, jobs)
-        elif jobs > 1:
+        elif jobs > 1 or _long_slots(config, groups):
             stream = _stream_processes(config_data, groups, jobs)
         else:
             stream = _stream_here(config_data, groups)
@@ -584,6 +607,10 @@ def execute(
                 if progress is not None:
                     done, finished = store.progress()
                     progress(done, total_slots, finished)
+        except EmbevoError as error:
+            if str(store.path) in str(error):
+                raise
+            raise EmbevoError(f"{store.path}: {error}") from None
         finally:
             stream.close()
     finally:

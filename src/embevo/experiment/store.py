@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -61,6 +61,17 @@ _NATURAL_KEYS = {
     "validation": "entry_id, pose",
     "lineage": "run_id, slot",
 }
+
+_RUN_COLUMNS = (
+    "run_id",
+    "algorithm",
+    "run_index",
+    "seed",
+    "slots_done",
+    "finished",
+    "swarm",
+    "robot",
+)
 
 SlotRow = tuple[int, int, str, float, str, float | None, float, int]
 # A closed hall-of-fame entry as the runner streams it: (score, evaluations, adopted_at,
@@ -217,6 +228,9 @@ class Store:
     def runs(self) -> list[dict[str, Any]]:
         cur = self.db.execute("SELECT * FROM runs ORDER BY run_id")
         names = [d[0] for d in cur.description]
+        missing = [c for c in _RUN_COLUMNS if c not in names]
+        if missing:
+            raise EmbevoError(f"{self.path}: its runs table lacks the columns {missing}")
         return [dict(zip(names, row, strict=True)) for row in cur.fetchall()]
 
     def progress(self) -> tuple[int, int]:
@@ -396,6 +410,20 @@ class Store:
             " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY v.entry_id ORDER BY AVG(v.fitness) DESC",
             (algorithm,),
         ).fetchall()
+
+    def table_batches(
+        self, name: str, size: int
+    ) -> tuple[list[str], Iterator[list[tuple[Any, ...]]]]:
+        """Column names and the rows of a table in natural-key order, `size` at a time."""
+        if name not in _NATURAL_KEYS:
+            raise EmbevoError(f"unknown table {name!r}")
+        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {_NATURAL_KEYS[name]}")
+
+        def batches() -> Iterator[list[tuple[Any, ...]]]:
+            while rows := cur.fetchmany(size):
+                yield rows
+
+        return [d[0] for d in cur.description], batches()
 
     def table(self, name: str) -> tuple[list[str], list[tuple[Any, ...]]]:
         """Column names and rows of a table, for export."""
