@@ -544,7 +544,7 @@ def _long_slots(config: ExperimentConfig, groups: list[list[RunChunk]]) -> bool:
 
 
 def start_ray(jobs: int) -> None:
-    """Join the cluster at RAY_ADDRESS, or start a local Ray bound to 127.0.0.1 only."""
+    """Join the cluster at RAY_ADDRESS, or start a local Ray without its dashboard."""
     try:
         import ray
     except ImportError:
@@ -556,9 +556,11 @@ def start_ray(jobs: int) -> None:
     if os.environ.get("RAY_ADDRESS"):
         ray.init(address="auto", logging_level=logging.ERROR, log_to_driver=False)
     else:
+        # No dashboard (its HTTP job API runs any code sent to it). Ray 2.61 offers no way
+        # to keep its gRPC services on 127.0.0.1 (it turns a loopback node address into the
+        # machine's own): docs/commands/run.md says what a user must secure.
         ray.init(
             num_cpus=jobs,
-            _node_ip_address="127.0.0.1",
             include_dashboard=False,
             logging_level=logging.ERROR,
             log_to_driver=False,
