@@ -1,4 +1,4 @@
-"""Long runs: wall time, cost per slot and database bytes per slot of `embevo run` by length.
+"""Long runs: wall time, cost per slot and CPU time, database bytes per slot of `embevo run` by length.
 
 The paper's protocol (`examples/paper.toml`) with one run per algorithm (two runs in all),
 at 1,000, 10,000 and 100,000 slots per run, one process. A run's cost per slot should stay
@@ -8,7 +8,9 @@ flat as it grows (its chunks write only what changed and its algorithms stay in 
         [--jobs 1] [--report]
 
 `--report` also times `embevo validate --top 100` and `embevo report` on the longest run's
-database. Prints a table; each number is the median over `--repeat` runs.
+database. Prints a table; each number is the median over `--repeat` runs. The CPU time (of
+the `embevo run` process and its workers) is the fairer measure on a shared machine; both
+include the start-up (imports, loading the compiled simulator: about 2 s of wall time).
 """
 
 from __future__ import annotations
@@ -30,18 +32,20 @@ def database_bytes(folder: Path) -> int:
     return sum(p.stat().st_size for p in folder.glob("results.sqlite*"))
 
 
-def run_once(slots: int, jobs: int, out: Path) -> tuple[float, int, int]:
-    """(wall seconds, database bytes, peak resident KB) of one `embevo run`."""
+def run_once(slots: int, jobs: int, out: Path) -> tuple[float, float, int]:
+    """(wall seconds, CPU seconds, database bytes) of one `embevo run`."""
     command = [
         sys.executable, "-m", "embevo.cli.main", "run", str(ROOT / "examples" / "paper.toml"),
         "--set", "runs=1", "--set", f"slots={slots}", "--out", str(out), "--quiet",
         "--jobs", str(jobs),
     ]  # fmt: skip
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command, check=True)
     wall = time.perf_counter() - start
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return wall, database_bytes(out), peak
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return wall, cpu, database_bytes(out)
 
 
 def timed(command: list[str]) -> float:
@@ -58,23 +62,27 @@ def main() -> None:
     parser.add_argument("--report", action="store_true")
     args = parser.parse_args()
     print(f"{os.cpu_count()} cores; examples/paper.toml, runs=1 (2 runs), --jobs {args.jobs}")
-    print(f"{'slots/run':>10} {'wall s':>9} {'us/slot':>9} {'DB MB':>8} {'DB B/slot':>10}")
+    print(
+        f"{'slots/run':>10} {'wall s':>9} {'us/slot':>9} {'CPU s':>8} {'CPU us/slot':>12}"
+        f" {'DB MB':>8} {'DB B/slot':>10}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         longest = None
         for slots in args.slots:
-            walls, sizes = [], []
+            walls, cpus, sizes = [], [], []
             for k in range(args.repeat):
                 out = Path(tmp) / f"run-{slots}-{k}"
-                wall, size, _ = run_once(slots, args.jobs, out)
+                wall, cpu, size = run_once(slots, args.jobs, out)
                 walls.append(wall)
+                cpus.append(cpu)
                 sizes.append(size)
                 longest = out
-            wall = statistics.median(walls)
+            wall, cpu = statistics.median(walls), statistics.median(cpus)
             size = statistics.median(sizes)
-            total = 2 * slots
+            total = 2 * slots  # slots of both runs
             print(
-                f"{slots:>10,} {wall:>9.2f} {1e6 * wall / total:>9.1f} {size / 1e6:>8.2f}"
-                f" {size / total:>10.1f}"
+                f"{slots:>10,} {wall:>9.2f} {1e6 * wall / total:>9.1f} {cpu:>8.2f}"
+                f" {1e6 * cpu / total:>12.1f} {size / 1e6:>8.2f} {size / total:>10.1f}"
             )
         peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         print(f"peak resident memory of any run: {peak_mb:.0f} MB")

@@ -36,7 +36,7 @@ def build_comparison(store: Store) -> dict[str, Any]:
         ).fetchone()
         algorithms[label] = {
             "type": config.algorithms[label]["type"],
-            "hall_of_fame_size": len(store.hall_of_fame(label)),
+            "hall_of_fame_size": store.hall_of_fame_size(label),
             "validation": _quartiles(values[label]),
             "final_mean_champion_fitness": final,
             "final_active_share": active,

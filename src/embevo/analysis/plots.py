@@ -247,7 +247,8 @@ def all_figures(
     best = []
     for label in labels:
         validated = dict(store.validation(label))
-        for entry in store.hall_of_fame(label):
+        # validation takes the best K entries: the validated ones lead the hall of fame
+        for entry in store.hall_of_fame(label, top=len(validated)) if validated else []:
             if entry["entry_id"] in validated:
                 best.append((validated[entry["entry_id"]], label, entry))
     best.sort(key=lambda t: -t[0])

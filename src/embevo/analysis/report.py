@@ -40,7 +40,7 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
         longest = None if found is None else found[0]
         values[label] = [v for _, v in store.validation(label)]
         algorithms[label] = {
-            "hall_of_fame_size": len(store.hall_of_fame(label)),
+            "hall_of_fame_size": store.hall_of_fame_size(label),
             "validation": _quartiles(values[label]),
             "longest_reign": None
             if longest is None

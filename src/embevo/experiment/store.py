@@ -385,19 +385,28 @@ class Store:
             "SELECT * FROM slots WHERE run_id = ? ORDER BY slot", (run_id,)
         ).fetchall()
 
-    def hall_of_fame(self, algorithm: str) -> list[dict[str, Any]]:
-        """The union of the hall of fame of every run of `algorithm`, best score first."""
+    def hall_of_fame(self, algorithm: str, *, top: int | None = None) -> list[dict[str, Any]]:
+        """The union of the hall of fame of every run of `algorithm`, best score first (only
+        the best `top` read when given: a long run's hall holds hundreds of thousands)."""
+        limit = -1 if not top else int(top)
         cur = self.db.execute(
             "SELECT h.entry_id, h.run_id, h.score, h.evaluations, h.adopted_at, h.ended_by, h.genome"
             " FROM hall_of_fame h JOIN runs r USING (run_id) WHERE r.algorithm = ?"
-            " ORDER BY h.score DESC, h.run_id, h.adopted_at",
-            (algorithm,),
+            " ORDER BY h.score DESC, h.run_id, h.adopted_at LIMIT ?",
+            (algorithm, limit),
         )
         keys = ("entry_id", "run_id", "score", "evaluations", "adopted_at", "ended_by", "genome")
         entries = [dict(zip(keys, row, strict=True)) for row in cur.fetchall()]
         for e in entries:
             e["genome"] = json.loads(e["genome"])
         return entries
+
+    def hall_of_fame_size(self, algorithm: str) -> int:
+        """How many entries the hall of fame of `algorithm` holds (reads no genome)."""
+        return self.db.execute(
+            "SELECT COUNT(*) FROM hall_of_fame h JOIN runs r USING (run_id) WHERE r.algorithm = ?",
+            (algorithm,),
+        ).fetchone()[0]
 
     def save_validation(self, rows: list[tuple[int, str, float]]) -> None:
         with self.db:

@@ -62,9 +62,7 @@ def validate_experiment(
     steps = config["validation"]["steps"]
     counts = {}
     for label in config.algorithms:
-        entries = store.hall_of_fame(label)
-        if top:
-            entries = entries[:top]
+        entries = store.hall_of_fame(label, top=top)
         counts[label] = len(entries)
         if not entries:
             continue
