@@ -98,6 +98,17 @@ def _interruptible(folder: Path):
         signal.signal(signal.SIGTERM, previous)
 
 
+@contextlib.contextmanager
+def _readable(store):
+    """A damaged or foreign database is a clear error naming it, not a traceback."""
+    import sqlite3
+
+    try:
+        yield
+    except sqlite3.DatabaseError as error:
+        raise EmbevoError(f"{store.path}: not a readable embevo database ({error})") from None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config
     from embevo.experiment.preflight import check_out_path
@@ -118,7 +129,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         check_out_path(folder)
         store = new_experiment(folder, config)
     try:
-        with store:
+        with store, _readable(store):
             _execute(store, args)
             if not args.quiet:
                 from embevo.analysis.report import build_report
@@ -150,7 +161,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         for label, n in counts.items():
             # The median of the entries validated now (the best n), not of every entry
             # some earlier, larger --top validated.
-            now = {e["entry_id"] for e in store.hall_of_fame(label)[:n]}
+            now = {e["entry_id"] for e in store.hall_of_fame(label, top=n)} if n else set()
             values = [v for entry_id, v in store.validation(label) if entry_id in now]
             median = f"{statistics.median(values):.2f}" if values else "-"
             if not args.quiet:
@@ -180,7 +191,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from embevo.experiment.export import export
     from embevo.experiment.store import Store
 
-    with Store(_usable(args.dir)) as store:
+    with Store(_usable(args.dir)) as store, _readable(store):
         store.config()  # refuse a database that holds no experiment before writing anything
         for path in export(store, Path(args.out or Path(args.dir) / "export"), args.format):
             print(path)
