@@ -69,8 +69,12 @@ def spec_genes(spec: np.ndarray) -> int:
 
 
 def context_width(spec: np.ndarray) -> int:
-    """The length of a robot's context row (at least 1, so that arrays are never empty)."""
-    return int(spec[3]) if int(spec[0]) == ELMAN else 1
+    """The length of a robot's memory row: an Elman network's context and its scratch, an
+    MLP's two layers of scratch (so that a step allocates nothing), at least 1."""
+    if int(spec[0]) == ELMAN:
+        return 2 * int(spec[3])
+    n_layers = int(spec[1])
+    return max(1, 2 * max((int(spec[2 + k]) for k in range(1, n_layers)), default=0))
 
 
 @njit(cache=True)
@@ -94,30 +98,52 @@ def _dense(
 
 
 @njit(cache=True)
+def _dense_at(
+    genome: np.ndarray,
+    base: int,
+    src: np.ndarray,
+    src_at: int,
+    n_in: int,
+    dst: np.ndarray,
+    dst_at: int,
+    n_out: int,
+) -> int:
+    """:func:`_dense` between slices ``src[src_at:]`` and ``dst[dst_at:]`` (no views)."""
+    for u in range(n_out):
+        total = 0.0
+        for i in range(n_in):
+            total += genome[base + i] * src[src_at + i]
+        total += genome[base + n_in]
+        dst[dst_at + u] = math.tanh(total)
+        base += n_in + 1
+    return base
+
+
+@njit(cache=True)
 def control(
-    genome: np.ndarray, readings: np.ndarray, spec: np.ndarray, context: np.ndarray, out: np.ndarray
+    genome: np.ndarray, readings: np.ndarray, spec: np.ndarray, memory: np.ndarray, out: np.ndarray
 ) -> None:
-    """The controller's outputs ``out`` for these readings; an Elman network updates ``context``."""
+    """The controller's outputs ``out`` for these readings. ``memory`` (`context_width`
+    values) holds an Elman network's context, then scratch space: a step allocates nothing."""
     kind = spec[0]
     n_layers = spec[1]
     n_in = spec[2]
     if kind == ELMAN:
         h = spec[3]
-        state = np.empty(h)
         base = 0
-        for u in range(h):
+        for u in range(h):  # the new hidden values into memory[h:2h], from the context
             total = 0.0
             for i in range(n_in):
                 total += genome[base + i] * readings[i]
             base += n_in
             for j in range(h):
-                total += genome[base + j] * context[j]
+                total += genome[base + j] * memory[j]
             total += genome[base + h]
-            state[u] = math.tanh(total)
+            memory[h + u] = math.tanh(total)
             base += h + 1
         for j in range(h):
-            context[j] = state[j]
-        _dense(genome, base, state, h, out, spec[4])
+            memory[j] = memory[h + j]
+        _dense_at(genome, base, memory, 0, h, out, 0, spec[4])
         return
     if n_layers == 1:  # the perceptron (or an MLP without hidden layers): no scratch
         _dense(genome, 0, readings, n_in, out, spec[3])
@@ -126,13 +152,13 @@ def control(
     for k in range(1, n_layers):
         if spec[2 + k] > widest:
             widest = spec[2 + k]
-    a = np.empty(widest)
-    b = np.empty(widest)
-    base = _dense(genome, 0, readings, n_in, a, spec[3])
+    src = 0  # layer k's values at memory[src:], the next layer's at the other half
+    base = _dense_at(genome, 0, readings, 0, n_in, memory, 0, spec[3])
     for k in range(1, n_layers - 1):
-        base = _dense(genome, base, a, spec[2 + k], b, spec[3 + k])
-        a, b = b, a
-    _dense(genome, base, a, spec[1 + n_layers], out, spec[2 + n_layers])
+        dst = widest - src
+        base = _dense_at(genome, base, memory, src, spec[2 + k], memory, dst, spec[3 + k])
+        src = dst
+    _dense_at(genome, base, memory, src, spec[1 + n_layers], out, 0, spec[2 + n_layers])
 
 
 @njit(cache=True)
