@@ -424,8 +424,9 @@ class BatchWorld:
             pool = _thread_pool()
             jobs = [
                 pool.submit(kernel, lo, hi, *run)
-                for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)
+                for lo, hi in zip(bounds[:-2], bounds[1:-1], strict=True)
             ]
+            kernel(bounds[-2], bounds[-1], *run)  # this thread takes the last range itself
             for job in jobs:
                 job.result()
         else:
