@@ -79,12 +79,31 @@ def register(subparsers: Any) -> None:
         ),
     )
     f.add_argument("--out", metavar="DIR", required=True)
+    f.add_argument(
+        "--board",
+        choices=("generic", "microbit"),
+        default="generic",
+        help="generic: the MicroPython folder (default); microbit: DIR/embevo-microbit.hex,"
+        " the BBC micro:bit v1 runtime with the board program (needs uflash 1.3.0)",
+    )
     f.add_argument("--mpy", action="store_true", help="precompile with mpy-cross (less heap)")
     f.set_defaults(func=run_firmware)
 
 
 def run_firmware(args: argparse.Namespace) -> int:
     from embevo.hil.firmware import bundle_size, write_bundle
+
+    if args.board == "microbit":
+        from embevo.hil.microbit.firmware import board_script, write_hex
+
+        if args.mpy:
+            raise EmbevoError("--mpy: the micro:bit firmware imports no .mpy (drop --mpy)")
+        target = write_hex(args.out)
+        print(
+            f"wrote {target} ({target.stat().st_size} bytes; board program"
+            f" {len(board_script())} bytes): copy it onto the micro:bit's USB drive"
+        )
+        return 0
 
     files = write_bundle(args.out, mpy=args.mpy)
     print(f"wrote {len(files)} files, {bundle_size(files)} bytes, to {args.out}")
@@ -146,6 +165,8 @@ def run_hil(args: argparse.Namespace) -> int:
     )
     if result.warnings:
         print(f"{len(result.warnings)} line faults recovered, {result.resets} board resets")
+    if getattr(transport, "min_free_heap", None) is not None:
+        print(f"the board's smallest free heap: {transport.min_free_heap} bytes (gc.mem_free())")
     if store is not None:
         print(f"logged to {args.out or args.resume} as algorithm {label!r} (run id {run_id})")
     return 0
@@ -179,12 +200,15 @@ def _settings(args: argparse.Namespace) -> Any:
 
 def _transport(args: argparse.Namespace) -> Any:
     from embevo.hil.host import SerialTransport, SpawnTransport, TcpTransport
+    from embevo.hil.microbit.link import CompactLink
 
+    # CompactLink passes a generic board's lines through, and speaks protocol 3 to a
+    # micro:bit (it says HELLO 3).
     if args.port:
-        return SerialTransport(args.port, args.baud)
+        return CompactLink(SerialTransport(args.port, args.baud))
     if args.tcp:
-        return TcpTransport(args.tcp)
-    return SpawnTransport(args.spawn)
+        return CompactLink(TcpTransport(args.tcp))
+    return CompactLink(SpawnTransport(args.spawn))
 
 
 def _resumable_run(args: argparse.Namespace) -> tuple[Any, int, Any, str, list[Any]]:

@@ -1,0 +1,227 @@
+"""The compact HIL protocol (version 3, the micro:bit's) behind the host's protocol 2.
+
+`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO 3`` it passes
+every line through unchanged, so a generic board (protocol 2) works as before; from then
+on it translates: the host's INIT, STEP, FINISH and HELLO lines into protocol 3 lines of
+at most `MAX_TO_BOARD` bytes (the micro:bit's UART buffer), and the board's lines back
+into protocol 2 lines for `HilHost`. A line from the board that fails the protocol 3
+check is handed on as a protocol 2 line that fails its checksum, so the host names every
+fault as it does for a generic board. The board's free heap, which it reports in HELLO,
+READY, END and FINAL, is kept: `min_free_heap`.
+"""
+
+from __future__ import annotations
+
+import binascii
+import struct
+
+from embevo.hil import protocol as P
+from embevo.hil.host import Transport
+
+VERSION = 3
+PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
+MAX_TO_BOARD = 63  # bytes, newline included
+KINDS = {"i": "initial", "e": "reevaluation", "c": "challenger"}
+EVENTS = {"i": "initial", "a": "adopted", "r": "rejected", "e": "reevaluated", "s": "restart"}
+ENDS = {"r": "replaced", "s": "restart", "n": "end"}
+# The INIT parameters the board takes, and the core's defaults of those it does not.
+TAKES = ("n_genes", "seed", "hall_of_fame_size", "restart_after")
+DEFAULTS = {
+    "gene_min": -4.0,
+    "gene_max": 4.0,
+    "sigma_init": 1.0,
+    "sigma_min": 0.01,
+    "sigma_max": 4.0,
+    "p_reevaluate": 0.2,
+    "reevaluation": "overwrite",
+    "bounds": "bounce",
+    "restart_sigma": "init",
+    "recovery": "always",
+}
+
+
+def check(payload: bytes) -> str:
+    return f"{int.from_bytes(payload, 'little') % PRIME:08x}"
+
+
+def frame(payload: str) -> bytes:
+    """One protocol 3 line."""
+    data = payload.encode("ascii")
+    return data + b"*" + check(data).encode("ascii") + b"\n"
+
+
+def parse(line: bytes) -> list[str] | None:
+    """The fields of a protocol 3 line, or None if it is not one (bad check or framing)."""
+    data = line.replace(b"\x00", b"").rstrip(b"\r\n")
+    star = data.rfind(b"*")
+    if star < 0 or len(data) - star - 1 != 8 or any(b < 0x20 or b > 0x7E for b in data):
+        return None
+    if data[star + 1 :].decode("ascii") != check(data[:star]):
+        return None
+    return data[:star].decode("ascii").split(" ")
+
+
+def fixed(x: float) -> str:
+    """A STEP value: 4 hex digits n for (n - 32768) / 16384, clipped to [-2, 2)."""
+    n = round(x * 16384.0) + 32768
+    return f"{min(max(n, 0), 0xFFFF):04x}"
+
+
+def single(text: str) -> float | None:
+    """A protocol 3 float (8 hex digits of a single) as a double; "-" is None."""
+    if text == "-":
+        return None
+    if len(text) != 8:
+        raise ValueError(text)
+    return struct.unpack("<f", bytes.fromhex(text)[::-1])[0]
+
+
+def _double(text: str) -> str:
+    return P.encode_float(single(text))
+
+
+class CompactLink(Transport):
+    """A transport that speaks protocol 3 to a micro:bit board (see the module docstring)."""
+
+    def __init__(self, inner: Transport) -> None:
+        self.inner = inner
+        self.description = inner.description
+        self.compact = False
+        self.min_free_heap: int | None = None
+
+    # -- host to board -----------------------------------------------------------
+
+    def write(self, data: bytes) -> None:
+        if self.compact:
+            data = self._to_board(data)
+        self.inner.write(data)
+
+    def _to_board(self, data: bytes) -> bytes:
+        payload = data.rstrip(b"\n")
+        payload = payload[: payload.rfind(b"*")].decode("ascii")
+        fields = payload.split(" ")
+        kind = fields[0]
+        if kind == "STEP":
+            values = "".join(fixed(P.decode_float(t) or 0.0) for t in fields[2:])
+            line = frame(f"STEP {fields[1]} {values}")
+        elif kind == "INIT":
+            line = frame(self._init(fields))
+        elif kind == "HELLO":
+            line = frame("HELLO 3 host")
+        else:
+            line = frame(payload)
+        if len(line) > MAX_TO_BOARD:
+            raise P.ProtocolError(
+                f"a {kind} line of {len(line)} bytes is too long for the micro:bit"
+                f" (at most {MAX_TO_BOARD})"
+            )
+        return line
+
+    def _init(self, fields: list[str]) -> str:
+        # INIT 2 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
+        # INIT 3 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+        n_in, n_out, algorithm, slots, step = fields[2:7]
+        params: dict[str, str] = {}
+        for item in fields[7:]:
+            key, _, value = item.partition("=")
+            params[key] = value
+        for key, value in params.items():
+            if key in TAKES or key in ("recovery_steps", "evaluation_steps"):
+                continue
+            if key not in DEFAULTS or _param(value) != DEFAULTS[key]:
+                raise P.ProtocolError(
+                    f"the micro:bit board takes no {key}={value} (it runs {key} at its"
+                    f" default, {DEFAULTS.get(key)!r}; it takes {', '.join(TAKES)},"
+                    " recovery_steps and evaluation_steps)"
+                )
+        if int(params.get("n_genes", (int(n_in) + 1) * int(n_out))) != (int(n_in) + 1) * int(n_out):
+            raise P.ProtocolError("n_genes must be (n_in + 1) * n_out for the micro:bit board")
+        restart = params.get("restart_after", "7") if algorithm == "restart" else "-"
+        return (
+            f"INIT 3 {n_in} {n_out} {algorithm} {slots} {step} {params.get('seed', '0')}"
+            f" {params.get('hall_of_fame_size', '-')} {params.get('recovery_steps', '60')}"
+            f" {params.get('evaluation_steps', '60')} {restart}"
+        )
+
+    # -- board to host -----------------------------------------------------------
+
+    def readline(self, timeout: float) -> bytes:
+        while True:
+            line = self.inner.readline(timeout)
+            fields = parse(line)
+            if not self.compact:
+                if fields is None or fields[:2] != ["HELLO", str(VERSION)]:
+                    return line
+                self.compact = True
+            if fields is None:
+                if not line.strip(b"\x00\r\n"):
+                    continue  # the micro:bit's stray byte at boot
+                return _spoiled(line)
+            try:
+                return P.frame(self._to_host(fields))
+            except (ValueError, IndexError, KeyError):
+                return _spoiled(line)
+
+    def _heap(self, text: str) -> None:
+        free = int(text)
+        if free >= 0:
+            self.min_free_heap = (
+                free if self.min_free_heap is None else min(self.min_free_heap, free)
+            )
+
+    def _to_host(self, f: list[str]) -> str:
+        kind = f[0]
+        if kind == "HELLO":
+            self._heap(f[3])
+            return f"HELLO {P.PROTOCOL_VERSION} embevo"
+        if kind == "READY":
+            self._heap(f[3])
+            return f"READY {f[1]} {f[2]}"
+        if kind == "END":
+            self._heap(f[9])
+            return " ".join(
+                [
+                    "END",
+                    f[1],
+                    f[2],
+                    KINDS[f[3]],
+                    EVENTS[f[4]],
+                    _double(f[5]),
+                    _double(f[6]),
+                    f[7],
+                    _double(f[8]),
+                ]
+            )
+        if kind == "OUT":
+            return " ".join(["OUT", f[1], f[2]] + [_double(t) for t in f[3:]])
+        if kind == "HOF":
+            return " ".join(
+                ["HOF", _double(f[1]), f[2], f[3], ENDS[f[4]]] + [_double(t) for t in f[5:]]
+            )
+        if kind == "FINAL":
+            self._heap(f[3])
+            return " ".join(["FINAL", f[1], _double(f[2])] + [_double(t) for t in f[4:]])
+        return " ".join(f)  # NAK, ERR
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+def _param(text: str) -> object:
+    if text == "-":
+        return None
+    if text.startswith("f") and len(text) == 17:
+        return P.decode_float(text[1:])
+    body = text[1:] if text.startswith("-") else text
+    return int(text) if body.isdigit() else text
+
+
+def _spoiled(line: bytes) -> bytes:
+    """`line` made sure to fail the host's checksum (a corrupted protocol 3 line)."""
+    data = line.rstrip(b"\r\n")
+    star = data.rfind(b"*")
+    payload = data[:star] if star >= 0 else data
+    good = binascii.crc32(payload) & 0xFFFFFFFF
+    if star >= 0 and data[star + 1 :] == f"{good:08x}".encode():
+        return payload + b"*" + f"{good ^ 1:08x}".encode() + b"\n"
+    return data + b"\n"
