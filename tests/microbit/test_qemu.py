@@ -1,5 +1,5 @@
 """The real micro:bit v1 firmware, emulated by QEMU (`-M microbit`): the hex of `embevo
-firmware --board microbit` boots, installs the board program and says HELLO 3 with its
+firmware --board microbit` boots, installs the board program and says HELLO mb1 with its
 free heap. Skipped without qemu-system-arm (Debian package; .ci/run installs it)."""
 
 import shutil

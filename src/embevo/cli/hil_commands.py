@@ -217,8 +217,8 @@ def _transport(args: argparse.Namespace) -> Any:
     from embevo.hil.host import SerialTransport, SpawnTransport, TcpTransport
     from embevo.hil.microbit.link import CompactLink
 
-    # CompactLink passes a generic board's lines through, and speaks protocol 3 to a
-    # micro:bit (it says HELLO 3).
+    # CompactLink passes a generic board's lines through, and speaks the compact mb1 to a
+    # micro:bit (it says HELLO mb1).
     if args.port:
         return CompactLink(SerialTransport(args.port, args.baud))
     if args.tcp:

@@ -1,11 +1,11 @@
-"""The compact HIL protocol (version 3, the micro:bit's) behind the host's protocol 2.
+"""The micro:bit's compact HIL protocol (mb1) behind the host's protocol.
 
-`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO 3`` it passes
-every line through unchanged, so a generic board (protocol 2) works as before; from then
-on it translates: the host's INIT, STEP, FINISH and HELLO lines into protocol 3 lines of
-at most `MAX_TO_BOARD` bytes (the micro:bit's UART buffer), and the board's lines back
-into protocol 2 lines for `HilHost`. A line from the board that fails the protocol 3
-check is handed on as a protocol 2 line that fails its checksum, so the host names every
+`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO mb1`` it passes
+every line through unchanged, so a generic board works as before; from then on it
+translates: the host's INIT, STEP, FINISH, CLOSE and HELLO lines into mb1 lines of at
+most `MAX_TO_BOARD` bytes (the micro:bit's UART buffer), and the board's lines back into
+the host's protocol for `HilHost`. A line from the board that fails the mb1 check is
+handed on as a line that fails the host's checksum, so the host names every
 fault as it does for a generic board. The board's free heap, which it reports in HELLO,
 READY, END and FINAL, is kept: `min_free_heap`.
 """
@@ -15,10 +15,14 @@ from __future__ import annotations
 import binascii
 import struct
 
+import numpy as np
+
 from embevo.hil import protocol as P
 from embevo.hil.host import Transport
 
-VERSION = 3
+VERSION = (
+    "mb1"  # the micro:bit protocol's own version, beside the host's (protocol.PROTOCOL_VERSION)
+)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
 MAX_TO_BOARD = 63  # bytes, newline included
 KINDS = {"i": "initial", "e": "reevaluation", "c": "challenger"}
@@ -45,13 +49,13 @@ def check(payload: bytes) -> str:
 
 
 def frame(payload: str) -> bytes:
-    """One protocol 3 line."""
+    """One mb1 line."""
     data = payload.encode("ascii")
     return data + b"*" + check(data).encode("ascii") + b"\n"
 
 
 def parse(line: bytes) -> list[str] | None:
-    """The fields of a protocol 3 line, or None if it is not one (bad check or framing)."""
+    """The fields of a mb1 line, or None if it is not one (bad check or framing)."""
     data = line.replace(b"\x00", b"").rstrip(b"\r\n")
     star = data.rfind(b"*")
     if star < 0 or len(data) - star - 1 != 8 or any(b < 0x20 or b > 0x7E for b in data):
@@ -68,12 +72,17 @@ def fixed(x: float) -> str:
 
 
 def single(text: str) -> float | None:
-    """A protocol 3 float (8 hex digits of a single) as a double; "-" is None."""
+    """An mb1 float (8 hex digits of a single) as a double; "-" is None.
+
+    The double is the shortest decimal that gives back that single: the board's 0.01 (the
+    single nearest to it, 0.00999999977...) is the host's 0.01, so that the host's checks
+    of the run's ranges hold for a board that computes in single precision.
+    """
     if text == "-":
         return None
     if len(text) != 8:
         raise ValueError(text)
-    return struct.unpack("<f", bytes.fromhex(text)[::-1])[0]
+    return float(str(np.float32(struct.unpack(">f", bytes.fromhex(text))[0])))
 
 
 def _double(text: str) -> str:
@@ -81,7 +90,7 @@ def _double(text: str) -> str:
 
 
 class CompactLink(Transport):
-    """A transport that speaks protocol 3 to a micro:bit board (see the module docstring)."""
+    """A transport that speaks mb1 to a micro:bit board (see the module docstring)."""
 
     def __init__(self, inner: Transport) -> None:
         self.inner = inner
@@ -107,7 +116,7 @@ class CompactLink(Transport):
         elif kind == "INIT":
             line = frame(self._init(fields))
         elif kind == "HELLO":
-            line = frame("HELLO 3 host")
+            line = frame(f"HELLO {VERSION} host")
         else:
             line = frame(payload)
         if len(line) > MAX_TO_BOARD:
@@ -119,7 +128,7 @@ class CompactLink(Transport):
 
     def _init(self, fields: list[str]) -> str:
         # INIT 2 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
-        # INIT 3 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+        # INIT mb1 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
         n_in, n_out, algorithm, slots, step = fields[2:7]
         params: dict[str, str] = {}
         for item in fields[7:]:
@@ -138,7 +147,7 @@ class CompactLink(Transport):
             raise P.ProtocolError("n_genes must be (n_in + 1) * n_out for the micro:bit board")
         restart = params.get("restart_after", "7") if algorithm == "restart" else "-"
         return (
-            f"INIT 3 {n_in} {n_out} {algorithm} {slots} {step} {params.get('seed', '0')}"
+            f"INIT {VERSION} {n_in} {n_out} {algorithm} {slots} {step} {params.get('seed', '0')}"
             f" {params.get('hall_of_fame_size', '-')} {params.get('recovery_steps', '60')}"
             f" {params.get('evaluation_steps', '60')} {restart}"
         )
@@ -150,7 +159,7 @@ class CompactLink(Transport):
             line = self.inner.readline(timeout)
             fields = parse(line)
             if not self.compact:
-                if fields is None or fields[:2] != ["HELLO", str(VERSION)]:
+                if fields is None or fields[:2] != ["HELLO", VERSION]:
                     return line
                 self.compact = True
             if fields is None:
@@ -201,7 +210,7 @@ class CompactLink(Transport):
         if kind == "FINAL":
             self._heap(f[3])
             return " ".join(["FINAL", f[1], _double(f[2])] + [_double(t) for t in f[4:]])
-        return " ".join(f)  # NAK, ERR
+        return " ".join(f)  # NAK, ERR, CLOSED
 
     def close(self) -> None:
         self.inner.close()
@@ -217,7 +226,7 @@ def _param(text: str) -> object:
 
 
 def _spoiled(line: bytes) -> bytes:
-    """`line` made sure to fail the host's checksum (a corrupted protocol 3 line)."""
+    """`line` made sure to fail the host's checksum (a corrupted mb1 line)."""
     data = line.rstrip(b"\r\n")
     star = data.rfind(b"*")
     payload = data[:star] if star >= 0 else data

@@ -9,7 +9,7 @@ from microbit import uart
 def main():
     b = State()
     print()  # the micro:bit's UART starts with a stray byte: end that line
-    hello = "HELLO 3 embevo %d" % mem(b)
+    hello = "HELLO mb1 embevo %d" % mem(b)
     send(hello)
     while True:
         s = b""
@@ -42,12 +42,16 @@ def main():
                     send(e)
                 else:
                     load("start")["start"](b)
-            elif b.algo is None:
+            elif b.algo is None and f[0] != b"CLOSE":
                 send("ERR no run: INIT first")
             elif f[0] == b"STEP":
                 step(b, f)
             elif f[0] == b"FINISH":
                 load("finish")["finish"](b)
+            elif f[0] == b"CLOSE":  # the host has kept the run: nothing to resume any more
+                load("journal")["wipe"]()
+                b.algo = None
+                send("CLOSED")
             else:
                 send("NAK unknown message")
         except Exception as e:  # a bad line must not kill the board

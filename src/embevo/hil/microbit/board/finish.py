@@ -1,6 +1,6 @@
 # ruff: noqa: UP031
 # FINISH on the micro:bit board (compiled when a FINISH comes, see step.py): the hall of
-# fame, the final champion, and the journal removed.
+# fame and the final champion (the journal stays until CLOSE).
 from step import hx, load, mem, send
 
 
@@ -12,5 +12,4 @@ def finish(b):
     mem(b)
     g = " ".join([hx(x) for x in a.champion])
     send("FINAL %d %s %d %s" % (a.slots, hx(a.champion_fitness), b.low, g))
-    load("journal")["wipe"]()
-    b.algo = None
+    b.algo = None  # the journal stays until CLOSE: the host may refuse the answer

@@ -4,9 +4,9 @@ import os
 
 
 def init(b, f):
-    # INIT 3 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
-    if len(f) != 12 or f[1] != b"3":
-        return "ERR protocol version mismatch: this board speaks version 3"
+    # INIT mb1 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+    if len(f) != 12 or f[1] != b"mb1":
+        return "ERR protocol version mismatch: this board speaks mb1"
     b.ni = int(f[2])
     b.r = [0.0] * b.ni
     b.o = [0.0] * int(f[3])

@@ -1,6 +1,6 @@
 # ruff: noqa: UP031
 # embevo on a BBC micro:bit v1 (MicroPython 1.9.2): the board side of the compact HIL
-# protocol (version 3, docs/hil-protocol.md). This module is the part that runs at every
+# protocol of the micro:bit (mb1, docs/hil-protocol.md). This module is the part that runs at every
 # control step: the line format, the core's random generator, the adapter and fitness of
 # embevo.core.adapter and the perceptron of embevo.core.controller.
 #
