@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from numba import njit
 
+from embevo.errors import EmbevoError
 from embevo.sim import BatchWorld, free_start_poses, get_robot, load_arena
 from embevo.sim import kernels as K
 from embevo.sim import world as world_module
@@ -142,3 +143,31 @@ def test_profile_names_every_part_of_a_step() -> None:
     parts = profile(n_robots=4, repeats=1)
     assert set(parts) == {"whole_step", "other", *PROFILE_PARTS}
     assert all(parts[p] > 0 for p in ("whole_step", *PROFILE_PARTS))
+
+
+@pytest.mark.parametrize(("shared", "parallel"), [(False, False), (False, True), (True, False)])
+def test_a_slot_run_in_pieces_ends_as_one_run(shared: bool, parallel: bool) -> None:
+    n = 10
+    rng = np.random.default_rng(8)
+    poses = free_start_poses(FIELD, n, rng, PAPER.radius, 2.5 * PAPER.radius)
+    g = rng.uniform(-4, 4, (n, PAPER.n_genes))
+    kwargs = {"shared": shared, "sensor_noise": 0.05, "motor_noise": 0.1, "parallel": parallel}
+    whole = BatchWorld(FIELD, PAPER, n, noise_seeds=list(range(n)), **kwargs)
+    whole.reset(poses)
+    fit, traj = whole.run_slot(g, 7, 20, trajectory=True)
+    parts = BatchWorld(FIELD, PAPER, n, noise_seeds=list(range(n)), **kwargs)
+    parts.reset(poses)
+    sums, pieces = np.zeros(n), []
+    for start, stop in ((0, 3), (3, 3), (3, 11), (11, 27)):
+        sums, t = parts.run_slot_part(g, 7, start, stop, sums, trajectory=True)
+        assert t.shape == (n, stop - start + 1, 3) and np.array_equal(
+            t[:, 0], pieces[-1][:, -1] if pieces else traj[:, 0]
+        )
+        pieces.append(t)
+    assert np.array_equal(sums, fit) and np.any(fit > 0)
+    assert np.array_equal(np.concatenate([t[:, 1:] for t in pieces], axis=1), traj[:, 1:])
+    assert np.array_equal(parts.readings, whole.readings)
+    with pytest.raises(EmbevoError, match="stop"):
+        parts.run_slot_part(g, 7, 5, 4, sums)
+    with pytest.raises(EmbevoError, match="fitness"):
+        parts.run_slot_part(g, 7, 0, 1, np.zeros(n + 1))

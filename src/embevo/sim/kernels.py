@@ -651,28 +651,30 @@ def _step_batch(
 
 
 def _slot_robot(
-    i: int, genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
-    state: State, crowd: Crowd, traj: np.ndarray, record: bool,
+    i: int, genomes: np.ndarray, recovery: int, first: int, last: int, geo: Geometry,
+    model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool, total: float,
 ) -> float:  # fmt: skip
-    """A whole slot of robot ``i`` alone in its copy of the arena; returns its fitness."""
+    """Steps ``first`` to ``last - 1`` of robot ``i``'s slot (the first ``recovery`` steps of
+    a slot are not scored), alone in its copy of the arena; returns ``total`` plus the
+    rewards, added one by one, so that a slot run in pieces sums exactly as in one."""
     out = np.empty(2)
-    total = 0.0
     if record:
         _record(traj, i, 0, state.pos)
-    for step in range(recovery + evaluation):
+    for step in range(first, last):
         controller(genomes, state, i, out)  # noqa: F821
         move_one(i, out[0], out[1], geo, model, state, crowd)
         sense_one(i, geo, model, state, crowd)
         if step >= recovery:
             total += reward(state, i, step)  # noqa: F821
         if record:
-            _record(traj, i, step + 1, state.pos)
+            _record(traj, i, step + 1 - first, state.pos)
     return total
 
 
 def _slot_independent(
-    lo: int, hi: int, genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry,
-    model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
+    lo: int, hi: int, genomes: np.ndarray, recovery: int, first: int, last: int,
+    geo: Geometry, model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool,
+    fit: np.ndarray,
 ) -> None:  # fmt: skip
     """A slot of robots ``lo`` to ``hi - 1``, each in its own arena copy. Such robots never
     interact, so threads may run disjoint ranges at once (the GIL is released)."""
@@ -680,15 +682,16 @@ def _slot_independent(
     genomes, traj, fit = borrow(genomes), borrow(traj), borrow(fit)
     for i in range(lo, hi):
         fit[i] = _slot_robot(  # noqa: F821
-            i, genomes, recovery, evaluation, geo, model, state, crowd, traj, record
+            i, genomes, recovery, first, last, geo, model, state, crowd, traj, record, fit[i]
         )
 
 
 def _slot_shared(
-    genomes: np.ndarray, recovery: int, evaluation: int, geo: Geometry, model: Model,
+    genomes: np.ndarray, recovery: int, first: int, last: int, geo: Geometry, model: Model,
     state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
 ) -> None:  # fmt: skip
-    """A slot for robots sharing one arena: each step all decide, all move in order, all sense."""
+    """Steps ``first`` to ``last - 1`` of a slot of robots sharing one arena (each step all
+    decide, all move in order, all sense), the rewards added to ``fit``."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
     genomes, traj, fit = borrow(genomes), borrow(traj), borrow(fit)
     n = state.pos.shape[0]
@@ -696,10 +699,9 @@ def _slot_shared(
     out = np.empty(2)
     rewards = np.empty(n)
     for i in range(n):
-        fit[i] = 0.0
         if record:
             _record(traj, i, 0, state.pos)
-    for step in range(recovery + evaluation):
+    for step in range(first, last):
         for i in range(n):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -709,7 +711,7 @@ def _slot_shared(
             if step >= recovery:
                 fit[i] += rewards[i]
             if record:
-                _record(traj, i, step + 1, state.pos)
+                _record(traj, i, step + 1 - first, state.pos)
 
 
 class Drivers(NamedTuple):

@@ -84,6 +84,13 @@ def _segment_rect_distance(
     return np.where(t0 <= t1, 0.0, d)
 
 
+def _check_steps(**counts: object) -> None:
+    """Each count must be an int >= 0 (a clear error naming it otherwise)."""
+    for label, value in counts.items():
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+            raise EmbevoError(f"{label}: expected an int >= 0, got {value!r}")
+
+
 class BatchWorld:
     """``n_robots`` robots of one spec in an arena, stepped together by compiled code.
 
@@ -390,7 +397,29 @@ class BatchWorld:
         Every robot continues from where it is for ``recovery_steps`` (unscored) then
         ``evaluation_steps`` (scored) steps; returns the fitness ``(n,)`` (the sum of the
         evaluation steps' rewards) and, with ``trajectory=True``, also the poses
-        ``(n, steps + 1, 3)`` from the start pose on.
+        ``(n, steps + 1, 3)`` from the start pose on. :meth:`run_slot_part` runs a slot in
+        pieces with exactly the same results.
+        """
+        _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
+        steps = int(recovery_steps) + int(evaluation_steps)
+        zero = np.zeros(self.n_robots)
+        return self.run_slot_part(genomes, recovery_steps, 0, steps, zero, trajectory)
+
+    def run_slot_part(
+        self,
+        genomes: np.ndarray,
+        recovery_steps: int,
+        start: int,
+        stop: int,
+        fitness: np.ndarray,
+        trajectory: bool = False,
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Steps ``start`` to ``stop - 1`` of a slot whose first ``recovery_steps`` steps are
+        not scored: returns ``fitness`` (the sums so far, ``(n,)``) plus this part's rewards,
+        added one by one, and with ``trajectory=True`` the poses ``(n, stop - start + 1, 3)``.
+        A slot run in pieces (``0..a``, ``a..b``, ..., each from the last one's fitness, the
+        world untouched between them) ends bit-identical to :meth:`run_slot`, so a long
+        slot can stop between pieces (Ctrl-C) and go on.
         """
         self._require_reset()
         g = np.ascontiguousarray(genomes, dtype=np.float64)
@@ -398,16 +427,17 @@ class BatchWorld:
             raise EmbevoError(
                 f"genomes: expected shape ({self.n_robots}, {self.robot.n_genes}), got {g.shape}"
             )
-        for label, value in (
-            ("recovery_steps", recovery_steps),
-            ("evaluation_steps", evaluation_steps),
-        ):
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
-                raise EmbevoError(f"{label}: expected an int >= 0, got {value!r}")
-        steps = int(recovery_steps) + int(evaluation_steps)
+        _check_steps(recovery_steps=recovery_steps, start=start, stop=stop)
+        if stop < start:
+            raise EmbevoError(f"stop: expected at least start = {start}, got {stop!r}")
+        sums = np.asarray(fitness, dtype=np.float64)
+        if sums.shape != (self.n_robots,) or not np.all(np.isfinite(sums)):
+            raise EmbevoError(f"fitness: expected {self.n_robots} finite numbers, got {fitness!r}")
+        self._fit[:] = sums
+        steps = int(stop) - int(start)
         traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
         use_threads = self._use_threads()
-        run = (g, int(recovery_steps), int(evaluation_steps), *self._bundles(), traj)
+        run = (g, int(recovery_steps), int(start), int(stop), *self._bundles(), traj)
         run += (bool(trajectory), self._fit)
         kernel = self._drivers.slot_shared if self.shared else self._drivers.slot_independent
         compiled = bool(kernel.signatures)  # a first call (compiling, loading) is not timed
