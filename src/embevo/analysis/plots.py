@@ -74,8 +74,11 @@ def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0")
     top.set_title(f"{label}: run {run_index} (the longest champion reign); ticks: new champions")
     # One filled outline of width-1 bars centred on the slots (the run's slots follow each
     # other): a single artist, where a bar per slot made a million-slot run's figure take hours.
-    edges = np.append(slots - 0.5, slots[-1] + 0.5) if len(slots) else np.zeros(1)
-    bottom.stairs(-reevaluations, edges, baseline=0, fill=True, color="0.4")
+    # (fill_between: its limits come from numpy; a stairs patch's walk every segment).
+    edges = np.append(slots - 0.5, slots[-1] + 0.5) if len(slots) else np.zeros(2)
+    bottom.fill_between(
+        np.repeat(edges, 2)[1:-1], np.repeat(-reevaluations, 2), 0, color="0.4", lw=0
+    )
     bottom.set_ylabel("re-evaluations")
     bottom.set_xlabel("evaluation slot")
     bottom.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(downward_count))
