@@ -83,17 +83,31 @@ def _p(value: float | None) -> str:
 
 
 def markdown(report: dict[str, Any], figures: list[Path]) -> str:
+    """The report of one experiment (one root seed)."""
+    lines = ["# Reproduction of (1+1)-restart-online (Montanier & Bredeche, 2009)", ""]
+    lines.append(_protocol(report["protocol"], f"root seed {report['protocol']['seed']}"))
+    lines[-1] += f" Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
+    lines += _seed_table(report)
+    lines += ["", "## Figures", ""]
+    lines += [f"![{f.stem}]({f.name})" for f in figures]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _protocol(p: dict[str, Any], seeds: str) -> str:
+    return (
+        f"Protocol: {p['runs']} runs x {p['slots']} slots per algorithm, recovery {p['recovery_steps']}, "
+        f"evaluation {p['evaluation_steps']} steps, arena `{p['arena']}`, robot `{p['robot']}`, {seeds}; "
+        f"validation of the best {p['validation']['top'] or 'all'} hall-of-fame entries from every reference pose "
+        f"for {p['validation']['steps']} steps."
+    )
+
+
+def _seed_table(report: dict[str, Any]) -> list[str]:
+    """One seed's numbers beside the paper's, and what they show."""
     algos = report["algorithms"]
     online, restart = algos.get("online"), algos.get("restart")
-    lines = ["# Reproduction of (1+1)-restart-online (Montanier & Bredeche, 2009)", ""]
-    p = report["protocol"]
-    lines.append(
-        f"Protocol: {p['runs']} runs x {p['slots']} slots per algorithm, recovery {p['recovery_steps']}, "
-        f"evaluation {p['evaluation_steps']} steps, arena `{p['arena']}`, robot `{p['robot']}`, root seed {p['seed']}; "
-        f"validation of the best {p['validation']['top'] or 'all'} hall-of-fame entries from every reference pose "
-        f"for {p['validation']['steps']} steps. Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
-    )
-    lines += [
+    lines = [
         "",
         "| quantity | online (ours) | restart (ours) | online (paper) | restart (paper) |",
         "|---|---|---|---|---|",
@@ -117,12 +131,9 @@ def markdown(report: dict[str, Any], figures: list[Path]) -> str:
             f"| re-evaluations in it | {_fmt(lo.get('reevaluations'))} | {_fmt(lr.get('reevaluations'))} | 64 | at most 7 |"
         )
         lines.append(f"| Mann-Whitney p (validation) | | {_p(report.get('mann_whitney_p'))} | | |")
-        lines += ["", "## What this run shows", ""]
+        lines += ["", "### What this seed shows", ""]
         lines += _findings(report)
-    lines += ["", "## Figures", ""]
-    lines += [f"![{f.stem}]({f.name})" for f in figures]
-    lines.append("")
-    return "\n".join(lines)
+    return lines
 
 
 def _findings(report: dict[str, Any]) -> list[str]:
@@ -162,4 +173,184 @@ def write_report(
     report = build_report(store, wall_seconds=wall_seconds)
     (folder / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (folder / "report.md").write_text(markdown(report, figures))
+    return report
+
+
+# -- the paper's protocol over several root seeds ---------------------------------------
+
+PAPER_CLAIMS = {
+    "larger_hall_of_fame": "a larger hall of fame with restart (2158 / 1691 = 1.28)",
+    "no_validation_loss": 'no loss in validation fitness ("no loss of efficiency")',
+}
+
+
+def build_seeds_report(
+    summaries: list[dict[str, Any]],
+    claims: dict[str, dict[str, Any]],
+    *,
+    wall_seconds: float | None,
+    partial: bool = False,
+) -> dict[str, Any]:
+    """`report.json` of `embevo reproduce --seeds N`: the first seed's keys at the top (as
+    a single-seed report), then every seed's, and the claims across them."""
+    from embevo.analysis import claims as claim_rules
+
+    per_seed = []
+    for k, summary in enumerate(summaries):
+        hall = claims["larger_hall_of_fame"]["per_seed"][k]
+        validation = claims["no_validation_loss"]["per_seed"][k]
+        per_seed.append(
+            {
+                "seed": summary["seed"],
+                **summary["report"],
+                "wall_seconds": summary.get("wall_seconds"),
+                "claims": {"larger_hall_of_fame": hall, "no_validation_loss": validation},
+            }
+        )
+    first = {k: v for k, v in per_seed[0].items() if k not in ("seed", "claims")}
+    return {
+        **first,
+        "wall_seconds": wall_seconds,
+        "partial": partial,
+        "seeds": [s["seed"] for s in summaries],
+        "per_seed": per_seed,
+        "claims": claim_rules.public(claims),
+        "methods": {
+            "ci95": claim_rules.CI_METHOD,
+            "effect": claim_rules.EFFECT_METHOD,
+            "rules": claim_rules.RULES,
+        },
+    }
+
+
+def _ci(ci: list[float] | None, digits: int = 2) -> str:
+    return "-" if ci is None else f"[{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+
+
+def _verdicts(report: dict[str, Any]) -> list[str]:
+    hall, loss = report["claims"]["larger_hall_of_fame"], report["claims"]["no_validation_loss"]
+    return [
+        "| claim | the paper | ours: estimate [95% CI] | holds in | verdict |",
+        "|---|---|---|---|---|",
+        f"| larger_hall_of_fame | {PAPER_CLAIMS['larger_hall_of_fame']} | mean ratio restart/online "
+        f"{_fmt(hall['ratio_mean'])} {_ci(hall['ci95'])} | {hall['holds_in']} of {hall['of']} seeds | **{hall['verdict']}** |",
+        f"| no_validation_loss | {PAPER_CLAIMS['no_validation_loss']} | effect restart - online "
+        f"{_fmt(loss['effect'])} {_ci(loss['ci95'])}, margin {_fmt(loss['margin'])} | "
+        f"{loss['holds_in']} of {loss['of']} seeds | **{loss['verdict']}** |",
+    ]
+
+
+def _per_seed_table(report: dict[str, Any]) -> list[str]:
+    lines = [
+        "| seed | hall of fame online | restart | ratio [95% CI] | validation online: median (q1-q3) | restart | "
+        "effect [95% CI] | Mann-Whitney p | longest reign online / restart (slots) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def quart(v: dict[str, Any]) -> str:
+        return f"{_fmt(v['median'])} ({_fmt(v['q1'])}-{_fmt(v['q3'])})"
+
+    for s in report["per_seed"]:
+        online, restart = s["algorithms"]["online"], s["algorithms"]["restart"]
+        hall, loss = s["claims"]["larger_hall_of_fame"], s["claims"]["no_validation_loss"] or {}
+        reigns = " / ".join(
+            _fmt((a["longest_reign"] or {}).get("slots")) for a in (online, restart)
+        )
+        lines.append(
+            f"| {s['seed']} | {online['hall_of_fame_size']} | {restart['hall_of_fame_size']} | "
+            f"{_fmt(hall['ratio'])} {_ci(hall['ci95'])} | {quart(online['validation'])} | "
+            f"{quart(restart['validation'])} | {_fmt(loss.get('effect'))} {_ci(loss.get('ci95'))} | "
+            f"{_p(s.get('mann_whitney_p'))} | {reigns} |"
+        )
+    return lines
+
+
+def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
+    """`report.md`: the verdicts beside the paper's, the per-seed table, the first seed."""
+    seeds = report["seeds"]
+    lines = ["# Reproduction of (1+1)-restart-online (Montanier & Bredeche, 2009)", ""]
+    if report.get("partial"):
+        lines += [
+            f"**Partial**: only {len(seeds)} seed(s) have finished; go on with "
+            "`embevo reproduce --resume DIR`.",
+            "",
+        ]
+    lines.append(
+        _protocol(
+            report["protocol"], f"{len(seeds)} root seed(s): {', '.join(str(s) for s in seeds)}"
+        )
+    )
+    lines[-1] += f" Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
+    lines += ["", f"## Verdicts across {len(seeds)} seed(s)", ""] + _verdicts(report)
+    methods = report["methods"]
+    lines += [
+        "",
+        f"- larger_hall_of_fame {methods['rules']['larger_hall_of_fame']}",
+        f"- no_validation_loss {methods['rules']['no_validation_loss']} The margin is "
+        f"{report['protocol_margin_text']}.",
+        f"- {methods['effect']}",
+        f"- {methods['ci95']} A seed counts in 'holds in' when its own CI passes the same rule.",
+    ]
+    lines += ["", "## Per seed", ""] + _per_seed_table(report)
+    lines += ["", f"## The first seed ({seeds[0]})"] + _seed_table(report)
+    lines += ["", "## Figures", ""]
+    lines += [f"![{f.stem}]({f.name})" for f in figures]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def write_seeds_report(
+    folder: Path, report: dict[str, Any], figures: list[Path], *, margin_fraction: float
+) -> None:
+    text = (
+        f"{margin_fraction:.0%} of online's pooled median validation fitness "
+        f"(`--margin {margin_fraction:g}`)"
+    )
+    (folder / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    (folder / "report.md").write_text(
+        seeds_markdown({**report, "protocol_margin_text": text}, figures)
+    )
+
+
+def write_reproduce_report(
+    folder: Path,
+    plan: dict[str, Any],
+    summaries: list[dict[str, Any]],
+    *,
+    wall_seconds: float | None = None,
+    started: float | None = None,
+) -> dict[str, Any]:
+    """Judge the claims over the finished seeds of a reproduce folder, draw the figures
+    (the first seed's and the two across seeds) and write `report.json` and `report.md`."""
+    from embevo.analysis import claim_figures
+    from embevo.analysis.claims import bootstrap_rng, judge
+    from embevo.analysis.plots import all_figures
+
+    if not summaries:
+        from embevo.errors import EmbevoError
+
+        raise EmbevoError(f"{folder}: no seed has finished yet (go on with --resume {folder})")
+    claims = judge(
+        summaries, "online", "restart", rng=bootstrap_rng(plan["seeds"][0]), margin=plan["margin"]
+    )
+    partial = len(summaries) < len(plan["seeds"])
+    report = build_seeds_report(summaries, claims, wall_seconds=wall_seconds, partial=partial)
+    seeds = report["seeds"]
+    figures = [
+        claim_figures.ratio_figure(
+            seeds, claims["larger_hall_of_fame"], folder / "ratio-per-seed.png"
+        ),
+        claim_figures.forest_figure(
+            seeds, claims["no_validation_loss"], folder / "validation-effect-forest.png"
+        ),
+    ]
+    with Store(folder / f"seed-{seeds[0]}") as store:
+        figures += all_figures(store, folder)
+    if started is not None:  # the wall time of the whole command, figures included
+        import time
+
+        report["wall_seconds"] = time.perf_counter() - started
+    write_seeds_report(
+        folder, report, [f for f in figures if f is not None], margin_fraction=plan["margin"]
+    )
     return report

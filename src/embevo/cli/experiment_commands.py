@@ -1,4 +1,4 @@
-"""Subcommands `run`, `validate`, `plot`, `export` and `reproduce`."""
+"""Subcommands `run`, `validate`, `plot`, `export`, `report` and `reproduce`."""
 
 from __future__ import annotations
 
@@ -111,8 +111,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     from embevo.analysis.compare import write_comparison
     from embevo.analysis.plots import all_figures
     from embevo.experiment.store import Store
+    from embevo.experiment.sweep import PLAN
     from embevo.experiment.validate import validate_experiment
 
+    if (Path(args.dir) / PLAN).exists():
+        return _report_set(args)
     with Store(args.dir) as store:
         if store.get_meta("validation") is None:
             validate_experiment(store, progress=lambda t: _say(args, t))
@@ -126,38 +129,144 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    from embevo.analysis.plots import all_figures
-    from embevo.analysis.report import write_report
-    from embevo.experiment.config import paper_config
-    from embevo.experiment.runner import new_experiment
-    from embevo.experiment.validate import validate_experiment
+def _report_set(args: argparse.Namespace) -> int:
+    """`embevo report` on a reproduce or sweep folder: its own report, from what has finished."""
+    import json
 
-    start = time.perf_counter()
-    if args.quick:
-        config = paper_config(name="paper-quick", runs=3, slots=60, validation={"top": 50})
-    else:
-        config = paper_config()
-    folder = Path(args.out) if args.out else _default_folder(config["name"])
-    with new_experiment(folder, config) as store:
-        _execute(store, args)
-        validate_experiment(store, progress=lambda t: _say(args, t))
-        figures = all_figures(store, folder)
-        report = write_report(store, folder, figures, wall_seconds=time.perf_counter() - start)
-    print(f"report: {folder / 'report.md'} ({report['wall_seconds']:.1f} s)")
-    for label, algo in report["algorithms"].items():
-        v = algo["validation"]
-        print(
-            f"  {label}: hall of fame {algo['hall_of_fame_size']}, validation median {v['median']}"
-        )
-    print(f"  hall-of-fame ratio restart/online: {report.get('hall_of_fame_ratio')}")
+    from embevo.experiment import sweep as sets
+
+    folder = Path(args.dir)
+    plan = sets.load_plan(folder)
+    if plan["kind"] == "sweep":
+        from embevo.analysis.sweep_report import write_sweep_report
+
+        sweep = write_sweep_report(folder, plan)
+        if not args.quiet:
+            _print_sweep(folder, sweep)
+        return 0
+    from embevo.analysis.report import write_reproduce_report
+
+    old = folder / "report.json"
+    wall = json.loads(old.read_text()).get("wall_seconds") if old.exists() else None
+    summaries = dict(sets.finished_summaries(folder, plan))
+    report = write_reproduce_report(folder, plan, summaries.get(0, []), wall_seconds=wall)
+    if not args.quiet:
+        _print_verdicts(folder, report)
     return 0
 
 
-def _add_execution(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--jobs", type=_count(1), default=1, help="processes (or Ray CPUs) to use (default 1)"
+def _print_verdicts(folder: Path, report: dict) -> None:
+    hall = report["claims"]["larger_hall_of_fame"]
+    loss = report["claims"]["no_validation_loss"]
+    partial = " (partial)" if report.get("partial") else ""
+    print(f"report: {folder / 'report.md'}{partial}, {len(report['seeds'])} seed(s)")
+    print(
+        f"  larger_hall_of_fame: {hall['verdict']}, mean ratio {hall['ratio_mean']:.2f} "
+        f"[{hall['ci95'][0]:.2f}, {hall['ci95'][1]:.2f}], holds in {hall['holds_in']} of {hall['of']}"
     )
+    if loss["effect"] is not None:
+        print(
+            f"  no_validation_loss: {loss['verdict']}, effect {loss['effect']:.2f} "
+            f"[{loss['ci95'][0]:.2f}, {loss['ci95'][1]:.2f}], margin {loss['margin']:.2f}, "
+            f"holds in {loss['holds_in']} of {loss['of']}"
+        )
+
+
+def _print_sweep(folder: Path, sweep: dict) -> None:
+    partial = " (partial)" if sweep.get("partial") else ""
+    print(f"sweep: {folder / 'sweep.json'}, report {folder / 'report.md'}{partial}")
+    for cell in sweep["cells"]:
+        params = ", ".join(f"{k}={v}" for k, v in cell["params"].items())
+        verdicts = ", ".join(f"{name} {c['verdict']}" for name, c in cell["claims"].items())
+        print(f"  {params}: {verdicts}")
+
+
+QUICK_SEEDS = 3
+DEFAULT_SEEDS = 10
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from embevo.analysis.claims import DEFAULT_MARGIN
+    from embevo.analysis.report import write_reproduce_report
+    from embevo.experiment import sweep as sets
+    from embevo.experiment.config import paper_config
+
+    start = time.perf_counter()
+    if args.resume:
+        if args.out or args.quick or args.seeds is not None or args.margin is not None:
+            raise EmbevoError(
+                "--resume takes the protocol from the folder's plan; give no --out, --quick, --seeds or --margin"
+            )
+        folder = Path(args.resume)
+        plan = sets.load_plan(folder, "reproduce")
+    else:
+        if args.quick:
+            config = paper_config(name="paper-quick", runs=3, slots=60, validation={"top": 50})
+        else:
+            config = paper_config()
+        n = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick else DEFAULT_SEEDS)
+        folder = Path(args.out) if args.out else _default_folder(config["name"])
+        plan = {
+            "kind": "reproduce",
+            "seeds": sets.seed_list(config["seed"], n),
+            "margin": DEFAULT_MARGIN if args.margin is None else args.margin,
+            "grid": {},
+            "cells": [{"params": {}, "folder": "", "config": config.to_dict()}],
+        }
+        sets.write_plan(folder, plan)
+    if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
+        import threading
+
+        threading.Thread(target=_load_report_modules, daemon=True).start()
+    sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+    summaries = dict(sets.finished_summaries(folder, plan))
+    report = write_reproduce_report(folder, plan, summaries[0], started=start)
+    if not args.quiet:
+        _print_verdicts(folder, report)
+        print(f"  wall time {report['wall_seconds']:.1f} s")
+    return 0
+
+
+def _load_report_modules() -> None:
+    import scipy.stats  # noqa: F401
+
+    import embevo.analysis.claim_figures  # noqa: F401  (matplotlib)
+    import embevo.analysis.plots  # noqa: F401
+
+
+def _fraction(text: str) -> float:
+    """An argparse type: a number in [0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0 <= value < 1:
+        raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1), got {value}")
+    return value
+
+
+def default_jobs() -> int:
+    """The CPUs this process may use."""
+    import os
+
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def _add_execution(p: argparse.ArgumentParser, *, all_cores: bool = False) -> None:
+    if all_cores:
+        p.add_argument(
+            "--jobs",
+            type=_count(1),
+            default=default_jobs(),
+            help="processes (or Ray CPUs) to use (default: every core this process may use)",
+        )
+    else:
+        p.add_argument(
+            "--jobs", type=_count(1), default=1, help="processes (or Ray CPUs) to use (default 1)"
+        )
     p.add_argument("--backend", choices=("local", "ray"), default="local")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
@@ -197,14 +306,35 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_export)
 
     p = subparsers.add_parser(
-        "report", help="validate (if not yet), plot and compare the algorithms of DIR"
+        "report",
+        help="validate (if not yet), plot and compare the algorithms of DIR",
+        description="Validate (if not yet), plot and compare the algorithms of an experiment; "
+        "on a reproduce or sweep folder, write its own report from the seeds that have finished.",
     )
-    p.add_argument("dir")
+    p.add_argument("dir", help="an experiment, reproduce or sweep folder")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_report)
 
     p = subparsers.add_parser("reproduce", help="reproduce the paper end to end, with a report")
     p.add_argument("--out", help="the report's folder (default runs/paper-<timestamp>)")
-    p.add_argument("--quick", action="store_true", help="a reduced protocol for smoke tests")
-    _add_execution(p)
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"a reduced protocol for smoke tests (3 runs x 60 slots, {QUICK_SEEDS} seeds)",
+    )
+    p.add_argument(
+        "--seeds",
+        type=_count(1),
+        help=f"root seeds to run: 2009, 2010, ... (default {DEFAULT_SEEDS}, with --quick {QUICK_SEEDS})",
+    )
+    p.add_argument(
+        "--margin",
+        type=_fraction,
+        help="non-inferiority margin of no_validation_loss, a fraction of online's pooled "
+        "median validation fitness (default 0.1)",
+    )
+    p.add_argument(
+        "--resume", metavar="DIR", help="finish the unfinished reproduce in DIR, then report"
+    )
+    _add_execution(p, all_cores=True)
     p.set_defaults(func=cmd_reproduce)

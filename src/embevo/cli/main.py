@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "embevo.cli.demo",
     "embevo.cli.sim_commands",
     "embevo.cli.experiment_commands",
+    "embevo.cli.sweep_commands",
     "embevo.cli.hil_commands",
 ]
 

@@ -1,0 +1,99 @@
+"""Subcommand `sweep`: a config's full factorial grid of changes, each cell over N seeds."""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from pathlib import Path
+
+from embevo.cli.experiment_commands import (
+    _add_execution,
+    _count,
+    _default_folder,
+    _fraction,
+    _print_sweep,
+)
+from embevo.errors import EmbevoError
+
+DEFAULT_SEEDS = 5
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from embevo.analysis.claims import DEFAULT_MARGIN
+    from embevo.analysis.sweep_report import write_sweep_report
+    from embevo.experiment import sweep as sets
+    from embevo.experiment.config import load_config, parse_value
+
+    if args.resume:
+        if (
+            args.config
+            or args.grid
+            or args.set
+            or args.seeds is not None
+            or args.margin is not None
+            or args.out
+        ):
+            raise EmbevoError(
+                "--resume takes the sweep from the folder's plan; give no CONFIG, --grid, --set, --seeds, --margin or --out"
+            )
+        folder = Path(args.resume)
+        plan = sets.load_plan(folder, "sweep")
+    else:
+        if not args.config:
+            raise EmbevoError("give a CONFIG.toml to sweep, or --resume DIR")
+        grid = sets.parse_grid(args.grid)
+        base = load_config(args.config, args.set)  # the errors `embevo run` gives
+        raw = tomllib.loads(Path(args.config).read_text())
+        cells = sets.sweep_cells(raw, str(args.config), args.set, grid)
+        n = DEFAULT_SEEDS if args.seeds is None else args.seeds
+        plan = {
+            "kind": "sweep",
+            "source": str(args.config),
+            "seeds": sets.seed_list(base["seed"], n),
+            "margin": DEFAULT_MARGIN if args.margin is None else args.margin,
+            "grid": {key: [parse_value(t) for t in texts] for key, texts in grid.items()},
+            "compared": list(sets.compared_labels(base.to_dict())),
+            "cells": cells,
+        }
+        folder = Path(args.out) if args.out else _default_folder(f"sweep-{base['name']}")
+        sets.write_plan(folder, plan)
+    sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+    sweep = write_sweep_report(folder, plan)
+    if not args.quiet:
+        _print_sweep(folder, sweep)
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "sweep",
+        help="run a config over a grid of changes, each cell over N seeds, and judge the claims",
+        description="Run the full factorial grid of the --grid keys (a top-level key such as "
+        "sensor_noise, or algorithms.LABEL.PARAM), each cell over N root seeds, in one folder; "
+        "writes sweep.json and report.md (each claim across the grid).",
+    )
+    p.add_argument("config", nargs="?", help="the experiment's TOML config")
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2,...",
+        help="a key and its values (repeat for more keys)",
+    )
+    p.add_argument(
+        "--seeds",
+        type=_count(1),
+        help=f"root seeds per cell: the config's seed and the next ones (default {DEFAULT_SEEDS})",
+    )
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key"
+    )
+    p.add_argument(
+        "--margin",
+        type=_fraction,
+        help="non-inferiority margin, a fraction of the baseline's pooled median (default 0.1)",
+    )
+    p.add_argument("--out", help="the sweep's folder (default runs/sweep-<name>-<timestamp>)")
+    p.add_argument("--resume", metavar="DIR", help="finish the unfinished sweep in DIR")
+    _add_execution(p, all_cores=True)
+    p.set_defaults(func=cmd_sweep)
