@@ -81,7 +81,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     with Store(args.dir) as store:
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
-            values = [v for _, v in store.validation(label)]
+            validated = dict(store.validation(label))
+            entries = store.hall_of_fame(label)[:n]  # the n it validated: the best by score
+            values = [validated[e["entry_id"]] for e in entries if e["entry_id"] in validated]
             median = statistics.median(values) if values else float("nan")
             print(f"{label}: {n} entries validated, median validation fitness {median:.3f}")
     return 0

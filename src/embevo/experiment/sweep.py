@@ -360,9 +360,11 @@ def _ray_tasks(
 
 
 class SetProgress:
-    """Two rich progress bars, cells and slots, when stderr is a terminal."""
+    """Two rich progress bars, cells (or seeds) and slots, when stderr is a terminal."""
 
-    def __init__(self, n_cells: int, total_slots: int, *, quiet: bool = False) -> None:
+    def __init__(
+        self, n_cells: int, total_slots: int, *, quiet: bool = False, unit: str = "cells"
+    ) -> None:
         self.enabled = not quiet and sys.stderr.isatty()
         self.slots = 0  # slots of the experiments that have ended
         self.start = time.perf_counter()
@@ -378,7 +380,7 @@ class SetProgress:
                 TextColumn("{task.fields[rate]}"),
                 TimeRemainingColumn(),
             )
-            self._cells = self._bar.add_task("cells", total=n_cells, rate="")
+            self._cells = self._bar.add_task(unit, total=n_cells, rate="")
             self._slots = self._bar.add_task("slots", total=total_slots, rate="")
             self._bar.start()
 
@@ -409,12 +411,22 @@ def run_set(
     """Run every experiment of the plan in `folder` to its summary, showing the progress
     of cells (a cell ends with its last seed) and of slots."""
     tasks = tasks_of(folder, plan)
-    progress = SetProgress(len(plan["cells"]), sum(t.total_slots for t in tasks), quiet=quiet)
+    by_seed = len(plan["cells"]) == 1  # reproduce: count the seeds instead of the one cell
+    progress = SetProgress(
+        len(tasks) if by_seed else len(plan["cells"]),
+        sum(t.total_slots for t in tasks),
+        quiet=quiet,
+        unit="seeds" if by_seed else "cells",
+    )
     seeds_left = {index: len(plan["seeds"]) for index in range(len(plan["cells"]))}
     try:
         for i, _summary in run_tasks(tasks, jobs=jobs, backend=backend, progress=progress):
             progress.slots += tasks[i].total_slots
             seeds_left[tasks[i].cell] -= 1
-            progress.update(cells=sum(1 for n in seeds_left.values() if n == 0))
+            if by_seed:
+                ended = len(plan["seeds"]) - seeds_left[0]
+            else:
+                ended = sum(1 for n in seeds_left.values() if n == 0)
+            progress.update(cells=ended)
     finally:
         progress.close()
