@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import statistics
 import sys
 import time
@@ -35,14 +37,50 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+def _plural(n: int, word: str, plural: str | None = None) -> str:
+    """A count with its noun: 1 run, 3 runs."""
+    return f"{n} {word}" if n == 1 else f"{n} {plural or word + 's'}"
+
+
+def _reign_text(reign: dict | None) -> str:
+    if reign is None:
+        return "none"
+    return (
+        f"{_plural(reign['slots'], 'slot')} from slot {reign['from_slot']}, "
+        f"{_plural(reign['reevaluations'], 're-evaluation')}"
+    )
+
+
 def _execute(store, args: argparse.Namespace) -> None:
     from embevo.experiment.runner import Progress, execute
 
     progress = Progress(store.config()["name"], len(store.runs()), quiet=args.quiet)
     try:
-        execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
+        with _interruptible(store.folder):
+            execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
     finally:
         progress.close()
+
+
+class _Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM during a run: everything up to the last chunk is saved."""
+
+
+@contextlib.contextmanager
+def _interruptible(folder: Path):
+    """SIGTERM stops a run as Ctrl-C does (workers stopped, the database closed), and
+    either one says how to go on."""
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    except KeyboardInterrupt:
+        raise _Interrupted(f"interrupted; go on with embevo run --resume {folder}") from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -51,26 +89,38 @@ def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
 
     if args.resume:
-        store = Store(args.resume)
         if args.config or args.set:
             raise EmbevoError(
                 "--resume takes the config from the experiment's database; give no CONFIG or --set"
             )
+        store = Store(args.resume, lock=True)
     else:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
         config = load_config(args.config, args.set)
         folder = Path(args.out) if args.out else _default_folder(config["name"])
         store = new_experiment(folder, config)
-    with store:
-        _execute(store, args)
-        if not args.quiet:
-            from embevo.analysis.report import build_report
+    try:
+        with store:
+            _execute(store, args)
+            if not args.quiet:
+                from embevo.analysis.report import build_report
 
-            print(f"{len(store.runs())} runs done: {store.folder}")
-            for label, algo in build_report(store)["algorithms"].items():
-                reign = algo["longest_reign"]
-                print(f"  {label}: hall of fame {algo['hall_of_fame_size']}, longest reign {reign}")
+                config = store.config()
+                robots = config["robots"]
+                print(
+                    f"{_plural(config['runs'] * len(config.algorithms), 'run')} done "
+                    f"({config['runs']} per algorithm"
+                    f"{f', {robots} robots each' if robots > 1 else ''}): {store.folder}"
+                )
+                for label, algo in build_report(store)["algorithms"].items():
+                    print(
+                        f"  {label}: hall of fame {algo['hall_of_fame_size']}, "
+                        f"longest reign {_reign_text(algo['longest_reign'])}"
+                    )
+    except _Interrupted as stop:
+        print(f"embevo run: {stop}", file=sys.stderr)
+        return 130
     return 0
 
 
@@ -81,11 +131,16 @@ def cmd_validate(args: argparse.Namespace) -> int:
     with Store(args.dir) as store:
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
-            validated = dict(store.validation(label))
-            entries = store.hall_of_fame(label)[:n]  # the n it validated: the best by score
-            values = [validated[e["entry_id"]] for e in entries if e["entry_id"] in validated]
-            median = statistics.median(values) if values else float("nan")
-            print(f"{label}: {n} entries validated, median validation fitness {median:.3f}")
+            # The median of the entries validated now (the best n), not of every entry
+            # some earlier, larger --top validated.
+            now = {e["entry_id"] for e in store.hall_of_fame(label)[:n]}
+            values = [v for entry_id, v in store.validation(label) if entry_id in now]
+            median = f"{statistics.median(values):.2f}" if values else "-"
+            if not args.quiet:
+                print(
+                    f"{label}: {_plural(n, 'entry', 'entries')} validated, "
+                    f"median validation fitness {median}"
+                )
     return 0
 
 
@@ -94,7 +149,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
 
     with Store(args.dir) as store:
-        for path in all_figures(store, Path(args.out or args.dir)):
+        paths = all_figures(
+            store,
+            Path(args.out or args.dir),
+            on_skip=lambda name, why: print(f"skipped {name}: {why}"),
+        )
+        for path in paths:
             print(path)
     return 0
 
@@ -104,6 +164,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
 
     with Store(args.dir) as store:
+        store.config()  # refuse a database that holds no experiment before writing anything
         for path in export(store, Path(args.out or Path(args.dir) / "export"), args.format):
             print(path)
     return 0
