@@ -219,11 +219,24 @@ def test_bad_folder_is_a_clear_error(tmp_path, capsys):
     assert "no experiment here" in capsys.readouterr().err
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and of its ended children."""
+    import resource
+
+    own, children = (
+        resource.getrusage(who) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+    )
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def test_reproduce_quick_writes_the_report(tmp_path):
     out = tmp_path / "r"
-    start = time.perf_counter()
+    before = _cpu_seconds()
     assert main(["reproduce", "--quick", "--out", str(out)]) == 0
-    assert time.perf_counter() - start < 20
+    # The goal is < 20 s wall on 2 cores (benchmarks/reproduce_time.py measures it); on a
+    # shared machine the wall time says more about the others' load, so the test bounds the
+    # CPU time this process and its workers spent instead, which the load hardly changes.
+    assert _cpu_seconds() - before < 20
     report = json.loads((out / "report.json").read_text())
     for label in ("online", "restart"):
         algo = report["algorithms"][label]
