@@ -44,7 +44,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         grid = sets.parse_grid(args.grid)
         base = load_config(args.config, args.set)  # the errors `embevo run` gives
         raw = tomllib.loads(Path(args.config).read_text())
-        cells = sets.sweep_cells(raw, str(args.config), args.set, grid)
+        folder = Path(args.out) if args.out else _default_folder(f"sweep-{base['name']}")
+        cells = sets.sweep_cells(raw, str(args.config), args.set, grid, folder)
         n = DEFAULT_SEEDS if args.seeds is None else args.seeds
         plan = {
             "kind": "sweep",
@@ -55,7 +56,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "compared": list(sets.compared_labels(base.to_dict())),
             "cells": cells,
         }
-        folder = Path(args.out) if args.out else _default_folder(f"sweep-{base['name']}")
         sets.write_plan(folder, plan)
     sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
     sweep = write_sweep_report(folder, plan)

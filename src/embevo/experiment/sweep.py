@@ -69,29 +69,30 @@ def with_seed(config: dict[str, Any], seed: int) -> ExperimentConfig:
     return validate({**config, "seed": seed}, where="plan")
 
 
-def check_runs(config: ExperimentConfig) -> None:
-    """Refuse what `embevo run` refuses only once it places the runs (arena, start pose)."""
+def check_runs(config: ExperimentConfig, folder: Path) -> None:
+    """Refuse what `embevo run` refuses before it writes: runs that do not fit in memory or
+    on disk, and those it cannot place (arena, start pose)."""
+    from embevo.experiment.preflight import check_resources
     from embevo.experiment.runner import plan_runs
 
+    check_resources(config, folder)
     plan_runs(config)
 
 
 def sweep_cells(
-    raw: dict[str, Any], where: str, overrides: list[str], grid: dict[str, list[str]]
+    raw: dict[str, Any],
+    where: str,
+    overrides: list[str],
+    grid: dict[str, list[str]],
+    folder: Path,
 ) -> list[dict[str, Any]]:
     """Every cell of the full factorial grid with its checked config; the first bad cell
-    raises the error `embevo run CONFIG --set KEY=VALUE` gives for it."""
+    raises the error `embevo run CONFIG --set KEY=VALUE --out FOLDER` gives for it."""
     cells = []
-    checked: set[str] = set()
     for index, combo in enumerate(itertools.product(*grid.values())):
         sets = [f"{key}={text}" for key, text in zip(grid, combo, strict=True)]
         config = validate(apply_overrides(raw, overrides + sets), where=where)
-        key = json.dumps(
-            {k: config[k] for k in ("arena", "robot", "start", "robots", "runs")}, sort_keys=True
-        )
-        if key not in checked:  # placing runs depends only on these keys
-            check_runs(config)
-            checked.add(key)
+        check_runs(config, folder)
         cells.append(
             {
                 "params": {k: parse_value(t) for k, t in zip(grid, combo, strict=True)},
