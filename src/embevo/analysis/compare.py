@@ -25,7 +25,9 @@ def build_comparison(store: Store) -> dict[str, Any]:
     config = store.config()
     labels = list(config.algorithms)
     tail = max(1, config["slots"] // 10)
-    values = {label: [v for _, v in store.validation(label)] for label in labels}
+    from embevo.experiment.validate import current_validation
+
+    values = {label: current_validation(store, label) for label in labels}
     algorithms = {}
     for label in labels:
         final, active = store.db.execute(
@@ -42,7 +44,15 @@ def build_comparison(store: Store) -> dict[str, Any]:
             "final_active_share": active,
             "extinct_swarms": _extinct_swarms(store, label) if config["robots"] > 1 else 0,
         }
-    report: dict[str, Any] = {"algorithms": algorithms}
+    runs = store.runs()
+    finished = sum(1 for r in runs if r["finished"])
+    report: dict[str, Any] = {
+        "algorithms": algorithms,
+        "partial": finished < len(runs),
+        "runs_finished": finished,
+        "runs_total": len(runs),
+        "slots_done": sum(r["slots_done"] for r in runs),
+    }
     filled = [values[label] for label in labels if len(values[label]) > 0]
     report["kruskal_p"] = float(kruskal(*filled).pvalue) if len(filled) >= 2 else None
     first = labels[0]
@@ -73,10 +83,18 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     p = report["protocol"]
     labels = list(report["algorithms"])
     first = labels[0]
-    lines = [
-        f"# {p['name']}: {', '.join(labels)}",
-        "",
-        f"{_plural(p['runs'], 'run')} x {_plural(p['slots'], 'slot')} per algorithm, "
+    lines = [f"# {p['name']}: {', '.join(labels)}", ""]
+    if report.get("partial"):
+        total_slots = report["runs_total"] * p["slots"]
+        lines += [
+            f"**Partial**: {report['runs_finished']} of {report['runs_total']} runs have ended "
+            f"({report['slots_done']:,} of {total_slots:,} slots); the hall of fame is made and "
+            "validated when every run has ended. Go on with `embevo run --resume DIR`, then "
+            "`embevo report DIR` again.",
+            "",
+        ]
+    lines += [
+        f"Protocol: {_plural(p['runs'], 'run')} x {_plural(p['slots'], 'slot')} per algorithm, "
         f"{_plural(p['robots'], 'robot')} per run"
         f"{' sharing an arena' if p['robots'] > 1 else ''}, arena `{p['arena']}`, radio range "
         f"{p['radio_range']} m, root seed {p['seed']}; validation of the best "

@@ -180,20 +180,29 @@ def cmd_report(args: argparse.Namespace) -> int:
     from embevo.analysis.plots import all_figures
     from embevo.experiment.store import Store
     from embevo.experiment.sweep import PLAN
-    from embevo.experiment.validate import validate_experiment
+    from embevo.experiment.validate import validate_experiment, validation_is_current
 
     if (Path(args.dir) / PLAN).exists():
         return _report_set(args)
     with Store(args.dir) as store:
-        if store.get_meta("validation") is None:
-            validate_experiment(store, progress=lambda t: _say(args, t))
+        if not validation_is_current(store):  # never validated, or of another hall of fame
+            meta = store.get_meta("validation")
+            top = meta.get("top") if isinstance(meta, dict) else None
+            validate_experiment(store, top=top, progress=lambda t: _say(args, t))
         figures = all_figures(store, store.folder)
         report = write_comparison(store, store.folder, figures)
-    print(f"report: {Path(args.dir) / 'report.md'}")
+    if args.quiet:
+        return 0
+    partial = (
+        f" (partial: {report['runs_finished']} of {report['runs_total']} runs ended)"
+        if report["partial"]
+        else ""
+    )
+    print(f"report: {Path(args.dir) / 'report.md'}{partial}")
     for label, algo in report["algorithms"].items():
-        print(
-            f"  {label}: hall of fame {algo['hall_of_fame_size']}, validation median {algo['validation']['median']}"
-        )
+        median = algo["validation"]["median"]
+        shown = "-" if median is None else f"{median:.2f}"
+        print(f"  {label}: hall of fame {algo['hall_of_fame_size']}, validation median {shown}")
     return 0
 
 

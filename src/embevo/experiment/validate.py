@@ -91,5 +91,48 @@ def validate_experiment(
             for j, name in enumerate(arena.pose_names)
         ]
         store.save_validation(rows)
-    store.set_meta("validation", {"top": top, "steps": steps, "counts": counts})
+    store.set_meta(
+        "validation",
+        {
+            "top": top,
+            "steps": steps,
+            "counts": counts,
+            "hall_of_fame": hall_of_fame_fingerprint(store, top),
+        },
+    )
     return counts
+
+
+def validated_entries(store: Store, label: str, top: int) -> list[dict]:
+    """The entries a validation of the best `top` (0: all) covers: best score first."""
+    entries = store.hall_of_fame(label)
+    return entries[:top] if top else entries
+
+
+def hall_of_fame_fingerprint(store: Store, top: int) -> dict[str, str]:
+    """Per algorithm, a digest of the entries a validation of the best `top` covers: when
+    the hall of fame changes (a resumed experiment ends), so does the digest."""
+    import hashlib
+
+    out = {}
+    for label in store.config().algorithms:
+        ids = ",".join(str(e["entry_id"]) for e in validated_entries(store, label, top))
+        out[label] = hashlib.sha256(ids.encode()).hexdigest()[:16]
+    return out
+
+
+def validation_is_current(store: Store) -> bool:
+    """Whether the stored validation is of the hall of fame the database holds now."""
+    meta = store.get_meta("validation")
+    if not isinstance(meta, dict) or "hall_of_fame" not in meta:
+        return False
+    return meta["hall_of_fame"] == hall_of_fame_fingerprint(store, meta["top"])
+
+
+def current_validation(store: Store, label: str) -> list[float]:
+    """Validation fitness of the entries the last validation covered, best first: never of
+    entries an earlier, larger `--top` validated."""
+    meta = store.get_meta("validation")
+    top = meta.get("top", 0) if isinstance(meta, dict) else 0
+    covered = {e["entry_id"] for e in validated_entries(store, label, top)}
+    return [v for entry_id, v in store.validation(label) if entry_id in covered]
