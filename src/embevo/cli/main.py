@@ -22,6 +22,7 @@ COMMAND_MODULES = [
     "embevo.cli.experiment_commands",
     "embevo.cli.sweep_commands",
     "embevo.cli.hil_commands",
+    "embevo.cli.thymio_commands",
 ]
 
 

@@ -12,6 +12,7 @@ from embevo.cli.experiment_commands import (
     _default_folder,
     _fraction,
     _print_sweep,
+    _usable,
 )
 from embevo.errors import EmbevoError
 
@@ -23,6 +24,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from embevo.analysis.sweep_report import write_sweep_report
     from embevo.experiment import sweep as sets
     from embevo.experiment.config import load_config, parse_value
+    from embevo.experiment.preflight import check_out_path
 
     if args.resume:
         if (
@@ -36,7 +38,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise EmbevoError(
                 "--resume takes the sweep from the folder's plan; give no CONFIG, --grid, --set, --seeds, --margin or --out"
             )
-        folder = Path(args.resume)
+        folder = Path(_usable(args.resume, "--resume"))
         plan = sets.load_plan(folder, "sweep")
     else:
         if not args.config:
@@ -45,6 +47,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         base = load_config(args.config, args.set)  # the errors `embevo run` gives
         raw = tomllib.loads(Path(args.config).read_text())
         folder = Path(args.out) if args.out else _default_folder(f"sweep-{base['name']}")
+        check_out_path(folder)
         cells = sets.sweep_cells(raw, str(args.config), args.set, grid, folder)
         n = DEFAULT_SEEDS if args.seeds is None else args.seeds
         plan = {
