@@ -240,6 +240,23 @@ def _verdicts(report: dict[str, Any]) -> list[str]:
     ]
 
 
+_AGREEMENT = {
+    "holds": "agrees with the paper",
+    "refuted": "contradicts the paper",
+    "inconclusive": "neither confirms nor contradicts the paper",
+}
+
+
+def agreement_sentence(report: dict[str, Any]) -> str:
+    """Whether our verdicts agree with the paper's two claims, in one sentence."""
+    hall = report["claims"]["larger_hall_of_fame"]["verdict"]
+    loss = report["claims"]["no_validation_loss"]["verdict"]
+    return (
+        f"In one sentence: on the larger hall of fame with restarts this reproduction "
+        f"{_AGREEMENT[hall]}, and on no loss in validation fitness it {_AGREEMENT[loss]}."
+    )
+
+
 def _per_seed_table(report: dict[str, Any]) -> list[str]:
     lines = [
         "| seed | hall of fame online | restart | ratio [95% CI] | validation online: median (q1-q3) | restart | "
@@ -282,6 +299,7 @@ def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     )
     lines[-1] += f" Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
     lines += ["", f"## Verdicts across {len(seeds)} seed(s)", ""] + _verdicts(report)
+    lines += ["", agreement_sentence(report)]
     methods = report["methods"]
     lines += [
         "",

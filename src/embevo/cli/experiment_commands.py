@@ -390,7 +390,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--top", type=_count(0), help="validate the best K entries of each algorithm (0: all)"
     )
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=cmd_validate)
 
     p = subparsers.add_parser("plot", help="draw the paper's figures of an experiment")
@@ -411,7 +411,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "on a reproduce or sweep folder, write its own report from the seeds that have finished.",
     )
     p.add_argument("dir", help="an experiment, reproduce or sweep folder")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=cmd_report)
 
     p = subparsers.add_parser("reproduce", help="reproduce the paper end to end, with a report")
