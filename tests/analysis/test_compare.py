@@ -31,3 +31,6 @@ def test_extinct_swarms_are_reported(tmp_path):
     assert "Warning: medea's swarms are dying out" in text
     assert "Warning: isolated" not in text
     assert "2 runs x 10 slots per algorithm, 3 robots per run" in text
+    assert report["algorithms"]["medea"]["runs"] == 2  # counted in the database
+    report["algorithms"]["medea"]["runs"] = 5  # e.g. a HIL folder holding more runs
+    assert "runs (isolated 2, medea 5) x 10 slots" in comparison_markdown(report, [])

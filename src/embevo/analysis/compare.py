@@ -46,6 +46,10 @@ def build_comparison(store: Store) -> dict[str, Any]:
         }
     runs = store.runs()
     finished = sum(1 for r in runs if r["finished"])
+    for label in labels:  # counted in the database: a HIL folder may hold several runs
+        algorithms[label]["runs"] = sum(
+            1 for r in runs if r["algorithm"] == label and r["robot"] in (None, 0)
+        )
     report: dict[str, Any] = {
         "algorithms": algorithms,
         "partial": finished < len(runs),
@@ -93,8 +97,14 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
             "`embevo report DIR` again.",
             "",
         ]
+    counts = {label: a.get("runs", p["runs"]) for label, a in report["algorithms"].items()}
+    runs_text = (
+        _plural(next(iter(counts.values())), "run")
+        if len(set(counts.values())) == 1
+        else "runs (" + ", ".join(f"{label} {n}" for label, n in counts.items()) + ")"
+    )
     lines += [
-        f"Protocol: {_plural(p['runs'], 'run')} x {_plural(p['slots'], 'slot')} per algorithm, "
+        f"Protocol: {runs_text} x {_plural(p['slots'], 'slot')} per algorithm, "
         f"{_plural(p['robots'], 'robot')} per run"
         f"{' sharing an arena' if p['robots'] > 1 else ''}, arena `{p['arena']}`, radio range "
         f"{p['radio_range']} m, root seed {p['seed']}; validation of the best "
@@ -118,7 +128,7 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
             if a["extinct_swarms"] or (share is not None and share < 0.5):
                 lines += [
                     f"**Warning: {label}'s swarms are dying out**: "
-                    f"{a['extinct_swarms']} of {p['runs']} extinct at their last slot, "
+                    f"{a['extinct_swarms']} of {a.get('runs', p['runs'])} extinct at their last slot, "
                     f"{_fmt(100 * (share or 0.0))}% of robot-slots active over the last 10% "
                     "(active-robots.png). Its numbers describe the few robots still running; "
                     "a larger radio_range or more robots keep a swarm alive.",
