@@ -17,6 +17,7 @@ import numpy as np
 
 from embevo.analysis.report import _fmt, _p, _quartiles
 from embevo.experiment.store import Store
+from embevo.text import plural
 
 
 def build_comparison(store: Store) -> dict[str, Any]:
@@ -79,10 +80,6 @@ def _extinct_swarms(store: Store, label: str) -> int:
     ).fetchone()[0]
 
 
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
-
-
 def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     p = report["protocol"]
     labels = list(report["algorithms"])
@@ -99,13 +96,13 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
         ]
     counts = {label: a.get("runs", p["runs"]) for label, a in report["algorithms"].items()}
     runs_text = (
-        _plural(next(iter(counts.values())), "run")
+        plural(next(iter(counts.values())), "run")
         if len(set(counts.values())) == 1
         else "runs (" + ", ".join(f"{label} {n}" for label, n in counts.items()) + ")"
     )
     lines += [
-        f"Protocol: {runs_text} x {_plural(p['slots'], 'slot')} per algorithm, "
-        f"{_plural(p['robots'], 'robot')} per run"
+        f"Protocol: {runs_text} x {plural(p['slots'], 'slot')} per algorithm, "
+        f"{plural(p['robots'], 'robot')} per run"
         f"{' sharing an arena' if p['robots'] > 1 else ''}, arena `{p['arena']}`, radio range "
         f"{p['radio_range']} m, root seed {p['seed']}; validation of the best "
         f"{p['validation']['top'] or 'all'} hall-of-fame entries of each from every reference pose.",

@@ -10,6 +10,7 @@ import numpy as np
 
 from embevo.analysis.reigns import longest_reign_run
 from embevo.experiment.store import Store
+from embevo.text import plural
 
 # The paper's numbers (Montanier & Bredeche 2009, docs/algorithms.md, section 6).
 PAPER = {
@@ -288,17 +289,19 @@ def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     lines = ["# Reproduction of (1+1)-restart-online (Montanier & Bredeche, 2009)", ""]
     if report.get("partial"):
         lines += [
-            f"**Partial**: only {len(seeds)} seed(s) have finished; go on with "
+            f"**Partial**: only {plural(len(seeds), 'seed')} "
+            f"{'has' if len(seeds) == 1 else 'have'} finished; go on with "
             "`embevo reproduce --resume DIR`.",
             "",
         ]
     lines.append(
         _protocol(
-            report["protocol"], f"{len(seeds)} root seed(s): {', '.join(str(s) for s in seeds)}"
+            report["protocol"],
+            f"{plural(len(seeds), 'root seed')}: {', '.join(str(s) for s in seeds)}",
         )
     )
     lines[-1] += f" Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
-    lines += ["", f"## Verdicts across {len(seeds)} seed(s)", ""] + _verdicts(report)
+    lines += ["", f"## Verdicts across {plural(len(seeds), 'seed')}", ""] + _verdicts(report)
     lines += ["", agreement_sentence(report)]
     methods = report["methods"]
     lines += [

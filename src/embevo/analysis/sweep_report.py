@@ -10,6 +10,7 @@ import numpy as np
 
 from embevo.analysis import claims as claim_rules
 from embevo.analysis.report import _ci, _fmt
+from embevo.text import plural
 
 
 def build_sweep(folder: Path, plan: dict[str, Any]) -> dict[str, Any]:
@@ -75,7 +76,7 @@ def sweep_markdown(sweep: dict[str, Any], plan: dict[str, Any], figures: list[Pa
         f"`{k}` = {', '.join(str(v) for v in vals)}" for k, vals in sweep["grid"].items()
     )
     lines += [
-        f"{n_cells} cells ({grid}), each over {len(seeds)} root seed(s) ({', '.join(map(str, seeds))}); "
+        f"{n_cells} cells ({grid}), each over {plural(len(seeds), 'root seed')} ({', '.join(map(str, seeds))}); "
         f"{config['runs']} runs x {config['slots']} slots per algorithm. The claims compare "
         f"`{chal}` with `{base}`: larger_hall_of_fame (ratio {chal}/{base}) and no_validation_loss "
         f"(effect {chal} - {base}, margin {sweep['margin_fraction']:.0%} of {base}'s pooled median).",
@@ -104,7 +105,7 @@ def sweep_markdown(sweep: dict[str, Any], plan: dict[str, Any], figures: list[Pa
     if cost["seconds_per_cell_median"] is not None:
         lines += [
             "",
-            f"Cost: a cell ({len(seeds)} seed(s)) took {cost['seconds_per_cell_median']:.1f} s of one worker "
+            f"Cost: a cell ({plural(len(seeds), 'seed')}) took {cost['seconds_per_cell_median']:.1f} s of one worker "
             f"(median) and {cost['bytes_per_cell_median'] / 1e6:.1f} MB of disk; all {cost['cells_begun']} "
             f"cells begun: {cost['seconds_total']:.0f} worker-seconds, {cost['bytes_total'] / 1e6:.1f} MB.",
         ]

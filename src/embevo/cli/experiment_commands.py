@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from embevo.errors import EmbevoError
+from embevo.text import plural
 
 MAX_JOBS = 1024  # worker processes: each holds its own compiled simulator (~200 MB)
 
@@ -52,17 +53,12 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
-def _plural(n: int, word: str, plural: str | None = None) -> str:
-    """A count with its noun: 1 run, 3 runs."""
-    return f"{n} {word}" if n == 1 else f"{n} {plural or word + 's'}"
-
-
 def _reign_text(reign: dict | None) -> str:
     if reign is None:
         return "none"
     return (
-        f"{_plural(reign['slots'], 'slot')} from slot {reign['from_slot']}, "
-        f"{_plural(reign['reevaluations'], 're-evaluation')}"
+        f"{plural(reign['slots'], 'slot')} from slot {reign['from_slot']}, "
+        f"{plural(reign['reevaluations'], 're-evaluation')}"
     )
 
 
@@ -137,7 +133,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 config = store.config()
                 robots = config["robots"]
                 print(
-                    f"{_plural(config['runs'] * len(config.algorithms), 'run')} done "
+                    f"{plural(config['runs'] * len(config.algorithms), 'run')} done "
                     f"({config['runs']} per algorithm"
                     f"{f', {robots} robots each' if robots > 1 else ''}): {store.folder}"
                 )
@@ -166,7 +162,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             median = f"{statistics.median(values):.2f}" if values else "-"
             if not args.quiet:
                 print(
-                    f"{label}: {_plural(n, 'entry', 'entries')} validated, "
+                    f"{label}: {plural(n, 'entry', 'entries')} validated, "
                     f"median validation fitness {median}"
                 )
     return 0
@@ -259,7 +255,7 @@ def _print_verdicts(folder: Path, report: dict) -> None:
     hall = report["claims"]["larger_hall_of_fame"]
     loss = report["claims"]["no_validation_loss"]
     partial = " (partial)" if report.get("partial") else ""
-    print(f"report: {folder / 'report.md'}{partial}, {len(report['seeds'])} seed(s)")
+    print(f"report: {folder / 'report.md'}{partial}, {plural(len(report['seeds']), 'seed')}")
     print(
         f"  larger_hall_of_fame: {hall['verdict']}, mean ratio {hall['ratio_mean']:.2f} "
         f"[{hall['ci95'][0]:.2f}, {hall['ci95'][1]:.2f}], holds in {hall['holds_in']} of {hall['of']}"
