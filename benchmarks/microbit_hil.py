@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from embevo.hil.host import HilHost, HilSettings, SpawnTransport
-from embevo.hil.microbit.firmware import BOARD, MODULES, board_script, write_hex
+from embevo.hil.microbit.firmware import BOARD, ENTRY, MODULES, board_files, write_hex
 from embevo.hil.microbit.link import CompactLink
 
 
@@ -52,10 +52,14 @@ def main() -> int:
         return 2
     out = Path(tempfile.mkdtemp(prefix="embevo-microbit-"))
     hex_path = write_hex(out)
-    source = sum((BOARD / name).stat().st_size for name in MODULES)
+    source = sum((BOARD / name).stat().st_size for name in (ENTRY, *MODULES))
+    files = board_files()
     print(f"hex: {hex_path.stat().st_size} bytes")
-    print(f"board program: {source} bytes of source in {len(MODULES)} modules,")
-    print(f"  {len(board_script())} bytes as main.py in the hex (uflash takes 8188)")
+    print(f"board program: {source} bytes of source in {len(MODULES) + 1} modules,")
+    print(
+        f"  {sum(len(t) for t in files.values())} bytes minified in {len(files)} files"
+        " of the hex's filesystem"
+    )
     settings = HilSettings(
         slots=args.slots,
         recovery_steps=args.steps,

@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from embevo.hil.host import HilHost, HilSettings, SpawnTransport
-from embevo.hil.microbit.firmware import BOARD, MODULES, board_modules
+from embevo.hil.microbit.firmware import BOARD, ENTRY, board_files
 from embevo.hil.microbit.link import CompactLink
 
 STANDIN = Path(__file__).resolve().parent / "standin" / "microbit.py"
@@ -18,12 +18,9 @@ def board_folder(folder: Path, *, minified: bool) -> Path:
     """The board program's modules (as in the hex if `minified`) and the stand-in
     `microbit` module in `folder`."""
     folder.mkdir(parents=True, exist_ok=True)
-    if minified:
-        for name, text in board_modules().items():
-            (folder / name).write_text(text)
-    else:
-        for name in MODULES:
-            shutil.copyfile(BOARD / name, folder / name)
+    for name, text in board_files(minified=minified).items():
+        (folder / name).write_text(text)
+    shutil.copyfile(BOARD / ENTRY, folder / ENTRY)
     shutil.copyfile(STANDIN, folder / "microbit.py")
     return folder
 
@@ -31,7 +28,7 @@ def board_folder(folder: Path, *, minified: bool) -> Path:
 def run_board(folder: Path, settings=SETTINGS, fault=None, step=0, timeout=2.0):
     """A HIL run against the board in `folder` on CPython (through the fault proxy if
     `fault`); returns (result, warnings, link)."""
-    argv = [sys.executable, str(folder / "board.py")]
+    argv = [sys.executable, str(folder / ENTRY)]
     if fault:
         argv = [sys.executable, str(PROXY), fault, str(step), "--", *argv]
     link = CompactLink(SpawnTransport(argv, cwd=str(folder)))

@@ -16,40 +16,56 @@ from embevo.hil.microbit.link import ENDS, EVENTS, KINDS
 
 @pytest.fixture(scope="module")
 def overlays(tmp_path_factory):
-    """The board's `load` (step.load), with its modules' folder as the working folder."""
+    """The board program's folder (readable), as the working folder and on sys.path."""
     folder = board_folder(tmp_path_factory.mktemp("board"), minified=False)
     old = os.getcwd()
     os.chdir(folder)
     sys.path.insert(0, str(folder))
     try:
-        import step
-
-        yield step
+        yield folder
     finally:
         sys.path.remove(str(folder))
-        sys.modules.pop("step", None)
+        sys.modules.pop("microbit", None)
         os.chdir(old)
 
 
 class BoardAlgorithm:
-    """The board's algorithm state driven through its own modules, with the core's names."""
+    """The board's algorithm driven through its own overlays in a namespace of its own
+    (as main.py makes it), with the core's names."""
 
-    def __init__(self, step, *, seed, restart_after, hall_of_fame_size, params):
-        self.load = step.load
-        run = step.State()
-        run.ni, run.o, run.seed = 8, [0.0, 0.0], seed
-        run.hof, run.ra = hall_of_fame_size, restart_after
-        self.a = self.load("make")["make"](run, params)
-        self.load("rnd")["fresh"](self.a)
+    def __init__(self, folder, *, seed, restart_after, hall_of_fame_size, params):
+        self.ns = ns = {}
+        for name in ("names.py", "m.py"):
+            self.run(name)
+        ns.update(n_in=8, n_out=2, seed=seed, restart_after=restart_after)
+        ns["hall_of_fame_size"] = hall_of_fame_size
+        self.run("make.py")
+        ns["average"] = params["reevaluation"] == "average"
+        ns["clip"] = params["bounds"] == "clip"
+        ns["p_reevaluate"] = params["p_reevaluate"]
+
+    def run(self, name):
+        """The overlay `name`, then the ones it asks for (as the board's loop does)."""
+        ns = self.ns
+        with open(name) as f:
+            exec(f.read(), ns)
+        while ns.get("todo"):
+            with open(ns["todo"].pop(0)) as f:
+                exec(f.read(), ns)
 
     def ask(self):
-        return list(self.load("ask")["ask"](self.a))
+        self.run("ask.py")
+        return list(self.ns["pending"])
 
     def tell(self, fitness):
-        return EVENTS[self.load("tell")["tell"](self.a, fitness)]
+        self.ns["fit"] = fitness
+        self.run("tell.py")
+        return EVENTS[self.ns["event"]]
 
     def finish(self):
-        self.load("hall")["end"](self.a, "n")
+        ns = self.ns
+        ns["why"], ns["ended"], ns["reign"] = "n", ns["reign"], None
+        self.run("hall.py")
 
 
 fitnesses = st.lists(st.floats(-10.0, 10.0), min_size=1, max_size=60)
@@ -83,14 +99,14 @@ def test_same_events_and_genomes_as_the_core(
     )
     for slot, f in enumerate(fits):
         assert board.ask() == core.ask(), f"slot {slot}"
-        assert KINDS[board.a.kind] == core.candidate_kind
+        assert KINDS[board.ns["kind"]] == core.candidate_kind
         assert board.tell(f) == core.tell(f), f"slot {slot}"
-        assert board.a.sigma == core.sigma
-        assert board.a.champion_fitness == core.champion_fitness
-        assert board.a.reevaluations == core.reevaluations
+        assert board.ns["sigma"] == core.sigma
+        assert board.ns["champion_fitness"] == core.champion_fitness
+        assert board.ns["reevaluations"] == core.reevaluations
     board.finish()
     core.finish()
-    got = [(e[0], e[1], e[2], ENDS[e[3]], e[4]) for e in board.a.hall]
+    got = [(e[0], e[1], e[2], ENDS[e[3]], e[4]) for e in board.ns["hall"]]
     want = [
         (e.score, e.evaluations, e.adopted_at, e.ended_by, list(e.genome))
         for e in core.hall_of_fame

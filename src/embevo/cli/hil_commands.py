@@ -94,14 +94,15 @@ def run_firmware(args: argparse.Namespace) -> int:
     from embevo.hil.firmware import bundle_size, write_bundle
 
     if args.board == "microbit":
-        from embevo.hil.microbit.firmware import board_script, write_hex
+        from embevo.hil.microbit.firmware import board_files, board_script, write_hex
 
         if args.mpy:
             raise EmbevoError("--mpy: the micro:bit firmware imports no .mpy (drop --mpy)")
         target = write_hex(args.out)
         print(
             f"wrote {target} ({target.stat().st_size} bytes; board program"
-            f" {len(board_script())} bytes): copy it onto the micro:bit's USB drive"
+            f" {len(board_script()) + sum(len(t) for t in board_files().values())} bytes):"
+            " copy it onto the micro:bit's USB drive"
         )
         return 0
 

@@ -1,12 +1,10 @@
 """`embevo firmware --board microbit`: the micro:bit hex with embevo's board program.
 
 The hex is the BBC micro:bit v1 MicroPython runtime that PyPI `uflash` 1.3.0 bundles,
-with a main.py (at most 8188 bytes, uflash's limit). That firmware compiles every module
-on the board, and compiling the whole program at once takes more than its 9.4 KB of heap
-(the parse tree of a module is on the heap until it is compiled). So main.py is a small
-loader (`LOADER`) followed by the board's modules (`MODULES`, minified: `minify`) as
-comment lines, which the compiler skips: at every boot the loader copies them from the
-flash into files and imports them one by one.
+with a two-line main.py as its script, and the board's modules (`MODULES`, minified:
+`minify`) as files in the micro:bit's filesystem, written straight into the hex
+(`filesystem_image`): that firmware compiles every module on the board in about 9.5 KB of
+heap, so nothing of a loader may stay on it.
 """
 
 from __future__ import annotations
@@ -22,51 +20,34 @@ from pathlib import Path
 from embevo.errors import EmbevoError
 
 BOARD = Path(__file__).resolve().parent / "board"  # the board program's modules
-# Every module, the ones imported at boot first and in their order (init and finish are
-# compiled when needed: board.run).
+ENTRY = "main.py"  # the script in the hex: it imports the resident module
+# The files of the board's filesystem: the resident module, then the overlays.
 MODULES = (
+    "m.py",
     "step.py",
-    "board.py",
-    "start.py",
+    "loop.py",
+    "line.py",
     "init.py",
+    "resume.py",
+    "fresh.py",
     "make.py",
-    "rnd.py",
-    "tell.py",
     "ask.py",
+    "tell.py",
     "hall.py",
     "journal.py",
     "finish.py",
+    "close.py",
 )
-BOOT = MODULES[:2]
-# main.py's code: copy every "#@NAME" section of this script (in the flash, after the
-# script's length at 0x3e002) into the file NAME, each line without its "#", then run.
-LOADER = """
-from machine import mem8
-N = %r
-a = 0x3E004
-e = a + mem8[a - 2] + 256 * mem8[a - 1]
-b = bytearray()
-f = None
-i = 0
-while a < e:
-    c = mem8[a]
-    a += 1
-    if c != 10:
-        b.append(c)
-        continue
-    if b[:2] == b"#@":
-        if f:
-            f.close()
-        f = open(N[i], "wb")
-        i += 1
-    elif f and b[:1] == b"#":
-        f.write(b[1:] + b"\\n")
-    b = bytearray()
-f.close()
-del a, b, c, e, f, i, N, mem8
-%s
-board.main()
-"""
+# The micro:bit v1 filesystem of this runtime (MicroPython 1.0.1, measured in QEMU): 152
+# chunks of 128 bytes from the first page after the runtime (UICR: runtime end page 227 of
+# 1 KB) to 2 KB below the script at 0x3e000. A chunk is a marker byte (0xFE: a file's
+# first chunk, else the index of the chunk before it; 0xFF unused), 126 bytes of data and
+# the index of the next chunk (0xFF: none). A file's first chunk starts its data with the
+# length of the data in its last chunk (counted from the chunk's data start), the name's
+# length and the name.
+FS_START = 0x38C00
+FS_END = 0x3D800
+CHUNK = 128
 HEX_NAME = "embevo-microbit.hex"
 UFLASH_VERSION = "1.3.0"  # 2.x hexes (universal V1 + V2) do not boot in QEMU's micro:bit
 MAX_SCRIPT = 8188  # uflash's limit for an embedded main.py
@@ -208,6 +189,42 @@ def minify(source: str, *, names: dict[str, str] | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+NAMES = "names.py"
+
+
+def names_module(modules: dict[str, str]) -> str:
+    """names.py, which main.py runs first: every global name that the modules bind, set
+    to None, so that the table of the board's namespace is made once, at boot, at the
+    bottom of the heap, instead of growing between the overlays' code."""
+    bound: set[str] = set()
+    for text in modules.values():
+        tokens = _tokens(text)
+        for k, tok in enumerate(tokens):
+            after = tokens[k + 1].string if k + 1 < len(tokens) else ""
+            before = tokens[k - 1].string if k else ""
+            if (
+                tok.type == tokenize.NAME
+                and before != "."
+                and (after in ("=", "+=", "-=", ",") or before in ("for", "import", "def"))
+                and not keyword.iskeyword(tok.string)
+                and tok.string not in dir(builtins)
+            ):
+                bound.add(tok.string)
+    names = sorted(bound)
+    # a few names a line: a long chain takes more heap to compile
+    return "".join("=".join(names[k : k + 8]) + "=None\n" for k in range(0, len(names), 8))
+
+
+def board_files(*, minified: bool = True) -> dict[str, str]:
+    """The files of the board's filesystem by name: its modules (minified, as in the hex,
+    or as written) and names.py."""
+    sources = {name: (BOARD / name).read_text() for name in MODULES}
+    if minified:
+        names = short_names(list(sources.values()))
+        sources = {name: minify(text, names=names) for name, text in sources.items()}
+    return {NAMES: names_module(sources), **sources}
+
+
 def board_modules() -> dict[str, str]:
     """The board's modules, minified, by file name (one name map for all)."""
     sources = [(BOARD / name).read_text() for name in MODULES]
@@ -218,14 +235,62 @@ def board_modules() -> dict[str, str]:
 
 
 def board_script() -> str:
-    """The main.py that goes into the hex: the loader, then the modules as comments."""
-    # Every module imported from main.py, in order: an import inside an import nests the
-    # compiler's recursion, and the micro:bit's stack is small.
-    imports = "\n".join("import " + name[:-3] for name in BOOT)
-    parts = [minify(LOADER % (MODULES, imports))]
-    for name, text in board_modules().items():
-        parts.append(f"#@{name}\n" + "".join(f"#{line}\n" for line in text.splitlines()))
-    return "".join(parts)
+    """The main.py that goes into the hex as its script."""
+    return minify((BOARD / ENTRY).read_text())
+
+
+def filesystem_image(files: dict[str, bytes]) -> bytes:
+    """The bytes of the micro:bit's filesystem (FS_START to FS_END) holding `files`."""
+    image = bytearray(b"\xff" * (FS_END - FS_START))
+    index = 1  # the next free chunk (numbered from 1)
+    for name, data in files.items():
+        body = bytes([0, len(name)]) + name.encode("ascii") + data
+        pieces = [body[k : k + CHUNK - 2] for k in range(0, len(body), CHUNK - 2)]
+        if (index - 1 + len(pieces)) * CHUNK > len(image):
+            raise EmbevoError(
+                f"the board program does not fit the micro:bit's filesystem ({len(image)} bytes)"
+            )
+        first = (index - 1) * CHUNK
+        for k, piece in enumerate(pieces):
+            at = (index - 1) * CHUNK
+            image[at] = 0xFE if k == 0 else index - 1
+            image[at + 1 : at + 1 + len(piece)] = piece
+            if k + 1 < len(pieces):
+                image[at + CHUNK - 1] = index + 1
+            index += 1
+        image[first + 1] = len(pieces[-1])
+    return bytes(image)
+
+
+def hex_records(address: int, data: bytes) -> list[str]:
+    """`data` at `address` as Intel hex records (16 bytes each)."""
+
+    def record(body: bytes) -> str:
+        return ":" + (body + bytes([-sum(body) & 0xFF])).hex().upper()
+
+    lines: list[str] = []
+    upper = None
+    for k in range(0, len(data), 16):
+        at = address + k
+        if at >> 16 != upper:
+            upper = at >> 16
+            lines.append(record(bytes([2, 0, 0, 4, upper >> 8, upper & 0xFF])))
+        piece = data[k : k + 16]
+        lines.append(record(bytes([len(piece), (at >> 8) & 0xFF, at & 0xFF, 0]) + piece))
+    return lines
+
+
+def board_hex(uflash) -> str:
+    """The hex: uflash's runtime, its script (main.py) and the filesystem with the board's
+    modules (placed before the runtime's UICR records, as uflash places the script)."""
+    script = board_script().encode("ascii")
+    if len(script) > MAX_SCRIPT:
+        raise EmbevoError(f"the board's main.py is {len(script)} bytes, uflash takes {MAX_SCRIPT}")
+    lines = uflash.embed_hex(uflash._RUNTIME, uflash.hexlify(script)).splitlines()
+    files = {name: text.encode("ascii") for name, text in board_files().items()}
+    at = lines.index(":020000041000EA")  # the UICR's extended address record
+    fs = hex_records(FS_START, filesystem_image(files))
+    return "\n".join(lines[:at] + fs + lines[at:]) + "\n"
 
 
 def _uflash():
@@ -249,11 +314,8 @@ def write_hex(out: str | Path) -> Path:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise EmbevoError(f"--out: {out} is a file, expected a folder")
-    uflash = _uflash()
-    script = board_script().encode("ascii")
-    if len(script) > MAX_SCRIPT:
-        raise EmbevoError(f"the board program is {len(script)} bytes, uflash takes {MAX_SCRIPT}")
+    text = board_hex(_uflash())
     out.mkdir(parents=True, exist_ok=True)
     target = out / HEX_NAME
-    target.write_text(uflash.embed_hex(uflash._RUNTIME, uflash.hexlify(script)))
+    target.write_text(text)
     return target

@@ -1,31 +1,34 @@
-# INIT's fields into the micro:bit board's state (compiled when an INIT comes, see
-# start.py).
+# ruff: noqa: F821
+# INIT on the micro:bit board (an overlay of m.py, run in its globals): the run's settings
+# from the line's fields; make.py then makes the algorithm and resume.py resumes it.
+# INIT mb1 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
 import os
 
-
-def init(b, f):
-    # INIT mb1 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
-    if len(f) != 12 or f[1] != b"mb1":
-        return "ERR protocol version mismatch: this board speaks mb1"
-    b.ni = int(f[2])
-    b.r = [0.0] * b.ni
-    b.o = [0.0] * int(f[3])
-    b.n = int(f[5])
-    b.base = int(f[6])  # the step number of the adapter's first step
-    b.seed = int(f[7])
-    b.hof = None if f[8] == b"-" else int(f[8])
-    b.rec = int(f[9])
-    b.ev = int(f[10])
-    b.ra = None if f[4] == b"online" else int(f[11])
-    b.head = b" ".join(f[1:5] + f[7:]) + b"\n"
-    b.steps = 0
-    b.t = -1  # steps commanded in the current slot (-1: no slot yet)
-    b.fit = 0.0
-    b.scoring = False
-    b.cur = "hil_jb"
-    if b.n == 0:  # a new run: no journal
-        for n in ("hil_ja", "hil_jb"):
+if len(fields) == 12 and fields[1] == b"mb1":
+    n_in = int(fields[2])
+    n_out = int(fields[3])
+    readings = [0.0] * n_in
+    journaled = int(fields[5])  # the slots the host has: the run resumes there
+    base = int(fields[6])  # the step number of the run's next step
+    seed = int(fields[7])
+    hall_of_fame_size = None if fields[8] == b"-" else int(fields[8])
+    recovery = int(fields[9])
+    evaluation = int(fields[10])
+    restart_after = None if fields[4] == b"online" else int(fields[11])
+    head = b" ".join(fields[1:5] + fields[7:]) + b"\n"  # the journal's first line
+    steps = 0
+    slot_step = -1  # steps commanded in the current slot (-1: no slot yet)
+    fitness = 0.0
+    scoring = False
+    if journaled == 0:  # a new run: no journal
+        for g in ("hil_ja", "hil_jb"):
             try:
-                os.remove(n)
+                os.remove(g)
             except OSError:
                 pass
+    journal_name = "hil_jb"  # the journal file to replay first is the other one
+    h = None
+    todo.extend(("make.py", "resume.py"))
+    fields = line = None  # out of the overlays' way
+else:
+    send("ERR protocol version mismatch: this board speaks mb1")
