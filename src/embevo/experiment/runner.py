@@ -32,6 +32,7 @@ import numpy as np
 from embevo.errors import EmbevoError
 from embevo.experiment import algorithms, seeding
 from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig, validate
+from embevo.experiment.ray_backend import start_ray
 from embevo.experiment.store import ClosedEntry, Store
 
 
@@ -555,30 +556,6 @@ LONG_SLOT_STEPS = 2_000_000
 def _long_slots(config: ExperimentConfig, groups: list[list[RunChunk]]) -> bool:
     steps = config["recovery_steps"] + config["evaluation_steps"]
     return steps * max(len(g) for g in groups) > LONG_SLOT_STEPS
-
-
-def start_ray(jobs: int) -> None:
-    """Join the cluster at RAY_ADDRESS, or start a local Ray without its dashboard."""
-    try:
-        import ray
-    except ImportError:
-        raise EmbevoError("--backend ray needs Ray: pip install 'embevo[ray]'") from None
-    if ray.is_initialized():
-        return
-    import logging
-
-    if os.environ.get("RAY_ADDRESS"):
-        ray.init(address="auto", logging_level=logging.ERROR, log_to_driver=False)
-    else:
-        # No dashboard (its HTTP job API runs any code sent to it). Ray 2.61 offers no way
-        # to keep its gRPC services on 127.0.0.1 (it turns a loopback node address into the
-        # machine's own): docs/commands/run.md says what a user must secure.
-        ray.init(
-            num_cpus=jobs,
-            include_dashboard=False,
-            logging_level=logging.ERROR,
-            log_to_driver=False,
-        )
 
 
 def execute(

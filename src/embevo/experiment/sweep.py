@@ -28,6 +28,7 @@ from typing import Any
 
 from embevo.errors import EmbevoError
 from embevo.experiment.config import ExperimentConfig, apply_overrides, parse_value, validate
+from embevo.experiment.ray_backend import start_ray
 
 PLAN = "plan.json"
 SUMMARY = "summary.json"
@@ -332,20 +333,9 @@ def _pool_tasks(
 def _ray_tasks(
     tasks: list[Task], todo: list[int], jobs: int, progress: SetProgress | None
 ) -> Iterator[tuple[int, dict[str, Any]]]:
-    try:
-        import ray
-    except ImportError:
-        raise EmbevoError("--backend ray needs Ray: pip install 'embevo[ray]'") from None
-    if not ray.is_initialized():
-        import logging
+    start_ray(jobs)
+    import ray
 
-        joining = bool(os.environ.get("RAY_ADDRESS"))
-        ray.init(
-            address="auto" if joining else None,
-            num_cpus=None if joining else jobs,
-            logging_level=logging.ERROR,
-            log_to_driver=False,
-        )
     remote = ray.remote(run_task)
     refs = {remote.remote(tasks[i]): i for i in todo}
     waiting = list(refs)
