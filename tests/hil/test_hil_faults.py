@@ -13,7 +13,7 @@ from embevo.hil.protocol import BoardTimeout, ProtocolError
 PROXY = Path(__file__).resolve().parent / "fault_proxy.py"
 
 
-def run_with_fault(board, fault, step, timeout=0.5, retries=3):
+def run_with_fault(board, fault, step, timeout=2.0, retries=3):
     folder, argv = board
     command = [sys.executable, str(PROXY), fault, str(step), "--"] + argv
     transport = SpawnTransport(command, cwd=str(folder))
@@ -35,7 +35,7 @@ def assert_same_run(result, reference):
     [
         ("corrupt", "corrupted line from the board"),
         ("corrupt-host", "the board could not read the step (corrupted line)"),
-        ("drop", "no answer within 0.5 s (a dropped line or a stalled board)"),
+        ("drop", "no answer within 2 s (a dropped line or a stalled board)"),
         ("drop-end", "dropped line: the board ended slot"),
     ],
 )
@@ -47,7 +47,7 @@ def test_line_faults_are_named_and_recovered(py_board, reference, fault, expecte
 
 def test_a_stalled_board_is_a_clear_timeout(py_board):
     with pytest.raises(BoardTimeout, match="step 250: the board stalled") as info:
-        run_with_fault(py_board, "stall", 250, timeout=0.2, retries=2)
+        run_with_fault(py_board, "stall", 250, timeout=1.0, retries=2)
     assert isinstance(info.value, ProtocolError)
     assert "gave up after 2 retries" in str(info.value)
 

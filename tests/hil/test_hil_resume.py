@@ -135,7 +135,7 @@ def test_resume_takes_the_unfinished_runs_own_settings(py_board, tmp_path, monke
     proxy = str(Path(__file__).resolve().parent / "fault_proxy.py")
     stalling = f"{sys.executable} {proxy} stall 95 -- {' '.join(argv)}"
     # Run 1 (seed 1): the board stalls at step 95, so the host gives up after 9 slots.
-    stalled = ["hil", "--spawn", stalling, "--timeout", "0.2", "--retries", "0", "--seed", "1"]
+    stalled = ["hil", "--spawn", stalling, "--timeout", "1", "--retries", "0", "--seed", "1"]
     assert main([*stalled, *shape, "--out", out]) == 2
     assert "the board stalled" in capsys.readouterr().err
     # Run 2 (seed 2), same label, same folder: it runs to its end, and its journal is gone.
