@@ -45,7 +45,19 @@ def import_old(base: str, folder: Path) -> Any:
         text = text.replace("from embevo.sim import kernels as K", "import old_kernels as K")
         (folder / f"old_{name}.py").write_text(text)
     sys.path.insert(0, str(folder))
-    return importlib.import_module("old_world").BatchWorld
+    old_world = importlib.import_module("old_world")
+    old_kernels = importlib.import_module("old_kernels")
+    if hasattr(old_world, "drivers_for"):  # else the old world would run today's drivers
+        new_drivers_for = old_world.drivers_for
+
+        def drivers_for(spec: np.ndarray, fitness: Any = None) -> Any:
+            drivers = new_drivers_for(spec, fitness)
+            if drivers is not new_drivers_for(spec):
+                raise SystemExit("compare_kernels: only the default controller and fitness")
+            return old_kernels.DEFAULT_DRIVERS
+
+        old_world.drivers_for = drivers_for
+    return old_world.BatchWorld
 
 
 def _slots(world: Any, genomes: np.ndarray, slots: int) -> list[np.ndarray]:

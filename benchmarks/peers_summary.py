@@ -82,7 +82,9 @@ def main(folders: list[str]) -> None:
         q1, median, q3 = np.percentile(values, [25, 50, 75])
         hall = np.mean(halls.get(label, [np.nan]))
         p = "-" if label == first else f"{mannwhitneyu(values, finals[first]).pvalue:.3g}"
-        print(f"| {label} | {len(values)} | {median:.1f} | {q1:.1f} | {q3:.1f} | {p} | {hall:.1f} |")
+        print(
+            f"| {label} | {len(values)} | {median:.1f} | {q1:.1f} | {q3:.1f} | {p} | {hall:.1f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -53,6 +53,12 @@ _TWO_PI = 2.0 * math.pi
 
 _OPTIONS = {"cache": True, "error_model": "numpy"}
 kernel = njit(**_OPTIONS)
+# The two big steps of a robot-step (sense_one, move_one) are inlined into their callers
+# (numba IR): a call of a compiled function takes every array of the bundles it is given with
+# a call of NRT_incref at its entry and NRT_decref at its exit (even a borrowed array's,
+# which tests for null): some 80 calls per robot-step, a third of its time. Costs about 2 s
+# of compilation, once (the cache keeps it).
+inlined = njit(inline="always", **_OPTIONS)
 
 
 @intrinsic
@@ -125,7 +131,8 @@ class Model(NamedTuple):
 class State(NamedTuple):
     """What changes from step to step, one row per robot (``start``: the pose where the
     current evaluation period began, for a reward; ``memory``: the controller's state, such
-    as an Elman network's context, cleared by the slot drivers at each slot's start)."""
+    as an Elman network's context, cleared by the slot drivers at each slot's start;
+    ``rays`` ``(n, 2, S)``: scratch, the rays' directions at the pose, x then y)."""
 
     pos: np.ndarray
     readings: np.ndarray
@@ -133,6 +140,7 @@ class State(NamedTuple):
     rng: np.ndarray
     start: np.ndarray
     memory: np.ndarray
+    rays: np.ndarray
 
 
 class Crowd(NamedTuple):
@@ -326,7 +334,7 @@ def _ray_circle(x: float, y: float, dx: float, dy: float, cx: float, cy: float, 
     return t if t > 0.0 else 0.0
 
 
-@kernel
+@inlined
 def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
     """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots."""
     pos = state.pos
@@ -340,8 +348,11 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
     sh = math.sin(pos[i, 2])
     cell = _cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
     n_sensors = sensors.shape[0]
+    rays = state.rays  # row i: the rays' directions at this pose, x then y
     far = 0.0
     for k in range(n_sensors):
+        rays[i, 0, k] = ch * sensors[k, 0] - sh * sensors[k, 1]
+        rays[i, 1, k] = sh * sensors[k, 0] + ch * sensors[k, 1]
         best[i, k] = radius + sensors[k, 2]
         if best[i, k] > far:
             far = best[i, k]
@@ -354,25 +365,22 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
         line = qx * segs[w, 4] + qy * segs[w, 5]
         if line >= far or line <= -far:
             continue
-        for k in range(n_sensors):
-            dx = ch * sensors[k, 0] - sh * sensors[k, 1]
-            dy = sh * sensors[k, 0] + ch * sensors[k, 1]
+        cross = qx * ey - qy * ex
+        for k in range(n_sensors):  # no branches: the rays of a wall in one vector
+            dx = rays[i, 0, k]
+            dy = rays[i, 1, k]
             den = dx * ey - dy * ex
-            if den == 0.0:
-                continue
-            t = (qx * ey - qy * ex) / den
-            if t < 0.0 or t >= best[i, k]:
-                continue
+            t = cross / den
             u = (qx * dy - qy * dx) / den
-            if u >= 0.0 and u <= 1.0:
-                best[i, k] = t
+            hit = (den != 0.0) & (not t < 0.0) & (not t >= best[i, k]) & (u >= 0.0) & (u <= 1.0)
+            best[i, k] = t if hit else best[i, k]
     m = near_robots(crowd, i, x, y, far + radius, pos) if crowd.shared else 0
     c0 = geo.circ_start[cell]
     c1 = geo.circ_start[cell + 1]
     if c1 > c0 or m > 0:
         for k in range(n_sensors):
-            dx = ch * sensors[k, 0] - sh * sensors[k, 1]
-            dy = sh * sensors[k, 0] + ch * sensors[k, 1]
+            dx = rays[i, 0, k]
+            dy = rays[i, 1, k]
             for j in range(c0, c1):
                 o = geo.circ_idx[j]
                 t = _ray_circle(x, y, dx, dy, geo.circs[o, 0], geo.circs[o, 1], geo.circs[o, 2])
@@ -523,7 +531,7 @@ def clearance(
     return gap
 
 
-@kernel
+@inlined
 def move_one(
     i: int, out0: float, out1: float, geo: Geometry, model: Model, state: State, crowd: Crowd
 ) -> None:

@@ -33,7 +33,7 @@ _PROBE_FIRST = 16  # slots between re-timings of the slower kernel (doubling whi
 _PROBE_MAX = 1024
 HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
 _GRID_MAX_CELLS = 40_000
-_CHUNKS_PER_THREAD = 4  # robot ranges per thread and slot: a slow range delays less
+_CHUNKS_PER_THREAD = 8  # robot ranges per thread and slot: a slow range delays less
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
 
@@ -47,11 +47,13 @@ def thread_count() -> int:
 
 
 def _thread_pool() -> ThreadPoolExecutor:
-    """One pool for every world, as many threads as :func:`thread_count`."""
+    """One pool for every world, one thread fewer than :func:`thread_count` (the calling
+    thread works too)."""
     global _pool
+    workers = max(1, thread_count() - 1)
     with _pool_lock:
-        if _pool is None or _pool._max_workers != thread_count():
-            _pool = ThreadPoolExecutor(thread_count(), thread_name_prefix="embevo-sim")
+        if _pool is None or _pool._max_workers != workers:
+            _pool = ThreadPoolExecutor(workers, thread_name_prefix="embevo-sim")
         return _pool
 
 
@@ -181,6 +183,7 @@ class BatchWorld:
             rng=np.zeros(self.n_robots, dtype=np.uint64),
             start=np.zeros((self.n_robots, 3)),
             memory=np.zeros((self.n_robots, context_width(self._spec))),
+            rays=np.zeros((self.n_robots, 2, robot_spec.n_sensors)),
         )
         self.seed_noise(noise_seeds)
         self._crowd = self._build_crowd()
@@ -468,18 +471,28 @@ class BatchWorld:
         if self.shared:
             kernel(*run)
         elif use_threads and compiled:
-            # Disjoint robot ranges on the pool's threads: the same compiled kernel (which
-            # releases the GIL), so threads cost no compilation and give the same results.
+            # Disjoint robot ranges on the calling thread and the pool's: the same compiled
+            # kernel (which releases the GIL), so threads cost no compilation and give the
+            # same results. Each thread takes the next range when done (no idle core while
+            # a slow range finishes elsewhere).
             edges = np.linspace(
                 0, self.n_robots, min(self.n_robots, _CHUNKS_PER_THREAD * thread_count()) + 1
             )
             bounds = edges.astype(np.int64).tolist()
+            ranges = iter(list(zip(bounds[:-1], bounds[1:], strict=True)))
+            lock = threading.Lock()
+
+            def work() -> None:
+                while True:
+                    with lock:
+                        part = next(ranges, None)
+                    if part is None:
+                        return
+                    kernel(part[0], part[1], *run)
+
             pool = _thread_pool()
-            jobs = [
-                pool.submit(kernel, lo, hi, *run)
-                for lo, hi in zip(bounds[:-2], bounds[1:-1], strict=True)
-            ]
-            kernel(bounds[-2], bounds[-1], *run)  # this thread takes the last range itself
+            jobs = [pool.submit(work) for _ in range(thread_count() - 1)]
+            work()
             for job in jobs:
                 job.result()
         else:
