@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from embevo.hil.host import HilHost, HilSettings, SpawnTransport
-from embevo.hil.microbit.firmware import BOARD, ENTRY, board_files
+from embevo.hil.microbit.firmware import BOARD, ENTRY, board_files, board_script
 from embevo.hil.microbit.link import CompactLink
 
 STANDIN = Path(__file__).resolve().parent / "standin" / "microbit.py"
@@ -20,7 +20,10 @@ def board_folder(folder: Path, *, minified: bool) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     for name, text in board_files(minified=minified).items():
         (folder / name).write_text(text)
-    shutil.copyfile(BOARD / ENTRY, folder / ENTRY)
+    if minified:
+        (folder / ENTRY).write_text(board_script())
+    else:
+        shutil.copyfile(BOARD / ENTRY, folder / ENTRY)
     shutil.copyfile(STANDIN, folder / "microbit.py")
     return folder
 

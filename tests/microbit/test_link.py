@@ -1,4 +1,4 @@
-"""The micro:bit protocol's lines (mb1) and their translation to and from the host's."""
+"""The micro:bit protocol's lines (mb2) and their translation to and from the host's."""
 
 import pytest
 
@@ -39,7 +39,7 @@ def test_the_link_translates_a_micro_bit_and_passes_a_generic_board():
     link = CompactLink(generic)
     assert P.parse_line(link.readline(1.0)).fields == ("2", "embevo")
     assert not link.compact
-    board = Lines([frame("HELLO mb1 embevo 4000"), b"\x00\r\n", frame("OUT 0 0 3f800000 00000000")])
+    board = Lines([frame("HELLO mb2 embevo 4000"), b"\x00\r\n", frame("OUT 0 0 3f800000 00000000")])
     link = CompactLink(board)
     assert P.parse_line(link.readline(1.0)).type == "HELLO" and link.compact
     out = P.parse_line(link.readline(1.0))  # the stray byte of a boot is skipped
@@ -52,7 +52,7 @@ def test_the_link_translates_a_micro_bit_and_passes_a_generic_board():
 
 def test_a_corrupted_micro_bit_line_is_a_corrupted_line_for_the_host():
     line = frame("OUT 0 0 3f800000 00000000")
-    board = Lines([frame("HELLO mb1 embevo 4000"), line[:5] + b"X" + line[6:]])
+    board = Lines([frame("HELLO mb2 embevo 4000"), line[:5] + b"X" + line[6:]])
     link = CompactLink(board)
     link.readline(1.0)
     with pytest.raises(P.CorruptedLine):
@@ -60,12 +60,12 @@ def test_a_corrupted_micro_bit_line_is_a_corrupted_line_for_the_host():
 
 
 def test_a_parameter_the_board_does_not_take_is_refused():
-    link = CompactLink(Lines([frame("HELLO mb1 embevo 4000")]))
+    link = CompactLink(Lines([frame("HELLO mb2 embevo 4000")]))
     link.readline(1.0)
     with pytest.raises(P.ProtocolError, match="takes no sigma_min"):
         link.write(P.frame("INIT 3 8 2 restart 0 0 seed=1 sigma_min=f" + P.encode_float(0.5)))
     link.write(P.frame("INIT 3 8 2 restart 0 0 n_genes=18 seed=7 hall_of_fame_size=4"))
-    assert link.inner.sent[-1].startswith(b"INIT mb1 8 2 restart 0 0 7 4 60 60 7*")
+    assert link.inner.sent[-1].startswith(b"INIT mb2 8 2 r 0 0 7 4 60 60 7*")
 
 
 def test_firmware_refuses_mpy_for_the_micro_bit(tmp_path, capsys):

@@ -1,6 +1,6 @@
 """The real micro:bit v1 firmware, emulated by QEMU (`-M microbit`): the hex of `embevo
 firmware --board microbit` boots with the board program in its filesystem and says HELLO
-mb1 with its free heap. Skipped without qemu-system-arm (Debian package; .ci/run installs it)."""
+mb2 with its free heap. Skipped without qemu-system-arm (Debian package; .ci/run installs it)."""
 
 import shutil
 

@@ -54,11 +54,12 @@ class BoardAlgorithm:
                 exec(f.read(), ns)
 
     def ask(self):
+        self.run("rnd.py")
         self.run("ask.py")
         return list(self.ns["pending"])
 
     def tell(self, fitness):
-        self.ns["fit"] = fitness
+        self.ns["fitness"] = fitness
         self.run("tell.py")
         return EVENTS[self.ns["event"]]
 

@@ -28,9 +28,11 @@ MODULES = (
     "loop.py",
     "line.py",
     "init.py",
-    "resume.py",
-    "fresh.py",
     "make.py",
+    "fresh.py",
+    "rnd.py",
+    "hx.py",
+    "resume.py",
     "ask.py",
     "tell.py",
     "hall.py",
@@ -38,6 +40,9 @@ MODULES = (
     "finish.py",
     "close.py",
 )
+# The modules of functions (their functions' own names are not the board's globals); the
+# rest are overlays, plain statements.
+FUNCTIONS = MODULES[:3]
 # The micro:bit v1 filesystem of this runtime (MicroPython 1.0.1, measured in QEMU): 152
 # chunks of 128 bytes from the first page after the runtime (UICR: runtime end page 227 of
 # 1 KB) to 2 KB below the script at 0x3e000. A chunk is a marker byte (0xFE: a file's
@@ -151,12 +156,16 @@ def short_names(sources: list[str]) -> dict[str, str]:
     return {name: candidates[k] for k, (name, _) in enumerate(counts.most_common())}
 
 
-def minify(source: str, *, names: dict[str, str] | None = None) -> str:
+def minify(
+    source: str, *, names: dict[str, str] | None = None, files: dict[str, str] | None = None
+) -> str:
     """`source` without comments, blank lines and docstring-only lines, indented by one
     space per level, with spaces only where two tokens would otherwise merge, and its
-    names replaced as `names` says (`short_names`)."""
+    names replaced as `names` says (`short_names`), and the file names it spells as
+    strings as `files` says."""
     tokens = _tokens(source)
     names = names or {}
+    files = files or {}
     lines: list[str] = []
     line: list[tokenize.TokenInfo] = []
     depth = 0
@@ -164,6 +173,8 @@ def minify(source: str, *, names: dict[str, str] | None = None) -> str:
     for tok in tokens:
         if tok.type == tokenize.NAME and tok.string in names:
             tok = tok._replace(string=names[tok.string])
+        elif tok.type == tokenize.STRING and tok.string[1:-1] in files:
+            tok = tok._replace(string=repr(files[tok.string[1:-1]]))
         if tok.type == tokenize.INDENT:
             depth += 1
             joinable = False
@@ -193,50 +204,67 @@ NAMES = "names.py"
 
 
 def names_module(modules: dict[str, str]) -> str:
-    """names.py, which main.py runs first: every global name that the modules bind, set
-    to None, so that the table of the board's namespace is made once, at boot, at the
-    bottom of the heap, instead of growing between the overlays' code."""
+    """names.py, which main.py runs first: every global name of the board's namespace (the
+    names that the overlays bind, and those that the resident modules bind at their top
+    level or declare global) set to None, so that the namespace's table is made once, at
+    boot, at the bottom of the heap, instead of growing between the overlays' code."""
     bound: set[str] = set()
-    for text in modules.values():
+    for module, text in modules.items():
         tokens = _tokens(text)
+        depth = 0
+        in_global = in_import = False
         for k, tok in enumerate(tokens):
+            if tok.type == tokenize.INDENT:
+                depth += 1
+            elif tok.type == tokenize.DEDENT:
+                depth -= 1
+            elif tok.type == tokenize.NEWLINE or tok.string == ";":
+                in_global = in_import = False
+            if tok.string in ("import", "from"):
+                in_import = True
+            if tok.type != tokenize.NAME or keyword.iskeyword(tok.string):
+                in_global = in_global or tok.string == "global"
+                continue
             after = tokens[k + 1].string if k + 1 < len(tokens) else ""
             before = tokens[k - 1].string if k else ""
-            if (
-                tok.type == tokenize.NAME
-                and before != "."
-                and (after in ("=", "+=", "-=", ",") or before in ("for", "import", "def"))
-                and not keyword.iskeyword(tok.string)
-                and tok.string not in dir(builtins)
-            ):
+            defines = before in ("import", "def") or (before == "," and in_import)
+            binds = before != "." and (after in ("=", "+=", "-=", ",") or before == "for")
+            top = module not in FUNCTIONS or depth == 0
+            if (in_global or defines or (binds and top)) and tok.string not in dir(builtins):
                 bound.add(tok.string)
     names = sorted(bound)
     # a few names a line: a long chain takes more heap to compile
-    return "".join("=".join(names[k : k + 8]) + "=None\n" for k in range(0, len(names), 8))
+    lines = ["=".join(names[k : k + 8]) + "=None\n" for k in range(0, len(names), 8)]
+    return "".join(lines)
+
+
+def file_names() -> dict[str, str]:
+    """A short name for each file of the board's filesystem (`names`: a short name costs
+    the board's heap less): the first letter of its name, or the next free one."""
+    short: dict[str, str] = {}
+    for name in (NAMES, *MODULES):
+        letter = name[0]
+        while letter in short.values():
+            letter = chr(ord(letter) + 1) if letter != "z" else "A"
+        short[name] = letter
+    return short
 
 
 def board_files(*, minified: bool = True) -> dict[str, str]:
-    """The files of the board's filesystem by name: its modules (minified, as in the hex,
-    or as written) and names.py."""
+    """The files of the board's filesystem by name: its modules and names.py, minified
+    (with short file names) as in the hex, or as written."""
     sources = {name: (BOARD / name).read_text() for name in MODULES}
-    if minified:
-        names = short_names(list(sources.values()))
-        sources = {name: minify(text, names=names) for name, text in sources.items()}
-    return {NAMES: names_module(sources), **sources}
-
-
-def board_modules() -> dict[str, str]:
-    """The board's modules, minified, by file name (one name map for all)."""
-    sources = [(BOARD / name).read_text() for name in MODULES]
-    names = short_names(sources)
-    return {
-        name: minify(source, names=names) for name, source in zip(MODULES, sources, strict=True)
-    }
+    if not minified:
+        return {NAMES: names_module(sources), **sources}
+    names = short_names(list(sources.values()))
+    files = file_names()
+    sources = {name: minify(text, names=names, files=files) for name, text in sources.items()}
+    return {files[NAMES]: names_module(sources)} | {files[n]: t for n, t in sources.items()}
 
 
 def board_script() -> str:
     """The main.py that goes into the hex as its script."""
-    return minify((BOARD / ENTRY).read_text())
+    return minify((BOARD / ENTRY).read_text(), files=file_names())
 
 
 def filesystem_image(files: dict[str, bytes]) -> bytes:

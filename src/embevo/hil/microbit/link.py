@@ -1,10 +1,10 @@
-"""The micro:bit's compact HIL protocol (mb1) behind the host's protocol.
+"""The micro:bit's compact HIL protocol (mb2) behind the host's protocol.
 
-`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO mb1`` it passes
+`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO mb2`` it passes
 every line through unchanged, so a generic board works as before; from then on it
-translates: the host's INIT, STEP, FINISH, CLOSE and HELLO lines into mb1 lines of at
+translates: the host's INIT, STEP, FINISH, CLOSE and HELLO lines into mb2 lines of at
 most `MAX_TO_BOARD` bytes (the micro:bit's UART buffer), and the board's lines back into
-the host's protocol for `HilHost`. A line from the board that fails the mb1 check is
+the host's protocol for `HilHost`. A line from the board that fails the mb2 check is
 handed on as a line that fails the host's checksum, so the host names every
 fault as it does for a generic board. The board's free heap, which it reports in HELLO,
 READY, END and FINAL, is kept: `min_free_heap`.
@@ -20,14 +20,22 @@ import numpy as np
 from embevo.hil import protocol as P
 from embevo.hil.host import Transport
 
-VERSION = (
-    "mb1"  # the micro:bit protocol's own version, beside the host's (protocol.PROTOCOL_VERSION)
-)
+VERSION = "mb2"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
 MAX_TO_BOARD = 63  # bytes, newline included
 KINDS = {"i": "initial", "e": "reevaluation", "c": "challenger"}
 EVENTS = {"i": "initial", "a": "adopted", "r": "rejected", "e": "reevaluated", "s": "restart"}
 ENDS = {"r": "replaced", "s": "restart", "n": "end"}
+# The board's NAK and ERR codes (a message's text would take the board's heap), spelled
+# out for the host: {} is the number that follows the code.
+REPLIES = {
+    ("NAK", "c"): "corrupted line",
+    ("NAK", "s"): "expected step {}",
+    ("NAK", "u"): "unknown message",
+    ("ERR", "i"): "no run: INIT first",
+    ("ERR", "v"): f"protocol version mismatch: this board speaks {VERSION}",
+    ("ERR", "r"): "cannot resume at slot {}: no journal of this run holds it",
+}
 # The INIT parameters the board takes, and the core's defaults of those it does not.
 TAKES = ("n_genes", "seed", "hall_of_fame_size", "restart_after")
 DEFAULTS = {
@@ -49,13 +57,13 @@ def check(payload: bytes) -> str:
 
 
 def frame(payload: str) -> bytes:
-    """One mb1 line."""
+    """One mb2 line."""
     data = payload.encode("ascii")
     return data + b"*" + check(data).encode("ascii") + b"\n"
 
 
 def parse(line: bytes) -> list[str] | None:
-    """The fields of a mb1 line, or None if it is not one (bad check or framing)."""
+    """The fields of a mb2 line, or None if it is not one (bad check or framing)."""
     data = line.replace(b"\x00", b"").rstrip(b"\r\n")
     star = data.rfind(b"*")
     if star < 0 or len(data) - star - 1 != 8 or any(b < 0x20 or b > 0x7E for b in data):
@@ -72,17 +80,24 @@ def fixed(x: float) -> str:
 
 
 def single(text: str) -> float | None:
-    """An mb1 float (8 hex digits of a single) as a double; "-" is None.
+    """An mb2 float (8 hex digits of a single) as a double; "-" is None.
 
-    The double is the shortest decimal that gives back that single: the board's 0.01 (the
-    single nearest to it, 0.00999999977...) is the host's 0.01, so that the host's checks
-    of the run's ranges hold for a board that computes in single precision.
+    The micro:bit's floats are singles without their last 2 bits (30 bits: MicroPython
+    keeps a float in a tagged word), so the double is the shortest decimal whose single,
+    cut to 30 bits, is the board's: the board's 0.01 (0.009999998) is the host's 0.01, and
+    the host's checks of the run's ranges hold for a board that computes that way.
     """
     if text == "-":
         return None
     if len(text) != 8:
         raise ValueError(text)
-    return float(str(np.float32(struct.unpack(">f", bytes.fromhex(text))[0])))
+    bits = int(text, 16) & ~3
+    value = struct.unpack(">f", bytes.fromhex(text))[0]
+    for digits in range(1, 10):
+        shortest = float(f"{value:.{digits}g}")
+        if struct.unpack(">I", struct.pack(">f", shortest))[0] & ~3 == bits:
+            return shortest
+    return float(str(np.float32(value)))
 
 
 def _double(text: str) -> str:
@@ -90,7 +105,7 @@ def _double(text: str) -> str:
 
 
 class CompactLink(Transport):
-    """A transport that speaks mb1 to a micro:bit board (see the module docstring)."""
+    """A transport that speaks mb2 to a micro:bit board (see the module docstring)."""
 
     def __init__(self, inner: Transport) -> None:
         self.inner = inner
@@ -116,7 +131,7 @@ class CompactLink(Transport):
         elif kind == "INIT":
             line = frame(self._init(fields))
         elif kind == "HELLO":
-            line = frame(f"HELLO {VERSION} host")
+            line = frame("HELLO")  # short: it may wait in the UART beside an INIT
         else:
             line = frame(payload)
         if len(line) > MAX_TO_BOARD:
@@ -128,7 +143,7 @@ class CompactLink(Transport):
 
     def _init(self, fields: list[str]) -> str:
         # INIT 2 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
-        # INIT mb1 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+        # INIT mb2 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
         n_in, n_out, algorithm, slots, step = fields[2:7]
         params: dict[str, str] = {}
         for item in fields[7:]:
@@ -147,7 +162,7 @@ class CompactLink(Transport):
             raise P.ProtocolError("n_genes must be (n_in + 1) * n_out for the micro:bit board")
         restart = params.get("restart_after", "7") if algorithm == "restart" else "-"
         return (
-            f"INIT {VERSION} {n_in} {n_out} {algorithm} {slots} {step} {params.get('seed', '0')}"
+            f"INIT {VERSION} {n_in} {n_out} {algorithm[0]} {slots} {step} {params.get('seed', '0')}"
             f" {params.get('hall_of_fame_size', '-')} {params.get('recovery_steps', '60')}"
             f" {params.get('evaluation_steps', '60')} {restart}"
         )
@@ -210,7 +225,9 @@ class CompactLink(Transport):
         if kind == "FINAL":
             self._heap(f[3])
             return " ".join(["FINAL", f[1], _double(f[2])] + [_double(t) for t in f[4:]])
-        return " ".join(f)  # NAK, ERR, CLOSED
+        if len(f) > 1 and (kind, f[1]) in REPLIES:
+            return f"{kind} " + REPLIES[kind, f[1]].format(*f[2:3])
+        return " ".join(f)  # CLOSED, an ERR with the board's exception
 
     def close(self) -> None:
         self.inner.close()
@@ -226,7 +243,7 @@ def _param(text: str) -> object:
 
 
 def _spoiled(line: bytes) -> bytes:
-    """`line` made sure to fail the host's checksum (a corrupted mb1 line)."""
+    """`line` made sure to fail the host's checksum (a corrupted mb2 line)."""
     data = line.rstrip(b"\r\n")
     star = data.rfind(b"*")
     payload = data[:star] if star >= 0 else data

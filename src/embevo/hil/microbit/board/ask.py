@@ -21,19 +21,21 @@ if pending is None:
                 while True:
                     u = 2.0 * rnd() - 1.0
                     v = 2.0 * rnd() - 1.0
-                    q = u * u + v * v
-                    if 0.0 < q < 1.0:
+                    x = u * u + v * v
+                    if 0.0 < x < 1.0:
                         break
-                q = math.sqrt(-2.0 * math.log(q) / q)
-                spare = v * q
-                g = u * q
+                x = math.sqrt(-2.0 * math.log(x) / x)
+                spare = v * x
+                g = u * x
             else:
                 spare = None
             x = champion[j] + (0.0 + sigma * g)
+            # in the core's default gene range, -4 to 4
             if clip:
-                x = gene_min if x < gene_min else (gene_max if x > gene_max else x)
+                x = -4.0 if x < -4.0 else (4.0 if x > 4.0 else x)
             else:
-                while x < gene_min or x > gene_max:
-                    x = 2.0 * gene_max - x if x > gene_max else 2.0 * gene_min - x
+                while x < -4.0 or x > 4.0:
+                    x = 8.0 - x if x > 4.0 else -8.0 - x
             challenger[j] = x
         pending = challenger
+rnd = None  # (rnd.py)

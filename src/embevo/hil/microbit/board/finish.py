@@ -13,5 +13,5 @@ else:
         send("HOF %s %d %d %s %s" % (hx(g[0]), g[1], g[2], g[3], " ".join([hx(x) for x in g[4]])))
     g = " ".join([hx(x) for x in champion])
     send("FINAL %d %s %d %s" % (slots, hx(champion_fitness), mem(), g))
-    g = None
+    g = hx = None  # (hx.py)
     running = False

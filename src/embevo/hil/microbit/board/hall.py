@@ -5,14 +5,15 @@
 # once replaced, the champion's otherwise). An entry is [score, evaluations, adopted_at,
 # ended_by, genome]; the higher score first, then the earlier reign.
 if ended is not None:
-    r = ended
+    u = ended
     j = len(hall)
     while j > 0 and not (
-        hall[j - 1][0] > r[0] or (hall[j - 1][0] == r[0] and hall[j - 1][2] <= r[2])
+        hall[j - 1][0] > u[0] or (hall[j - 1][0] == u[0] and hall[j - 1][2] <= u[2])
     ):
         j -= 1
     if hall_of_fame_size is None or j < hall_of_fame_size:
         if len(hall) == hall_of_fame_size:
             hall.pop()
-        hall.insert(j, [r[0], r[1], r[2], why, list(challenger if why == "r" else champion)])
-    r = ended = None
+        gc.collect()  # the new lists then go to the heap's lowest holes
+        hall.insert(j, [u[0], u[1], u[2], why, list(challenger if why == "r" else champion)])
+    u = ended = None

@@ -1,6 +1,7 @@
 # ruff: noqa: F821
 # The journal on the micro:bit board (an overlay of m.py, run in its globals after
-# tell.py), and the slot's END line. After every slot, before its END, the board writes
+# tell.py and ask.py), and the slot's END line (made last: it stays on the heap until the
+# next step, out of the way of the compiler). After every slot, before its END, the board writes
 # the run's INIT fields (but the slot count and step) and the fitness of every slot so
 # far, 4 bytes each (single precision, little-endian), to one of two files in turn: the
 # micro:bit has no rename and no append, so the file it did not write last is always
@@ -19,19 +20,20 @@ if journaled:
         u.write(v)
         j -= len(v)
     h.close()
-u.write(struct.pack("<f", fit))
+u.write(struct.pack("<f", fitness))
 u.close()
 journal_name = g
 journaled += 1
 h = u = v = None
-end_line = "END %d %d %s %s %s %s %d %s %d" % (
-    step_no,
+cache = "END %d %d %s %s %s %s %d %s %d" % (
+    base + steps,
     slots - 1,
-    kind,
+    told,
     event,
-    hx(fit),
+    hx(fitness),
     hx(sigma),
     reevaluations,
     hx(champion_fitness),
     mem(),
 )
+hx = None  # (hx.py)

@@ -12,11 +12,11 @@ try:
             if h.read(len(head)) != head:
                 raise ValueError
     if slots < journaled:
-        fit = h.read(4)
-        fit = struct.unpack("<f", fit)[0] if len(fit) == 4 else None
-        if fit is None or fit != fit:  # short, or erased flash (NaN)
+        fitness = h.read(4)
+        fitness = struct.unpack("<f", fitness)[0] if len(fitness) == 4 else None
+        if fitness is None or fitness != fitness:  # short, or erased flash (NaN)
             raise ValueError
-        todo.extend(("ask.py", "tell.py", "resume.py"))
+        todo.extend(("rnd.py", "ask.py", "tell.py", "resume.py"))
     else:
         if h:
             h.close()
@@ -30,4 +30,4 @@ except (OSError, ValueError):
         h = None
         todo.extend(("make.py", "resume.py"))
     else:
-        send("ERR cannot resume at slot %d: no journal of this run holds it" % journaled)
+        send("ERR r %d" % journaled)  # the link says: cannot resume at slot ...

@@ -1,6 +1,6 @@
 # ruff: noqa: F821
 # The algorithm's tell on the micro:bit board (embevo.core.online; an overlay of m.py, run
-# in its globals at each slot boundary): the fitness `fit` of the slot asked for last, and
+# in its globals at each slot boundary): the fitness `fitness` of the slot asked for last, and
 # its `event`. When a reign ends, hall.py runs next (and fresh.py after it, for a
 # restart). Words are letters, on the line too (a word would hold heap):
 #   kind of a slot:   i initial, e reevaluation (of the champion), c challenger
@@ -8,23 +8,24 @@
 #   end of a reign:   r replaced, s restart, n end (the run finished)
 g = pending
 pending = None
+told = kind  # for the END line (journal.py runs after ask.py)
 slots += 1
 if kind == "e":
-    reign[0] = reign[0] + fit
+    reign[0] = reign[0] + fitness
     reign[1] += 1
-    champion_fitness = reign[0] / reign[1] if average else fit
+    champion_fitness = reign[0] / reign[1] if average else fitness
     reevaluations += 1
     event = "e"
     if restart_after is not None and reevaluations >= restart_after:
         why = "s"
         ended = reign
         reign = None
-        todo[0:0] = ("hall.py", "fresh.py")  # before the rest
-        sigma = sigma_min if restart_at_min else sigma_init
+        todo[0:0] = ("hall.py", "rnd.py", "fresh.py")  # before the rest
+        sigma = 1.0  # restart_sigma "init": sigma_init
         reevaluations = 0
         event = "s"
-elif kind == "c" and not fit > champion_fitness:
-    sigma = min(2.0 * sigma, sigma_max)
+elif kind == "c" and not fitness > champion_fitness:
+    sigma = min(2.0 * sigma, 4.0)  # sigma_max
     event = "r"
 else:
     event = "i"
@@ -33,9 +34,10 @@ else:
         ended = reign
         todo.insert(0, "hall.py")
         champion, challenger = g, champion
-        sigma = sigma_min
+        sigma = 0.01  # sigma_min
         reevaluations = 0
         event = "a"
-    champion_fitness = fit
-    reign = [fit, 1, slots - 1]
+    champion_fitness = fitness
+    gc.collect()  # the new list then goes to the heap's lowest hole
+    reign = [fitness, 1, slots - 1]
 g = None
