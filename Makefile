@@ -1,5 +1,6 @@
 # The README's two commands: `make reproduce` (the main job) and `make test`.
-# `reproduce` installs only what the main job needs; `test` adds the test extras.
+# `reproduce` installs only what the main job needs; `test` adds the test extras. Both then
+# compile the simulator's kernels into numba's cache (`embevo.sim.warm`), once per install.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -14,10 +15,12 @@ $(BIN)/python:
 
 $(MAIN_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m embevo.sim.warm
 	touch $(MAIN_STAMP)
 
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m embevo.sim.warm
 	touch $(MAIN_STAMP) $(TEST_STAMP)
 
 venv: $(TEST_STAMP)

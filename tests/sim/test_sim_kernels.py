@@ -1,6 +1,11 @@
-"""The kernels' shape: plugged-in hooks, the robots' cell list, borrowed bundles."""
+"""The kernels' shape: plugged-in hooks, the robots' cell list, borrowed bundles, the warm-up."""
 
 from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +180,14 @@ def test_a_slot_run_in_pieces_ends_as_one_run(shared: bool, parallel: bool) -> N
         parts.run_slot_part(g, 7, 5, 4, sums)
     with pytest.raises(EmbevoError, match="fitness"):
         parts.run_slot_part(g, 7, 0, 1, np.zeros(n + 1))
+
+
+@pytest.mark.slow
+def test_warm_fills_the_cache_that_a_later_process_loads(tmp_path: Path) -> None:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    command = [sys.executable, "-m", "embevo.sim.warm"]
+    first = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    again = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    assert "compiled and cached" in first.stdout
+    assert "were already cached" in again.stdout
+    assert any(tmp_path.rglob("*slot_independent*.nbi"))
