@@ -37,7 +37,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit, types
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.core.datamodel import models
+from numba.extending import intrinsic, register_model
 
 SKIN = 1e-7  # metres: the gap a stopped robot keeps from what it touched
 _NO_HIT = 2.0  # a sweep fraction meaning "no contact within this move"
@@ -61,23 +62,54 @@ kernel = njit(**_OPTIONS)
 inlined = njit(inline="always", **_OPTIONS)
 
 
-@intrinsic
-def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
-    """The bundle (or array) again, its arrays without an owner (a null meminfo).
+class BorrowedArray(types.Array):
+    """An array type that numba never reference-counts: an array that its caller keeps alive.
 
-    Why: numba counts references to every array it passes to a function, with atomic
-    increments and decrements that also keep the compiler from holding values in registers
-    across the call. The slot drivers borrow their bundles once, while the caller keeps
-    them alive, so the calls of the robot loop count nothing; numba's threaded loops do the
-    same to their arrays, which is why a ``prange`` loop was fast on one thread and a
-    ``range`` loop was not.
+    Why: numba counts references to every array a compiled function is given, with a call
+    of ``NRT_incref`` at its entry and of ``NRT_decref`` at its exit for each one (an atomic
+    operation, or for an array without an owner a test of a null pointer; either way a call
+    that the optimiser cannot see through, so it also reloads what it held in registers). A
+    robot-step hands the bundles' twenty-odd arrays to several functions: some hundred such
+    calls, about a third of its time. Views and copies of a borrowed array are plain arrays.
     """
 
-    def plain(context, builder, ty, value):
+    def __init__(self, dtype: Any, ndim: int, layout: str, readonly: bool = False) -> None:
+        plain = types.Array(dtype, ndim, layout, readonly=readonly)
+        super().__init__(dtype, ndim, layout, readonly=readonly, name=f"borrowed {plain.name}")
+
+
+@register_model(BorrowedArray)
+class _BorrowedArrayModel(models.ArrayModel):
+    """An array's layout, with no owner for numba's reference counting to find."""
+
+    def traverse(self, builder: Any) -> list:
+        return []
+
+
+def _borrowed_type(ty: Any) -> Any:
+    if isinstance(ty, types.Array) and not isinstance(ty, BorrowedArray):
+        return BorrowedArray(ty.dtype, ty.ndim, ty.layout, readonly=not ty.mutable)
+    if isinstance(ty, types.NamedTuple):
+        return types.NamedTuple([_borrowed_type(t) for t in ty.types], ty.instance_class)
+    return ty
+
+
+@intrinsic
+def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
+    """The bundle (or array) again, its arrays of type :class:`BorrowedArray` (and without an
+    owner: a null meminfo), for as long as the caller keeps the originals alive.
+
+    The drivers borrow their bundles once, so that nothing in the robot loop counts
+    references (numba's threaded loops do the same to their arrays, which is why a
+    ``prange`` loop was fast on one thread and a ``range`` loop was not).
+    """
+    result = _borrowed_type(bundle)
+
+    def plain(context, builder, ty, out_ty, value):
         if not isinstance(ty, types.Array):
             return value
         ary = context.make_array(ty)(context, builder, value=value)
-        out = context.make_array(ty)(context, builder)
+        out = context.make_array(out_ty)(context, builder)
         for name in ("nitems", "itemsize", "data", "shape", "strides"):
             setattr(out, name, getattr(ary, name))
         out.meminfo = cgutils.get_null_value(out.meminfo.type)
@@ -87,14 +119,14 @@ def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
     def codegen(context, builder, signature, args):
         ty = signature.args[0]
         if not isinstance(ty, types.BaseTuple):
-            return plain(context, builder, ty, args[0])
+            return plain(context, builder, ty, result, args[0])
         values = [
-            plain(context, builder, t, builder.extract_value(args[0], k))
-            for k, t in enumerate(ty.types)
+            plain(context, builder, t, r, builder.extract_value(args[0], k))
+            for k, (t, r) in enumerate(zip(ty.types, result.types, strict=True))
         ]
-        return context.make_tuple(builder, ty, values)
+        return context.make_tuple(builder, result, values)
 
-    return bundle(bundle), codegen
+    return result(bundle), codegen
 
 
 class Geometry(NamedTuple):
