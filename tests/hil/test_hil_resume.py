@@ -157,3 +157,28 @@ def test_resume_takes_the_unfinished_runs_own_settings(py_board, tmp_path, monke
     with Store(out) as store:
         rows = store.slot_rows(store.runs()[0]["run_id"])
         assert [(r[1], r[2], r[4], r[3]) for r in rows] == reference.trace()
+
+
+def test_hil_and_thymio_resume_only_their_own_runs(py_board, tmp_path, monkeypatch, capsys):
+    # Both are logged alike; a Thymio run has its own entry besides. Neither command may pick
+    # up the other's unfinished run, and each says which command would.
+    folder, argv = py_board
+    monkeypatch.chdir(folder)
+    out = str(tmp_path / "results")
+    proxy = str(Path(__file__).resolve().parent / "fault_proxy.py")
+    stalling = f"{sys.executable} {proxy} stall 35 -- {' '.join(argv)}"
+    shape = ["--slots", "20", "--recovery-steps", "5", "--evaluation-steps", "5"]
+    stalled = ["hil", "--spawn", stalling, "--timeout", "1", "--retries", "0", *shape]
+    assert main([*stalled, "--out", out]) == 2
+    capsys.readouterr()
+    assert main(["thymio", "--tcp", "127.0.0.1:1", "--resume", out]) == 2
+    err = capsys.readouterr().err
+    assert "no unfinished Thymio run to resume" in err
+    assert "it holds an unfinished HIL run: `embevo hil --resume`" in err
+    with Store(out) as store:  # now the run is a Thymio run
+        (run,) = store.runs()
+        store.set_meta(f"thymio-run:{run['run_id']}", {"rate": 10.0, "watchdog": 1.0})
+    assert main(["hil", "--spawn", " ".join(argv), "--resume", out]) == 2
+    err = capsys.readouterr().err
+    assert "no unfinished HIL run to resume" in err
+    assert "it holds an unfinished Thymio run: `embevo thymio --resume`" in err

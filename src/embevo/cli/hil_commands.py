@@ -227,28 +227,42 @@ def _transport(args: argparse.Namespace) -> Any:
     return CompactLink(SpawnTransport(args.spawn))
 
 
-def _resumable_run(args: argparse.Namespace) -> tuple[Any, int, Any, str, list[Any]]:
-    """The store, run id, settings, label and logged slots of the unfinished run in --resume."""
+def _resumable_run(
+    args: argparse.Namespace, *, thymio: bool = False
+) -> tuple[Any, int, Any, str, list[Any]]:
+    """The store, run id, settings, label and logged slots of the unfinished run in --resume:
+    a HIL run, or with `thymio` a Thymio run (both are logged alike, so the two are told apart
+    by the Thymio's own entry)."""
     from embevo.experiment.store import Store
 
     store = Store(args.resume)
     try:
-        return (store, *_logged_run(store, args))
+        return (store, *_logged_run(store, args, thymio=thymio))
     except BaseException:
         store.close()
         raise
 
 
-def _logged_run(store: Any, args: argparse.Namespace) -> tuple[int, Any, str, list[Any]]:
+def _logged_run(
+    store: Any, args: argparse.Namespace, *, thymio: bool
+) -> tuple[int, Any, str, list[Any]]:
     from embevo.hil.host import HilSettings, SlotReport
+
+    def is_thymio(run: dict[str, Any]) -> bool:
+        return store.get_meta(f"thymio-run:{run['run_id']}") is not None
 
     runs = [r for r in store.runs() if store.get_meta(f"hil-run:{r['run_id']}") is not None]
     if args.label is not None:
         runs = [r for r in runs if r["algorithm"] == args.label]
-    unfinished = [r for r in runs if not r["finished"]]
+    unfinished = [r for r in runs if not r["finished"] and is_thymio(r) == thymio]
     if not unfinished:
         what = f" of label {args.label!r}" if args.label else ""
-        raise EmbevoError(f"--resume {args.resume}: no unfinished HIL run{what} to resume")
+        kind, other, command = ("Thymio", "HIL", "hil") if thymio else ("HIL", "Thymio", "thymio")
+        hint = ""
+        if any(not r["finished"] for r in runs):  # only runs of the other kind are unfinished
+            hint = f" (it holds an unfinished {other} run: `embevo {command} --resume` goes on"
+            hint += " with it)"
+        raise EmbevoError(f"--resume {args.resume}: no unfinished {kind} run{what} to resume{hint}")
     run = unfinished[-1]
     run_id, label = run["run_id"], run["algorithm"]
     settings = HilSettings(**store.get_meta(f"hil-run:{run_id}")["settings"])

@@ -121,16 +121,8 @@ def run_thymio(args: argparse.Namespace) -> int:
         if given:
             options = ", ".join("--" + key.replace("_", "-") for key in given)
             raise EmbevoError(f"--resume takes the run's settings from its folder: drop {options}")
-        if args.label is None:
-            args.label = _unfinished_label(args.resume)
-        db["store"], db["run_id"], settings, label, resume = hil._resumable_run(args)
+        db["store"], db["run_id"], settings, label, resume = hil._resumable_run(args, thymio=True)
         extra = db["store"].get_meta(f"thymio-run:{db['run_id']}")
-        if extra is None:
-            db["store"].close()
-            raise EmbevoError(
-                f"--resume {args.resume}: run {label!r} is a HIL run, not a Thymio run"
-                " (resume it with `embevo hil --resume`)"
-            )
         rate, watchdog = extra["rate"], extra["watchdog"]
     else:
         for key, value in RUN_DEFAULTS.items():
@@ -219,21 +211,6 @@ def _drive(
         progress.close()
         signal.signal(signal.SIGTERM, previous)
     return result, link
-
-
-def _unfinished_label(folder: str) -> str:
-    """The label of the last unfinished Thymio run in `folder` (so that --resume finds it)."""
-    from embevo.experiment.store import Store
-
-    with Store(folder) as store:
-        runs = [
-            r
-            for r in store.runs()
-            if store.get_meta(f"thymio-run:{r['run_id']}") is not None and not r["finished"]
-        ]
-    if not runs:
-        raise EmbevoError(f"--resume {folder}: no unfinished Thymio run to resume")
-    return runs[-1]["algorithm"]
 
 
 def _settings(args: argparse.Namespace) -> Any:
