@@ -21,25 +21,9 @@ import time
 from pathlib import Path
 
 from embevo.hil.host import HilHost, HilSettings, SpawnTransport
+from embevo.hil.microbit.emulator import qemu_command
 from embevo.hil.microbit.firmware import BOARD, ENTRY, MODULES, board_files, write_hex
 from embevo.hil.microbit.link import CompactLink
-
-
-def qemu(hex_path: Path) -> list[str]:
-    return [
-        "qemu-system-arm",
-        "-M",
-        "microbit",
-        "-device",
-        f"loader,file={hex_path}",
-        "-nographic",
-        "-serial",
-        "stdio",
-        "-display",
-        "none",
-        "-monitor",
-        "none",
-    ]
 
 
 def main() -> int:
@@ -66,7 +50,7 @@ def main() -> int:
         evaluation_steps=args.steps,
         hall_of_fame_size=4,
     )
-    link = CompactLink(SpawnTransport(qemu(hex_path)))
+    link = CompactLink(SpawnTransport(qemu_command(hex_path)))
     try:
         host = HilHost(link, settings, timeout=10.0, hello_timeout=60.0)
         t0 = time.perf_counter()

@@ -1,14 +1,24 @@
 """The real micro:bit v1 firmware, emulated by QEMU (`-M microbit`): the hex of `embevo
-firmware --board microbit` boots with the board program in its filesystem and says HELLO
-mb2 with its free heap. Skipped without qemu-system-arm (Debian package; .ci/run installs it)."""
+firmware --board microbit` boots with the board program in its filesystem, runs HIL runs
+(and resumes after a reset inside the same QEMU process, whose flash keeps the journal),
+and takes the same decisions as embevo.core on a scripted fitness. Skipped without
+qemu-system-arm (Debian package; .ci/run installs it). Every QEMU started here is killed
+when its test ends."""
 
+import contextlib
+import math
 import shutil
+import socket
+import time
 
 import pytest
+from mb_helpers import SETTINGS
 
 from embevo.cli.main import main
-from embevo.hil.host import HilHost, SpawnTransport
-from embevo.hil.microbit.link import CompactLink
+from embevo.core import RestartOnline
+from embevo.hil.host import HilHost, HilSettings, SpawnTransport, Transport
+from embevo.hil.microbit.emulator import qemu_command
+from embevo.hil.microbit.link import EVENTS, KINDS, CompactLink, fixed, frame, parse, single
 
 QEMU = shutil.which("qemu-system-arm")
 needs_qemu = pytest.mark.skipif(
@@ -16,28 +26,22 @@ needs_qemu = pytest.mark.skipif(
 )
 
 
-def qemu_command(hex_path):
-    return [
-        "qemu-system-arm",
-        "-M",
-        "microbit",
-        "-device",
-        f"loader,file={hex_path}",
-        "-nographic",
-        "-serial",
-        "stdio",
-        "-display",
-        "none",
-        "-monitor",
-        "none",
-    ]
-
-
 @pytest.fixture(scope="module")
 def hex_file(tmp_path_factory):
     out = tmp_path_factory.mktemp("fw")
     assert main(["firmware", "--board", "microbit", "--out", str(out)]) == 0
     return out / "embevo-microbit.hex"
+
+
+@contextlib.contextmanager
+def emulated(hex_file, monitor=None):
+    """A CompactLink to a QEMU micro:bit running `hex_file` (QEMU killed at the end)."""
+    link = CompactLink(SpawnTransport(qemu_command(hex_file, monitor=monitor)))
+    try:
+        yield link
+    finally:
+        link.inner.proc.kill()
+        link.inner.proc.wait()
 
 
 def _flash(hex_text):
@@ -70,36 +74,6 @@ def test_the_hex_holds_the_board_program(hex_file):
     assert bytes(flash[a] for a in range(FS_START, FS_END)) == filesystem_image(files)
 
 
-@needs_qemu
-def test_the_emulated_micro_bit_boots_and_says_hello(hex_file):
-    from mb_helpers import SETTINGS
-
-    link = CompactLink(SpawnTransport(qemu_command(hex_file)))
-    try:
-        hello = HilHost(link, SETTINGS, hello_timeout=30.0).wait_hello()
-    finally:
-        link.inner.proc.kill()
-    assert hello.type == "HELLO" and link.compact
-    assert link.min_free_heap is not None and link.min_free_heap > 1000
-
-
-@needs_qemu
-@pytest.mark.xfail(
-    strict=True,
-    reason="the board program does not fit the micro:bit's heap yet: INIT and the first"
-    " slot work, then an overlay fails with MemoryError (about 3.6 KB free between them)",
-)
-def test_a_short_hil_run_on_the_emulated_micro_bit(hex_file):
-    from mb_helpers import SETTINGS
-
-    link = CompactLink(SpawnTransport(qemu_command(hex_file)))
-    try:
-        result = HilHost(link, SETTINGS, timeout=10.0, hello_timeout=30.0).run()
-    finally:
-        link.inner.proc.kill()
-    assert len(result.slots) == SETTINGS.slots
-
-
 def test_the_filesystem_image_chains_chunks_as_the_firmware_does():
     from embevo.hil.microbit.firmware import CHUNK, filesystem_image
 
@@ -112,3 +86,142 @@ def test_the_filesystem_image_chains_chunks_as_the_firmware_does():
     assert second[0] == 1 and second[127] == 0xFF
     assert third[0] == 0xFE and third[1] == 2 + 1 + 2 and third[3:6] == b"cxy"
     assert set(image[3 * CHUNK :]) == {0xFF}
+
+
+@needs_qemu
+def test_a_short_hil_run_on_the_emulated_micro_bit(hex_file):
+    with emulated(hex_file) as link:
+        result = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
+    assert [r.slot for r in result.slots] == list(range(SETTINGS.slots))
+    assert 1 <= len(result.hall_of_fame) <= SETTINGS.hall_of_fame_size
+    assert len(result.champion) == 18
+    assert link.min_free_heap is not None and link.min_free_heap > 1000
+
+
+@needs_qemu
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=False,
+    reason="the heap left between the overlays shrinks as the hall of fame fills: a run"
+    " of a hundred slots may end with MemoryError (it did at slot 39 here)",
+)
+def test_a_longer_restart_online_run_logs_its_hall_of_fame(hex_file):
+    # The CI's run (600 slots of 60 + 60 steps take minutes: benchmarks/microbit_hil.py)
+    settings = HilSettings(slots=100, recovery_steps=4, evaluation_steps=4, hall_of_fame_size=4)
+    with emulated(hex_file) as link:
+        result = HilHost(link, settings, timeout=20.0, hello_timeout=30.0).run()
+    assert len(result.slots) == 100
+    assert {r.event for r in result.slots} >= {"initial", "restart"}
+    print(f"smallest free heap {link.min_free_heap} bytes; the final hall of fame:")
+    for entry in result.hall_of_fame:
+        print(f"  {entry['score']:.6g} {entry['evaluations']} {entry['adopted_at']}")
+        print(f"    {entry['ended_by']} {entry['genome']}")
+    assert len(result.hall_of_fame) == 4
+
+
+class ResetAt(Transport):
+    """A transport that resets the emulated board (QEMU monitor `system_reset`) instead of
+    writing the STEP line of step `step` (the reset loses it)."""
+
+    def __init__(self, inner, monitor, step):
+        self.inner, self.monitor, self.step = inner, monitor, step
+        self.description = inner.description
+
+    def write(self, data):
+        if self.step is not None and data.startswith(f"STEP {self.step} ".encode()):
+            self.step = None
+            with socket.socket(socket.AF_UNIX) as s:
+                s.connect(str(self.monitor))
+                s.sendall(b"system_reset\n")
+                time.sleep(0.5)
+            return
+        self.inner.write(data)
+
+    def readline(self, timeout):
+        return self.inner.readline(timeout)
+
+    def close(self):
+        self.inner.close()
+
+
+@needs_qemu
+@pytest.mark.xfail(
+    strict=False,
+    reason="after QEMU's system_reset the board boots and the host resumes it, but the"
+    " replay of the journal runs out of heap (the board stops answering)",
+)
+def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
+    with emulated(hex_file) as link:
+        reference = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
+    monitor = tmp_path / "monitor.sock"
+    spawn = SpawnTransport(qemu_command(hex_file, monitor=monitor))
+    link = CompactLink(ResetAt(spawn, monitor, step=45))  # in the middle of slot 11
+    warnings = []
+    try:
+        result = HilHost(
+            link, SETTINGS, timeout=20.0, hello_timeout=30.0, warn=warnings.append
+        ).run()
+    finally:
+        spawn.proc.kill()
+        spawn.proc.wait()
+    assert result.resets == 1, warnings
+    assert any("the board has reset" in w for w in warnings), warnings
+    assert result.trace() == reference.trace()
+    assert result.champion == reference.champion
+    assert result.hall_of_fame == reference.hall_of_fame
+
+
+def _scripted_value(slot):
+    """The speed that makes the scripted fitness of `slot` (on the board's 2**-14 grid)."""
+    return ((slot * 7919) % 97 + 1) / 128.0
+
+
+@needs_qemu
+def test_the_board_takes_the_cores_decisions_on_a_scripted_fitness(hex_file):
+    # Readings 1 and no turn: each scored step adds the slot's speed, so that a slot's
+    # fitness depends only on the slot. The board counts in its 30-bit floats, the core in
+    # doubles: same events slot by slot, genomes equal within single precision.
+    slots, rec, ev, seed = 40, 2, 3, 11
+    core = RestartOnline(seed=seed, restart_after=3, hall_of_fame_size=3)
+    lines = []
+
+    def ask(payload):
+        link.inner.write(frame(payload))
+        while True:
+            fields = parse(link.inner.readline(20.0))
+            if fields and fields[0] != "HELLO":
+                return fields
+
+    with emulated(hex_file) as link:
+        while parse(link.inner.readline(30.0)) is None:
+            pass  # the stray byte, then the boot HELLO
+        assert ask(f"INIT mb2 8 2 r 0 0 {seed} 3 {rec} {ev} 3")[0] == "READY"
+        length = rec + ev
+        genome = core.ask()
+        for step in range(slots * length + 1):
+            moved = step - 1  # the move this step scores
+            v = _scripted_value(moved // length) if moved % length >= rec else 0.0
+            answer = ask(f"STEP {step} " + fixed(1.0) * 8 + fixed(v) + fixed(0.0))
+            if answer[0] == "END":
+                slot = moved // length
+                fitness = ev * _scripted_value(slot)
+                kind = core.candidate_kind
+                event = core.tell(fitness)
+                lines.append((slot, KINDS[answer[3]], EVENTS[answer[4]]))
+                assert (KINDS[answer[3]], EVENTS[answer[4]]) == (kind, event), f"slot {slot}"
+                assert math.isclose(single(answer[5]), fitness, rel_tol=1e-5)
+                assert math.isclose(single(answer[6]), core.sigma, rel_tol=1e-5)
+                assert int(answer[7]) == core.reevaluations
+                genome = core.ask()
+                answer = parse(link.inner.readline(20.0))
+            assert answer[0] == "OUT", answer
+            for j in range(2):
+                want = math.tanh(sum(genome[9 * j : 9 * j + 9]))
+                assert abs(single(answer[3 + j]) - want) < 1e-4, f"step {step}"
+        final = ask("FINISH")
+        while final[0] == "HOF":
+            final = parse(link.inner.readline(20.0))
+        assert final[0] == "FINAL"
+    core.finish()
+    assert len(lines) == slots and {e for _, _, e in lines} >= {"adopted", "restart"}
+    assert all(abs(single(t) - g) < 1e-4 for t, g in zip(final[4:], core.champion, strict=True))

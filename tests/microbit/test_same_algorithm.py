@@ -54,7 +54,6 @@ class BoardAlgorithm:
                 exec(f.read(), ns)
 
     def ask(self):
-        self.run("rnd.py")
         self.run("ask.py")
         return list(self.ns["pending"])
 

@@ -42,6 +42,18 @@ def register(subparsers: Any) -> None:
     link.add_argument(
         "--spawn", metavar="COMMAND", help='run COMMAND as the board (e.g. "micropython main.py")'
     )
+    link.add_argument(
+        "--emulate",
+        action="store_true",
+        help="with --board microbit: the hex of `embevo firmware --board microbit` on QEMU's"
+        " emulated micro:bit (qemu-system-arm -M microbit; not a real board's speed)",
+    )
+    p.add_argument(
+        "--board",
+        choices=("generic", "microbit"),
+        default="generic",
+        help="the board --emulate emulates (microbit)",
+    )
     p.add_argument("--baud", type=int, default=115200, help="serial baud rate (115200)")
     run = p.add_argument_group("the run (taken from DIR with --resume)")
     run.add_argument("--arena", help="arena name or file (maze)")
@@ -225,6 +237,19 @@ def _transport(args: argparse.Namespace) -> Any:
         return CompactLink(SerialTransport(args.port, args.baud))
     if args.tcp:
         return CompactLink(TcpTransport(args.tcp))
+    if args.emulate:
+        import shutil
+        import tempfile
+
+        from embevo.hil.microbit.emulator import QEMU, qemu_command
+        from embevo.hil.microbit.firmware import write_hex
+
+        if args.board != "microbit":
+            raise EmbevoError("--emulate emulates a micro:bit: add --board microbit")
+        if shutil.which(QEMU) is None:
+            raise EmbevoError(f"--emulate needs {QEMU} (apt-get install qemu-system-arm)")
+        hex_path = write_hex(tempfile.mkdtemp(prefix="embevo-microbit-"))
+        return CompactLink(SpawnTransport(qemu_command(hex_path)))
     return CompactLink(SpawnTransport(args.spawn))
 
 
@@ -340,6 +365,8 @@ def _open_store(
 def _link(args: argparse.Namespace) -> str:
     if args.port:
         return f"serial {args.port} at {args.baud} baud"
+    if args.emulate:
+        return "an emulated micro:bit (QEMU)"
     return f"tcp {args.tcp}" if args.tcp else f"spawn {args.spawn}"
 
 

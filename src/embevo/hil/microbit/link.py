@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import binascii
 import struct
+import time
 
 import numpy as np
 
@@ -23,6 +24,7 @@ from embevo.hil.host import Transport
 VERSION = "mb2"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
 MAX_TO_BOARD = 63  # bytes, newline included
+SETTLE = 1.5  # seconds the first mb2 line waits (CompactLink.write)
 KINDS = {"i": "initial", "e": "reevaluation", "c": "challenger"}
 EVENTS = {"i": "initial", "a": "adopted", "r": "rejected", "e": "reevaluated", "s": "restart"}
 ENDS = {"r": "replaced", "s": "restart", "n": "end"}
@@ -111,6 +113,7 @@ class CompactLink(Transport):
         self.inner = inner
         self.description = inner.description
         self.compact = False
+        self.settle = SETTLE
         self.min_free_heap: int | None = None
 
     # -- host to board -----------------------------------------------------------
@@ -118,6 +121,12 @@ class CompactLink(Transport):
     def write(self, data: bytes) -> None:
         if self.compact:
             data = self._to_board(data)
+            if self.settle:
+                # The first mb2 line waits a moment: the board may still hold a HELLO of
+                # the host's that came after its boot, and that HELLO and this line
+                # together could overflow its UART's 63 bytes.
+                time.sleep(self.settle)
+                self.settle = 0.0
         self.inner.write(data)
 
     def _to_board(self, data: bytes) -> bytes:

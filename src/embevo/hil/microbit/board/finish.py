@@ -6,12 +6,29 @@ if why != "n":
     why = "n"
     ended = reign
     reign = None
+    readings = cache = pending = None  # the run is over: room for the lines below
     todo.extend(("hall.py", "finish.py"))
 else:
     why = None
-    for g in hall:
-        send("HOF %s %d %d %s %s" % (hx(g[0]), g[1], g[2], g[3], " ".join([hx(x) for x in g[4]])))
-    g = " ".join([hx(x) for x in champion])
-    send("FINAL %d %s %d %s" % (slots, hx(champion_fitness), mem(), g))
-    g = hx = None  # (hx.py)
+    def hx(x):
+        # a float on the line: the 8 hex digits of its single-precision bits, "-" for None
+        if x is None:
+            return "-"
+        return "%08x" % struct.unpack("<I", struct.pack("<f", x))[0]
+
+    gc.collect()  # the smallest free heap so far (-1 under CPython)
+    low = min(low, gc.mem_free()) if hasattr(gc, "mem_free") else -1
+    # each line made a gene at a time, and the heap collected before each: a line of the
+    # hall holds 19 floats
+    for g in hall + [None]:
+        gc.collect()
+        if g:
+            u = "HOF %s %d %d %s" % (hx(g[0]), g[1], g[2], g[3])
+        else:
+            g = (0, 0, 0, 0, champion)
+            u = "FINAL %d %s %d" % (slots, hx(champion_fitness), low)
+        for x in g[4]:
+            u += " " + hx(x)
+        send(u)
+    g = u = hx = None
     running = False

@@ -5,4 +5,3 @@
 for g in range(len(champion)):
     champion[g] = -4.0 + 8.0 * rnd()
 champion_fitness = None
-rnd = None  # (rnd.py)

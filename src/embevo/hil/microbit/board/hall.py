@@ -12,8 +12,20 @@ if ended is not None:
     ):
         j -= 1
     if hall_of_fame_size is None or j < hall_of_fame_size:
+        # the entry: the last one's lists when the hall is full, else new ones
         if len(hall) == hall_of_fame_size:
-            hall.pop()
-        gc.collect()  # the new lists then go to the heap's lowest holes
-        hall.insert(j, [u[0], u[1], u[2], why, list(challenger if why == "r" else champion)])
-    u = ended = None
+            v = hall.pop()
+        elif entries:
+            v = entries.pop()
+        else:
+            gc.collect()  # the new lists then go to the heap's lowest holes
+            v = [0, 0, 0, 0, [0.0] * len(champion)]
+        v[0] = u[0]
+        v[1] = u[1]
+        v[2] = u[2]
+        v[3] = why
+        u = challenger if why == "r" else champion
+        for g in range(len(u)):
+            v[4][g] = u[g]
+        hall.insert(j, v)
+    u = v = ended = None

@@ -25,15 +25,3 @@ u.close()
 journal_name = g
 journaled += 1
 h = u = v = None
-cache = "END %d %d %s %s %s %s %d %s %d" % (
-    base + steps,
-    slots - 1,
-    told,
-    event,
-    hx(fitness),
-    hx(sigma),
-    reevaluations,
-    hx(champion_fitness),
-    mem(),
-)
-hx = None  # (hx.py)

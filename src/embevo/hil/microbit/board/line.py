@@ -4,7 +4,9 @@
 # CLOSE and anything else.
 g = b"-" if fields is None else fields[0]
 if g == b"HELLO":  # whichever version the host speaks: the board says its own
-    send("HELLO mb2 embevo %d" % mem())
+    gc.collect()  # the smallest free heap so far (-1 under CPython)
+    low = min(low, gc.mem_free()) if hasattr(gc, "mem_free") else -1
+    send("HELLO mb2 embevo %d" % low)
 elif g == b"-":
     send("NAK c")  # the link says: corrupted line
 elif g == b"INIT":
@@ -18,6 +20,7 @@ elif not g:
 elif not running:
     send("ERR i")  # the link says: no run: INIT first
 elif g == b"FINISH":
-    todo.extend(("hx.py", "finish.py"))
+    todo.append("finish.py")
 else:
     send("NAK u")  # the link says: unknown message
+g = None  # (the line's first field: nothing of it stays on the heap)

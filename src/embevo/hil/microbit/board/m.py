@@ -21,13 +21,13 @@ from array import array
 
 from microbit import uart
 
-try:
-    from math import tanh
-except ImportError:  # the micro:bit's math has no tanh
-    from math import exp
+from math import exp
 
-    def tanh(x):  # exp overflows to inf there: 1.0 and -1.0 at the ends
-        return 1.0 - 2.0 / (exp(2.0 * x) + 1.0)
+
+def tanh(x):
+    # the micro:bit's math has no tanh (here exp overflows to inf: 1 and -1 at the ends;
+    # its weights keep x within +-40, where CPython's exp does not overflow)
+    return 1.0 - 2.0 / (exp(2.0 * x) + 1.0)
 
 
 MASK = 0xFFFFFFFF
@@ -55,12 +55,23 @@ def send(p):
     print("%s*%08x" % (p, int.from_bytes(bytes(p, "ascii"), "little") % PRIME))
 
 
-def mem():
-    # the smallest free heap so far (after a collection); -1 under CPython
-    global low
-    gc.collect()
-    try:
-        low = min(low, gc.mem_free())
-    except AttributeError:  # CPython
-        low = -1
-    return low
+def rnd():
+    # the core's generator (embevo.core.rng.Rng): two xoshiro128** outputs make a uniform
+    # float in [0, 1), (high * 2**27 + low) / 2**53. (Flat expressions: each pair of
+    # parentheses deepens the parser's stack, which then needs a larger block of heap.)
+    s = rng
+    for k in (0, 1):
+        x = s[1] * 5 & MASK
+        x = x << 7 & MASK | x >> 25
+        r = x * 9 & MASK
+        t = s[1] << 9 & MASK
+        s[2] ^= s[0]
+        s[3] ^= s[1]
+        s[1] ^= s[2]
+        s[0] ^= s[3]
+        s[2] ^= t
+        x = s[3]
+        s[3] = x << 11 & MASK | x >> 21
+        if k == 0:
+            h = r >> 6
+    return (h * 134217728.0 + (r >> 5)) / 9007199254740992.0

@@ -33,7 +33,7 @@ for g in range(4):
     rng[g] = u
 if rng[0] == 0 and rng[1] == 0 and rng[2] == 0 and rng[3] == 0:
     rng[0] = 1
-mix = None
+mix = x = u = None  # (x and u are long integers: heap)
 spare = None
 gc.collect()  # the run's lists then go to the heap's lowest holes, out of the compiler's way
 champion = [0.0] * ((n_in + 1) * n_out)
@@ -44,7 +44,11 @@ slots = 0  # slots told
 kind = None  # the kind of the slot asked for last
 pending = None  # its genome, until tell
 ended = None  # a reign that has just ended (hall.py)
-reign = None  # the champion's [score, evaluations, adopted_at]
+reign = None  # the champion's [score, evaluations, adopted_at]: one of `reigns`
 hall = []
+# the lists of the reigns, made now that the heap is clean (tell.py fills them); the hall's
+# entries are made as they come (hall.py), and reused once the hall is full
+entries = []
+reigns = ([0, 0, 0], [0, 0, 0])
 why = None  # how the last reign ended (hall.py)
-todo[0:0] = ("rnd.py", "fresh.py")
+todo.insert(0, "fresh.py")

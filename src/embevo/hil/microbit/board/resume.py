@@ -16,13 +16,15 @@ try:
         fitness = struct.unpack("<f", fitness)[0] if len(fitness) == 4 else None
         if fitness is None or fitness != fitness:  # short, or erased flash (NaN)
             raise ValueError
-        todo.extend(("rnd.py", "ask.py", "tell.py", "resume.py"))
+        todo.extend(("ask.py", "tell.py", "resume.py"))
     else:
         if h:
             h.close()
         h = None
         running = True
-        send("READY %d %d %d" % (journaled, base, mem()))
+        gc.collect()  # the smallest free heap so far (-1 under CPython)
+        low = min(low, gc.mem_free()) if hasattr(gc, "mem_free") else -1
+        send("READY %d %d %d" % (journaled, base, low))
 except (OSError, ValueError):
     if h:
         h.close()

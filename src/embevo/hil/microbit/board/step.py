@@ -40,9 +40,9 @@ def step():
         cache = fields = v = None  # out of the compiler's way
         if slot_step >= 0:  # the slot is complete: told as journaled (a single)
             fitness = struct.unpack("<f", struct.pack("<f", fitness))[0]
-            todo.extend(("tell.py", "rnd.py", "ask.py", "hx.py", "journal.py"))  # and END
+            todo.extend(("tell.py", "ask.py", "journal.py", "end.py"))
         else:
-            todo.extend(("rnd.py", "ask.py"))
+            todo.append("ask.py")
         while todo:
             gc.collect()  # the compiler then starts in the heap's lowest hole
             exec(source(todo.pop(0)), globals())

@@ -20,7 +20,7 @@ if kind == "e":
         why = "s"
         ended = reign
         reign = None
-        todo[0:0] = ("hall.py", "rnd.py", "fresh.py")  # before the rest
+        todo[0:0] = ("hall.py", "fresh.py")  # before the rest
         sigma = 1.0  # restart_sigma "init": sigma_init
         reevaluations = 0
         event = "s"
@@ -38,6 +38,8 @@ else:
         reevaluations = 0
         event = "a"
     champion_fitness = fitness
-    gc.collect()  # the new list then goes to the heap's lowest hole
-    reign = [fitness, 1, slots - 1]
+    reign = reigns[0] if ended is reigns[1] else reigns[1]  # not the one hall.py reads
+    reign[0] = fitness
+    reign[1] = 1
+    reign[2] = slots - 1
 g = None
