@@ -125,7 +125,6 @@ def test_borrow_keeps_the_data_and_drops_the_owner() -> None:
     state = K.State(
         pos=np.ones((2, 3)), readings=np.ones((2, 8)), speeds=np.zeros((2, 2)),
         rng=np.zeros(2, dtype=np.uint64), start=np.zeros((2, 3)), memory=np.zeros((2, 1)),
-        rays=np.zeros((2, 2, 8)),
     )  # fmt: skip
     assert total(state) == 7.0 + 16.0 and state.pos[0, 0] == 2.0
 

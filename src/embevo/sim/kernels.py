@@ -146,9 +146,12 @@ class Geometry(NamedTuple):
 
 
 class Model(NamedTuple):
-    """The robot model: sensors ``(S, 3)``, body, drive and noise levels."""
+    """The robot model: sensors ``(S, 3)`` and their columns ``cos``, ``sin`` apart (for the
+    rays' loops, in one vector), body, drive and noise levels."""
 
     sensors: np.ndarray
+    ray_cos: np.ndarray
+    ray_sin: np.ndarray
     radius: float
     v_max: float
     w_max: float
@@ -163,8 +166,7 @@ class Model(NamedTuple):
 class State(NamedTuple):
     """What changes from step to step, one row per robot (``start``: the pose where the
     current evaluation period began, for a reward; ``memory``: the controller's state, such
-    as an Elman network's context, cleared by the slot drivers at each slot's start;
-    ``rays`` ``(n, 2, S)``: scratch, the rays' directions at the pose, x then y)."""
+    as an Elman network's context, cleared by the slot drivers at each slot's start)."""
 
     pos: np.ndarray
     readings: np.ndarray
@@ -172,7 +174,6 @@ class State(NamedTuple):
     rng: np.ndarray
     start: np.ndarray
     memory: np.ndarray
-    rays: np.ndarray
 
 
 class Crowd(NamedTuple):
@@ -380,11 +381,10 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
     sh = math.sin(pos[i, 2])
     cell = _cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
     n_sensors = sensors.shape[0]
-    rays = state.rays  # row i: the rays' directions at this pose, x then y
+    ray_cos = model.ray_cos
+    ray_sin = model.ray_sin
     far = 0.0
     for k in range(n_sensors):
-        rays[i, 0, k] = ch * sensors[k, 0] - sh * sensors[k, 1]
-        rays[i, 1, k] = sh * sensors[k, 0] + ch * sensors[k, 1]
         best[i, k] = radius + sensors[k, 2]
         if best[i, k] > far:
             far = best[i, k]
@@ -399,8 +399,8 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
             continue
         cross = qx * ey - qy * ex
         for k in range(n_sensors):  # no branches: the rays of a wall in one vector
-            dx = rays[i, 0, k]
-            dy = rays[i, 1, k]
+            dx = ch * ray_cos[k] - sh * ray_sin[k]
+            dy = sh * ray_cos[k] + ch * ray_sin[k]
             den = dx * ey - dy * ex
             t = cross / den
             u = (qx * dy - qy * dx) / den
@@ -411,8 +411,8 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
     c1 = geo.circ_start[cell + 1]
     if c1 > c0 or m > 0:
         for k in range(n_sensors):
-            dx = rays[i, 0, k]
-            dy = rays[i, 1, k]
+            dx = ch * ray_cos[k] - sh * ray_sin[k]
+            dy = sh * ray_cos[k] + ch * ray_sin[k]
             for j in range(c0, c1):
                 o = geo.circ_idx[j]
                 t = _ray_circle(x, y, dx, dy, geo.circs[o, 0], geo.circs[o, 1], geo.circs[o, 2])

@@ -32,7 +32,11 @@ PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking numba's 
 _PROBE_FIRST = 16  # slots between re-timings of the slower kernel (doubling while it loses)
 _PROBE_MAX = 1024
 HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
-_GRID_MAX_CELLS = 40_000
+# The walls' grid: cells half a reach wide, up to this many (then wider: more walls per
+# cell, but a grid that stays in the cache; measured on swarms of 1024-4096 robots). Only
+# the cells near each wall are tested, in batches of at most _GRID_BATCH (cell, wall) pairs.
+_GRID_CELLS_CAP = 150_000
+_GRID_BATCH = 1_000_000
 _CHUNKS_PER_THREAD = 8  # robot ranges per thread and slot: a slow range delays less
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
@@ -60,10 +64,9 @@ def _thread_pool() -> ThreadPoolExecutor:
 def _segment_rect_distance(
     segs: np.ndarray, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray
 ) -> np.ndarray:
-    """Distances ``(cells, W)`` between segments and axis-aligned rectangles (0 if they cross)."""
-    ax, ay = segs[None, :, 0], segs[None, :, 1]
-    bx, by = segs[None, :, 2], segs[None, :, 3]
-    x0, y0, x1, y1 = (v[:, None] for v in (x0, y0, x1, y1))
+    """Distances between segments ``segs (P, 4)`` and axis-aligned rectangles ``(P,)``, pair by
+    pair (0 if they cross)."""
+    ax, ay, bx, by = segs[:, 0], segs[:, 1], segs[:, 2], segs[:, 3]
 
     def point_rect(px: np.ndarray, py: np.ndarray) -> np.ndarray:
         return np.hypot(
@@ -92,6 +95,41 @@ def _segment_rect_distance(
         t1 = np.where((p > 0) & ~parallel_out, np.minimum(t1, r), t1)
         t1 = np.where(parallel_out, -1.0, t1)
     return np.where(t0 <= t1, 0.0, d)
+
+
+def _cells_near(
+    boxes: np.ndarray, reach: float, xmin: float, ymin: float, h: float, nx: int, ny: int,
+    near: Any,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The ``(cell, item)`` pairs of the grid whose cell is within ``reach`` of the item,
+    sorted by cell then item. ``boxes (M, 4)``: each item's bounding box (only the cells
+    that meet it widened by ``reach`` are tested); ``near(items, x0, y0, x1, y1)``: whether
+    each pair's cell rectangle is within reach. Items go in batches of a bounded number of
+    pairs, so that memory stays proportional to the pairs kept."""
+    ix0 = np.clip(np.floor((boxes[:, 0] - reach - xmin) / h).astype(np.int64) - 1, 0, nx - 1)
+    ix1 = np.clip(np.floor((boxes[:, 2] + reach - xmin) / h).astype(np.int64) + 1, 0, nx - 1)
+    iy0 = np.clip(np.floor((boxes[:, 1] - reach - ymin) / h).astype(np.int64) - 1, 0, ny - 1)
+    iy1 = np.clip(np.floor((boxes[:, 3] + reach - ymin) / h).astype(np.int64) + 1, 0, ny - 1)
+    wide, tall = ix1 - ix0 + 1, iy1 - iy0 + 1
+    counts = wide * tall
+    cells, items = [], []
+    first = 0
+    while first < len(boxes):
+        last = first + max(1, int(np.searchsorted(np.cumsum(counts[first:]), _GRID_BATCH)))
+        item = np.repeat(np.arange(first, last), counts[first:last])
+        offsets = np.cumsum(counts[first:last]) - counts[first:last]
+        k = np.arange(len(item)) - np.repeat(offsets, counts[first:last])
+        ix = ix0[item] + k % wide[item]
+        iy = iy0[item] + k // wide[item]
+        x0, y0 = xmin + ix * h, ymin + iy * h
+        keep = near(item, x0, y0, x0 + h, y0 + h)
+        cells.append((iy * nx + ix)[keep])
+        items.append(item[keep])
+        first = last
+    cell = np.concatenate(cells) if cells else np.zeros(0, dtype=np.int64)
+    item = np.concatenate(items) if items else np.zeros(0, dtype=np.int64)
+    order = np.argsort(cell, kind="stable")  # items were made in order: stays so per cell
+    return cell[order], item[order]
 
 
 def _check_steps(**counts: object) -> None:
@@ -162,6 +200,8 @@ class BatchWorld:
         )
         self._model = K.Model(
             sensors=np.ascontiguousarray(sensors, dtype=np.float64),
+            ray_cos=np.ascontiguousarray(sensors[:, 0], dtype=np.float64),
+            ray_sin=np.ascontiguousarray(sensors[:, 1], dtype=np.float64),
             radius=float(robot_spec.radius),
             v_max=float(robot_spec.v_max),
             w_max=float(robot_spec.w_max),
@@ -183,7 +223,6 @@ class BatchWorld:
             rng=np.zeros(self.n_robots, dtype=np.uint64),
             start=np.zeros((self.n_robots, 3)),
             memory=np.zeros((self.n_robots, context_width(self._spec))),
-            rays=np.zeros((self.n_robots, 2, robot_spec.n_sensors)),
         )
         self.seed_noise(noise_seeds)
         self._crowd = self._build_crowd()
@@ -217,38 +256,48 @@ class BatchWorld:
         reach = robot.radius + max(max(robot.sensor_ranges), robot.v_max * robot.dt) + 1e-6
         xmin, ymin, xmax, ymax = self.arena.bounds
         width, height = xmax - xmin, ymax - ymin
-        h = max(reach / 2.0, math.sqrt(width * height / _GRID_MAX_CELLS))
+        h = max(reach / 2.0, math.sqrt(width * height / _GRID_CELLS_CAP))
         nx = max(1, math.ceil(width / h))
         ny = max(1, math.ceil(height / h))
-        iy, ix = np.divmod(np.arange(nx * ny), nx)
-        x0 = xmin + ix * h
-        y0 = ymin + iy * h
-        x1, y1 = x0 + h, y0 + h
-        if self.arena.n_walls:
-            near = _segment_rect_distance(self.arena.walls, x0, y0, x1, y1) <= reach
-        else:
-            near = np.zeros((nx * ny, 0), dtype=bool)
-        if obs.shape[0]:
-            dx = np.maximum(
-                np.maximum(x0[:, None] - obs[None, :, 0], obs[None, :, 0] - x1[:, None]), 0
-            )
-            dy = np.maximum(
-                np.maximum(y0[:, None] - obs[None, :, 1], obs[None, :, 1] - y1[:, None]), 0
-            )
-            near_obs = np.hypot(dx, dy) - obs[None, :, 2] <= reach
-        else:
-            near_obs = np.zeros((nx * ny, 0), dtype=bool)
-        seg_start = np.concatenate([[0], np.cumsum(near.sum(axis=1))]).astype(np.int64)
-        circ_start = np.concatenate([[0], np.cumsum(near_obs.sum(axis=1))]).astype(np.int64)
+        wall_boxes = np.column_stack(
+            [np.minimum(walls[:, 0], walls[:, 2]), np.minimum(walls[:, 1], walls[:, 3]),
+             np.maximum(walls[:, 0], walls[:, 2]), np.maximum(walls[:, 1], walls[:, 3])]
+        ).reshape(-1, 4)  # fmt: skip
+        disc_boxes = np.column_stack(
+            [
+                obs[:, 0] - obs[:, 2],
+                obs[:, 1] - obs[:, 2],
+                obs[:, 0] + obs[:, 2],
+                obs[:, 1] + obs[:, 2],
+            ]
+        ).reshape(-1, 4)
+
+        def near_wall(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
+            return _segment_rect_distance(walls[item], *rect) <= reach
+
+        def near_disc(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
+            x0, y0, x1, y1 = rect
+            ox, oy, r = obs[item, 0], obs[item, 1], obs[item, 2]
+            dx = np.maximum(np.maximum(x0 - ox, ox - x1), 0)
+            dy = np.maximum(np.maximum(y0 - oy, oy - y1), 0)
+            return np.hypot(dx, dy) - r <= reach
+
+        grid = (reach, float(xmin), float(ymin), h, nx, ny)
+        seg_cell, seg_idx = _cells_near(wall_boxes, *grid, near_wall)
+        circ_cell, circ_idx = _cells_near(disc_boxes, *grid, near_disc)
+        seg_start = np.concatenate([[0], np.cumsum(np.bincount(seg_cell, minlength=nx * ny))])
+        circ_start = np.concatenate([[0], np.cumsum(np.bincount(circ_cell, minlength=nx * ny))])
+        seg_start = seg_start.astype(np.int64)
+        circ_start = circ_start.astype(np.int64)
         self.grid_cell = h
         self.grid_shape = (ny, nx)
         return K.Geometry(
             segs=segs,
             circs=obs,
             seg_start=seg_start,
-            seg_idx=np.nonzero(near)[1].astype(np.int64),
+            seg_idx=seg_idx.astype(np.int64),
             circ_start=circ_start,
-            circ_idx=np.nonzero(near_obs)[1].astype(np.int64),
+            circ_idx=circ_idx.astype(np.int64),
             x0=float(xmin),
             y0=float(ymin),
             inv_h=1.0 / h,
