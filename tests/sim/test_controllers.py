@@ -167,3 +167,78 @@ def test_a_user_fitness_drives_the_slot_path_and_the_gymnasium_face(fitness_modu
         _, reward, _, _, info = env.step(np.array([1.0, 0.2], dtype=np.float32))
         assert reward == pytest.approx(float(np.hypot(*(info["pose"][:2] - origin))), abs=1e-12)
     env.close()
+
+
+PROCESS = """
+import json, sys
+import numpy as np
+from embevo.sim import BatchWorld
+from embevo.sim.controllers import cache_name
+from embevo.sim.user_fitness import load_fitness
+world = BatchWorld("maze", "paper-sim", 2, controller="elman", fitness=sys.argv[1])
+world.reset([[0.3, 1.0, 1.0], [0.8, 2.7, 0.0]])
+fit = world.run_slot(np.full((2, world.n_genes), 0.3), 2, 3)
+stats = world._drivers.slot_independent.stats
+name = cache_name(world._spec, load_fitness(sys.argv[1]))
+print(json.dumps([fit.tolist(), len(stats.cache_hits), len(stats.cache_misses), stats.cache_path, name]))
+"""
+
+
+@pytest.fixture
+def new_process(tmp_path):
+    """Runs an Elman slot with a fitness in a new process: its fitness, numba's cache hits and
+    misses for the slot driver; removes the cache files it made."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    made = []
+
+    def run(fitness):
+        done = subprocess.run(
+            [sys.executable, "-c", PROCESS, fitness],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        fit, hits, misses, folder, name = json.loads(done.stdout.splitlines()[-1])
+        made.append((Path(folder), name))
+        return fit, hits, misses
+
+    yield run
+    for folder, name in made:
+        for path in folder.glob(f"*{name}*"):
+            path.unlink()
+
+
+def test_a_second_process_loads_the_drivers_from_disk_and_an_edit_recompiles(tmp_path, new_process):
+    """The drivers of an Elman controller with a user's fitness are compiled once and then
+    found in numba's disk cache by the next process; editing the fitness's file changes the
+    cache's name for them, so the next process compiles (and runs) the new fitness."""
+    import uuid
+
+    task = tmp_path / "cached_task.py"
+    tag = f"# {uuid.uuid4()}: a source no earlier test run has cached\n"
+    task.write_text(
+        tag + "def score(readings, speeds, pose, start, step):\n    return step + 0.5\n"
+    )
+    assert new_process("cached_task:score") == ([0.5 + 1.5 + 2.5] * 2, 0, 1)
+    assert new_process("cached_task:score") == ([4.5] * 2, 1, 0)
+    task.write_text(
+        tag + "def score(readings, speeds, pose, start, step):\n    return 2.0 * step\n"
+    )
+    assert new_process("cached_task:score") == ([6.0] * 2, 0, 1)
+
+
+def test_the_cache_name_follows_the_controller_and_the_fitness_source(fitness_module):
+    from embevo.sim.controllers import cache_name
+
+    elman, mlp = controller_spec("elman", 8, 2, [6]), controller_spec("mlp", 8, 2, [6])
+    names = {cache_name(elman, None), cache_name(mlp, None)}
+    names.add(cache_name(elman, load_fitness("my_fitnesses:distance")))
+    names.add(cache_name(elman, load_fitness("my_fitnesses:late")))
+    assert len(names) == 4
+    assert all(name.isidentifier() for name in names)
+    assert cache_name(elman, None) == cache_name(controller_spec("elman", 8, 2, [6]), None)

@@ -4,8 +4,11 @@ A controller is described to the compiled code by a small int64 array, its *spec
 ``[kind, n_layers, size_0, size_1, ..., size_L]`` with ``kind`` one of `PERCEPTRON`,
 `MLP`, `ELMAN` and the sizes from the inputs to the outputs (``[8, 2]`` for the perceptron,
 ``[8, 8, 2]`` for an MLP with hidden=[8], ``[8, 6, 2]`` for an Elman network with
-hidden=[6]). Each robot also has a *context* row (the Elman network's hidden values of the
-previous step; unused by the others), which the slot drivers clear at each slot's start.
+hidden=[6]). Each robot also has a *memory* row (the Elman network's hidden values of the
+previous step, then scratch space), which the slot drivers clear at each slot's start.
+
+The slot drivers of each (controller, fitness) pair are cached on disk by numba
+(:func:`cache_name`): only the first process ever to run a pair compiles it.
 
 The weight layout, and the order of every sum, are the core's (see `embevo.core.networks`),
 so that a genome gives the same outputs bit for bit here and on a board.
@@ -13,8 +16,11 @@ so that a genome gives the same outputs bit for bit here and on a board.
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import math
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -200,13 +206,50 @@ def reward_hook(fitness: Any) -> Any:
 
 
 _DRIVERS: dict[tuple, Any] = {}
+_HOOK_SOURCES = ("controllers.py", "user_fitness.py")  # where the hooks and their callees live
+
+
+def _source_file(function: Any) -> Path | None:
+    """The file a (compiled) function was defined in, or None (a REPL, an ``exec``)."""
+    try:
+        name = inspect.getsourcefile(getattr(function, "py_func", function))
+    except TypeError:
+        return None
+    return Path(name) if name and Path(name).is_file() else None
+
+
+def cache_name(spec: np.ndarray, function: Any) -> str | None:
+    """The name under which the drivers for this controller and fitness (None: the paper's)
+    are cached on disk, or None when they cannot be (a fitness that has no source file).
+
+    numba's cache keeps a driver under its name and notices only a change of the driver's own
+    file (kernels.py); the hooks are compiled into it from other files. So the name carries a
+    digest of what the hooks are made of: this module and user_fitness.py, and the fitness's
+    own source file and name. (A change in a module that a user's fitness imports is not
+    noticed: delete numba's cache files, ``__pycache__/*.nbi``, to recompile.)"""
+    digest = hashlib.sha256()
+    for name in _HOOK_SOURCES:
+        digest.update((Path(__file__).parent / name).read_bytes())
+    if function is not None:
+        source = _source_file(function)
+        if source is None:
+            return None
+        py_func = getattr(function, "py_func", function)
+        digest.update(f"{py_func.__module__}:{py_func.__qualname__}".encode())
+        digest.update(source.read_bytes())
+    sizes = "x".join(str(int(s)) for s in spec[2 : 3 + int(spec[1])])
+    kind = next(name for name, code in KINDS.items() if code == int(spec[0]))
+    return (
+        f"_{kind}_{sizes}_{'user' if function is not None else 'paper'}_{digest.hexdigest()[:16]}"
+    )
 
 
 def drivers_for(spec: np.ndarray, fitness: Any = None) -> Any:
     """The compiled slot drivers for a controller spec and a fitness (None or the default
     name: the paper's; else a name "module:function" or a compiled function). The paper's
-    perceptron with the paper's fitness is the kernels' own, cached on disk; any other pair is
-    compiled once per process on its first slot."""
+    perceptron with the paper's fitness is the kernels' own; any other pair is compiled on its
+    first slot and cached on disk under :func:`cache_name` (so that the next process loads it
+    in a fraction of a second), unless its fitness has no source file."""
     from embevo.sim import kernels as K
     from embevo.sim.user_fitness import DEFAULT, load_fitness
 
@@ -221,10 +264,11 @@ def drivers_for(spec: np.ndarray, fitness: Any = None) -> Any:
     )
     key = (tuple(int(s) for s in spec), "paper" if function is None else id(function))
     if key not in _DRIVERS:
+        name = cache_name(spec, function)
         _DRIVERS[key] = K.compile_drivers(
             K.perceptron_controller if perceptron else controller_hook(spec),
             K.obstacle_avoidance if function is None else reward_hook(function),
-            cache=False,
-            suffix="_" + "_".join(str(k) for k in key[0]) + f"_{len(_DRIVERS)}",
+            cache=name is not None,
+            suffix=name if name is not None else f"_uncached_{len(_DRIVERS)}",
         )
     return _DRIVERS[key]

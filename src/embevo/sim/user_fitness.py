@@ -15,13 +15,16 @@ the robot has moved and sensed), and a slot's fitness is the sum of what it retu
 
 It must compile in numba's nopython mode (plain loops and arithmetic, `math`, numpy
 arrays; no Python objects) and must not change its arguments. A plain function is compiled
-with `numba.njit`; an `@njit` one as it is. The paper's fitness in this form is
+with `numba.njit(cache=True)` (kept on disk beside its module, so compiled once); an `@njit`
+one as it is. The slot drivers built around it are cached on disk too
+(`embevo.sim.controllers.cache_name`). The paper's fitness in this form is
 `obstacle_avoidance`, the default.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 import re
 import sys
@@ -64,6 +67,14 @@ def _numba_reason(error: Exception) -> str:
     return f"{reason} ({where})" if where else reason
 
 
+def _has_file(function: Callable[..., Any]) -> bool:
+    """Whether numba can cache `function` on disk: it was defined in a source file."""
+    try:
+        return os.path.isfile(inspect.getsourcefile(function) or "")
+    except TypeError:
+        return False
+
+
 @lru_cache(maxsize=16)
 def load_fitness(path: str) -> Callable[..., float]:
     """The compiled fitness that `path` ("module:function", or the default) names."""
@@ -94,8 +105,8 @@ def load_fitness(path: str) -> Callable[..., float]:
         raise EmbevoError(f"fitness {path!r}: module {module_name!r} has no function {name!r}")
     dispatcher = function if isinstance(function, numba.core.registry.CPUDispatcher) else None
     try:
-        if dispatcher is None:
-            dispatcher = njit(function)
+        if dispatcher is None:  # cached on disk beside its module, as numba does, if it can be
+            dispatcher = njit(function, cache=_has_file(function))
         dispatcher.compile(SIGNATURE.args)
     except Exception as error:  # numba's typing and lowering errors, of many classes
         raise EmbevoError(
