@@ -354,3 +354,22 @@ def test_a_user_algorithm_fitness_and_controller_in_one_embevo_run(tmp_path, use
         0.0 <= f <= 0.02 * (1 + 2 + 3 + 4) + 1e-9 for f in fitness
     )
     assert max(fitness) > 0.0 and validated > 0
+
+
+@pytest.mark.parametrize(
+    ("controller", "hidden", "n_genes"), [("mlp", [8, 8], 162), ("elman", [6], 104)]
+)
+def test_mlp_and_elman_runs_are_equal_across_jobs(tmp_path, controller, hidden, n_genes):
+    changes = {
+        "controller": controller,
+        "hidden": hidden,
+        "runs": 3,
+        "motor_noise": 0.05,
+        "algorithms": {"online": {"type": "online"}, "restart": {"type": "restart"}},
+    }
+    one = _run(tmp_path / "one", **changes)
+    two = _run(tmp_path / "two", jobs=2, **changes)
+    assert one == two
+    slots, hall = one
+    assert len(slots) == 2 * 3 * 16 and any(row[4] > 0 for row in slots)
+    assert {len(json.loads(h[5])) for h in hall} == {n_genes}

@@ -242,3 +242,30 @@ def test_the_cache_name_follows_the_controller_and_the_fitness_source(fitness_mo
     assert len(names) == 4
     assert all(name.isidentifier() for name in names)
     assert cache_name(elman, None) == cache_name(controller_spec("elman", 8, 2, [6]), None)
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_an_elman_slot_run_in_pieces_equals_the_whole_slot(shared):
+    """The context lives on from piece to piece of a slot (it is cleared only at the slot's
+    first piece): the pieces end bit for bit where the whole slot does, and so does the next
+    slot, which starts from a cleared context in both."""
+    from embevo.sim import BatchWorld
+
+    n = 3
+    rng = np.random.default_rng(4)
+    poses = [[0.3, 1.0, 1.0], [0.8, 2.7, 0.0], [1.5, 0.3, 3.0]]
+    kwargs = {"controller": "elman", "shared": shared, "sensor_noise": 0.05, "motor_noise": 0.1}
+    whole = BatchWorld("maze", "paper-sim", n, noise_seeds=[1, 2, 3], **kwargs)
+    parts = BatchWorld("maze", "paper-sim", n, noise_seeds=[1, 2, 3], **kwargs)
+    whole.reset(poses)
+    parts.reset(poses)
+    for _ in range(2):
+        genomes = rng.uniform(-4, 4, (n, whole.n_genes))
+        fit, traj = whole.run_slot(genomes, 5, 12, trajectory=True)
+        sums, pieces = np.zeros(n), []
+        for start, stop in ((0, 2), (2, 2), (2, 9), (9, 17)):
+            sums, t = parts.run_slot_part(genomes, 5, start, stop, sums, trajectory=True)
+            pieces.append(t[:, 1:])
+        assert np.array_equal(sums, fit) and np.any(fit > 0)
+        assert np.array_equal(np.concatenate(pieces, axis=1), traj[:, 1:])
+        assert np.array_equal(parts.readings, whole.readings)
