@@ -83,28 +83,8 @@ def context_width(spec: np.ndarray) -> int:
     return max(1, 2 * max((int(spec[2 + k]) for k in range(1, n_layers)), default=0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dense(
-    genome: np.ndarray,
-    base: int,
-    inputs: np.ndarray,
-    n_in: int,
-    outputs: np.ndarray,
-    n_out: int,
-) -> int:
-    """``outputs[u] = tanh(sum_i w * inputs[i] + bias)`` unit by unit; returns the next base."""
-    for u in range(n_out):
-        total = 0.0
-        for i in range(n_in):
-            total += genome[base + i] * inputs[i]
-        total += genome[base + n_in]
-        outputs[u] = math.tanh(total)
-        base += n_in + 1
-    return base
-
-
-@njit(cache=True)
-def _dense_at(
     genome: np.ndarray,
     base: int,
     src: np.ndarray,
@@ -114,57 +94,191 @@ def _dense_at(
     dst_at: int,
     n_out: int,
 ) -> int:
-    """:func:`_dense` between slices ``src[src_at:]`` and ``dst[dst_at:]`` (no views)."""
-    for u in range(n_out):
-        total = 0.0
-        for i in range(n_in):
-            total += genome[base + i] * src[src_at + i]
-        total += genome[base + n_in]
-        dst[dst_at + u] = math.tanh(total)
-        base += n_in + 1
+    """``dst[dst_at + u] = tanh(sum_k w * src[src_at + k] + bias)`` for ``n_out`` units whose
+    weights follow one another from ``base`` (``n_in``, then the bias); returns the next base.
+
+    Each unit's sum runs in the core's order, but four (then two, then one) units are summed
+    side by side: their additions do not wait for one another, so the chain of additions
+    costs a unit about a quarter of its latency, and the result is the same, bit for bit."""
+    stride = n_in + 1
+    u = 0
+    while u + 4 <= n_out:
+        b1 = base + stride
+        b2 = base + 2 * stride
+        b3 = base + 3 * stride
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        t3 = 0.0
+        for k in range(n_in):
+            x = src[src_at + k]
+            t0 += genome[base + k] * x
+            t1 += genome[b1 + k] * x
+            t2 += genome[b2 + k] * x
+            t3 += genome[b3 + k] * x
+        t0 += genome[base + n_in]
+        t1 += genome[b1 + n_in]
+        t2 += genome[b2 + n_in]
+        t3 += genome[b3 + n_in]
+        dst[dst_at + u] = math.tanh(t0)
+        dst[dst_at + u + 1] = math.tanh(t1)
+        dst[dst_at + u + 2] = math.tanh(t2)
+        dst[dst_at + u + 3] = math.tanh(t3)
+        base += 4 * stride
+        u += 4
+    while u + 2 <= n_out:
+        b1 = base + stride
+        t0 = 0.0
+        t1 = 0.0
+        for k in range(n_in):
+            x = src[src_at + k]
+            t0 += genome[base + k] * x
+            t1 += genome[b1 + k] * x
+        t0 += genome[base + n_in]
+        t1 += genome[b1 + n_in]
+        dst[dst_at + u] = math.tanh(t0)
+        dst[dst_at + u + 1] = math.tanh(t1)
+        base += 2 * stride
+        u += 2
+    while u < n_out:
+        t0 = 0.0
+        for k in range(n_in):
+            t0 += genome[base + k] * src[src_at + k]
+        t0 += genome[base + n_in]
+        dst[dst_at + u] = math.tanh(t0)
+        base += stride
+        u += 1
     return base
 
 
-@njit(cache=True)
-def control(
+@njit(cache=True, error_model="numpy")
+def _recurrent(
+    genome: np.ndarray,
+    base: int,
+    a: np.ndarray,
+    a_at: int,
+    n_a: int,
+    b: np.ndarray,
+    b_at: int,
+    n_b: int,
+    dst: np.ndarray,
+    dst_at: int,
+    n_out: int,
+) -> int:
+    """``dst[dst_at + u] = tanh(sum_k w * a[a_at + k] + sum_j w * b[b_at + j] + bias)`` for
+    ``n_out`` units whose weights follow one another from ``base`` (``n_a``, ``n_b``, then the
+    bias: the core's layout); returns the next base. (An Elman network's hidden layer: ``a`` the readings, ``b`` the context.)
+
+    Units four, two, then one at a time, as in :func:`_dense`."""
+    stride = n_a + n_b + 1
+    last = n_a + n_b
+    u = 0
+    while u + 4 <= n_out:
+        b1 = base + stride
+        b2 = base + 2 * stride
+        b3 = base + 3 * stride
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        t3 = 0.0
+        for k in range(n_a):
+            x = a[a_at + k]
+            t0 += genome[base + k] * x
+            t1 += genome[b1 + k] * x
+            t2 += genome[b2 + k] * x
+            t3 += genome[b3 + k] * x
+        for j in range(n_b):
+            x = b[b_at + j]
+            t0 += genome[base + n_a + j] * x
+            t1 += genome[b1 + n_a + j] * x
+            t2 += genome[b2 + n_a + j] * x
+            t3 += genome[b3 + n_a + j] * x
+        t0 += genome[base + last]
+        t1 += genome[b1 + last]
+        t2 += genome[b2 + last]
+        t3 += genome[b3 + last]
+        dst[dst_at + u] = math.tanh(t0)
+        dst[dst_at + u + 1] = math.tanh(t1)
+        dst[dst_at + u + 2] = math.tanh(t2)
+        dst[dst_at + u + 3] = math.tanh(t3)
+        base += 4 * stride
+        u += 4
+    while u + 2 <= n_out:
+        b1 = base + stride
+        t0 = 0.0
+        t1 = 0.0
+        for k in range(n_a):
+            x = a[a_at + k]
+            t0 += genome[base + k] * x
+            t1 += genome[b1 + k] * x
+        for j in range(n_b):
+            x = b[b_at + j]
+            t0 += genome[base + n_a + j] * x
+            t1 += genome[b1 + n_a + j] * x
+        t0 += genome[base + last]
+        t1 += genome[b1 + last]
+        dst[dst_at + u] = math.tanh(t0)
+        dst[dst_at + u + 1] = math.tanh(t1)
+        base += 2 * stride
+        u += 2
+    while u < n_out:
+        t0 = 0.0
+        for k in range(n_a):
+            t0 += genome[base + k] * a[a_at + k]
+        for j in range(n_b):
+            t0 += genome[base + n_a + j] * b[b_at + j]
+        t0 += genome[base + last]
+        dst[dst_at + u] = math.tanh(t0)
+        base += stride
+        u += 1
+    return base
+
+
+@njit(cache=True, error_model="numpy")
+def _feed_forward(
     genome: np.ndarray, readings: np.ndarray, spec: np.ndarray, memory: np.ndarray, out: np.ndarray
 ) -> None:
-    """The controller's outputs ``out`` for these readings. ``memory`` (`context_width`
-    values) holds an Elman network's context, then scratch space: a step allocates nothing."""
-    kind = spec[0]
+    """:func:`control` for the perceptron and the MLP (layer by layer through ``memory``)."""
     n_layers = spec[1]
-    n_in = spec[2]
-    if kind == ELMAN:
-        h = spec[3]
-        base = 0
-        for u in range(h):  # the new hidden values into memory[h:2h], from the context
-            total = 0.0
-            for i in range(n_in):
-                total += genome[base + i] * readings[i]
-            base += n_in
-            for j in range(h):
-                total += genome[base + j] * memory[j]
-            total += genome[base + h]
-            memory[h + u] = math.tanh(total)
-            base += h + 1
-        for j in range(h):
-            memory[j] = memory[h + j]
-        _dense_at(genome, base, memory, 0, h, out, 0, spec[4])
-        return
     if n_layers == 1:  # the perceptron (or an MLP without hidden layers): no scratch
-        _dense(genome, 0, readings, n_in, out, spec[3])
+        _dense(genome, 0, readings, 0, spec[2], out, 0, spec[3])
         return
     widest = 0
     for k in range(1, n_layers):
         if spec[2 + k] > widest:
             widest = spec[2 + k]
     src = 0  # layer k's values at memory[src:], the next layer's at the other half
-    base = _dense_at(genome, 0, readings, 0, n_in, memory, 0, spec[3])
+    base = _dense(genome, 0, readings, 0, spec[2], memory, 0, spec[3])
     for k in range(1, n_layers - 1):
         dst = widest - src
-        base = _dense_at(genome, base, memory, src, spec[2 + k], memory, dst, spec[3 + k])
+        base = _dense(genome, base, memory, src, spec[2 + k], memory, dst, spec[3 + k])
         src = dst
-    _dense_at(genome, base, memory, src, spec[1 + n_layers], out, 0, spec[2 + n_layers])
+    _dense(genome, base, memory, src, spec[1 + n_layers], out, 0, spec[2 + n_layers])
+
+
+@njit(cache=True, error_model="numpy")
+def _elman(
+    genome: np.ndarray, readings: np.ndarray, spec: np.ndarray, memory: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`control` for the Elman network: the new hidden values into ``memory[h:2h]``
+    from the context ``memory[:h]``, which then takes them."""
+    h = spec[3]
+    base = _recurrent(genome, 0, readings, 0, spec[2], memory, 0, h, memory, h, h)
+    for j in range(h):
+        memory[j] = memory[h + j]
+    _dense(genome, base, memory, 0, h, out, 0, spec[4])
+
+
+@njit(cache=True, error_model="numpy")
+def control(
+    genome: np.ndarray, readings: np.ndarray, spec: np.ndarray, memory: np.ndarray, out: np.ndarray
+) -> None:
+    """The controller's outputs ``out`` for these readings. ``memory`` (`context_width`
+    values) holds an Elman network's context, then scratch space: a step allocates nothing."""
+    if spec[0] == ELMAN:
+        _elman(genome, readings, spec, memory, out)
+    else:
+        _feed_forward(genome, readings, spec, memory, out)
 
 
 @njit(cache=True)
@@ -183,13 +297,15 @@ def control_batch(
 
 
 def controller_hook(spec: np.ndarray) -> Any:
-    """The drivers' controller hook for this spec (compiled in as a constant); the robot's
-    context lives in its row of ``state.memory``."""
+    """The drivers' controller hook for this spec (compiled in as a constant, the network's
+    own function chosen here rather than at each step); the robot's context lives in its row
+    of ``state.memory``."""
     frozen = np.array(spec, dtype=np.int64)
+    network = _elman if int(spec[0]) == ELMAN else _feed_forward
 
     @njit(error_model="numpy")
     def hook(genomes: np.ndarray, state: Any, i: int, out: np.ndarray) -> None:
-        control(genomes[i], state.readings[i], frozen, state.memory[i], out)
+        network(genomes[i], state.readings[i], frozen, state.memory[i], out)
 
     return hook
 
