@@ -269,3 +269,28 @@ def test_an_elman_slot_run_in_pieces_equals_the_whole_slot(shared):
         assert np.array_equal(sums, fit) and np.any(fit > 0)
         assert np.array_equal(np.concatenate(pieces, axis=1), traj[:, 1:])
         assert np.array_equal(parts.readings, whole.readings)
+
+
+def test_the_controller_bench_times_each_controller_and_its_part_per_weight():
+    from embevo.sim.controller_bench import CONTROLLERS, controller_costs
+
+    costs = controller_costs(n_robots=4, min_time=0.01, repeats=2)
+    conditions = costs.pop("conditions")
+    assert conditions["robots"] == 4 and conditions["repeats"] == 2
+    assert (
+        list(costs)
+        == ["perceptron", "mlp-8", "mlp-8x8", "elman-6"]
+        == [
+            kind + ("-" + "x".join(map(str, hidden)) if hidden else "")
+            for kind, hidden in CONTROLLERS
+        ]
+    )
+    assert [row["genes"] for row in costs.values()] == [18, 90, 162, 104]
+    for row in costs.values():
+        assert 0 < row["controller_ns_per_robot_step"] < row["slot_ns_per_robot_step"]
+        low, high = row["slot_range"]
+        assert low <= row["slot_ns_per_robot_step"] <= high
+        assert row["controller_ns_per_weight"] == pytest.approx(
+            row["controller_ns_per_robot_step"] / row["genes"], abs=1e-3
+        )
+    assert costs["perceptron"]["per_weight_vs_perceptron"] == 1.0

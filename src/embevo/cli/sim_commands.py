@@ -101,7 +101,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.scaling:
         result["scaling_ns_per_robot_step"] = scaling(min_time=args.min_time)
     if args.controllers:
-        from embevo.sim.bench import controller_costs
+        from embevo.sim.controller_bench import controller_costs
 
         result["controllers"] = controller_costs(min_time=args.min_time, repeats=args.repeats)
     if args.json:
@@ -144,15 +144,22 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.scaling:
         print("ns per robot-step:", json.dumps(result["scaling_ns_per_robot_step"]))
     if args.controllers:
+        costs = dict(result["controllers"])
+        cond = costs.pop("conditions")
         print(
-            f"{'controller':>14} {'genes':>6} {'ns/robot-step':>14} {'ns/weight':>10}"
-            "   (slot path, 100 robots, one thread; ns/weight: beyond the perceptron's cost)"
+            f"controllers (CPU ns, {cond['robots']} robots, one thread, median of"
+            f" {cond['repeats']} interleaved repeats; load average"
+            f" {cond['load_average_before'][0]} -> {cond['load_average_after'][0]}):"
         )
-        for name, row in result["controllers"].items():
-            per_weight = row["controller_ns_per_weight"]
+        print(
+            f"{'controller':>14} {'genes':>6} {'slot/robot-step':>16} {'controller part':>16}"
+            f" {'per weight':>11} {'vs perceptron':>14}"
+        )
+        for name, row in costs.items():
             print(
-                f"{name:>14} {row['genes']:>6} {row['ns_per_robot_step']:>14,}"
-                f" {'-' if per_weight is None else per_weight:>10}"
+                f"{name:>14} {row['genes']:>6} {row['slot_ns_per_robot_step']:>16,}"
+                f" {row['controller_ns_per_robot_step']:>16,} {row['controller_ns_per_weight']:>11}"
+                f" {row['per_weight_vs_perceptron']:>14}"
             )
     return 0
 

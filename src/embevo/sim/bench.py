@@ -202,47 +202,6 @@ def run_bench(
     return result
 
 
-CONTROLLERS = (("perceptron", None), ("mlp", [8]), ("mlp", [8, 8]), ("elman", [6]))
-
-
-def controller_costs(
-    n_robots: int = 100, min_time: float = 0.5, repeats: int = 3, seed: int = 0
-) -> dict[str, Any]:
-    """The slot path's cost per robot-step of each controller (one thread, each robot in its
-    own copy of the maze), and that cost less the perceptron's (the simulation), per weight.
-    A controller other than the perceptron compiles its drivers first (not timed)."""
-    from embevo.sim.world import BatchWorld
-
-    arena = load_arena(DEFAULT_ARENA)
-    spec = get_robot(DEFAULT_ROBOT)
-    rng = np.random.default_rng(seed)
-    poses = _free_poses(arena, spec.radius, n_robots, rng)
-    steps = RECOVERY_STEPS + EVALUATION_STEPS
-    out: dict[str, Any] = {}
-    for kind, hidden in CONTROLLERS:
-        world = BatchWorld(arena, spec, n_robots, controller=kind, hidden=hidden, parallel=False)
-        world.reset(poses)
-        genomes = rng.uniform(-4.0, 4.0, (n_robots, world.n_genes))
-        world.run_slot(genomes, 1, 1)  # compile (or load) first
-        rate = _rate(
-            lambda w=world, g=genomes: w.run_slot(g, RECOVERY_STEPS, EVALUATION_STEPS),
-            n_robots * steps,
-            min_time,
-            repeats,
-        )
-        name = kind + ("" if not hidden else "-" + "x".join(map(str, hidden)))
-        out[name] = {"genes": world.n_genes, "ns_per_robot_step": round(1e9 / rate, 1)}
-    base = out["perceptron"]["ns_per_robot_step"]
-    for row in out.values():
-        extra = row["ns_per_robot_step"] - base
-        row["controller_ns_per_weight"] = (
-            round(extra / (row["genes"] - out["perceptron"]["genes"]), 3)
-            if row["genes"] > out["perceptron"]["genes"]
-            else None
-        )
-    return out
-
-
 SWARM_ROBOTS_PER_FIELD = 50  # the density of ``embevo bench --swarm``: 50 robots in the field
 
 
