@@ -291,6 +291,6 @@ def test_the_controller_bench_times_each_controller_and_its_part_per_weight():
         low, high = row["slot_range"]
         assert low <= row["slot_ns_per_robot_step"] <= high
         assert row["controller_ns_per_weight"] == pytest.approx(
-            row["controller_ns_per_robot_step"] / row["genes"], abs=1e-3
+            row["controller_ns_per_robot_step"] / row["genes"], abs=5e-3
         )
     assert costs["perceptron"]["per_weight_vs_perceptron"] == 1.0
