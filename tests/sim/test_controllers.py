@@ -167,3 +167,130 @@ def test_a_user_fitness_drives_the_slot_path_and_the_gymnasium_face(fitness_modu
         _, reward, _, _, info = env.step(np.array([1.0, 0.2], dtype=np.float32))
         assert reward == pytest.approx(float(np.hypot(*(info["pose"][:2] - origin))), abs=1e-12)
     env.close()
+
+
+PROCESS = """
+import json, sys
+import numpy as np
+from embevo.sim import BatchWorld
+from embevo.sim.controllers import cache_name
+from embevo.sim.user_fitness import load_fitness
+world = BatchWorld("maze", "paper-sim", 2, controller="elman", fitness=sys.argv[1])
+world.reset([[0.3, 1.0, 1.0], [0.8, 2.7, 0.0]])
+fit = world.run_slot(np.full((2, world.n_genes), 0.3), 2, 3)
+stats = world._drivers.slot_independent.stats
+name = cache_name(world._spec, load_fitness(sys.argv[1]))
+print(json.dumps([fit.tolist(), len(stats.cache_hits), len(stats.cache_misses), stats.cache_path, name]))
+"""
+
+
+@pytest.fixture
+def new_process(tmp_path):
+    """Runs an Elman slot with a fitness in a new process: its fitness, numba's cache hits and
+    misses for the slot driver; removes the cache files it made."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    made = []
+
+    def run(fitness):
+        done = subprocess.run(
+            [sys.executable, "-c", PROCESS, fitness],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        fit, hits, misses, folder, name = json.loads(done.stdout.splitlines()[-1])
+        made.append((Path(folder), name))
+        return fit, hits, misses
+
+    yield run
+    for folder, name in made:
+        for path in folder.glob(f"*{name}*"):
+            path.unlink()
+
+
+def test_a_second_process_loads_the_drivers_from_disk_and_an_edit_recompiles(tmp_path, new_process):
+    """The drivers of an Elman controller with a user's fitness are compiled once and then
+    found in numba's disk cache by the next process; editing the fitness's file changes the
+    cache's name for them, so the next process compiles (and runs) the new fitness."""
+    import uuid
+
+    task = tmp_path / "cached_task.py"
+    tag = f"# {uuid.uuid4()}: a source no earlier test run has cached\n"
+    task.write_text(
+        tag + "def score(readings, speeds, pose, start, step):\n    return step + 0.5\n"
+    )
+    assert new_process("cached_task:score") == ([0.5 + 1.5 + 2.5] * 2, 0, 1)
+    assert new_process("cached_task:score") == ([4.5] * 2, 1, 0)
+    task.write_text(
+        tag + "def score(readings, speeds, pose, start, step):\n    return 2.0 * step\n"
+    )
+    assert new_process("cached_task:score") == ([6.0] * 2, 0, 1)
+
+
+def test_the_cache_name_follows_the_controller_and_the_fitness_source(fitness_module):
+    from embevo.sim.controllers import cache_name
+
+    elman, mlp = controller_spec("elman", 8, 2, [6]), controller_spec("mlp", 8, 2, [6])
+    names = {cache_name(elman, None), cache_name(mlp, None)}
+    names.add(cache_name(elman, load_fitness("my_fitnesses:distance")))
+    names.add(cache_name(elman, load_fitness("my_fitnesses:late")))
+    assert len(names) == 4
+    assert all(name.isidentifier() for name in names)
+    assert cache_name(elman, None) == cache_name(controller_spec("elman", 8, 2, [6]), None)
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_an_elman_slot_run_in_pieces_equals_the_whole_slot(shared):
+    """The context lives on from piece to piece of a slot (it is cleared only at the slot's
+    first piece): the pieces end bit for bit where the whole slot does, and so does the next
+    slot, which starts from a cleared context in both."""
+    from embevo.sim import BatchWorld
+
+    n = 3
+    rng = np.random.default_rng(4)
+    poses = [[0.3, 1.0, 1.0], [0.8, 2.7, 0.0], [1.5, 0.3, 3.0]]
+    kwargs = {"controller": "elman", "shared": shared, "sensor_noise": 0.05, "motor_noise": 0.1}
+    whole = BatchWorld("maze", "paper-sim", n, noise_seeds=[1, 2, 3], **kwargs)
+    parts = BatchWorld("maze", "paper-sim", n, noise_seeds=[1, 2, 3], **kwargs)
+    whole.reset(poses)
+    parts.reset(poses)
+    for _ in range(2):
+        genomes = rng.uniform(-4, 4, (n, whole.n_genes))
+        fit, traj = whole.run_slot(genomes, 5, 12, trajectory=True)
+        sums, pieces = np.zeros(n), []
+        for start, stop in ((0, 2), (2, 2), (2, 9), (9, 17)):
+            sums, t = parts.run_slot_part(genomes, 5, start, stop, sums, trajectory=True)
+            pieces.append(t[:, 1:])
+        assert np.array_equal(sums, fit) and np.any(fit > 0)
+        assert np.array_equal(np.concatenate(pieces, axis=1), traj[:, 1:])
+        assert np.array_equal(parts.readings, whole.readings)
+
+
+def test_the_controller_bench_times_each_controller_and_its_part_per_weight():
+    from embevo.sim.controller_bench import CONTROLLERS, controller_costs
+
+    costs = controller_costs(n_robots=4, min_time=0.01, repeats=2)
+    conditions = costs.pop("conditions")
+    assert conditions["robots"] == 4 and conditions["repeats"] == 2
+    assert (
+        list(costs)
+        == ["perceptron", "mlp-8", "mlp-8x8", "elman-6"]
+        == [
+            kind + ("-" + "x".join(map(str, hidden)) if hidden else "")
+            for kind, hidden in CONTROLLERS
+        ]
+    )
+    assert [row["genes"] for row in costs.values()] == [18, 90, 162, 104]
+    for row in costs.values():
+        assert 0 < row["controller_ns_per_robot_step"] < row["slot_ns_per_robot_step"]
+        low, high = row["slot_range"]
+        assert low <= row["slot_ns_per_robot_step"] <= high
+        assert row["controller_ns_per_weight"] == pytest.approx(
+            row["controller_ns_per_robot_step"] / row["genes"], abs=5e-3
+        )
+    assert costs["perceptron"]["per_weight_vs_perceptron"] == 1.0
