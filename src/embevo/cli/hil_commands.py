@@ -237,7 +237,7 @@ def _transport(args: argparse.Namespace) -> Any:
         return CompactLink(SerialTransport(args.port, args.baud))
     if args.tcp:
         return CompactLink(TcpTransport(args.tcp))
-    if args.emulate:
+    if getattr(args, "emulate", False):
         import shutil
         import tempfile
 
@@ -365,7 +365,7 @@ def _open_store(
 def _link(args: argparse.Namespace) -> str:
     if args.port:
         return f"serial {args.port} at {args.baud} baud"
-    if args.emulate:
+    if getattr(args, "emulate", False):  # (the Thymio's commands share this)
         return "an emulated micro:bit (QEMU)"
     return f"tcp {args.tcp}" if args.tcp else f"spawn {args.spawn}"
 
