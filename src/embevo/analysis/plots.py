@@ -24,6 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from embevo.analysis.reigns import longest_reign_run  # noqa: E402
+from embevo.analysis.series import dynamics_series  # noqa: E402
 from embevo.experiment.store import Store  # noqa: E402
 
 COLOURS = {"online": "C0", "restart": "C3"}  # blue and red, as in the paper
@@ -50,19 +51,21 @@ def downward_count(value: float, _position: object = None) -> str:
 
 
 def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0") -> Path | None:
+    """Fig. 4/5 of the run of `label` with the longest champion reign. A run longer than a
+    few thousand slots is drawn from its reduction to the figure's resolution
+    (`analysis.series`): read in chunks, in bounded memory, and looking the same."""
     found = longest_reign_run(store, label)
     if found is None:
         return None
-    _, run_id, rows = found
+    _, run_id = found
     run_index = next(r["run_index"] for r in store.runs() if r["run_id"] == run_id)
-    slots = np.array([r[1] for r in rows])
-    champion = np.array([np.nan if r[5] is None else r[5] for r in rows])
-    reevaluations = np.array([r[7] for r in rows])
-    new = slots[[r[4] in ("initial", "adopted") for r in rows]]
+    series = dynamics_series(store.db, run_id)
+    slots, champion = series.slots, series.champion
     fig, (top, bottom) = plt.subplots(
         2, 1, sharex=True, figsize=(9, 5), gridspec_kw={"height_ratios": [2, 1]}
     )
     top.step(slots, champion, where="post", color=colour, lw=1)
+    new = series.new_champions
     top.plot(
         new,
         np.full(len(new), np.nanmax(champion) * 1.05 if len(champion) else 1),
@@ -72,13 +75,21 @@ def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0")
     )
     top.set_ylabel("champion fitness")
     top.set_title(f"{label}: run {run_index} (the longest champion reign); ticks: new champions")
-    # One filled outline of width-1 bars centred on the slots (the run's slots follow each
-    # other): a single artist, where a bar per slot made a million-slot run's figure take hours.
-    # (fill_between: its limits come from numpy; a stairs patch's walk every segment).
-    edges = np.append(slots - 0.5, slots[-1] + 0.5) if len(slots) else np.zeros(2)
-    bottom.fill_between(
-        np.repeat(edges, 2)[1:-1], np.repeat(-reevaluations, 2), 0, color="0.4", lw=0
-    )
+    # One filled outline of width-1 bars centred on the slots: a single artist, where a bar
+    # per slot made a million-slot run's figure take hours (fill_between: its limits come
+    # from numpy; a stairs patch's walk every segment). In a reduced figure, each bin's bar
+    # is as deep as its shallowest slot; below it, bands as dark as the share of slots
+    # reaching them, as the full figure's anti-aliased bars shade a pixel.
+    edges = series.bar_edges if len(series.bar_edges) else np.zeros(2)
+    x = np.repeat(edges, 2)[1:-1]
+    levels = series.bar_depths
+    bottom.fill_between(x, np.repeat(-levels[:, -1], 2), 0, color="0.4", lw=0)
+    if series.width > 1:
+        shares = levels.shape[1] - 1
+        for k in range(shares):
+            deep, shallow = np.repeat(-levels[:, k], 2), np.repeat(-levels[:, k + 1], 2)
+            alpha = (k + 0.5) / shares
+            bottom.fill_between(x, deep, shallow, color="0.4", alpha=alpha, lw=0)
     bottom.set_ylabel("re-evaluations")
     bottom.set_xlabel("evaluation slot")
     bottom.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(downward_count))

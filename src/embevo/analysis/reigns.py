@@ -1,7 +1,14 @@
-"""Champion reigns read back from a run's slot rows: who ruled, from when, how long."""
+"""Champion reigns read back from a run's slot rows: who ruled, from when, how long.
+
+`reigns` walks a run's rows in Python (the definition, and what tests compare with);
+`longest_reign_of_run` finds the same longest reign in SQL, reading no row into Python,
+so that a report on a run of a million slots takes a fraction of a second and a bounded
+amount of memory (SQLite's own page cache).
+"""
 
 from __future__ import annotations
 
+import sqlite3
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,14 +55,55 @@ def longest_reign(slot_rows: list[tuple]) -> Reign | None:
     return max(all_reigns, key=lambda r: (r.slots, -r.start)) if all_reigns else None
 
 
-def longest_reign_run(store: Any, label: str) -> tuple[Reign, int, list[tuple]] | None:
-    """(reign, run id, slot rows) of the longest champion reign over every run of `label`."""
+# A reign starts at an 'initial' or 'adopted' row and ends at the next such row (that slot
+# is the next reign's), or just after a 'restart' row, or after the run's last slot.
+_LONGEST = """
+WITH bounds AS (
+    SELECT slot, event, LEAD(slot) OVER w AS next_slot, LEAD(event) OVER w AS next_event
+    FROM slots WHERE run_id = :run AND event IN ('initial', 'adopted', 'restart')
+    WINDOW w AS (ORDER BY slot)),
+reigns AS (
+    SELECT slot AS start, CASE WHEN next_event IS NULL THEN :last + 1
+        WHEN next_event = 'restart' THEN next_slot + 1 ELSE next_slot END AS end
+    FROM bounds WHERE event IN ('initial', 'adopted'))
+SELECT start, end FROM reigns ORDER BY end - start DESC, start LIMIT 1
+"""
+
+
+def longest_reign_of_run(db: sqlite3.Connection, run_id: int) -> Reign | None:
+    """`longest_reign` of one run's rows, computed in SQL."""
+    last = db.execute("SELECT MAX(slot) FROM slots WHERE run_id = ?", (run_id,)).fetchone()[0]
+    if last is None:
+        return None
+    medea = db.execute(
+        "SELECT EXISTS (SELECT 1 FROM slots WHERE run_id = ? AND kind IN ('lifetime', 'inactive'))",
+        (run_id,),
+    ).fetchone()[0]
+    if medea:  # one lifetime a reign: the first active slot is the earliest longest one
+        first = db.execute(
+            "SELECT MIN(slot) FROM slots WHERE run_id = ? AND kind != 'inactive'", (run_id,)
+        ).fetchone()[0]
+        return None if first is None else Reign(first, first + 1, 0)
+    found = db.execute(_LONGEST, {"run": run_id, "last": last}).fetchone()
+    if found is None:
+        return None
+    start, end = found
+    reevaluations = db.execute(
+        "SELECT COUNT(*) FROM slots WHERE run_id = ? AND slot > ? AND slot < ?"
+        " AND event IN ('reevaluated', 'restart')",
+        (run_id, start, end),
+    ).fetchone()[0]
+    return Reign(start, end, reevaluations)
+
+
+def longest_reign_run(store: Any, label: str) -> tuple[Reign, int] | None:
+    """(reign, run id) of the longest champion reign over every run of `label` (ties: the
+    earlier run, then the earlier reign)."""
     best = None
     for run in store.runs():
         if run["algorithm"] != label:
             continue
-        rows = store.slot_rows(run["run_id"])
-        reign = longest_reign(rows)
+        reign = longest_reign_of_run(store.db, run["run_id"])
         if reign and (best is None or reign.slots > best[0].slots):
-            best = (reign, run["run_id"], rows)
+            best = (reign, run["run_id"])
     return best

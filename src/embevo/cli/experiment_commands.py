@@ -157,7 +157,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         for label, n in counts.items():
             # The median of the entries validated now (the best n), not of every entry
             # some earlier, larger --top validated.
-            now = {e["entry_id"] for e in store.hall_of_fame(label, top=n)} if n else set()
+            now = set(store.hall_of_fame_ids(label, top=n)) if n else set()
             values = [v for entry_id, v in store.validation(label) if entry_id in now]
             median = f"{statistics.median(values):.2f}" if values else "-"
             if not args.quiet:

@@ -401,6 +401,18 @@ class Store:
             e["genome"] = json.loads(e["genome"])
         return entries
 
+    def hall_of_fame_ids(self, algorithm: str, *, top: int | None = None) -> list[int]:
+        """The entry ids of `hall_of_fame(algorithm, top=top)`, in its order (reads no genome)."""
+        limit = -1 if not top else int(top)
+        return [
+            row[0]
+            for row in self.db.execute(
+                "SELECT h.entry_id FROM hall_of_fame h JOIN runs r USING (run_id)"
+                " WHERE r.algorithm = ? ORDER BY h.score DESC, h.run_id, h.adopted_at LIMIT ?",
+                (algorithm, limit),
+            )
+        ]
+
     def hall_of_fame_size(self, algorithm: str) -> int:
         """How many entries the hall of fame of `algorithm` holds (reads no genome)."""
         return self.db.execute(

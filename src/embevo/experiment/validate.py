@@ -106,10 +106,10 @@ def validate_experiment(
     return counts
 
 
-def validated_entries(store: Store, label: str, top: int) -> list[dict]:
-    """The entries a validation of the best `top` (0: all) covers: best score first."""
-    entries = store.hall_of_fame(label)
-    return entries[:top] if top else entries
+def validated_ids(store: Store, label: str, top: int) -> list[int]:
+    """The ids of the entries a validation of the best `top` (0: all) covers: best score
+    first (read without their genomes: a long run's hall holds hundreds of thousands)."""
+    return store.hall_of_fame_ids(label, top=top)
 
 
 def hall_of_fame_fingerprint(store: Store, top: int) -> dict[str, str]:
@@ -119,7 +119,7 @@ def hall_of_fame_fingerprint(store: Store, top: int) -> dict[str, str]:
 
     out = {}
     for label in store.config().algorithms:
-        ids = ",".join(str(e["entry_id"]) for e in validated_entries(store, label, top))
+        ids = ",".join(str(entry_id) for entry_id in validated_ids(store, label, top))
         out[label] = hashlib.sha256(ids.encode()).hexdigest()[:16]
     return out
 
@@ -137,5 +137,5 @@ def current_validation(store: Store, label: str) -> list[float]:
     entries an earlier, larger `--top` validated."""
     meta = store.get_meta("validation")
     top = meta.get("top", 0) if isinstance(meta, dict) else 0
-    covered = {e["entry_id"] for e in validated_entries(store, label, top)}
+    covered = set(validated_ids(store, label, top))
     return [v for entry_id, v in store.validation(label) if entry_id in covered]
