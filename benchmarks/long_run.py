@@ -1,23 +1,27 @@
-"""Long runs: wall time, cost per slot and CPU time, database bytes per slot of `embevo run` by length.
+"""Long runs: wall time, CPU time per slot, database bytes per slot and peak memory of `embevo run` by length.
 
-The paper's protocol (`examples/paper.toml`) with one run per algorithm (two runs in all),
-at 1,000, 10,000 and 100,000 slots per run, one process. A run's cost per slot should stay
-flat as it grows (its chunks write only what changed and its algorithms stay in memory).
+The paper's protocol (`examples/paper.toml`) with one run per algorithm (two runs in all,
+or two swarms of `--robots N` robots sharing an arena), at 1,000, 10,000 and 100,000
+slots per run, one process. A run's cost per slot should stay flat as it grows (its
+chunks write only what changed and its algorithms stay in memory).
 
-    .venv/bin/python benchmarks/long_run.py [--slots 1000 10000 100000] [--repeat 1]
-        [--jobs 1] [--report]
+    .venv/bin/python benchmarks/long_run.py [--slots 2000 10000 100000] [--repeat 1]
+        [--jobs 1] [--robots 1] [--report] [--keep DIR]
 
-`--report` also times `embevo validate --top 100` and `embevo report` on the longest run's
-database. Prints a table; each number is the median over `--repeat` runs. The CPU time (of
-the `embevo run` process and its workers) is the fairer measure on a shared machine; both
-include the start-up (imports, loading the compiled simulator: about 2 s of wall time).
+Each row is one length: the median over `--repeat` runs of the wall time, the CPU time
+(of the `embevo run` process and its workers: the fairer measure on a shared machine),
+the CPU time per robot-slot, the same net of the start-up (imports, loading the compiled
+simulator: measured once by a run of one slot and subtracted), its ratio to the first
+length's, the database size and bytes per robot-slot, and the run's peak resident
+memory. `--report` also times `embevo validate --top 100` and `embevo report` on the
+longest run's database (wall, CPU, peak memory). The load average is printed with the
+numbers: the machine may be shared.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -26,32 +30,35 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+CLI = [sys.executable, "-m", "embevo.cli.main"]
 
 
 def database_bytes(folder: Path) -> int:
     return sum(p.stat().st_size for p in folder.glob("results.sqlite*"))
 
 
-def run_once(slots: int, jobs: int, out: Path) -> tuple[float, float, int]:
-    """(wall seconds, CPU seconds, database bytes) of one `embevo run`."""
-    command = [
-        sys.executable, "-m", "embevo.cli.main", "run", str(ROOT / "examples" / "paper.toml"),
-        "--set", "runs=1", "--set", f"slots={slots}", "--out", str(out), "--quiet",
+def measured(command: list[str]) -> tuple[float, float, float]:
+    """(wall seconds, CPU seconds, peak resident MB) of one command and its children."""
+    start = time.perf_counter()
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(process.pid, 0)
+    wall = time.perf_counter() - start
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        raise SystemExit(f"{' '.join(command)}: exit status {process.returncode}")
+    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
+
+
+def run_command(slots: int, jobs: int, robots: int, out: Path) -> list[str]:
+    return [
+        *CLI, "run", str(ROOT / "examples" / "paper.toml"), "--set", "runs=1",
+        "--set", f"slots={slots}", "--set", f"robots={robots}", "--out", str(out), "--quiet",
         "--jobs", str(jobs),
     ]  # fmt: skip
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    subprocess.run(command, check=True)
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
-    return wall, cpu, database_bytes(out)
 
 
-def timed(command: list[str]) -> float:
-    start = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+def load() -> str:
+    return "load average " + " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
 def main() -> None:
@@ -59,38 +66,54 @@ def main() -> None:
     parser.add_argument("--slots", type=int, nargs="+", default=[1000, 10000, 100000])
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--robots", type=int, default=1)
     parser.add_argument("--report", action="store_true")
+    parser.add_argument("--keep", type=Path, help="keep the databases in this folder")
     args = parser.parse_args()
-    print(f"{os.cpu_count()} cores; examples/paper.toml, runs=1 (2 runs), --jobs {args.jobs}")
+    robot_runs = 2 * args.robots  # both algorithms
+    swarm = f"2 swarms of {args.robots} robots" if args.robots > 1 else "2 runs"
     print(
-        f"{'slots/run':>10} {'wall s':>9} {'us/slot':>9} {'CPU s':>8} {'CPU us/slot':>12}"
-        f" {'DB MB':>8} {'DB B/slot':>10}"
+        f"{os.cpu_count()} cores; examples/paper.toml, runs=1 ({swarm}), --jobs {args.jobs};"
+        f" {load()}"
     )
     with tempfile.TemporaryDirectory() as tmp:
-        longest = None
+        base = args.keep or Path(tmp)
+        base.mkdir(parents=True, exist_ok=True)
+        _, startup, _ = measured(run_command(1, args.jobs, args.robots, base / "startup"))
+        print(f"start-up (a run of one slot): {startup:.2f} s of CPU")
+        print(
+            f"{'slots/run':>10} {'wall s':>8} {'CPU s':>8} {'CPU us/slot':>12} {'net us/slot':>12}"
+            f" {'net ratio':>10} {'DB MB':>8} {'DB B/slot':>10} {'peak MB':>8}  load"
+        )
+        longest, first_net = None, None
         for slots in args.slots:
-            walls, cpus, sizes = [], [], []
+            walls, cpus, sizes, peaks = [], [], [], []
             for k in range(args.repeat):
-                out = Path(tmp) / f"run-{slots}-{k}"
-                wall, cpu, size = run_once(slots, args.jobs, out)
+                out = base / f"run-{slots}-{k}"
+                wall, cpu, peak = measured(run_command(slots, args.jobs, args.robots, out))
                 walls.append(wall)
                 cpus.append(cpu)
-                sizes.append(size)
+                sizes.append(database_bytes(out))
+                peaks.append(peak)
                 longest = out
             wall, cpu = statistics.median(walls), statistics.median(cpus)
-            size = statistics.median(sizes)
-            total = 2 * slots  # slots of both runs
+            size, peak = statistics.median(sizes), max(peaks)
+            total = robot_runs * slots  # robot-slots of the experiment
+            net = 1e6 * (cpu - startup) / total
+            first_net = first_net or net
             print(
-                f"{slots:>10,} {wall:>9.2f} {1e6 * wall / total:>9.1f} {cpu:>8.2f}"
-                f" {1e6 * cpu / total:>12.1f} {size / 1e6:>8.2f} {size / total:>10.1f}"
+                f"{slots:>10,} {wall:>8.2f} {cpu:>8.2f} {1e6 * cpu / total:>12.1f} {net:>12.1f}"
+                f" {net / first_net:>10.2f} {size / 1e6:>8.2f} {size / total:>10.1f}"
+                f" {peak:>8.0f}  {load()}"
             )
-        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-        print(f"peak resident memory of any run: {peak_mb:.0f} MB")
         if args.report and longest is not None:
-            cli = [sys.executable, "-m", "embevo.cli.main"]
-            v = timed([*cli, "validate", str(longest), "--top", "100", "--quiet"])
-            r = timed([*cli, "report", str(longest), "--quiet"])
-            print(f"validate --top 100: {v:.1f} s, report: {r:.1f} s (longest run)")
+            for name, extra in (("validate --top 100", ["--top", "100"]), ("report", [])):
+                command = [*CLI, name.split()[0], str(longest), *extra, "--quiet"]
+                wall, cpu, peak = measured(command)
+                print(
+                    f"{name} on the longest run: {wall:.1f} s wall, {cpu:.1f} s CPU,"
+                    f" peak {peak:.0f} MB; {load()}"
+                )
 
 
 if __name__ == "__main__":

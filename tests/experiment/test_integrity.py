@@ -2,6 +2,7 @@
 Ctrl-C inside a long compiled slot, and crafted databases."""
 
 import json
+import os
 import random
 import signal
 import sqlite3
@@ -160,22 +161,60 @@ def test_no_process_is_left_when_a_run_with_two_jobs_is_stopped(tmp_path, how):
         assert f"interrupted; go on with embevo run --resume {folder}" in proc.stderr.read()
 
 
+def cpu_seconds(pid: int) -> float:
+    """User and system CPU time of a live process so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def interrupt_inside_the_first_slot(busy: float, *args: str) -> tuple[subprocess.Popen, float, str]:
+    """Start `embevo ARGS`; once it has worked `busy` CPU seconds (past its start-up, into
+    its first, endless slot), send it SIGINT. Return the stopped process, how many seconds
+    it took to say it stopped (its database closed: the interpreter's own exit comes
+    after) and what it said."""
+    proc = start(*args)
+    try:
+        wait_for(lambda: cpu_seconds(proc.pid) > busy, timeout=120)
+        sent = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        said = ""
+        while "interrupted" not in said and (line := proc.stderr.readline()):
+            said += line
+        took = time.perf_counter() - sent
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()  # a run that did not stop is not left behind
+    return proc, took, said
+
+
 @pytest.mark.slow
 def test_ctrl_c_inside_a_long_compiled_slot_stops_at_once(tmp_path):
+    """A slot of 10**12 steps runs in compiled pieces in this process (no worker): Ctrl-C
+    stops it between two pieces, and the experiment resumes (and stops again)."""
+    warm = start(
+        "run", str(write_config(tmp_path, slots=1)), "--out", str(tmp_path / "w"), "--quiet"
+    )
+    _, status, usage = os.wait4(warm.pid, 0)  # the start-up and a slot, as the run below
+    assert os.waitstatus_to_exitcode(status) == 0
+    busy = usage.ru_utime + usage.ru_stime + 1.0
     config = write_config(tmp_path, slots=2, evaluation=10**12)
     folder = tmp_path / "x"
-    proc = start("run", str(config), "--out", str(folder))
-    wait_for(lambda: (folder / "results.sqlite").exists())
-    wait_for(lambda: len(descendants(proc.pid)) >= 1)  # the worker that runs the slot
-    time.sleep(2.0)  # well inside the first slot
-    below = descendants(proc.pid)
-    sent = time.time()
-    proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=15)
-    assert time.time() - sent < 5
+    proc, took, said = interrupt_inside_the_first_slot(
+        busy, "run", str(config), "--out", str(folder), "--quiet"
+    )
+    assert took < 1.5  # a piece of compiled work: about 0.05 s on an idle machine
     assert proc.returncode == 130
-    assert f"embevo run: interrupted; go on with embevo run --resume {folder}" in proc.stderr.read()
-    wait_for(lambda: not any(alive(p) for p in below), timeout=10)
+    assert f"embevo run: interrupted; go on with embevo run --resume {folder}" in said
+    assert not descendants(proc.pid)
+    db = sqlite3.connect(folder / "results.sqlite")
+    assert db.execute("PRAGMA integrity_check").fetchone() == ("ok",)
+    assert db.execute("SELECT SUM(slots_done), COUNT(*) FROM runs").fetchone() == (0, 4)
+    db.close()
+    proc, took, said = interrupt_inside_the_first_slot(
+        busy, "run", "--resume", str(folder), "--quiet"
+    )
+    assert took < 1.5 and proc.returncode == 130
+    assert f"interrupted; go on with embevo run --resume {folder}" in said
 
 
 # -- crafted databases -----------------------------------------------------------------------

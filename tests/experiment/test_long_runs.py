@@ -121,3 +121,29 @@ def test_medea_swarms_keep_their_hall_of_fame_in_the_database(tmp_path, jobs, mo
         assert len(store.hall_of_fame("medea")) > 3 * 5
     if jobs == 1:
         assert sizes and max(sizes) == 0
+
+
+@pytest.mark.parametrize("robots", [1, 3])
+def test_slots_run_in_pieces_give_the_results_of_whole_slots(tmp_path, monkeypatch, robots):
+    """A long slot runs in compiled pieces (so that Ctrl-C is seen between them): the
+    results are bit-identical to whole slots, alone or in a swarm sharing an arena."""
+    from embevo.experiment import runner
+    from embevo.sim import BatchWorld
+
+    changes = {"arena": "field", "robots": robots, "runs": 1} if robots > 1 else {}
+    config = validate({**SMALL, **changes})
+    with new_experiment(tmp_path / "whole", config) as store:
+        execute(store)
+    pieces = []
+    original = BatchWorld.run_slot_part
+
+    def counting(self, genomes, recovery_steps, start, stop, fitness, trajectory=False):
+        pieces.append(stop - start)
+        return original(self, genomes, recovery_steps, start, stop, fitness, trajectory)
+
+    monkeypatch.setattr(BatchWorld, "run_slot_part", counting)
+    monkeypatch.setattr(runner, "PIECE_STEPS", 13)  # 10 steps a slot in pieces of 2 to 4
+    with new_experiment(tmp_path / "pieces", config) as store:
+        execute(store)
+    assert pieces and max(pieces) < 10
+    assert results(tmp_path / "pieces") == results(tmp_path / "whole")

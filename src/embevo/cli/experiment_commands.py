@@ -80,18 +80,25 @@ class _Interrupted(KeyboardInterrupt):
 @contextlib.contextmanager
 def _interruptible(folder: Path):
     """SIGTERM stops a run as Ctrl-C does (workers stopped, the database closed), and
-    either one says how to go on."""
+    either one says how to go on. Each also asks the runner to stop (`request_stop`), which
+    it checks between slots and pieces of a slot: an interrupt that some library caught
+    while it worked still stops the run."""
+    from embevo.experiment.runner import clear_stop, request_stop
 
-    def on_term(signum, frame):
+    def on_signal(signum, frame):
+        request_stop()
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, on_term)
+    clear_stop()
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGINT)}
     try:
         yield
     except KeyboardInterrupt:
         raise _Interrupted(f"interrupted; go on with embevo run --resume {folder}") from None
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        clear_stop()
 
 
 @contextlib.contextmanager

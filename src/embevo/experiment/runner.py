@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -216,8 +217,8 @@ class IndependentBatch:
             for i, algo in enumerate(algorithms):
                 genomes[i] = algo.ask()
                 kinds.append(algo.candidate_kind)
-            fitness = self.world.run_slot(
-                genomes, config["recovery_steps"], config["evaluation_steps"]
+            fitness = run_slot(
+                self.world, genomes, config["recovery_steps"], config["evaluation_steps"]
             )
             for i, algo in enumerate(algorithms):
                 f = float(fitness[i])
@@ -547,15 +548,44 @@ def _stream_ray(
             ray.kill(a)
 
 
-# A slot of more robot-steps than this runs in a worker process even with --jobs 1: compiled
-# code never looks at Ctrl-C, but this process does while it waits, and stops the worker at
-# once (about 0.1 to 1 s of compiled work per slot at this size).
-LONG_SLOT_STEPS = 2_000_000
+# Robot-steps per compiled call: a long slot runs in pieces of about this many (about 0.02 s
+# of CPU each with the paper's robot; the call itself costs some 50 us), and Python, which
+# looks at Ctrl-C and SIGTERM only between them, stops a run within one piece.
+PIECE_STEPS = 50_000
 
 
-def _long_slots(config: ExperimentConfig, groups: list[list[RunChunk]]) -> bool:
-    steps = config["recovery_steps"] + config["evaluation_steps"]
-    return steps * max(len(g) for g in groups) > LONG_SLOT_STEPS
+_stop = threading.Event()  # set by a Ctrl-C or SIGTERM handler (`embevo run`)
+
+
+def request_stop() -> None:
+    """Ask the run in this process to stop at its next slot or piece of a slot."""
+    _stop.set()
+
+
+def clear_stop() -> None:
+    _stop.clear()
+
+
+def _check_stop() -> None:
+    if _stop.is_set():
+        raise KeyboardInterrupt
+
+
+def run_slot(world: Any, genomes: np.ndarray, recovery_steps: int, evaluation_steps: int) -> Any:
+    """One slot of `world`, in pieces of about `PIECE_STEPS` robot-steps when longer: each
+    piece goes on from the last one's fitness, bit-identical to one `world.run_slot`.
+    A stop asked for (`request_stop`) is honoured before each piece."""
+    steps = recovery_steps + evaluation_steps
+    piece = max(1, PIECE_STEPS // world.n_robots)
+    _check_stop()
+    if steps <= piece:
+        return world.run_slot(genomes, recovery_steps, evaluation_steps)
+    fitness = np.zeros(world.n_robots)
+    for start in range(0, steps, piece):
+        stop = min(start + piece, steps)
+        fitness = world.run_slot_part(genomes, recovery_steps, start, stop, fitness)
+        _check_stop()
+    return fitness
 
 
 def execute(
@@ -590,7 +620,7 @@ def execute(
         if backend == "ray":
             start_ray(jobs)
             stream = _stream_ray(config_data, groups, jobs)
-        elif jobs > 1 or _long_slots(config, groups):
+        elif jobs > 1:
             stream = _stream_processes(config_data, groups, jobs)
         else:
             stream = _stream_here(config_data, groups)

@@ -32,6 +32,7 @@ from embevo.experiment.runner import (
     make_world,
     rebuild_algorithm,
     robot_state,
+    run_slot,
     slot_row,
 )
 
@@ -99,7 +100,7 @@ class SwarmBatch:
                     )
                 lineage[:] = new_lineage
             else:
-                fitness = world.run_slot(genomes, recovery, evaluation)
+                fitness = run_slot(world, genomes, recovery, evaluation)
                 for i, algo in enumerate(algos):
                     event = algo.tell(float(fitness[i]))
                     if event == "adopted" and kinds[i] == "migrant":
