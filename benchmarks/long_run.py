@@ -6,16 +6,19 @@ slots per run, one process. A run's cost per slot should stay flat as it grows (
 chunks write only what changed and its algorithms stay in memory).
 
     .venv/bin/python benchmarks/long_run.py [--slots 2000 10000 100000] [--repeat 1]
-        [--jobs 1] [--robots 1] [--report] [--keep DIR]
+        [--jobs 1] [--robots 1] [--report] [--in-process] [--keep DIR]
 
 Each row is one length: the median over `--repeat` runs of the wall time, the CPU time
 (of the `embevo run` process and its workers: the fairer measure on a shared machine),
 the CPU time per robot-slot, the same net of the start-up (imports, loading the compiled
-simulator: measured once by a run of one slot and subtracted), its ratio to the first
-length's, the database size and bytes per robot-slot, and the run's peak resident
-memory. `--report` also times `embevo validate --top 100` and `embevo report` on the
-longest run's database (wall, CPU, peak memory). The load average is printed with the
-numbers: the machine may be shared.
+simulator: measured by a run of one slot, after a first one that may compile it, and
+subtracted), its ratio to the first length's, the database size and bytes per
+robot-slot, and the run's peak resident memory. `--report` also times `embevo validate --top 100` and `embevo report` on the
+longest run's database (wall, CPU, peak memory). `--in-process` then runs each length
+once more in this process and prints its CPU time per robot-slot from the end of its
+first chunk on (free of the start-up, which weighs most on the shortest run), its ratio
+to the first length's, and the same in each tenth of the run (a ratio within one run). The load average is printed with the numbers: the
+machine may be shared.
 """
 
 from __future__ import annotations
@@ -61,6 +64,29 @@ def load() -> str:
     return "load average " + " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
+def in_process(slots: int, robots: int, out: Path) -> tuple[float, list[float]]:
+    """(CPU microseconds per robot-slot, the same in each tenth of the run) of one run made
+    in this process, from the end of its first chunk on (so free of the start-up)."""
+    import numpy as np
+
+    from embevo.experiment.config import load_config
+    from embevo.experiment.runner import execute, new_experiment
+
+    sets = ["runs=1", f"slots={slots}", f"robots={robots}"]
+    config = load_config(str(ROOT / "examples" / "paper.toml"), sets)
+    marks: list[tuple[int, float]] = []  # (robot-slots done, CPU seconds) after each chunk
+
+    def progress(done: int, total: int, finished: int) -> None:
+        marks.append((done, time.process_time()))
+
+    with new_experiment(out, config) as store:
+        execute(store, progress=progress)
+    done, cpu = np.array(marks, dtype=float).T
+    edges = np.linspace(done[0], done[-1], 11)
+    per_tenth = 1e6 * np.diff(np.interp(edges, done, cpu)) / np.diff(edges)
+    return 1e6 * (cpu[-1] - cpu[0]) / (done[-1] - done[0]), per_tenth.tolist()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--slots", type=int, nargs="+", default=[1000, 10000, 100000])
@@ -68,6 +94,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--robots", type=int, default=1)
     parser.add_argument("--report", action="store_true")
+    parser.add_argument("--in-process", action="store_true")
     parser.add_argument("--keep", type=Path, help="keep the databases in this folder")
     args = parser.parse_args()
     robot_runs = 2 * args.robots  # both algorithms
@@ -79,6 +106,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         base = args.keep or Path(tmp)
         base.mkdir(parents=True, exist_ok=True)
+        # twice: the first may compile the simulator (a cold cache), which runs never pay
+        measured(run_command(1, args.jobs, args.robots, base / "warm"))
         _, startup, _ = measured(run_command(1, args.jobs, args.robots, base / "startup"))
         print(f"start-up (a run of one slot): {startup:.2f} s of CPU")
         print(
@@ -113,6 +142,17 @@ def main() -> None:
                 print(
                     f"{name} on the longest run: {wall:.1f} s wall, {cpu:.1f} s CPU,"
                     f" peak {peak:.0f} MB; {load()}"
+                )
+        if args.in_process:
+            print("in this process, from the end of each run's first chunk:")
+            first = None
+            for slots in args.slots:
+                per_slot, tenths = in_process(slots, args.robots, base / f"here-{slots}")
+                first = first or per_slot
+                print(
+                    f"{slots:>10,} slots/run: CPU {per_slot:.1f} us/slot, {per_slot / first:.2f}"
+                    f" x the first length's; by tenth {' '.join(f'{x:.0f}' for x in tenths)}"
+                    f" (last/first {tenths[-1] / tenths[0]:.2f}); {load()}"
                 )
 
 

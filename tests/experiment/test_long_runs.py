@@ -41,12 +41,19 @@ def measure(folder: Path, slots: int, monkeypatch, **changes) -> tuple[int, list
     return len(rebuilds), state_bytes
 
 
-def test_the_work_of_a_chunk_does_not_grow_with_the_run(tmp_path, monkeypatch):
-    short_rebuilds, short_bytes = measure(tmp_path / "short", 20, monkeypatch)
-    long_rebuilds, long_bytes = measure(tmp_path / "long", 400, monkeypatch)
-    # the algorithms are rebuilt from the database once when the run starts, never per chunk
-    assert short_rebuilds == long_rebuilds <= 2 * 4
-    assert len(long_bytes) == 400 // 5
+@pytest.mark.parametrize(
+    ("changes", "robot_runs", "batches"),
+    [({}, 4, 1), ({"arena": "field", "robots": 3, "runs": 1}, 6, 2)],  # 2 swarms of 3
+)
+def test_the_work_of_a_chunk_does_not_grow_with_the_run(
+    tmp_path, monkeypatch, changes, robot_runs, batches
+):
+    short_rebuilds, short_bytes = measure(tmp_path / "short", 20, monkeypatch, **changes)
+    long_rebuilds, long_bytes = measure(tmp_path / "long", 400, monkeypatch, **changes)
+    # the algorithms are rebuilt from the database when the run starts (and its checkpoint
+    # checked once), never per chunk
+    assert short_rebuilds == long_rebuilds <= 2 * robot_runs
+    assert len(long_bytes) == batches * 400 // 5  # one transaction per batch and chunk
     # a checkpoint is the small live state: closed hall-of-fame entries are not in it
     assert max(long_bytes) <= 1.1 * max(short_bytes)
     with Store(tmp_path / "long") as store:
