@@ -14,8 +14,8 @@ the CPU time per robot-slot, the same net of the start-up (imports, loading the 
 simulator: measured by a run of one slot, after a first one that may compile it, and
 subtracted), its ratio to the first length's, the database size and bytes per
 robot-slot, and the run's peak resident memory. `--report` also times `embevo validate --top 100` and `embevo report` on the
-longest run's database (wall, CPU, peak memory). `--in-process` then runs each length
-once more in this process and prints its CPU time per robot-slot from the end of its
+longest run's database (wall, CPU, peak memory). `--in-process` instead runs each length
+in this process and prints its CPU time per robot-slot from the end of its
 first chunk on (free of the start-up, which weighs most on the shortest run), its ratio
 to the first length's, and the same in each tenth of the run (a ratio within one run). The load average is printed with the numbers: the
 machine may be shared.
@@ -106,54 +106,68 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         base = args.keep or Path(tmp)
         base.mkdir(parents=True, exist_ok=True)
-        # twice: the first may compile the simulator (a cold cache), which runs never pay
-        measured(run_command(1, args.jobs, args.robots, base / "warm"))
-        _, startup, _ = measured(run_command(1, args.jobs, args.robots, base / "startup"))
-        print(f"start-up (a run of one slot): {startup:.2f} s of CPU")
-        print(
-            f"{'slots/run':>10} {'wall s':>8} {'CPU s':>8} {'CPU us/slot':>12} {'net us/slot':>12}"
-            f" {'net ratio':>10} {'DB MB':>8} {'DB B/slot':>10} {'peak MB':>8}  load"
-        )
-        longest, first_net = None, None
-        for slots in args.slots:
-            walls, cpus, sizes, peaks = [], [], [], []
-            for k in range(args.repeat):
-                out = base / f"run-{slots}-{k}"
-                wall, cpu, peak = measured(run_command(slots, args.jobs, args.robots, out))
-                walls.append(wall)
-                cpus.append(cpu)
-                sizes.append(database_bytes(out))
-                peaks.append(peak)
-                longest = out
-            wall, cpu = statistics.median(walls), statistics.median(cpus)
-            size, peak = statistics.median(sizes), max(peaks)
-            total = robot_runs * slots  # robot-slots of the experiment
-            net = 1e6 * (cpu - startup) / total
-            first_net = first_net or net
-            print(
-                f"{slots:>10,} {wall:>8.2f} {cpu:>8.2f} {1e6 * cpu / total:>12.1f} {net:>12.1f}"
-                f" {net / first_net:>10.2f} {size / 1e6:>8.2f} {size / total:>10.1f}"
-                f" {peak:>8.0f}  {load()}"
-            )
-        if args.report and longest is not None:
-            for name, extra in (("validate --top 100", ["--top", "100"]), ("report", [])):
-                command = [*CLI, name.split()[0], str(longest), *extra, "--quiet"]
-                wall, cpu, peak = measured(command)
-                print(
-                    f"{name} on the longest run: {wall:.1f} s wall, {cpu:.1f} s CPU,"
-                    f" peak {peak:.0f} MB; {load()}"
-                )
         if args.in_process:
-            print("in this process, from the end of each run's first chunk:")
-            first = None
-            for slots in args.slots:
-                per_slot, tenths = in_process(slots, args.robots, base / f"here-{slots}")
-                first = first or per_slot
-                print(
-                    f"{slots:>10,} slots/run: CPU {per_slot:.1f} us/slot, {per_slot / first:.2f}"
-                    f" x the first length's; by tenth {' '.join(f'{x:.0f}' for x in tenths)}"
-                    f" (last/first {tenths[-1] / tenths[0]:.2f}); {load()}"
-                )
+            here(args, base, robot_runs)
+        else:
+            by_command(args, base, robot_runs)
+
+
+def by_command(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
+    """The table of `embevo run` commands, one per length (and `--report`'s timings)."""
+    # twice: the first may compile the simulator (a cold cache), which runs never pay
+    measured(run_command(1, args.jobs, args.robots, base / "warm"))
+    _, startup, _ = measured(run_command(1, args.jobs, args.robots, base / "startup"))
+    print(f"start-up (a run of one slot): {startup:.2f} s of CPU")
+    print(
+        f"{'slots/run':>10} {'wall s':>8} {'CPU s':>8} {'CPU us/slot':>12} {'net us/slot':>12}"
+        f" {'net ratio':>10} {'DB MB':>8} {'DB B/slot':>10} {'peak MB':>8}  load"
+    )
+    longest, first_net = None, None
+    for slots in args.slots:
+        walls, cpus, sizes, peaks = [], [], [], []
+        for k in range(args.repeat):
+            out = base / f"run-{slots}-{k}"
+            wall, cpu, peak = measured(run_command(slots, args.jobs, args.robots, out))
+            walls.append(wall)
+            cpus.append(cpu)
+            sizes.append(database_bytes(out))
+            peaks.append(peak)
+            longest = out
+        wall, cpu = statistics.median(walls), statistics.median(cpus)
+        size, peak = statistics.median(sizes), max(peaks)
+        total = robot_runs * slots  # robot-slots of the experiment
+        net = 1e6 * (cpu - startup) / total
+        first_net = first_net or net
+        print(
+            f"{slots:>10,} {wall:>8.2f} {cpu:>8.2f} {1e6 * cpu / total:>12.1f} {net:>12.1f}"
+            f" {net / first_net:>10.2f} {size / 1e6:>8.2f} {size / total:>10.1f}"
+            f" {peak:>8.0f}  {load()}"
+        )
+    if args.report and longest is not None:
+        for name, extra in (("validate --top 100", ["--top", "100"]), ("report", [])):
+            command = [*CLI, name.split()[0], str(longest), *extra, "--quiet"]
+            wall, cpu, peak = measured(command)
+            print(
+                f"{name} on the longest run: {wall:.1f} s wall, {cpu:.1f} s CPU,"
+                f" peak {peak:.0f} MB; {load()}"
+            )
+
+
+def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
+    """Each length run in this process: CPU per slot from its first chunk's end, by tenth."""
+    print("in this process, from the end of each run's first chunk:")
+    first = None
+    for slots in args.slots:
+        out = base / f"here-{slots}"
+        per_slot, tenths = in_process(slots, args.robots, out)
+        first = first or per_slot
+        size = database_bytes(out) / (robot_runs * slots)
+        print(
+            f"{slots:>10,} slots/run: CPU {per_slot:.1f} us/slot ({per_slot / first:.2f} x the"
+            f" first length's), DB {size:.0f} B/slot; by tenth"
+            f" {' '.join(f'{x:.0f}' for x in tenths)} (last/first {tenths[-1] / tenths[0]:.2f});"
+            f" {load()}"
+        )
 
 
 if __name__ == "__main__":
