@@ -41,12 +41,19 @@ def measure(folder: Path, slots: int, monkeypatch, **changes) -> tuple[int, list
     return len(rebuilds), state_bytes
 
 
-def test_the_work_of_a_chunk_does_not_grow_with_the_run(tmp_path, monkeypatch):
-    short_rebuilds, short_bytes = measure(tmp_path / "short", 20, monkeypatch)
-    long_rebuilds, long_bytes = measure(tmp_path / "long", 400, monkeypatch)
-    # the algorithms are rebuilt from the database once when the run starts, never per chunk
-    assert short_rebuilds == long_rebuilds <= 2 * 4
-    assert len(long_bytes) == 400 // 5
+@pytest.mark.parametrize(
+    ("changes", "robot_runs", "batches"),
+    [({}, 4, 1), ({"arena": "field", "robots": 3, "runs": 1}, 6, 2)],  # 2 swarms of 3
+)
+def test_the_work_of_a_chunk_does_not_grow_with_the_run(
+    tmp_path, monkeypatch, changes, robot_runs, batches
+):
+    short_rebuilds, short_bytes = measure(tmp_path / "short", 20, monkeypatch, **changes)
+    long_rebuilds, long_bytes = measure(tmp_path / "long", 400, monkeypatch, **changes)
+    # the algorithms are rebuilt from the database when the run starts (and its checkpoint
+    # checked once), never per chunk
+    assert short_rebuilds == long_rebuilds <= 2 * robot_runs
+    assert len(long_bytes) == batches * 400 // 5  # one transaction per batch and chunk
     # a checkpoint is the small live state: closed hall-of-fame entries are not in it
     assert max(long_bytes) <= 1.1 * max(short_bytes)
     with Store(tmp_path / "long") as store:
@@ -121,3 +128,29 @@ def test_medea_swarms_keep_their_hall_of_fame_in_the_database(tmp_path, jobs, mo
         assert len(store.hall_of_fame("medea")) > 3 * 5
     if jobs == 1:
         assert sizes and max(sizes) == 0
+
+
+@pytest.mark.parametrize("robots", [1, 3])
+def test_slots_run_in_pieces_give_the_results_of_whole_slots(tmp_path, monkeypatch, robots):
+    """A long slot runs in compiled pieces (so that Ctrl-C is seen between them): the
+    results are bit-identical to whole slots, alone or in a swarm sharing an arena."""
+    from embevo.experiment import runner
+    from embevo.sim import BatchWorld
+
+    changes = {"arena": "field", "robots": robots, "runs": 1} if robots > 1 else {}
+    config = validate({**SMALL, **changes})
+    with new_experiment(tmp_path / "whole", config) as store:
+        execute(store)
+    pieces = []
+    original = BatchWorld.run_slot_part
+
+    def counting(self, genomes, recovery_steps, start, stop, fitness, trajectory=False):
+        pieces.append(stop - start)
+        return original(self, genomes, recovery_steps, start, stop, fitness, trajectory)
+
+    monkeypatch.setattr(BatchWorld, "run_slot_part", counting)
+    monkeypatch.setattr(runner, "PIECE_STEPS", 13)  # 10 steps a slot in pieces of 2 to 4
+    with new_experiment(tmp_path / "pieces", config) as store:
+        execute(store)
+    assert pieces and max(pieces) < 10
+    assert results(tmp_path / "pieces") == results(tmp_path / "whole")
