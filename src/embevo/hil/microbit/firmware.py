@@ -38,6 +38,7 @@ MODULES = (
     "journal.py",
     "end.py",
     "finish.py",
+    "final.py",
     "close.py",
 )
 # The modules of functions (their functions' own names are not the board's globals); the

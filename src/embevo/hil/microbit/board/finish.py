@@ -1,34 +1,9 @@
-# ruff: noqa: UP031, F821
-# FINISH on the micro:bit board (an overlay of m.py, run in its globals), in two runs: the
-# champion's reign ends (hall.py), then the hall of fame and the final champion go out.
-# The journal stays until CLOSE: the host may refuse the answer.
-if why != "n":
-    why = "n"
-    ended = reign
-    reign = None
-    readings = cache = pending = None  # the run is over: room for the lines below
-    todo.extend(("hall.py", "finish.py"))
-else:
-    why = None
-    def hx(x):
-        # a float on the line: the 8 hex digits of its single-precision bits, "-" for None
-        if x is None:
-            return "-"
-        return "%08x" % struct.unpack("<I", struct.pack("<f", x))[0]
-
-    gc.collect()  # the smallest free heap so far (-1 under CPython)
-    low = min(low, gc.mem_free()) if hasattr(gc, "mem_free") else -1
-    # each line made a gene at a time, and the heap collected before each: a line of the
-    # hall holds 19 floats
-    for g in hall + [None]:
-        gc.collect()
-        if g:
-            u = "HOF %s %d %d %s" % (hx(g[0]), g[1], g[2], g[3])
-        else:
-            g = (0, 0, 0, 0, champion)
-            u = "FINAL %d %s %d" % (slots, hx(champion_fitness), low)
-        for x in g[4]:
-            u += " " + hx(x)
-        send(u)
-    g = u = hx = None
-    running = False
+# ruff: noqa: F821
+# FINISH on the micro:bit board (an overlay, run in the board's namespace: see m.py): the
+# champion's reign ends (hall.py), then final.py sends the hall of fame and the final
+# champion. The journal stays until CLOSE: the host may refuse the answer.
+why = "n"
+ended = reign
+reign = None
+readings = cache = pending = challenger = None  # the run is over: room for final.py
+todo.extend(("hall.py", "final.py"))
