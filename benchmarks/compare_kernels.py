@@ -1,16 +1,18 @@
-"""Old kernels against new, in one process: same results (bit for bit) and time, interleaved.
+"""Old kernels against new: same results (bit for bit) and time, interleaved.
 
 The simulator (``embevo/sim/kernels.py`` and ``world.py``) of a git revision is copied into a
-temporary folder and imported beside the working tree's, so that both run the same scenarios
-side by side on a shared machine, alternately, and their times compare as ratios.
+temporary folder and imported beside the working tree's: the check runs both in one process;
+the timings alternate old and new processes on a shared machine, so their times compare as
+ratios.
 
-    .venv/bin/python benchmarks/compare_kernels.py --base df53bb5            # check + time
+    .venv/bin/python benchmarks/compare_kernels.py --base 0ed3269            # check + time
     NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/compare_kernels.py --only time
 
 ``check``: every scenario (independent robots on one thread and on threads, every robot
 preset, noise, trajectories, the step path, swarms with and without the cell list) must give
 identical fitness, poses, readings, speeds and rewards. ``time``: ns per robot-step of each
-path, median and minimum of ``--repeats`` alternating runs, with the load average. Times are
+path, median and minimum of ``--repeats`` alternating runs (each a fresh process of one side,
+kernels from the cache), with the load average. Times are
 the process's CPU time (all its threads), not the wall clock: on a machine busy with other
 work a run that waits for a core is not charged for the wait.
 """
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import os
 import subprocess
 import sys
@@ -43,7 +46,9 @@ def import_old(base: str, folder: Path) -> Any:
             text=True,
         ).stdout
         text = text.replace("from embevo.sim import kernels as K", "import old_kernels as K")
-        (folder / f"old_{name}.py").write_text(text)
+        path = folder / f"old_{name}.py"
+        if not path.exists() or path.read_text() != text:  # unchanged: its numba cache holds
+            path.write_text(text)
     sys.path.insert(0, str(folder))
     old_world = importlib.import_module("old_world")
     old_kernels = importlib.import_module("old_kernels")
@@ -189,16 +194,35 @@ def cases(world_class: Any, sizes: list[int], swarm_sizes: list[int]) -> dict[st
     return out
 
 
-def compare_times(old: Any, new: Any, args: argparse.Namespace) -> None:
-    """Old and new alternately, ``repeats`` times; medians, minima and their ratio."""
-    old_cases = cases(old, args.sizes, args.swarm_sizes)
-    new_cases = cases(new, args.sizes, args.swarm_sizes)
-    times: dict[str, dict[str, list[float]]] = {k: {"old": [], "new": []} for k in old_cases}
+def time_once(side: str, base: str, folder: Path, args: argparse.Namespace) -> dict[str, float]:
+    """One timing of every case of one side, in this process alone (see `compare_times`)."""
+    if side == "old":
+        world_class = import_old(base, folder)
+    else:
+        from embevo.sim.world import BatchWorld as world_class
+    return {key: once() for key, once in cases(world_class, args.sizes, args.swarm_sizes).items()}
+
+
+def compare_times(base: str, folder: Path, args: argparse.Namespace) -> None:
+    """Old and new alternately, ``repeats`` times, each timing in a fresh process of its own;
+    medians, minima and their ratio.
+
+    Why not both in one process: numba's dispatchers recognise a named tuple by its fields'
+    types, not by its class, so the old and the new ``State`` (same fields) confuse each
+    other's dispatch, which then costs up to a millisecond per call (the results stay right:
+    ``check`` runs both in one process)."""
+    command = [sys.executable, __file__, "--base", base, "--folder", str(folder)]
+    command += ["--sizes", ",".join(map(str, args.sizes))]
+    command += ["--swarm-sizes", ",".join(map(str, args.swarm_sizes))]
+    times: dict[str, dict[str, list[float]]] = {}
     loads = [os.getloadavg()[0]]
     for _ in range(args.repeats):
-        for key in old_cases:
-            times[key]["old"].append(old_cases[key]())
-            times[key]["new"].append(new_cases[key]())
+        for side in ("old", "new"):
+            out = subprocess.run(
+                [*command, "--time-one", side], check=True, capture_output=True, text=True
+            ).stdout
+            for key, value in json.loads(out.strip().splitlines()[-1]).items():
+                times.setdefault(key, {"old": [], "new": []})[side].append(value)
         loads.append(os.getloadavg()[0])
     threads = os.environ.get("NUMBA_NUM_THREADS", "default")
     print(
@@ -225,17 +249,21 @@ def main() -> int:
     parser.add_argument(
         "--swarm-sizes", type=lambda t: [int(x) for x in t.split(",")], default=[64, 1024]
     )
+    parser.add_argument("--time-one", choices=("old", "new"), help=argparse.SUPPRESS)
+    parser.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    from embevo.sim.world import BatchWorld
-
+    if args.time_one:
+        print(json.dumps(time_once(args.time_one, args.base, args.folder, args)))
+        return 0
     with tempfile.TemporaryDirectory() as folder:
-        old = import_old(args.base, Path(folder))
         ok = True
         if args.only in (None, "check"):
+            from embevo.sim.world import BatchWorld
+
             print(f"same results as {args.base}?")
-            ok = check(old, BatchWorld)
+            ok = check(import_old(args.base, Path(folder)), BatchWorld)
         if args.only in (None, "time"):
-            compare_times(old, BatchWorld, args)
+            compare_times(args.base, Path(folder), args)
     return 0 if ok else 1
 
 
