@@ -183,3 +183,29 @@ def test_the_reduced_dynamics_figure_looks_like_the_full_one(experiment, tmp_pat
             monkeypatch.undo()
             difference = np.abs(grey(full) - grey(reduced))
             assert 0 < difference.mean() < 0.02 * 255
+
+
+def test_lineage_shares_are_those_of_the_slot_rows(tmp_path):
+    from embevo.analysis.series import lineage_shares
+
+    swarm = {
+        **EXPERIMENT,
+        "arena": "field",
+        "runs": 1,
+        "robots": 4,
+        "slots": 60,
+        "radio_range": 50.0,
+        "algorithms": {"medea": {"type": "medea"}},
+    }
+    with new_experiment(tmp_path / "s", validate(swarm)) as store:
+        execute(store)
+        run_ids = [r["run_id"] for r in store.runs() if r["swarm"] == 0]
+        origins = np.array([[o for _, o in store.lineage_rows(i)] for i in run_ids])
+        full = np.array([(origins == k).mean(axis=0) for k in range(4)] + [(origins < 0).mean(0)])
+        slots, shares = lineage_shares(store.db, run_ids)
+        assert slots.tolist() == list(range(60))
+        assert np.array_equal(shares, full)  # a short run: every slot, the same floats
+        slots, shares = lineage_shares(store.db, run_ids, bins=20)  # bins of 3 slots
+        assert slots.tolist() == list(range(0, 60, 3))
+        np.testing.assert_allclose(shares, full.reshape(5, 20, 3).mean(axis=2))
+        assert (origins < 0).any() or len(set(origins.ravel())) > 1  # something to count

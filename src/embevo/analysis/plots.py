@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from embevo.analysis.reigns import longest_reign_run  # noqa: E402
-from embevo.analysis.series import dynamics_series  # noqa: E402
+from embevo.analysis.series import dynamics_series, lineage_shares  # noqa: E402
 from embevo.experiment.store import Store  # noqa: E402
 
 COLOURS = {"online": "C0", "restart": "C3"}  # blue and red, as in the paper
@@ -166,13 +166,11 @@ def lineage_figure(store: Store, label: str, path: Path) -> Path | None:
     robots = [r for r in store.runs() if r["algorithm"] == label and r["swarm"] == 0]
     if not robots:
         return None
-    series = [store.lineage_rows(r["run_id"]) for r in robots]
-    slots = np.array([slot for slot, _ in series[0]])
-    origins = np.array([[origin for _, origin in rows] for rows in series])  # robots x slots
+    # counted per slot in SQL (per bin of slots in a run of more than 4,000: the mean share)
+    slots, shares = lineage_shares(store.db, [r["run_id"] for r in robots])
+    if not len(slots):
+        return None
     n = len(robots)
-    shares = np.array(
-        [(origins == k).mean(axis=0) for k in range(n)] + [(origins < 0).mean(axis=0)]
-    )
     fig, ax = plt.subplots(figsize=(9, 4))
     colours = [plt.cm.tab20(k % 20) for k in range(n)] + ["0.85"]
     names = [f"robot {k}" for k in range(n)] + ["inactive"]

@@ -114,3 +114,34 @@ def dynamics_series(
         new_champions=joined(ticks, np.int64),
         width=width,
     )
+
+
+def lineage_shares(
+    db: sqlite3.Connection, run_ids: list[int], *, bins: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(first slot of each bin, shares (robots + 1, bins)): the share of the robot-slots of
+    these runs (one swarm's robots) in each bin that ran a genome of lineage k (the robot
+    where its ancestry began), the last row for inactive robots. Counted in SQL, so the
+    memory is the bins'; with `width` 1 (a run of at most `2 * bins` slots) each bin is
+    one slot, and the shares are those of each slot."""
+    marks = ",".join("?" * len(run_ids))
+    total = db.execute(
+        f"SELECT COUNT(*) FROM lineage WHERE run_id IN ({marks})", run_ids
+    ).fetchone()[0]
+    width = bin_width(total // max(1, len(run_ids)), BINS if bins is None else bins)
+    rows = db.execute(
+        f"SELECT slot / ? AS bin, MIN(slot), CASE WHEN origin < 0 THEN -1 ELSE origin END,"
+        f" COUNT(*) FROM lineage WHERE run_id IN ({marks}) GROUP BY bin, 3 ORDER BY bin",
+        [width, *run_ids],
+    ).fetchall()
+    n = len(run_ids)
+    if not rows:
+        return np.zeros(0, dtype=np.int64), np.zeros((n + 1, 0))
+    data = np.array(rows, dtype=np.int64)
+    index = np.unique(data[:, 0])
+    column = np.searchsorted(index, data[:, 0])
+    counts = np.zeros((n + 1, len(index)), dtype=np.int64)
+    np.add.at(counts, (np.where(data[:, 2] < 0, n, data[:, 2]), column), data[:, 3])
+    starts = np.full(len(index), np.iinfo(np.int64).max)
+    np.minimum.at(starts, column, data[:, 1])
+    return starts, counts / counts.sum(axis=0)
