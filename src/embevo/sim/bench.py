@@ -26,7 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -100,17 +100,24 @@ def _free_poses(arena: Arena, radius: float, n: int, rng: np.random.Generator) -
     return np.array([arena.random_free_pose(rng, radius) for _ in range(n)])
 
 
+def timed_calls(
+    run: Callable[[], Any], min_time: float, clock: Callable[[], float] = time.perf_counter
+) -> tuple[int, float]:
+    """Call ``run()`` until ``min_time`` seconds of ``clock`` have passed: (calls, seconds)."""
+    calls = 0
+    start = clock()
+    while True:
+        run()
+        calls += 1
+        elapsed = clock() - start
+        if elapsed >= min_time:
+            return calls, elapsed
+
+
 def _rate(run: Any, robot_steps: int, min_time: float, repeats: int) -> float:
     rates = []
     for _ in range(max(1, repeats)):
-        calls = 0
-        start = time.perf_counter()
-        while True:
-            run()
-            calls += 1
-            elapsed = time.perf_counter() - start
-            if elapsed >= min_time:
-                break
+        calls, elapsed = timed_calls(run, min_time)
         rates.append(calls * robot_steps / elapsed)
     return float(np.median(rates))
 

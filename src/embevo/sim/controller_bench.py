@@ -29,6 +29,7 @@ from numba import njit
 
 from embevo.sim import kernels as K
 from embevo.sim.arena import DEFAULT_ARENA, load_arena
+from embevo.sim.bench import timed_calls
 from embevo.sim.controllers import controller_hook, controller_spec
 from embevo.sim.robot import DEFAULT_ROBOT, get_robot
 
@@ -57,14 +58,8 @@ def _hook_loop(hook: Any) -> Any:
 
 def _cpu_ns_per_item(run: Callable[[], Any], items: int, min_time: float) -> float:
     """CPU nanoseconds per item of ``run()`` (``items`` items a call), over >= min_time s."""
-    calls = 0
-    start = time.process_time()
-    while True:
-        run()
-        calls += 1
-        elapsed = time.process_time() - start
-        if elapsed >= min_time:
-            return elapsed * 1e9 / (calls * items)
+    calls, elapsed = timed_calls(run, min_time, clock=time.process_time)
+    return elapsed * 1e9 / (calls * items)
 
 
 def controller_costs(
