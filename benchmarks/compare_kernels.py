@@ -10,7 +10,8 @@ ratios.
 
 ``check``: every scenario (independent robots on one thread and on threads, every robot
 preset, noise, trajectories, the step path, swarms with and without the cell list) must give
-identical fitness, poses, readings, speeds and rewards. ``time``: ns per robot-step of each
+identical fitness, poses, readings, speeds and rewards (swarms also of 300 and 2000 robots in
+copies of the field, where the walls' grid reaches its cell cap). ``time``: ns per robot-step of each
 path, median and minimum of ``--repeats`` alternating runs (each a fresh process of one side,
 kernels from the cache), with the load average. Times are
 the process's CPU time (all its threads), not the wall clock: on a machine busy with other
@@ -76,6 +77,7 @@ def _slots(world: Any, genomes: np.ndarray, slots: int) -> list[np.ndarray]:
 def scenarios(world_class: Any) -> dict[str, list[np.ndarray]]:
     """Every path, every robot preset, noise, swarms: the arrays each produces."""
     from embevo.sim import free_start_poses, get_robot, load_arena
+    from embevo.sim.bench import swarm_arena
 
     results: dict[str, list[np.ndarray]] = {}
     maze, field, labyrinth = load_arena("maze"), load_arena("field"), load_arena("labyrinth")
@@ -113,6 +115,18 @@ def scenarios(world_class: Any) -> dict[str, list[np.ndarray]]:
         results[f"swarm-{n}"] = _slots(world, genomes, 3)
         steps = []
         for _ in range(40):
+            steps += list(world.step(rng.uniform(-1, 1, (n, 2))))
+        results[f"swarm-{n}-step"] = steps
+    for n in (300, 2000):  # tiled fields: walls' grid in full, then capped (wider cells)
+        arena = swarm_arena(n)
+        rng = np.random.default_rng(n)
+        poses = free_start_poses(arena, n, rng, robot.radius, 2.5 * robot.radius)
+        genomes = rng.uniform(-4, 4, (n, robot.n_genes))
+        world = world_class(arena, robot, n, shared=True, sensor_noise=0.02, motor_noise=0.05)
+        results[f"swarm-{n}-reset"] = [world.reset(poses)]
+        results[f"swarm-{n}"] = _slots(world, genomes, 2)
+        steps = []
+        for _ in range(10):
             steps += list(world.step(rng.uniform(-1, 1, (n, 2))))
         results[f"swarm-{n}-step"] = steps
     dense = load_arena("open")  # crowded: many contacts between robots

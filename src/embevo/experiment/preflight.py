@@ -8,7 +8,6 @@ filled disk. The estimates are lower bounds, from measured sizes (see the consta
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 from pathlib import Path
@@ -45,16 +44,12 @@ def free_disk(folder: Path) -> int:
 
 def grid_bytes(arena: Any, robot: Any) -> int:
     """Peak memory of the simulator's broad phase for `arena` (BatchWorld._build_grid):
-    per grid cell, the distance to every wall and obstacle."""
-    try:
-        from embevo.sim.world import _GRID_MAX_CELLS as max_cells
-    except ImportError:  # pragma: no cover - the simulator renamed it
-        max_cells = 40_000
-    reach = robot.radius + max(max(robot.sensor_ranges), robot.v_max * robot.dt) + 1e-6
-    xmin, ymin, xmax, ymax = arena.bounds
-    width, height = xmax - xmin, ymax - ymin
-    h = max(reach / 2.0, math.sqrt(width * height / max_cells))
-    cells = max(1, math.ceil(width / h)) * max(1, math.ceil(height / h))
+    per grid cell (the simulator's own grid, `embevo.sim.world.grid_layout`), the distance
+    to every wall and obstacle."""
+    from embevo.sim.world import grid_layout
+
+    _, _, nx, ny = grid_layout(arena, robot)
+    cells = nx * ny
     items = arena.n_walls + int(arena.obstacles.shape[0])
     return cells * items * 8 * GRID_TEMPORARIES
 

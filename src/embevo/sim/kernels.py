@@ -11,8 +11,9 @@ A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo
 
 * :class:`Geometry`: the arena's walls ``segs (W, 7)`` (``ax, ay, ex, ey, nx, ny, length``:
   start, direction ``B - A``, unit normal, length), discs ``circs (K, 3)`` (``x, y, r``) and
-  the broad-phase grid: cell ``c`` lists the walls ``seg_idx[seg_start[c]:seg_start[c + 1]]``
-  and discs ``circ_idx[circ_start[c]:circ_start[c + 1]]`` within sensing or moving reach.
+  the broad-phase grid: cell ``c`` has the list ``l = cell_list[c]`` of the walls
+  ``seg_idx[lists[l, 0]:lists[l, 1]]`` and discs ``circ_idx[lists[l, 2]:lists[l, 3]]``
+  within sensing or moving reach (cells with the same walls and discs share one list).
 * :class:`Model`: the robot model (sensors ``(S, 3)`` = ``cos, sin, range``; body, drive,
   noise levels).
 * :class:`State`: what moves: poses, readings, measured speeds, one splitmix64 noise stream
@@ -130,13 +131,14 @@ def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
 
 
 class Geometry(NamedTuple):
-    """The arena: walls, discs and the broad-phase grid that lists them per cell."""
+    """The arena: walls, discs and the broad-phase grid that lists them per cell (all its
+    indices ``int32``: a robot-step reads them at random, so they had better be small)."""
 
     segs: np.ndarray
     circs: np.ndarray
-    seg_start: np.ndarray
+    cell_list: np.ndarray
+    lists: np.ndarray
     seg_idx: np.ndarray
-    circ_start: np.ndarray
     circ_idx: np.ndarray
     x0: float
     y0: float
@@ -300,6 +302,15 @@ def _cell(x: float, y: float, x0: float, y0: float, inv_h: float, nx: int, ny: i
 
 
 @kernel
+def cell_items(geo: Geometry, x: float, y: float) -> tuple[int, int, int, int]:
+    """The walls ``seg_idx[s0:s1]`` and discs ``circ_idx[c0:c1]`` listed by the grid cell
+    of (x, y): ``(s0, s1, c0, c1)``."""
+    row = geo.cell_list[_cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)]
+    lists = geo.lists
+    return lists[row, 0], lists[row, 1], lists[row, 2], lists[row, 3]
+
+
+@kernel
 def hash_robots(crowd: Crowd, pos: np.ndarray) -> None:
     """Sort robots by cell (counting sort, in index order within a cell)."""
     start = crowd.cell_start
@@ -343,9 +354,8 @@ def near_robots(crowd: Crowd, i: int, x: float, y: float, reach: float, pos: np.
         row = iy * crowd.nx
         for k in range(start[row + ix0], start[row + ix1 + 1]):  # a row's cells are contiguous
             j = items[k]
-            if j != i and (pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2:
-                near[m] = j
-                m += 1
+            near[m] = j  # kept (counted) only if near: no branch for the predictor to miss
+            m += (j != i) & ((pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2)
     return m
 
 
@@ -354,17 +364,24 @@ def near_robots(crowd: Crowd, i: int, x: float, y: float, reach: float, pos: np.
 
 
 @kernel
-def _ray_circle(x: float, y: float, dx: float, dy: float, cx: float, cy: float, r: float) -> float:
-    """Distance along the unit ray to a circle's near side, or -1 when it misses."""
+def _rays_circle(
+    best: np.ndarray, i: int, x: float, y: float, ch: float, sh: float, ray_cos: np.ndarray,
+    ray_sin: np.ndarray, cx: float, cy: float, r: float,
+) -> None:  # fmt: skip
+    """Shorten ``best[i, k]`` to the distance along each ray ``k`` to a circle's near side
+    where the ray meets it (0 from inside); the rays in one vector, without branches."""
     mx = cx - x
     my = cy - y
-    b = mx * dx + my * dy
-    c = mx * mx + my * my - r * r
-    disc = b * b - c
-    if disc < 0.0 or b < 0.0 and c > 0.0:
-        return -1.0
-    t = b - math.sqrt(disc)
-    return t if t > 0.0 else 0.0
+    mm = mx * mx + my * my - r * r
+    for k in range(ray_cos.shape[0]):
+        dx = ch * ray_cos[k] - sh * ray_sin[k]
+        dy = sh * ray_cos[k] + ch * ray_sin[k]
+        b = mx * dx + my * dy
+        disc = b * b - mm
+        t = b - math.sqrt(disc if disc > 0.0 else 0.0)
+        t = t if t > 0.0 else 0.0
+        hit = (not disc < 0.0) & (not (b < 0.0) & (mm > 0.0)) & (t < best[i, k])
+        best[i, k] = t if hit else best[i, k]
 
 
 @inlined
@@ -379,7 +396,7 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
     y = pos[i, 1]
     ch = math.cos(pos[i, 2])
     sh = math.sin(pos[i, 2])
-    cell = _cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
+    s0, s1, c0, c1 = cell_items(geo, x, y)
     n_sensors = sensors.shape[0]
     ray_cos = model.ray_cos
     ray_sin = model.ray_sin
@@ -388,7 +405,7 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
         best[i, k] = radius + sensors[k, 2]
         if best[i, k] > far:
             far = best[i, k]
-    for j in range(geo.seg_start[cell], geo.seg_start[cell + 1]):  # a far wall is skipped once
+    for j in range(s0, s1):  # a far wall is skipped once
         w = geo.seg_idx[j]
         qx = segs[w, 0] - x
         qy = segs[w, 1] - y
@@ -407,22 +424,14 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
             hit = (den != 0.0) & (not t < 0.0) & (not t >= best[i, k]) & (u >= 0.0) & (u <= 1.0)
             best[i, k] = t if hit else best[i, k]
     m = near_robots(crowd, i, x, y, far + radius, pos) if crowd.shared else 0
-    c0 = geo.circ_start[cell]
-    c1 = geo.circ_start[cell + 1]
-    if c1 > c0 or m > 0:
-        for k in range(n_sensors):
-            dx = ch * ray_cos[k] - sh * ray_sin[k]
-            dy = sh * ray_cos[k] + ch * ray_sin[k]
-            for j in range(c0, c1):
-                o = geo.circ_idx[j]
-                t = _ray_circle(x, y, dx, dy, geo.circs[o, 0], geo.circs[o, 1], geo.circs[o, 2])
-                if t >= 0.0 and t < best[i, k]:
-                    best[i, k] = t
-            for q in range(m):
-                j = crowd.near[q]
-                t = _ray_circle(x, y, dx, dy, pos[j, 0], pos[j, 1], radius)
-                if t >= 0.0 and t < best[i, k]:
-                    best[i, k] = t
+    # A ray's reading is its nearest hit: the same whatever the order of discs and robots.
+    for j in range(c0, c1):
+        o = geo.circ_idx[j]
+        circ = geo.circs
+        _rays_circle(best, i, x, y, ch, sh, ray_cos, ray_sin, circ[o, 0], circ[o, 1], circ[o, 2])
+    for q in range(m):
+        j = crowd.near[q]
+        _rays_circle(best, i, x, y, ch, sh, ray_cos, ray_sin, pos[j, 0], pos[j, 1], radius)
     noise = model.sensor_noise
     for k in range(n_sensors):
         value = (best[i, k] - radius) / sensors[k, 2]
@@ -471,8 +480,8 @@ def _contact_normal(x: float, y: float, dx: float, dy: float, t: float, cx: floa
 
 @kernel
 def _earliest_contact(
-    x: float, y: float, dx: float, dy: float, cell: int, geo: Geometry, radius: float,
-    pos: np.ndarray, near: np.ndarray, m: int,
+    x: float, y: float, dx: float, dy: float, cell: tuple[int, int, int, int], geo: Geometry,
+    radius: float, pos: np.ndarray, near: np.ndarray, m: int,
 ) -> tuple[float, float, float]:  # fmt: skip
     """The first contact ``(fraction, normal_x, normal_y)`` of the move; fraction 2 = none."""
     segs = geo.segs
@@ -480,7 +489,7 @@ def _earliest_contact(
     bnx = 0.0
     bny = 0.0
     reach = radius + math.sqrt(dx * dx + dy * dy)
-    for j in range(geo.seg_start[cell], geo.seg_start[cell + 1]):
+    for j in range(cell[0], cell[1]):
         w = geo.seg_idx[j]
         ax = segs[w, 0]
         ay = segs[w, 1]
@@ -515,7 +524,7 @@ def _earliest_contact(
                 best = t
                 bnx, bny = _contact_normal(x, y, dx, dy, t, px, py)
     circs = geo.circs
-    for j in range(geo.circ_start[cell], geo.circ_start[cell + 1]):
+    for j in range(cell[2], cell[3]):
         o = geo.circ_idx[j]
         t = _sweep_disc(x, y, dx, dy, circs[o, 0], circs[o, 1], radius + circs[o, 2], best)
         if t < best:
@@ -532,14 +541,14 @@ def _earliest_contact(
 
 @kernel
 def clearance(
-    x: float, y: float, cell: int, geo: Geometry, radius: float, pos: np.ndarray,
-    near: np.ndarray, m: int,
+    x: float, y: float, cell: tuple[int, int, int, int], geo: Geometry, radius: float,
+    pos: np.ndarray, near: np.ndarray, m: int,
 ) -> float:  # fmt: skip
     """The gap between a robot placed at (x, y) and the nearest candidate wall or body."""
     segs = geo.segs
     circs = geo.circs
     gap = math.inf
-    for j in range(geo.seg_start[cell], geo.seg_start[cell + 1]):
+    for j in range(cell[0], cell[1]):
         w = geo.seg_idx[j]
         ax = segs[w, 0]
         ay = segs[w, 1]
@@ -550,7 +559,7 @@ def clearance(
         d = math.sqrt((ax + u * ex - x) ** 2 + (ay + u * ey - y) ** 2) - radius
         if d < gap:
             gap = d
-    for j in range(geo.circ_start[cell], geo.circ_start[cell + 1]):
+    for j in range(cell[2], cell[3]):
         o = geo.circ_idx[j]
         d = math.sqrt((circs[o, 0] - x) ** 2 + (circs[o, 1] - y) ** 2) - radius - circs[o, 2]
         if d < gap:
@@ -593,7 +602,7 @@ def move_one(
     mid = heading + 0.5 * w * dt
     dx = v * dt * math.cos(mid)
     dy = v * dt * math.sin(mid)
-    cell = _cell(x0, y0, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
+    cell = cell_items(geo, x0, y0)
     m = 0
     if crowd.shared:
         # Others moved at most v_max dt since the cell list was built: widen the search by that.

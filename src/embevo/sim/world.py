@@ -61,6 +61,17 @@ def _thread_pool() -> ThreadPoolExecutor:
         return _pool
 
 
+def grid_layout(arena: Arena, robot: RobotSpec) -> tuple[float, float, int, int]:
+    """The walls' grid of ``arena`` for ``robot``: ``(reach, cell width, columns, rows)``;
+    a cell lists what lies within ``reach`` of it (the sensors' range or a move beyond the
+    body). Cells half a reach wide, at most :data:`_GRID_CELLS_CAP` of them."""
+    reach = robot.radius + max(max(robot.sensor_ranges), robot.v_max * robot.dt) + 1e-6
+    xmin, ymin, xmax, ymax = arena.bounds
+    width, height = xmax - xmin, ymax - ymin
+    h = max(reach / 2.0, math.sqrt(width * height / _GRID_CELLS_CAP))
+    return reach, h, max(1, math.ceil(width / h)), max(1, math.ceil(height / h))
+
+
 def _segment_rect_distance(
     segs: np.ndarray, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray
 ) -> np.ndarray:
@@ -130,6 +141,51 @@ def _cells_near(
     item = np.concatenate(items) if items else np.zeros(0, dtype=np.int64)
     order = np.argsort(cell, kind="stable")  # items were made in order: stays so per cell
     return cell[order], item[order]
+
+
+def _distinct_lists(
+    n_cells: int, walls: tuple[np.ndarray, np.ndarray], discs: tuple[np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The grid's cells sharing one table of distinct lists (most cells list nothing, and
+    neighbouring cells often list the same walls): ``cell_list (cells,)`` the list of each
+    cell, ``lists (L, 4)`` each list's walls ``seg_idx[lists[l, 0]:lists[l, 1]]`` and discs
+    ``circ_idx[lists[l, 2]:lists[l, 3]]``, list 0 the empty one. ``walls``, ``discs``: the
+    ``(cell, item)`` pairs sorted by cell then item; a cell keeps its items in that order.
+
+    Why: a robot reads its cell's entry at random each step; 4 bytes per cell and a small
+    table stay in the cache where a pair of starts per cell (16 bytes) would not."""
+    (seg_cell, seg_item), (circ_cell, circ_item) = walls, discs
+    n_seg = np.bincount(seg_cell, minlength=n_cells)
+    n_circ = np.bincount(circ_cell, minlength=n_cells)
+    seg_first = np.cumsum(n_seg) - n_seg  # each cell's first pair
+    circ_first = np.cumsum(n_circ) - n_circ
+    # Each cell's key: its walls, -1, its discs; cells of one key length compared as rows.
+    length = n_seg + n_circ + 1
+    key_first = np.cumsum(length) - length
+    key = np.full(int(length.sum()), -1, dtype=np.int64)
+    key[key_first[seg_cell] + np.arange(len(seg_cell)) - seg_first[seg_cell]] = seg_item
+    circ_rank = np.arange(len(circ_cell)) - circ_first[circ_cell]
+    key[key_first[circ_cell] + n_seg[circ_cell] + 1 + circ_rank] = circ_item
+    cell_list = np.zeros(n_cells, dtype=np.int32)
+    firsts = []  # the first cell of each distinct list, in list order
+    for size in np.unique(length):
+        cells = np.flatnonzero(length == size)
+        rows = key[key_first[cells][:, None] + np.arange(size)]
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        cell_list[cells] = sum(map(len, firsts)) + inverse.reshape(-1)
+        firsts.append(cells[first])
+    rep = np.concatenate(firsts)
+
+    def gather(first: np.ndarray, count: np.ndarray, item: np.ndarray) -> tuple:
+        counts = count[rep]
+        lo = np.cumsum(counts) - counts
+        pick = np.repeat(first[rep] - lo, counts) + np.arange(int(counts.sum()))
+        return lo, lo + counts, item[pick].astype(np.int32)
+
+    seg_lo, seg_hi, seg_idx = gather(seg_first, n_seg, seg_item)
+    circ_lo, circ_hi, circ_idx = gather(circ_first, n_circ, circ_item)
+    lists = np.ascontiguousarray(np.column_stack([seg_lo, seg_hi, circ_lo, circ_hi]), np.int32)
+    return cell_list, lists, seg_idx, circ_idx
 
 
 def _check_steps(**counts: object) -> None:
@@ -253,12 +309,8 @@ class BatchWorld:
             dtype=np.float64,
         ).reshape(-1, 7)
         obs = np.ascontiguousarray(self.arena.obstacles, dtype=np.float64).reshape(-1, 3)
-        reach = robot.radius + max(max(robot.sensor_ranges), robot.v_max * robot.dt) + 1e-6
-        xmin, ymin, xmax, ymax = self.arena.bounds
-        width, height = xmax - xmin, ymax - ymin
-        h = max(reach / 2.0, math.sqrt(width * height / _GRID_CELLS_CAP))
-        nx = max(1, math.ceil(width / h))
-        ny = max(1, math.ceil(height / h))
+        reach, h, nx, ny = grid_layout(self.arena, robot)
+        xmin, ymin = self.arena.bounds[:2]
         wall_boxes = np.column_stack(
             [np.minimum(walls[:, 0], walls[:, 2]), np.minimum(walls[:, 1], walls[:, 3]),
              np.maximum(walls[:, 0], walls[:, 2]), np.maximum(walls[:, 1], walls[:, 3])]
@@ -283,21 +335,18 @@ class BatchWorld:
             return np.hypot(dx, dy) - r <= reach
 
         grid = (reach, float(xmin), float(ymin), h, nx, ny)
-        seg_cell, seg_idx = _cells_near(wall_boxes, *grid, near_wall)
-        circ_cell, circ_idx = _cells_near(disc_boxes, *grid, near_disc)
-        seg_start = np.concatenate([[0], np.cumsum(np.bincount(seg_cell, minlength=nx * ny))])
-        circ_start = np.concatenate([[0], np.cumsum(np.bincount(circ_cell, minlength=nx * ny))])
-        seg_start = seg_start.astype(np.int64)
-        circ_start = circ_start.astype(np.int64)
+        walls_near = _cells_near(wall_boxes, *grid, near_wall)
+        discs_near = _cells_near(disc_boxes, *grid, near_disc)
+        cell_list, lists, seg_idx, circ_idx = _distinct_lists(nx * ny, walls_near, discs_near)
         self.grid_cell = h
         self.grid_shape = (ny, nx)
         return K.Geometry(
             segs=segs,
             circs=obs,
-            seg_start=seg_start,
-            seg_idx=seg_idx.astype(np.int64),
-            circ_start=circ_start,
-            circ_idx=circ_idx.astype(np.int64),
+            cell_list=cell_list,
+            lists=lists,
+            seg_idx=seg_idx,
+            circ_idx=circ_idx,
             x0=float(xmin),
             y0=float(ymin),
             inv_h=1.0 / h,
@@ -336,7 +385,8 @@ class BatchWorld:
     @property
     def mean_walls_per_cell(self) -> float:
         """How many walls a step tests on average (the broad phase's effect)."""
-        return float(len(self._geo.seg_idx)) / max(1, len(self._geo.seg_start) - 1)
+        geo = self._geo
+        return float(np.mean(geo.lists[geo.cell_list, 1] - geo.lists[geo.cell_list, 0]))
 
     def seed_noise(self, noise_seeds: Sequence[int | np.random.SeedSequence] | None) -> None:
         """(Re)start the per-robot noise streams from one seed per robot."""

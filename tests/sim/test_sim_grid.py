@@ -1,0 +1,59 @@
+"""The walls' grid: cells sharing a table of distinct lists, and the preflight's view of it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from embevo.experiment.preflight import GRID_TEMPORARIES, grid_bytes
+from embevo.sim import BatchWorld, get_robot, load_arena
+from embevo.sim import world as world_module
+from embevo.sim.bench import swarm_arena
+
+PAPER = get_robot("paper-sim")
+
+
+def _pairs_per_cell(monkeypatch: pytest.MonkeyPatch, arena: object, robot: object) -> tuple:
+    """A world, and the (cell, item) pairs of walls and discs its grid was built from."""
+    seen = []
+    near = world_module._cells_near
+
+    def spy(*args: object) -> tuple[np.ndarray, np.ndarray]:
+        seen.append(near(*args))
+        return seen[-1]
+
+    monkeypatch.setattr(world_module, "_cells_near", spy)
+    return BatchWorld(arena, robot, 1), seen
+
+
+@pytest.mark.parametrize(
+    ("arena", "robot"),
+    [("maze", "paper-sim"), ("labyrinth", "epuck"), ("field", "thymio"), (None, "paper-sim")],
+)
+def test_every_cell_lists_its_walls_and_discs_in_order(
+    monkeypatch: pytest.MonkeyPatch, arena: str | None, robot: str
+) -> None:
+    the_arena = load_arena(arena) if arena else swarm_arena(300)
+    world, ((seg_cell, seg_item), (circ_cell, circ_item)) = _pairs_per_cell(
+        monkeypatch, the_arena, get_robot(robot)
+    )
+    geo = world._geo
+    cells = geo.nx * geo.ny
+    assert geo.cell_list.shape == (cells,) and geo.lists.shape[1] == 4
+    spans = geo.lists[geo.cell_list]
+    for c in np.unique(np.concatenate([seg_cell, circ_cell, [0, cells - 1]])):
+        s0, s1, c0, c1 = spans[c]
+        assert geo.seg_idx[s0:s1].tolist() == seg_item[seg_cell == c].tolist()
+        assert geo.circ_idx[c0:c1].tolist() == circ_item[circ_cell == c].tolist()
+    empty = np.setdiff1d(np.arange(cells), np.concatenate([seg_cell, circ_cell]))
+    assert np.all(spans[empty, 1] == spans[empty, 0]) and np.all(spans[empty, 3] == spans[empty, 2])
+    assert len(geo.lists) < cells  # cells share lists: the table is smaller than the grid
+
+
+def test_preflight_estimates_the_simulators_own_grid() -> None:
+    arena = swarm_arena(2000)  # large enough for the grid's cell cap to set the cell width
+    world = BatchWorld(arena, PAPER, 1)
+    rows, cols = world.grid_shape
+    assert 40_000 < rows * cols <= world_module._GRID_CELLS_CAP * 1.01
+    items = arena.n_walls + arena.obstacles.shape[0]
+    assert grid_bytes(arena, PAPER) == rows * cols * items * 8 * GRID_TEMPORARIES
