@@ -29,8 +29,10 @@ lint: $(TEST_STAMP)
 	$(BIN)/ruff check src tests
 	$(BIN)/ruff format --check src tests
 
+# Two pytest workers, one test file each at a time (a file's fixtures, such as the Thymio
+# simulator, stay in one worker): the suite spends a third of its time waiting on subprocesses.
 test: $(TEST_STAMP) lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 reproduce: $(MAIN_STAMP)
 	$(BIN)/embevo reproduce

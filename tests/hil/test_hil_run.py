@@ -4,7 +4,7 @@ import pytest
 from hil_helpers import SETTINGS, needs_micropython
 
 from embevo.hil.host import HilHost, SpawnTransport
-from embevo.hil.protocol import BoardError
+from embevo.hil.protocol import BoardClosed, BoardError
 
 
 def run_board(folder, argv, **options):
@@ -61,7 +61,7 @@ def test_a_noisy_robot_gives_the_noisy_in_process_run(py_board, reference):
 
 @needs_micropython
 @pytest.mark.xfail(
-    raises=BoardError,  # MemoryError on the board
+    raises=(BoardError, BoardClosed),  # MemoryError on the board, at boot or later
     strict=True,
     reason="the issue's 32 KB board heap: the board needs 36 KB on the 64-bit unix port (its"
     " code alone is 25.8 KB once booted); strict, so that the day it fits this test says so",
@@ -70,5 +70,11 @@ def test_micropython_board_in_a_32_kb_heap(mpy_board, reference):
     from hil_helpers import MICROPYTHON
 
     folder, _ = mpy_board
-    result = run_board(folder, [str(MICROPYTHON), "-X", "heapsize=32k", "main.py"])
+    try:
+        result = run_board(folder, [str(MICROPYTHON), "-X", "heapsize=32k", "main.py"])
+    except (BoardError, BoardClosed) as error:
+        # Where the heap runs out depends on timing (at boot: the board exits; later: it
+        # answers ERR); any other failure is a real one, not this expected failure.
+        assert "memory" in str(error).lower(), f"not an out-of-heap failure: {error}"
+        raise
     assert_same_run(result, reference)
