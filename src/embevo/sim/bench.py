@@ -331,7 +331,7 @@ def _part_kernel() -> Any:
                 elif part == 1:
                     K.move_one(i, outputs[i, 0], outputs[i, 1], geo, model, state, crowd)
                 elif part == 2:
-                    K.sense_one(i, geo, model, state, crowd)
+                    K.sense_one(i, geo, model, state, crowd, False)
                 else:
                     total += K.obstacle_avoidance(state, i, 0)
         return total

@@ -42,6 +42,7 @@ from numba.core.datamodel import models
 from numba.extending import intrinsic, register_model
 
 SKIN = 1e-7  # metres: the gap a stopped robot keeps from what it touched
+AROUND = 7  # neighbours a robot's move keeps for its rays (more: its rays search anew)
 _NO_HIT = 2.0  # a sweep fraction meaning "no contact within this move"
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -183,7 +184,10 @@ class Crowd(NamedTuple):
 
     ``shared`` False: robots in their own arena copies (nothing else is read). ``hashed``:
     neighbours come from the cell list (``cell_start``, ``cell_items``) over the grid
-    ``x0, y0, inv_h, nx, ny``; otherwise every robot is scanned.
+    ``x0, y0, inv_h, nx, ny``; otherwise every robot is scanned. ``near``: scratch for one
+    robot's neighbours. ``around (n, 1 + AROUND)``: per robot, how many others its move
+    found within :func:`around_reach` (column 0) and the first ``AROUND`` of them, which its
+    rays after the moves look among (instead of searching the cell list again).
     """
 
     shared: bool
@@ -196,6 +200,7 @@ class Crowd(NamedTuple):
     cell_start: np.ndarray
     cell_items: np.ndarray
     near: np.ndarray
+    around: np.ndarray
 
 
 # ---------------------------------------------------------------------------------------------
@@ -332,6 +337,17 @@ def hash_robots(crowd: Crowd, pos: np.ndarray) -> None:
 
 
 @kernel
+def around_reach(model: Model) -> float:
+    """How far a robot's move looks for others that its rays may see after the moves: the
+    rays' reach plus how far it and another may move in the step, plus how far the other
+    may have moved since the cell list was built."""
+    far = 0.0
+    for k in range(model.sensors.shape[0]):
+        far = max(far, model.radius + model.sensors[k, 2])
+    return far + model.radius + 3.0 * model.v_max * model.dt
+
+
+@kernel
 def near_robots(crowd: Crowd, i: int, x: float, y: float, reach: float, pos: np.ndarray) -> int:
     """Fill ``crowd.near`` with the other robots within ``reach`` of (x, y); return how many."""
     reach2 = reach * reach
@@ -385,8 +401,14 @@ def _rays_circle(
 
 
 @inlined
-def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
-    """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots."""
+def sense_one(
+    i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool
+) -> None:
+    """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots.
+
+    ``moved``: every robot just moved (:func:`move_one`), so the others that robot ``i``'s
+    rays may see are among those its move kept in ``crowd.around`` (else, and when it
+    kept too few, they are searched in the cell list, which must be up to date)."""
     pos = state.pos
     best = state.readings  # row i is scratch: the nearest hit distance of each ray so far
     sensors = model.sensors
@@ -423,7 +445,16 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd) -
             u = (qx * dy - qy * dx) / den
             hit = (den != 0.0) & (not t < 0.0) & (not t >= best[i, k]) & (u >= 0.0) & (u <= 1.0)
             best[i, k] = t if hit else best[i, k]
-    m = near_robots(crowd, i, x, y, far + radius, pos) if crowd.shared else 0
+    m = 0
+    if crowd.shared and moved and crowd.around[i, 0] < crowd.around.shape[1]:
+        reach = far + radius
+        reach2 = reach * reach
+        for q in range(crowd.around[i, 0]):
+            j = crowd.around[i, q + 1]
+            crowd.near[m] = j
+            m += (pos[j, 0] - x) ** 2 + (pos[j, 1] - y) ** 2 <= reach2
+    elif crowd.shared:
+        m = near_robots(crowd, i, x, y, far + radius, pos)
     # A ray's reading is its nearest hit: the same whatever the order of discs and robots.
     for j in range(c0, c1):
         o = geo.circ_idx[j]
@@ -604,10 +635,21 @@ def move_one(
     dy = v * dt * math.sin(mid)
     cell = cell_items(geo, x0, y0)
     m = 0
-    if crowd.shared:
-        # Others moved at most v_max dt since the cell list was built: widen the search by that.
-        m = near_robots(crowd, i, x0, y0, 2.0 * radius + 2.0 * v_max * dt, pos)
     near = crowd.near
+    if crowd.shared:
+        # The others within reach of its rays after the moves (kept for sense_one), then
+        # among them, in the same order, those within reach of this move: others moved at
+        # most v_max dt since the cell list was built, so the search is widened by that.
+        found = near_robots(crowd, i, x0, y0, around_reach(model), pos)
+        crowd.around[i, 0] = found
+        for q in range(min(found, crowd.around.shape[1] - 1)):
+            crowd.around[i, q + 1] = near[q]
+        reach = 2.0 * radius + 2.0 * v_max * dt
+        reach2 = reach * reach
+        for q in range(found):
+            j = near[q]
+            near[m] = j
+            m += (pos[j, 0] - x0) ** 2 + (pos[j, 1] - y0) ** 2 <= reach2
     x = x0
     y = y0
     touched = False
@@ -667,7 +709,7 @@ def sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
     if crowd.hashed:
         hash_robots(crowd, state.pos)
     for i in range(state.pos.shape[0]):
-        sense_one(i, geo, model, state, crowd)
+        sense_one(i, geo, model, state, crowd, False)
 
 
 @kernel
@@ -685,12 +727,14 @@ def _step_all(
     n = state.pos.shape[0]
     if crowd.hashed:
         hash_robots(crowd, state.pos)
+    crowded = False  # a robot kept too few neighbours for its rays: they search anew
     for i in range(n):
         move_one(i, outputs[i, 0], outputs[i, 1], geo, model, state, crowd)
-    if crowd.hashed:
+        crowded |= crowd.shared and crowd.around[i, 0] >= crowd.around.shape[1]
+    if crowded and crowd.hashed:
         hash_robots(crowd, state.pos)
     for i in range(n):
-        sense_one(i, geo, model, state, crowd)
+        sense_one(i, geo, model, state, crowd, True)
         rewards[i] = reward(state, i, step)  # noqa: F821
 
 
@@ -724,7 +768,7 @@ def _slot_robot(
                 state.start[i, k] = state.pos[i, k]
         controller(genomes, state, i, out)  # noqa: F821
         move_one(i, out[0], out[1], geo, model, state, crowd)
-        sense_one(i, geo, model, state, crowd)
+        sense_one(i, geo, model, state, crowd, False)
         if step >= recovery:
             total += reward(state, i, step - recovery)  # noqa: F821
         if record:

@@ -380,6 +380,7 @@ class BatchWorld:
             cell_start=np.zeros(cells + 1, dtype=np.int64),
             cell_items=np.zeros(self.n_robots if hashed else 0, dtype=np.int64),
             near=np.zeros(self.n_robots if self.shared else 0, dtype=np.int64),
+            around=np.zeros((self.n_robots if self.shared else 0, 1 + K.AROUND), np.int32),
         )
 
     @property
