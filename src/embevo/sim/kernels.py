@@ -401,9 +401,7 @@ def _rays_circle(
 
 
 @inlined
-def sense_one(
-    i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool
-) -> None:
+def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool) -> None:
     """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots.
 
     ``moved``: every robot just moved (:func:`move_one`), so the others that robot ``i``'s

@@ -377,9 +377,9 @@ class BatchWorld:
             inv_h=1.0 / h,
             nx=int(nx),
             ny=int(ny),
-            cell_start=np.zeros(cells + 1, dtype=np.int64),
-            cell_items=np.zeros(self.n_robots if hashed else 0, dtype=np.int64),
-            near=np.zeros(self.n_robots if self.shared else 0, dtype=np.int64),
+            cell_start=np.zeros(cells + 1, dtype=np.int32),
+            cell_items=np.zeros(self.n_robots if hashed else 0, dtype=np.int32),
+            near=np.zeros(self.n_robots if self.shared else 0, dtype=np.int32),
             around=np.zeros((self.n_robots if self.shared else 0, 1 + K.AROUND), np.int32),
         )
 
