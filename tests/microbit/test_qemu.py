@@ -69,18 +69,27 @@ def _flash(hex_text):
 
 def test_the_hex_holds_the_board_program(hex_file):
     from embevo.hil.microbit.firmware import (
+        CHUNK,
         FS_END,
         FS_START,
         board_files,
         board_script,
         filesystem_image,
+        used_chunks,
     )
 
     flash = _flash(hex_file.read_text())
     script = board_script().encode()
     assert bytes(flash[0x3E004 + k] for k in range(len(script))) == script
     files = {name: text.encode() for name, text in board_files().items()}
-    assert bytes(flash[a] for a in range(FS_START, FS_END)) == filesystem_image(files)
+    image = filesystem_image(files)
+    used = len(used_chunks(image))
+    assert 0 < used < len(image) and used % CHUNK == 0
+    assert bytes(flash[FS_START + a] for a in range(used)) == image[:used]
+    # the free chunks are not in the hex: QEMU's loader writes the hex again at a reset,
+    # and the board's journal must survive it there
+    assert not any(FS_START + used <= a < FS_END for a in flash)
+    assert set(image[used:]) == {0xFF}
 
 
 def test_the_filesystem_image_chains_chunks_as_the_firmware_does():
@@ -158,14 +167,16 @@ class ResetAt(Transport):
 
 
 @needs_qemu
-@pytest.mark.xfail(
-    strict=False,
-    reason="after QEMU's system_reset the board boots and the host resumes it, but the"
-    " replay of the journal runs out of heap (the board stops answering)",
-)
 def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
+    # QEMU's system_reset reboots the board inside the same QEMU process: its flash keeps
+    # the journal (the hex holds only the program's chunks of the filesystem, which QEMU's
+    # loader writes again at the reset), and the host resumes it there
     with emulated(hex_file) as link:
-        reference = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
+        try:
+            reference = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
+        except BoardError as error:
+            xfail_if_out_of_heap(str(error))
+            raise
     monitor = tmp_path / "monitor.sock"
     spawn = SpawnTransport(qemu_command(hex_file, monitor=monitor))
     link = CompactLink(ResetAt(spawn, monitor, step=45))  # in the middle of slot 11
@@ -174,6 +185,9 @@ def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
         result = HilHost(
             link, SETTINGS, timeout=20.0, hello_timeout=30.0, warn=warnings.append
         ).run()
+    except BoardError as error:
+        xfail_if_out_of_heap(str(error))
+        raise
     finally:
         spawn.proc.kill()
         spawn.proc.wait()

@@ -291,6 +291,15 @@ def filesystem_image(files: dict[str, bytes]) -> bytes:
     return bytes(image)
 
 
+def used_chunks(image: bytes) -> bytes:
+    """The chunks of a filesystem image that hold files (they come first). The hex holds
+    only these: QEMU's loader writes the hex again at every reset of the emulated board,
+    and the board's own files (its journal) must survive that, in the chunks the hex does
+    not hold (an erased board's: 0xFF)."""
+    end = len(image.rstrip(b"\xff"))
+    return image[: end + -end % CHUNK]
+
+
 def hex_records(address: int, data: bytes) -> list[str]:
     """`data` at `address` as Intel hex records (16 bytes each)."""
 
@@ -318,7 +327,7 @@ def board_hex(uflash) -> str:
     lines = uflash.embed_hex(uflash._RUNTIME, uflash.hexlify(script)).splitlines()
     files = {name: text.encode("ascii") for name, text in board_files().items()}
     at = lines.index(":020000041000EA")  # the UICR's extended address record
-    fs = hex_records(FS_START, filesystem_image(files))
+    fs = hex_records(FS_START, used_chunks(filesystem_image(files)))
     return "\n".join(lines[:at] + fs + lines[at:]) + "\n"
 
 
