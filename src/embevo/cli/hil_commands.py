@@ -26,6 +26,45 @@ RUN_DEFAULTS = {
 }
 
 
+def add_run_options(
+    parser: argparse.ArgumentParser, defaults: dict[str, Any], *, board: str
+) -> Any:
+    """The algorithm's options, shared by `embevo hil` and `embevo thymio`: the same names,
+    each default said in its help. Returns the group, for the command's own options."""
+    run = parser.add_argument_group("the run (taken from DIR with --resume)")
+    run.add_argument("--slots", type=int, help=f"evaluation slots ({defaults['slots']})")
+    run.add_argument(
+        "--algorithm", choices=("restart", "online"), help=f"({defaults['algorithm']})"
+    )
+    run.add_argument("--seed", type=int, help=f"({defaults['seed']})")
+    run.add_argument("--recovery-steps", type=int, help=f"({defaults['recovery_steps']})")
+    run.add_argument("--evaluation-steps", type=int, help=f"({defaults['evaluation_steps']})")
+    run.add_argument(
+        "--hall-of-fame-size",
+        type=int,
+        help=f"hall of fame {board} ({defaults['hall_of_fame_size']})",
+    )
+    return run
+
+
+def add_folder_options(parser: argparse.ArgumentParser, *, resume: str, label: str) -> None:
+    """Where the run is logged (--out, or --resume of an unfinished one), its label, --quiet."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--out", metavar="DIR", help="results folder (its results database)")
+    where.add_argument("--resume", metavar="DIR", help=resume)
+    parser.add_argument("--label", default=None, help=f"algorithm label in the database ({label})")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def check_run_options(args: argparse.Namespace) -> None:
+    """The shared options' bounds (each a clear error naming the option)."""
+    for name in ("slots", "evaluation_steps", "hall_of_fame_size"):
+        if getattr(args, name) < 1:
+            raise EmbevoError(f"--{name.replace('_', '-')} must be >= 1")
+    if args.recovery_steps < 0:
+        raise EmbevoError("--recovery-steps must be >= 0")
+
+
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "hil",
@@ -55,30 +94,20 @@ def register(subparsers: Any) -> None:
         help="the board --emulate emulates (microbit)",
     )
     p.add_argument("--baud", type=int, default=115200, help="serial baud rate (115200)")
-    run = p.add_argument_group("the run (taken from DIR with --resume)")
+    run = add_run_options(p, RUN_DEFAULTS, board="kept on the board")
     run.add_argument("--arena", help="arena name or file (maze)")
     run.add_argument("--robot", help="robot preset (paper-sim)")
     run.add_argument("--start", help="'random' or an arena pose name (random)")
-    run.add_argument("--slots", type=int, help="evaluation slots (600)")
-    run.add_argument("--algorithm", choices=("restart", "online"), help="(restart)")
-    run.add_argument("--seed", type=int, help="(2009)")
-    run.add_argument("--recovery-steps", type=int, help="(60)")
-    run.add_argument("--evaluation-steps", type=int, help="(60)")
-    run.add_argument("--hall-of-fame-size", type=int, help="hall of fame kept on the board (4)")
     run.add_argument("--sensor-noise", type=float, help="as in a config (0)")
     run.add_argument("--motor-noise", type=float, help="as in a config (0)")
     p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for an answer (2)")
     p.add_argument("--retries", type=int, default=3, help="asks again before giving up (3)")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--out", metavar="DIR", help="results folder (its results database)")
-    where.add_argument(
-        "--resume",
-        metavar="DIR",
-        help="go on with the unfinished HIL run logged in DIR (its settings are DIR's; the"
+    add_folder_options(
+        p,
+        resume="go on with the unfinished HIL run logged in DIR (its settings are DIR's; the"
         " board must still hold its journal)",
+        label="hil-ALGO",
     )
-    p.add_argument("--label", default=None, help="algorithm label in the database (hil-ALGO)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run_hil)
 
     f = subparsers.add_parser(
@@ -204,11 +233,7 @@ def run_hil(args: argparse.Namespace) -> int:
 def _settings(args: argparse.Namespace) -> Any:
     from embevo.hil.host import HilSettings
 
-    for name in ("slots", "evaluation_steps", "hall_of_fame_size"):
-        if getattr(args, name) < 1:
-            raise EmbevoError(f"--{name.replace('_', '-')} must be >= 1")
-    if args.recovery_steps < 0:
-        raise EmbevoError("--recovery-steps must be >= 0")
+    check_run_options(args)
     for name in ("sensor_noise", "motor_noise"):
         if not (getattr(args, name) >= 0 and math.isfinite(getattr(args, name))):
             raise EmbevoError(f"--{name.replace('_', '-')} must be a finite number >= 0")

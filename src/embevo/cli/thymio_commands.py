@@ -12,6 +12,7 @@ import signal
 import time
 from typing import Any
 
+from embevo.cli.hil_commands import add_folder_options, add_run_options, check_run_options
 from embevo.errors import EmbevoError
 
 UNKNOWN_START = (0.0, 0.0, 0.0)  # a real robot's start pose, which nobody measured
@@ -43,26 +44,16 @@ def register(subparsers: Any) -> None:
     link = p.add_mutually_exclusive_group(required=True)
     link.add_argument("--port", metavar="DEVICE", help="serial port of the Thymio (USB cable)")
     link.add_argument("--tcp", metavar="HOST:PORT", help="TCP address (Aseba Playground)")
-    run = p.add_argument_group("the run (taken from DIR with --resume)")
-    run.add_argument("--slots", type=int, help="evaluation slots (300)")
-    run.add_argument("--algorithm", choices=("restart", "online"), help="(restart)")
-    run.add_argument("--seed", type=int, help="(2009)")
-    run.add_argument("--recovery-steps", type=int, help="(60)")
-    run.add_argument("--evaluation-steps", type=int, help="(60)")
-    run.add_argument("--hall-of-fame-size", type=int, help="(4)")
+    run = add_run_options(p, RUN_DEFAULTS, board="kept in memory")
     run.add_argument("--rate", type=float, help="control steps per second (10)")
     run.add_argument(
         "--watchdog", type=float, help="seconds without a command before the robot stops (0.5)"
     )
     p.add_argument("--timeout", type=float, default=1.0, help="seconds to wait for the robot (1)")
     p.add_argument("--retries", type=int, default=2, help="asks again before giving up (2)")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--out", metavar="DIR", help="results folder (its results database)")
-    where.add_argument(
-        "--resume", metavar="DIR", help="go on with the unfinished Thymio run logged in DIR"
+    add_folder_options(
+        p, resume="go on with the unfinished Thymio run logged in DIR", label="thymio-ALGO"
     )
-    p.add_argument("--label", default=None, help="algorithm label in the database (thymio-ALGO)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument(
         "--check",
         action="store_true",
@@ -216,11 +207,7 @@ def _drive(
 def _settings(args: argparse.Namespace) -> Any:
     from embevo.hil.host import HilSettings
 
-    for name in ("slots", "evaluation_steps", "hall_of_fame_size"):
-        if getattr(args, name) < 1:
-            raise EmbevoError(f"--{name.replace('_', '-')} must be >= 1")
-    if args.recovery_steps < 0:
-        raise EmbevoError("--recovery-steps must be >= 0")
+    check_run_options(args)
     for name in ("rate", "watchdog"):
         value = getattr(args, name)
         if not (value > 0 and math.isfinite(value)):
