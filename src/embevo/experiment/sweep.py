@@ -285,8 +285,9 @@ def run_tasks(
     """(index, summary) of every task as it ends. With at least `jobs` tasks to run, each
     runs whole in a worker (processes, or Ray tasks); with fewer, one after the other, each
     spreading its runs over `jobs` (so `--seeds 1 --jobs 2` uses both cores)."""
-    done = [i for i, t in enumerate(tasks) if (Path(t.folder) / SUMMARY).exists()]
-    todo = [i for i in range(len(tasks)) if i not in set(done)]
+    finished = [(Path(t.folder) / SUMMARY).exists() for t in tasks]
+    done = [i for i, ended in enumerate(finished) if ended]
+    todo = [i for i, ended in enumerate(finished) if not ended]
     for i in done:
         yield i, run_task(tasks[i])
     if not todo:
