@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -190,3 +191,20 @@ def test_warm_fills_the_cache_that_a_later_process_loads(tmp_path: Path) -> None
     assert "compiled and cached" in first.stdout
     assert "were already cached" in again.stdout
     assert any(tmp_path.rglob("*slot_independent*.nbi"))
+
+
+def test_the_sign_split_tanh_is_libms_tanh_bit_for_bit() -> None:
+    @njit(cache=False)
+    def both(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        a, b = np.empty_like(x), np.empty_like(x)
+        for k in range(x.shape[0]):
+            a[k], b[k] = K._tanh(x[k]), math.tanh(x[k])
+        return a, b
+
+    rng = np.random.default_rng(3)
+    x = np.concatenate(
+        [rng.normal(0.0, scale, 20_000) for scale in (1e-300, 1e-9, 0.3, 1.0, 4.0, 12.0, 30.0)]
+        + [np.array([0.0, -0.0, 5e-324, -5e-324, 2.0**-55, 22.0, -22.0, np.inf, -np.inf])]
+    )
+    ours, libm = both(x)
+    assert np.array_equal(ours.view(np.uint64), libm.view(np.uint64))

@@ -235,6 +235,15 @@ def normal(rng: np.ndarray, i: int) -> float:
 
 
 @kernel
+def _tanh(x: float) -> float:
+    """``math.tanh(x)``, bit for bit: libm's tanh is odd (it works on ``|x|`` and then
+    gives the result ``x``'s sign), so it is called on ``|x|`` here and the sign put back.
+    Why: then the sign test inside it always goes one way; a robot's outputs' signs are a
+    coin toss that the branch predictor keeps missing (about 4 ns a call in a large swarm)."""
+    return math.copysign(math.tanh(abs(x)), x)
+
+
+@kernel
 def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np.ndarray) -> None:
     """``out[o] = tanh(sum_k genome[o*(S+1)+k] * readings[k] + genome[o*(S+1)+S])``."""
     base = 0
@@ -243,7 +252,7 @@ def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np
         for k in range(n_sensors):
             total += genome[base + k] * readings[k]
         total += genome[base + n_sensors]
-        out[o] = math.tanh(total)
+        out[o] = _tanh(total)
         base += n_sensors + 1
 
 
@@ -258,7 +267,7 @@ def perceptron_controller(genomes: np.ndarray, state: State, i: int, out: np.nda
         for k in range(n_sensors):
             total += genomes[i, base + k] * readings[i, k]
         total += genomes[i, base + n_sensors]
-        out[o] = math.tanh(total)
+        out[o] = _tanh(total)
         base += n_sensors + 1
 
 
