@@ -187,7 +187,9 @@ class Crowd(NamedTuple):
     ``x0, y0, inv_h, nx, ny``; otherwise every robot is scanned. ``near``: scratch for one
     robot's neighbours. ``around (n, 1 + AROUND)``: per robot, how many others its move
     found within :func:`around_reach` (column 0) and the first ``AROUND`` of them, which its
-    rays after the moves look among (instead of searching the cell list again).
+    rays after the moves look among (instead of searching the cell list again). ``seen
+    (n, 2)``: per robot (shared or not), the walls' grid cell where it last looked and that
+    cell's list (see :func:`cell_items`).
     """
 
     shared: bool
@@ -201,6 +203,7 @@ class Crowd(NamedTuple):
     cell_items: np.ndarray
     near: np.ndarray
     around: np.ndarray
+    seen: np.ndarray
 
 
 # ---------------------------------------------------------------------------------------------
@@ -316,10 +319,17 @@ def _cell(x: float, y: float, x0: float, y0: float, inv_h: float, nx: int, ny: i
 
 
 @kernel
-def cell_items(geo: Geometry, x: float, y: float) -> tuple[int, int, int, int]:
+def cell_items(
+    geo: Geometry, x: float, y: float, seen: np.ndarray, i: int
+) -> tuple[int, int, int, int]:
     """The walls ``seg_idx[s0:s1]`` and discs ``circ_idx[c0:c1]`` listed by the grid cell
-    of (x, y): ``(s0, s1, c0, c1)``."""
-    row = geo.cell_list[_cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)]
+    of (x, y): ``(s0, s1, c0, c1)``. ``seen[i]``: robot ``i``'s last cell and its list, so
+    that a robot that stays in its cell (most steps) does not read the grid again."""
+    cell = _cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
+    if seen[i, 0] != cell:
+        seen[i, 0] = cell
+        seen[i, 1] = geo.cell_list[cell]
+    row = seen[i, 1]
     lists = geo.lists
     return lists[row, 0], lists[row, 1], lists[row, 2], lists[row, 3]
 
@@ -425,7 +435,7 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, m
     y = pos[i, 1]
     ch = math.cos(pos[i, 2])
     sh = math.sin(pos[i, 2])
-    s0, s1, c0, c1 = cell_items(geo, x, y)
+    s0, s1, c0, c1 = cell_items(geo, x, y, crowd.seen, i)
     n_sensors = sensors.shape[0]
     ray_cos = model.ray_cos
     ray_sin = model.ray_sin
@@ -640,7 +650,7 @@ def move_one(
     mid = heading + 0.5 * w * dt
     dx = v * dt * math.cos(mid)
     dy = v * dt * math.sin(mid)
-    cell = cell_items(geo, x0, y0)
+    cell = cell_items(geo, x0, y0, crowd.seen, i)
     m = 0
     near = crowd.near
     if crowd.shared:
