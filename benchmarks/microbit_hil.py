@@ -65,8 +65,12 @@ def main() -> int:
             f" {result.steps_per_second:.0f} steps/s (emulated, not a real board's speed)"
         )
         print(f"smallest free heap: {link.min_free_heap} bytes")
+        print(f"board resets: {result.resets}; final champion fitness {result.champion_fitness}")
         for entry in result.hall_of_fame:
-            print(f"hall of fame: score {entry['score']:.3f} adopted at slot {entry['adopted_at']}")
+            print(
+                f"hall of fame: score {entry['score']:.6g}, {entry['evaluations']} evaluations,"
+                f" adopted at slot {entry['adopted_at']}, ended by {entry['ended_by']}"
+            )
     finally:
         link.inner.proc.kill()
         link.inner.proc.wait()

@@ -5,6 +5,17 @@ import pytest
 from mb_helpers import board_folder, run_board
 
 
+def test_the_board_namespace_fits_its_table_of_53_names():
+    # MicroPython grows a dict only when it is full, to the next size of 53, 97, ...: 52
+    # names of the board's and __name__ fit the 53 slots that names.py makes at boot
+    from embevo.hil.microbit.firmware import BOARD, ENTRY, MODULES, board_globals
+
+    sources = {name: (BOARD / name).read_text() for name in (ENTRY, *MODULES)}
+    names = board_globals(sources)
+    assert {"champion", "hall", "main", "step"} <= names
+    assert len(names) + 1 <= 53
+
+
 def test_a_hil_run_over_protocol_3(reference):
     assert [r.slot for r in reference.slots] == list(range(24))
     assert {r.kind for r in reference.slots} <= {"initial", "reevaluation", "challenger"}

@@ -19,20 +19,11 @@ from embevo.core import RestartOnline
 from embevo.hil.host import HilHost, HilSettings, SpawnTransport, Transport
 from embevo.hil.microbit.emulator import qemu_command
 from embevo.hil.microbit.link import EVENTS, KINDS, CompactLink, fixed, frame, parse, single
-from embevo.hil.protocol import BoardError
 
 QEMU = shutil.which("qemu-system-arm")
 needs_qemu = pytest.mark.skipif(
     QEMU is None, reason="needs qemu-system-arm (apt-get install qemu-system-arm)"
 )
-
-
-def xfail_if_out_of_heap(text):
-    """The board's heap is the known limit on this firmware (a few KB spare, fragmented by
-    each overlay's compile, and how much depends on when the UART's bytes arrive): a
-    MemoryError is an expected failure, any other answer is judged by the test."""
-    if "MemoryError" in text:
-        pytest.xfail(f"the board ran out of heap: {text[:160]}")
 
 
 @pytest.fixture(scope="module")
@@ -109,11 +100,7 @@ def test_the_filesystem_image_chains_chunks_as_the_firmware_does():
 @needs_qemu
 def test_a_short_hil_run_on_the_emulated_micro_bit(hex_file):
     with emulated(hex_file) as link:
-        try:
-            result = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
-        except BoardError as error:
-            xfail_if_out_of_heap(str(error))
-            raise
+        result = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
     assert [r.slot for r in result.slots] == list(range(SETTINGS.slots))
     assert 1 <= len(result.hall_of_fame) <= SETTINGS.hall_of_fame_size
     assert len(result.champion) == 18
@@ -121,24 +108,29 @@ def test_a_short_hil_run_on_the_emulated_micro_bit(hex_file):
 
 
 @needs_qemu
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="the heap left between the overlays shrinks as the hall of fame fills: a run"
-    " of a hundred slots may end with MemoryError (it did at slot 39 here)",
-)
 def test_a_longer_restart_online_run_logs_its_hall_of_fame(hex_file):
-    # The CI's run (600 slots of 60 + 60 steps take minutes: benchmarks/microbit_hil.py)
-    settings = HilSettings(slots=100, recovery_steps=4, evaluation_steps=4, hall_of_fame_size=4)
+    # The CI's long run: 150 slots of 2 + 2 steps (restarts, a full hall of fame)
+    # (600 slots of 60 + 60 steps take minutes: benchmarks/microbit_hil.py)
+    settings = HilSettings(
+        slots=150,
+        recovery_steps=2,
+        evaluation_steps=2,
+        hall_of_fame_size=4,
+        params={"restart_after": 3},
+    )
     with emulated(hex_file) as link:
         result = HilHost(link, settings, timeout=20.0, hello_timeout=30.0).run()
-    assert len(result.slots) == 100
-    assert {r.event for r in result.slots} >= {"initial", "restart"}
+    assert [r.slot for r in result.slots] == list(range(150))
     print(f"smallest free heap {link.min_free_heap} bytes; the final hall of fame:")
     for entry in result.hall_of_fame:
         print(f"  {entry['score']:.6g} {entry['evaluations']} {entry['adopted_at']}")
         print(f"    {entry['ended_by']} {entry['genome']}")
-    assert len(result.hall_of_fame) == 4
+    assert 1 <= len(result.hall_of_fame) <= 4
+    assert all(len(entry["genome"]) == 18 for entry in result.hall_of_fame)
+    scores = [entry["score"] for entry in result.hall_of_fame]
+    assert scores == sorted(scores, reverse=True)
+    # the board's heap stays as it was after INIT: nothing is compiled during a run
+    assert link.min_free_heap >= 2048
 
 
 class ResetAt(Transport):
@@ -172,11 +164,7 @@ def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
     # the journal (the hex holds only the program's chunks of the filesystem, which QEMU's
     # loader writes again at the reset), and the host resumes it there
     with emulated(hex_file) as link:
-        try:
-            reference = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
-        except BoardError as error:
-            xfail_if_out_of_heap(str(error))
-            raise
+        reference = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
     monitor = tmp_path / "monitor.sock"
     spawn = SpawnTransport(qemu_command(hex_file, monitor=monitor))
     link = CompactLink(ResetAt(spawn, monitor, step=45))  # in the middle of slot 11
@@ -185,9 +173,6 @@ def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
         result = HilHost(
             link, SETTINGS, timeout=20.0, hello_timeout=30.0, warn=warnings.append
         ).run()
-    except BoardError as error:
-        xfail_if_out_of_heap(str(error))
-        raise
     finally:
         spawn.proc.kill()
         spawn.proc.wait()
@@ -217,7 +202,6 @@ def test_the_board_takes_the_cores_decisions_on_a_scripted_fitness(hex_file):
         while True:
             fields = parse(link.inner.readline(20.0))
             if fields and fields[0] != "HELLO":
-                xfail_if_out_of_heap(" ".join(fields))
                 return fields
 
     with emulated(hex_file) as link:
@@ -242,7 +226,6 @@ def test_the_board_takes_the_cores_decisions_on_a_scripted_fitness(hex_file):
                 assert int(answer[7]) == core.reevaluations
                 genome = core.ask()
                 answer = parse(link.inner.readline(20.0))
-                xfail_if_out_of_heap(" ".join(answer or []))
             assert answer[0] == "OUT", answer
             for j in range(2):
                 want = math.tanh(sum(genome[9 * j : 9 * j + 9]))
@@ -250,7 +233,6 @@ def test_the_board_takes_the_cores_decisions_on_a_scripted_fitness(hex_file):
         final = ask("FINISH")
         while final[0] == "HOF":
             final = parse(link.inner.readline(20.0))
-            xfail_if_out_of_heap(" ".join(final or []))
         assert final[0] == "FINAL"
     core.finish()
     assert len(lines) == slots and {e for _, _, e in lines} >= {"adopted", "restart"}

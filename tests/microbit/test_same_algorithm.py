@@ -3,6 +3,7 @@ fitness that depends only on the slot) both take the same decisions slot by slot
 the same genomes. Under CPython the board's floats are doubles, so they agree exactly."""
 
 import os
+import struct
 import sys
 
 import pytest
@@ -30,42 +31,44 @@ def overlays(tmp_path_factory):
 
 
 class BoardAlgorithm:
-    """The board's algorithm driven through its own overlays in a namespace of its own
-    (as main.py makes it), with the core's names."""
+    """The board's algorithm (its resident modules a.py and k.py, and INIT's overlays
+    seed.py, lists.py and make.py) driven in a namespace of its own, as main.py makes it,
+    with the core's names."""
 
-    def __init__(self, folder, *, seed, restart_after, hall_of_fame_size, params):
+    def __init__(self, *, seed, restart_after, hall_of_fame_size, p_reevaluate):
         self.ns = ns = {}
-        for name in ("names.py", "m.py"):
+        for name in ("names.py", "m.py", "a.py", "k.py"):
             self.run(name)
-        ns.update(n_in=8, n_out=2, seed=seed, restart_after=restart_after)
+        restart = "-" if restart_after is None else restart_after
+        ns.update(n_in=8, journaled=0, restart_after=restart_after)
         ns["hall_of_fame_size"] = hall_of_fame_size
-        self.run("make.py")
-        ns["average"] = params["reevaluation"] == "average"
-        ns["clip"] = params["bounds"] == "clip"
-        ns["p_reevaluate"] = params["p_reevaluate"]
+        ns["head"] = f"mb2 8 2 r {seed} {hall_of_fame_size or '-'} 2 2 {restart}\n".encode()
+        for name in ("seed.py", "lists.py", "make.py"):
+            self.run(name)
+        ns["p_reevaluate"] = p_reevaluate
 
     def run(self, name):
-        """The overlay `name`, then the ones it asks for (as the board's loop does)."""
-        ns = self.ns
         with open(name) as f:
-            exec(f.read(), ns)
-        while ns.get("todo"):
-            with open(ns["todo"].pop(0)) as f:
-                exec(f.read(), ns)
+            exec(f.read(), self.ns)
 
     def ask(self):
-        self.run("ask.py")
+        self.ns["ask"]()
         return list(self.ns["pending"])
 
     def tell(self, fitness):
-        self.ns["fitness"] = fitness
-        self.run("tell.py")
-        return EVENTS[self.ns["event"]]
+        return EVENTS[self.ns["tell"](fitness)]
 
     def finish(self):
-        ns = self.ns
-        ns["why"], ns["ended"], ns["reign"] = "n", ns["reign"], None
-        self.run("hall.py")
+        self.ns["keep"]("n")
+
+    def hall(self):
+        """The hall of fame, each entry's genome read from its file."""
+        entries = []
+        for score, evaluations, adopted_at, ended_by, number in self.ns["hall"]:
+            with open(f"hil_h{number}", "rb") as f:
+                genome = list(struct.unpack("<18d", f.read()))
+            entries.append((score, evaluations, adopted_at, ENDS[ended_by], genome))
+        return entries
 
 
 fitnesses = st.lists(st.floats(-10.0, 10.0), min_size=1, max_size=60)
@@ -76,26 +79,22 @@ fitnesses = st.lists(st.floats(-10.0, 10.0), min_size=1, max_size=60)
     fits=fitnesses,
     seed=st.integers(0, 2**40),
     restart=st.booleans(),
-    reevaluation=st.sampled_from(["overwrite", "average"]),
-    bounds=st.sampled_from(["bounce", "clip"]),
     p_reevaluate=st.floats(0.0, 0.9),
     hall=st.sampled_from([None, 1, 3]),
 )
-def test_same_events_and_genomes_as_the_core(
-    overlays, fits, seed, restart, reevaluation, bounds, p_reevaluate, hall
-):
-    params = {"reevaluation": reevaluation, "bounds": bounds, "p_reevaluate": p_reevaluate}
+def test_same_events_and_genomes_as_the_core(overlays, fits, seed, restart, p_reevaluate, hall):
+    # (the board runs the core's reevaluation "overwrite" and bounds "bounce" only: the
+    # link refuses the others)
     core = (
-        RestartOnline(seed=seed, restart_after=2, hall_of_fame_size=hall, **params)
+        RestartOnline(seed=seed, restart_after=2, hall_of_fame_size=hall, p_reevaluate=p_reevaluate)
         if restart
-        else OnePlusOneOnline(seed=seed, hall_of_fame_size=hall, **params)
+        else OnePlusOneOnline(seed=seed, hall_of_fame_size=hall, p_reevaluate=p_reevaluate)
     )
     board = BoardAlgorithm(
-        overlays,
         seed=seed,
         restart_after=2 if restart else None,
         hall_of_fame_size=hall,
-        params=params,
+        p_reevaluate=p_reevaluate,
     )
     for slot, f in enumerate(fits):
         assert board.ask() == core.ask(), f"slot {slot}"
@@ -106,7 +105,7 @@ def test_same_events_and_genomes_as_the_core(
         assert board.ns["reevaluations"] == core.reevaluations
     board.finish()
     core.finish()
-    got = [(e[0], e[1], e[2], ENDS[e[3]], e[4]) for e in board.ns["hall"]]
+    got = board.hall()
     want = [
         (e.score, e.evaluations, e.adopted_at, e.ended_by, list(e.genome))
         for e in core.hall_of_fame

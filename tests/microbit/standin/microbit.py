@@ -1,8 +1,9 @@
 """A stand-in for the micro:bit's `microbit` module: the board program on CPython.
 
-`uart.readline()` reads a line of standard input (b"" at its end); `reset()` starts the
-program again in the same process, as the micro:bit's reset does (files survive); and
-`os.size(name)`, a file's size, is the micro:bit's.
+`uart.readline()` reads a line of standard input (b"" at its end), `uart.write` writes to
+standard output; `reset()` starts the program again in the same process, as the
+micro:bit's reset does (files survive); and `os.size(name)`, a file's size, is the
+micro:bit's.
 """
 
 import os
@@ -21,6 +22,9 @@ class _Uart:
 
     def read(self):
         return None
+
+    def write(self, text):
+        sys.stdout.write(text)  # (line buffered: flushed at the end of a line)
 
 
 uart = _Uart()

@@ -9,6 +9,7 @@ heap, so nothing of a loader may stay on it.
 
 from __future__ import annotations
 
+import ast
 import builtins
 import io
 import keyword
@@ -24,26 +25,23 @@ ENTRY = "main.py"  # the script in the hex: it imports the resident module
 # The files of the board's filesystem: the resident module, then the overlays.
 MODULES = (
     "m.py",
+    "a.py",
+    "k.py",
     "step.py",
+    "j.py",
+    "w.py",
     "loop.py",
-    "line.py",
+    "boot.py",
     "init.py",
+    "seed.py",
+    "lists.py",
     "make.py",
-    "fresh.py",
     "resume.py",
-    "ask.py",
-    "mutate.py",
-    "tell.py",
-    "hall.py",
-    "journal.py",
-    "end.py",
-    "finish.py",
-    "final.py",
-    "close.py",
+    "replay.py",
 )
 # The modules of functions (their functions' own names are not the board's globals); the
 # rest are overlays, plain statements.
-FUNCTIONS = MODULES[:3]
+FUNCTIONS = MODULES[:7]
 # The micro:bit v1 filesystem of this runtime (MicroPython 1.0.1, measured in QEMU): 152
 # chunks of 128 bytes from the first page after the runtime (UICR: runtime end page 227 of
 # 1 KB) to 2 KB below the script at 0x3e000. A chunk is a marker byte (0xFE: a file's
@@ -206,37 +204,65 @@ NAMES = "names.py"
 
 def names_module(modules: dict[str, str]) -> str:
     """names.py, which main.py runs first: every global name of the board's namespace (the
-    names that the overlays bind, and those that the resident modules bind at their top
-    level or declare global) set to None, so that the namespace's table is made once, at
-    boot, at the bottom of the heap, instead of growing between the overlays' code."""
+    names that its modules bind outside a function, or declare global in one) set to None,
+    so that the namespace's table is made once, at boot, at the bottom of the heap, instead
+    of growing between the code of the modules. Before them, a tuple of the modules' short
+    strings: the board's compiler keeps a string of at most 10 characters for good (an
+    interned qstr), so that they all go to the bottom of the heap too, and no compile later
+    grows the table of qstrs in the middle of the free heap."""
+    lines = ["=".join(chunk) + "=None\n" for chunk in _chunks(sorted(board_globals(modules)), 8)]
+    return "".join(lines)  # (a few items a line: a long line takes more heap to compile)
+
+
+def short_strings(modules: dict[str, str]) -> set[str]:
+    """The string and bytes literals of at most 10 characters in `modules`, as written."""
+    found: set[str] = set()
+    for text in modules.values():
+        for tok in _tokens(text):
+            if tok.type == tokenize.STRING:
+                value = ast.literal_eval(tok.string)
+                if len(value) <= 10:
+                    found.add(tok.string)
+    return found
+
+
+def _chunks(items: list[str], size: int) -> list[list[str]]:
+    return [items[k : k + size] for k in range(0, len(items), size)]
+
+
+def board_globals(modules: dict[str, str]) -> set[str]:
+    """The global names of the board's namespace (see `names_module`)."""
     bound: set[str] = set()
-    for module, text in modules.items():
+    for text in modules.values():
         tokens = _tokens(text)
         depth = 0
+        function = None  # the depth of the `def` whose body this is (None: outside one)
         in_global = in_import = False
         for k, tok in enumerate(tokens):
             if tok.type == tokenize.INDENT:
                 depth += 1
             elif tok.type == tokenize.DEDENT:
                 depth -= 1
+                if function is not None and depth <= function:
+                    function = None
             elif tok.type == tokenize.NEWLINE or tok.string == ";":
                 in_global = in_import = False
             if tok.string in ("import", "from"):
                 in_import = True
+            if tok.string == "def" and function is None:
+                function = depth
             if tok.type != tokenize.NAME or keyword.iskeyword(tok.string):
                 in_global = in_global or tok.string == "global"
                 continue
             after = tokens[k + 1].string if k + 1 < len(tokens) else ""
             before = tokens[k - 1].string if k else ""
-            defines = before in ("import", "def") or (before == "," and in_import)
+            defines = before == "import" or (before == "," and in_import)
+            defines = defines or (before == "def" and function == depth)
             binds = before != "." and (after in ("=", "+=", "-=", ",") or before == "for")
-            top = module not in FUNCTIONS or depth == 0
-            if (in_global or defines or (binds and top)) and tok.string not in dir(builtins):
+            inside = function is not None and (depth > function or before != "def")
+            if (in_global or defines or (binds and not inside)) and tok.string not in dir(builtins):
                 bound.add(tok.string)
-    names = sorted(bound)
-    # a few names a line: a long chain takes more heap to compile
-    lines = ["=".join(names[k : k + 8]) + "=None\n" for k in range(0, len(names), 8)]
-    return "".join(lines)
+    return bound
 
 
 def file_names() -> dict[str, str]:
@@ -257,15 +283,20 @@ def board_files(*, minified: bool = True) -> dict[str, str]:
     sources = {name: (BOARD / name).read_text() for name in MODULES}
     if not minified:
         return {NAMES: names_module(sources), **sources}
-    names = short_names(list(sources.values()))
+    names = program_names()
     files = file_names()
     sources = {name: minify(text, names=names, files=files) for name, text in sources.items()}
     return {files[NAMES]: names_module(sources)} | {files[n]: t for n, t in sources.items()}
 
 
+def program_names() -> dict[str, str]:
+    """The short names of the board program's own names (main.py's and its modules')."""
+    return short_names([(BOARD / name).read_text() for name in (ENTRY, *MODULES)])
+
+
 def board_script() -> str:
     """The main.py that goes into the hex as its script."""
-    return minify((BOARD / ENTRY).read_text(), files=file_names())
+    return minify((BOARD / ENTRY).read_text(), names=program_names(), files=file_names())
 
 
 def filesystem_image(files: dict[str, bytes]) -> bytes:
@@ -319,8 +350,9 @@ def hex_records(address: int, data: bytes) -> list[str]:
 
 
 def board_hex(uflash) -> str:
-    """The hex: uflash's runtime, its script (main.py) and the filesystem with the board's
-    modules (placed before the runtime's UICR records, as uflash places the script)."""
+    """The hex: uflash's runtime, its script (main.py) and the filesystem's chunks with the
+    board's modules (placed before the runtime's UICR records, as uflash places the
+    script)."""
     script = board_script().encode("ascii")
     if len(script) > MAX_SCRIPT:
         raise EmbevoError(f"the board's main.py is {len(script)} bytes, uflash takes {MAX_SCRIPT}")

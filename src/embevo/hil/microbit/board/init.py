@@ -1,35 +1,25 @@
 # ruff: noqa: F821
-# INIT on the micro:bit board (an overlay of m.py, run in its globals): the run's settings
-# from the line's fields; make.py then makes the algorithm and resume.py resumes it.
+# INIT on the micro:bit board (an overlay, run after boot.py in the board's namespace: see
+# m.py): the run's settings from the line's fields; seed.py then seeds the generator,
+# lists.py makes the run's lists,
+# make.py makes the algorithm, resume.py and replay.py resume it (each a small overlay of
+# its own: the smaller the source, the less heap its compile takes), and main says READY.
 # INIT mb2 <n_in> <n_out> <o|r> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
-import os
-
+fields = fields.split(b" ")
 if len(fields) == 12 and fields[1] == b"mb2":
     n_in = int(fields[2])
-    n_out = int(fields[3])
-    gc.collect()  # the run's lists then go to the heap's lowest holes
-    readings = [0.0] * (n_in + 2)  # and the two speeds (step.py)
     journaled = int(fields[5])  # the slots the host has: the run resumes there
-    base = int(fields[6])  # the step number of the run's next step
-    seed = int(fields[7])
+    expected = int(fields[6])  # the step number of the run's next step
     hall_of_fame_size = None if fields[8] == b"-" else int(fields[8])
     recovery = int(fields[9])
     evaluation = int(fields[10])
     restart_after = None if fields[4] == b"o" else int(fields[11])  # o online, r restart
     head = b" ".join(fields[1:5] + fields[7:]) + b"\n"  # the journal's first line
-    steps = 0
     slot_step = -1  # steps commanded in the current slot (-1: no slot yet)
     fitness = 0.0
-    scoring = False
-    if journaled == 0:  # a new run: no journal
-        for g in ("hil_ja", "hil_jb"):
-            try:
-                os.remove(g)
-            except OSError:
-                pass
+    cache = None
     journal_name = "hil_jb"  # the journal file to replay first is the other one
-    h = None
-    todo.extend(("make.py", "resume.py"))
-    fields = None  # out of the overlays' way
+    todo.extend(("seed.py", "lists.py", "make.py", "resume.py"))
 else:
     send("ERR v")  # the link says: protocol version mismatch
+fields = None

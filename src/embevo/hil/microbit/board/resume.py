@@ -1,35 +1,22 @@
-# ruff: noqa: F821
-# INIT on the micro:bit board, after init.py and make.py (an overlay of m.py, run in its
-# globals): to resume at slot S, the first S fitnesses of the journal (journal.py) are
-# replayed through ask and tell, one slot per run of this overlay, which gives the same
-# state as the uninterrupted run because the algorithm is deterministic. Each of the two
-# journal files is tried in turn, on a new algorithm.
+# ruff: noqa: UP031, F821
+# INIT on the micro:bit board, after make.py (an overlay, run in the board's namespace: see
+# m.py): to resume at slot S, replay.py replays the first S fitnesses of the journal
+# (step.py) through ask and tell, which gives the same state as the uninterrupted run
+# because the algorithm is deterministic. Each of the two journal files is tried in turn,
+# on a new algorithm; this opens the next one (`opened`) and checks its first line.
+journal_name = "hil_ja" if journal_name == "hil_jb" else "hil_jb"
 try:
-    if h is None:
-        journal_name = "hil_ja" if journal_name == "hil_jb" else "hil_jb"
-        if journaled:
-            h = open(journal_name, "rb")
-            if h.read(len(head)) != head:
-                raise ValueError
-    if slots < journaled:
-        fitness = h.read(4)
-        fitness = struct.unpack("<f", fitness)[0] if len(fitness) == 4 else None
-        if fitness is None or fitness != fitness:  # short, or erased flash (NaN)
+    opened = None
+    if journaled:
+        opened = open(journal_name, "rb")
+        if opened.read(len(head)) != head:
             raise ValueError
-        todo.extend(("ask.py", "tell.py", "resume.py"))
-    else:
-        if h:
-            h.close()
-        h = None
-        running = True
-        gc.collect()  # the smallest free heap so far (-1 under CPython)
-        low = min(low, gc.mem_free()) if hasattr(gc, "mem_free") else -1
-        send("READY %d %d %d" % (journaled, base, low))
+    todo.append("replay.py")
 except (OSError, ValueError):
-    if h:
-        h.close()
+    if opened:
+        opened.close()
+    opened = None
     if journal_name == "hil_ja":
-        h = None
-        todo.extend(("make.py", "resume.py"))
+        todo.extend(("seed.py", "make.py", "resume.py"))
     else:
         send("ERR r %d" % journaled)  # the link says: cannot resume at slot ...

@@ -1,20 +1,19 @@
 # ruff: noqa: UP031, F821
-# The control step of the micro:bit board (resident, in the board's namespace: see m.py).
-import struct
+# The control step of the micro:bit board, with the end of a slot (resident, in the
+# board's namespace: see m.py).
 
 
-def step():
-    # one STEP of a run
-    global cache, fields, fitness, scoring, slot_step, steps
-    # STEP <k> <hex>: the readings then the speeds v and w, 4 hex digits each,
-    # the fixed-point number (n - 32768) / 16384
-    k = int(fields[1])
-    e = base + steps
+def step(f):
+    # one STEP of a run: STEP <k> <hex>, the readings then the speeds v and w, 4 hex
+    # digits each, the fixed-point number (n - 32768) / 16384
+    global cache, fitness, slot_step, expected
+    k = int(f[1])
+    e = expected
     if k == e - 1 and cache:  # the host asks again: the same answer
         for t in cache:
             send(t)
         return
-    v = fields[2] if len(fields) == 3 else b""
+    v = f[2] if len(f) == 3 else b""
     if k != e or len(v) != 4 * n_in + 8:
         send("NAK s %d" % e)  # the link says: expected step e
         return
@@ -31,37 +30,45 @@ def step():
         elif x < i:
             i = x
         r[j] = x
-    if scoring:
+    if slot_step > recovery:  # a scored step (the step before was past the recovery)
         # the fitness of the move just made: V_t * (1 - V_r) * i, i the smallest reading
         # but not below 0 (as embevo.core.adapter.obstacle_avoidance)
         fitness += r[n_in] * (1 - r[n_in + 1]) * (0 if i < 0 else i)
-    cache = None
+    c = cache = None
     if slot_step < 0 or slot_step == recovery + evaluation:
-        cache = fields = v = None  # out of the compiler's way
         if slot_step >= 0:  # the slot is complete: told as journaled (a single)
-            fitness = struct.unpack("<f", struct.pack("<f", fitness))[0]
-            todo.extend(("tell.py", "ask.py", "journal.py", "end.py"))
-        else:
-            todo.append("ask.py")
-        while todo:
-            gc.collect()  # the compiler then starts in the heap's lowest hole
-            exec(source(todo.pop(0)), globals())
+            x = struct.unpack("<f", struct.pack("<f", fitness))[0]
+            t = tell(x)
+            journal(x)
+            heap()
+            c = "END %d %d %s %s %s %s %d %s %d" % (
+                e,
+                slots - 1,
+                kind,
+                t,
+                hx(x),
+                hx(sigma),
+                reevaluations,
+                hx(champion_fitness),
+                low,
+            )
+        ask()
         fitness = 0.0
         slot_step = 0
-    scoring = slot_step >= recovery
     slot_step += 1
-    steps += 1
-    # the perceptron: the genome (`pending` until tell) is the weights,
-    # output by output, the bias last
+    expected += 1
+    # the perceptron: the genome (`pending` until tell) is the weights, output by output,
+    # the bias last
     e = 0
     t = "OUT %d %d" % (k, slots)
-    for j in range(n_out):
+    for j in range(len(pending) // (n_in + 1)):  # the n_out outputs
         x = 0.0
         for i in range(n_in):
             x += pending[e + i] * r[i]
-        # a single's 8 hex digits (unpack's tuple is the format's argument)
-        t += " %08x" % struct.unpack("<I", struct.pack("<f", tanh(x + pending[e + n_in])))
+        # tanh (the micro:bit's math has none; there exp overflows to inf: 1 and -1 at
+        # the ends; the weights keep x within +-40, where CPython's exp does not overflow)
+        t += " " + hx(1.0 - 2.0 / (math.exp(2.0 * (x + pending[e + n_in])) + 1.0))
         e += n_in + 1
-    cache = (t,) if cache is None else (cache, t)
+    cache = (t,) if c is None else (c, t)
     for t in cache:
         send(t)
