@@ -188,8 +188,8 @@ class Crowd(NamedTuple):
     robot's neighbours. ``around (n, 1 + AROUND)``: per robot, how many others its move
     found within :func:`around_reach` (column 0) and the first ``AROUND`` of them, which its
     rays after the moves look among (instead of searching the cell list again). ``seen
-    (n, 2)``: per robot (shared or not), the walls' grid cell where it last looked and that
-    cell's list (see :func:`cell_items`).
+    (n, 5)``: per robot (shared or not), the walls' grid cell where it last looked and that
+    cell's four ranges (see :func:`cell_items`).
     """
 
     shared: bool
@@ -323,15 +323,16 @@ def cell_items(
     geo: Geometry, x: float, y: float, seen: np.ndarray, i: int
 ) -> tuple[int, int, int, int]:
     """The walls ``seg_idx[s0:s1]`` and discs ``circ_idx[c0:c1]`` listed by the grid cell
-    of (x, y): ``(s0, s1, c0, c1)``. ``seen[i]``: robot ``i``'s last cell and its list, so
-    that a robot that stays in its cell (most steps) does not read the grid again."""
+    of (x, y): ``(s0, s1, c0, c1)``. ``seen[i]``: robot ``i``'s last cell and its ranges,
+    so that a robot that stays in its cell (most steps) reads its own row only, not the
+    grid (which it would read at random)."""
     cell = _cell(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
     if seen[i, 0] != cell:
+        row = geo.cell_list[cell]
         seen[i, 0] = cell
-        seen[i, 1] = geo.cell_list[cell]
-    row = seen[i, 1]
-    lists = geo.lists
-    return lists[row, 0], lists[row, 1], lists[row, 2], lists[row, 3]
+        for k in range(4):
+            seen[i, k + 1] = geo.lists[row, k]
+    return seen[i, 1], seen[i, 2], seen[i, 3], seen[i, 4]
 
 
 @kernel

@@ -381,7 +381,7 @@ class BatchWorld:
             cell_items=np.zeros(self.n_robots if hashed else 0, dtype=np.int32),
             near=np.zeros(self.n_robots if self.shared else 0, dtype=np.int32),
             around=np.zeros((self.n_robots if self.shared else 0, 1 + K.AROUND), np.int32),
-            seen=np.full((self.n_robots, 2), -1, dtype=np.int32),
+            seen=np.full((self.n_robots, 5), -1, dtype=np.int32),
         )
 
     @property
