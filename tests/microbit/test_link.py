@@ -68,6 +68,14 @@ def test_a_parameter_the_board_does_not_take_is_refused():
     assert link.inner.sent[-1].startswith(b"INIT mb2 8 2 r 0 0 7 4 60 60 7*")
 
 
+@pytest.mark.parametrize("hall", ["", " hall_of_fame_size=9"])
+def test_a_hall_of_fame_the_board_cannot_hold_is_refused(hall):
+    link = CompactLink(Lines([frame("HELLO mb2 embevo 4000")]))
+    link.readline(1.0)
+    with pytest.raises(P.ProtocolError, match="hall of fame of 1 to 8 entries"):
+        link.write(P.frame("INIT 3 8 2 restart 0 0 seed=1" + hall))
+
+
 def test_firmware_refuses_mpy_for_the_micro_bit(tmp_path, capsys):
     from embevo.cli.main import main
 

@@ -38,6 +38,9 @@ REPLIES = {
     ("ERR", "v"): f"protocol version mismatch: this board speaks {VERSION}",
     ("ERR", "r"): "cannot resume at slot {}: no journal of this run holds it",
 }
+# The largest hall of fame the board keeps: its entries are made at INIT (measured on QEMU:
+# 8 entries leave about 2 KB of heap free during a run, 10 do not boot).
+MAX_HALL = 8
 # The INIT parameters the board takes, and the core's defaults of those it does not.
 TAKES = ("n_genes", "seed", "hall_of_fame_size", "restart_after")
 DEFAULTS = {
@@ -167,6 +170,12 @@ class CompactLink(Transport):
                     f" default, {DEFAULTS.get(key)!r}; it takes {', '.join(TAKES)},"
                     " recovery_steps and evaluation_steps)"
                 )
+        hall = params.get("hall_of_fame_size", "-")
+        if not (hall.isdigit() and 1 <= int(hall) <= MAX_HALL):
+            raise P.ProtocolError(
+                f"the micro:bit board keeps a hall of fame of 1 to {MAX_HALL} entries"
+                f" (its heap holds no more), got hall_of_fame_size={hall}"
+            )
         if int(params.get("n_genes", (int(n_in) + 1) * int(n_out))) != (int(n_in) + 1) * int(n_out):
             raise P.ProtocolError("n_genes must be (n_in + 1) * n_out for the micro:bit board")
         restart = params.get("restart_after", "7") if algorithm == "restart" else "-"
