@@ -18,7 +18,16 @@ from embevo.cli.main import main
 from embevo.core import RestartOnline
 from embevo.hil.host import HilHost, HilSettings, SpawnTransport, Transport
 from embevo.hil.microbit.emulator import qemu_command
-from embevo.hil.microbit.link import EVENTS, KINDS, CompactLink, fixed, frame, parse, single
+from embevo.hil.microbit.link import (
+    EVENTS,
+    KINDS,
+    MAX_HALL,
+    CompactLink,
+    fixed,
+    frame,
+    parse,
+    single,
+)
 
 QEMU = shutil.which("qemu-system-arm")
 needs_qemu = pytest.mark.skipif(
@@ -181,6 +190,22 @@ def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
     assert result.trace() == reference.trace()
     assert result.champion == reference.champion
     assert result.hall_of_fame == reference.hall_of_fame
+
+
+@needs_qemu
+@pytest.mark.parametrize("algorithm,hall", [("o", 1), ("r", MAX_HALL)])
+def test_the_board_boots_into_the_runs_the_link_allows(hex_file, algorithm, hall):
+    # INIT resets the board, which makes the run at boot: its smallest and largest
+    # halls of fame, for either algorithm, boot and answer
+    with emulated(hex_file) as link:
+        while parse(link.inner.readline(30.0)) is None:
+            pass  # the stray byte, then the boot HELLO
+        restart = "-" if algorithm == "o" else "7"
+        link.inner.write(frame(f"INIT mb2 8 2 {algorithm} 0 0 123456789 {hall} 2 2 {restart}"))
+        lines = [parse(link.inner.readline(20.0)) for _ in range(2)]
+        assert [f[:3] for f in lines if f] == [["READY", "0", "0"]], lines
+        link.inner.write(frame("FINISH"))
+        assert parse(link.inner.readline(20.0))[:2] == ["FINAL", "0"]
 
 
 def _scripted_value(slot):

@@ -27,7 +27,8 @@ for g in (
     while todo:  # the overlays that init.py asks for
         g = todo.pop(0)
         gc.collect()
-        exec(open(g).read(os.size(g)))# The module's stack slots still point at the last file's text and code: a call with as
+        exec(open(g).read(os.size(g)))
+# The module's stack slots still point at the last file's text and code: a call with as
 # many arguments writes them over, so that the collector can free those (about 250 bytes)
 min(0, 0, 0, 0, 0, 0, 0, 0)
 main()
