@@ -39,8 +39,6 @@ def test_hil_over_a_serial_port_runs_and_logs_the_micro_bits_run(board_on_a_pty,
     args = ["hil", "--port", board_on_a_pty, "--slots", str(SLOTS), "--out", str(out)]
     code = main([*args, "--evaluation-steps", "3", "--recovery-steps", "3", "--quiet"])
     printed = capsys.readouterr()
-    if code != 0 and "MemoryError" in printed.err:
-        pytest.xfail(f"the board ran out of heap: {printed.err[:160]}")
     assert code == 0, printed.err
     heap = re.search(r"smallest free heap: (\d+) bytes", printed.out)
     assert heap and int(heap.group(1)) > 1000, printed.out
