@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from embevo.errors import EmbevoError
+from embevo.experiment import preflight
 from embevo.experiment.config import validate
 from embevo.experiment.preflight import check_resources, grid_bytes
 from embevo.experiment.runner import new_experiment
@@ -142,25 +143,27 @@ def random_grid(n: int, walls: float, seed: int = 0) -> str:
 CONFIG = {"runs": 2, "slots": 3, "algorithms": {"a": {"type": "online"}}}
 
 
-@pytest.mark.slow
-def test_a_1000_square_grid_of_random_walls_is_refused_before_any_folder(tmp_path):
+def test_an_arena_whose_grid_outgrows_the_memory_is_refused_before_any_folder(
+    tmp_path, monkeypatch
+):
+    """A 300-square grid of random walls needs about 250 MB to build its walls' grid: on a
+    machine of 100 MB it is refused, saying so, and nothing is written."""
     path = tmp_path / "big.txt"
-    path.write_text(random_grid(1000, 0.2))
+    path.write_text(random_grid(300, 0.2))
     config = validate({**CONFIG, "arena": str(path)})
-    with pytest.raises(EmbevoError, match=r"would need about [\d.]+ TB of memory for the wall"):
+    monkeypatch.setattr(preflight, "physical_memory", lambda: 100_000_000)
+    with pytest.raises(EmbevoError, match=r"would need about [\d.]+ MB of memory for the wall"):
         new_experiment(tmp_path / "out", config)
     assert not (tmp_path / "out").exists()
 
 
 def test_grid_memory_grows_with_the_walls():
     robot = get_robot("paper-sim")
-    small = parse_ascii_arena(random_grid(40, 0.2, 1))
-    large = parse_ascii_arena(random_grid(80, 0.2, 1))
-    ratio = grid_bytes(large, robot) / grid_bytes(small, robot)
-    walls = large.n_walls / small.n_walls
-    cells = ratio / walls  # the grid of the larger arena has more cells, up to 40,000
-    assert 1.0 <= cells <= 4.5
-    assert grid_bytes(load_arena("maze"), robot) < 50e6
+    small = parse_ascii_arena(random_grid(100, 0.2, 1))
+    large = parse_ascii_arena(random_grid(200, 0.2, 1))
+    assert large.n_walls > 3 * small.n_walls
+    assert grid_bytes(large, robot) > 2 * grid_bytes(small, robot)
+    assert grid_bytes(load_arena("maze"), robot) < 5e6
 
 
 @pytest.mark.parametrize(

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import tracemalloc
+
 import numpy as np
 import pytest
 
-from embevo.experiment.preflight import GRID_TEMPORARIES, grid_bytes
+from embevo.experiment.preflight import grid_bytes
 from embevo.sim import BatchWorld, get_robot, load_arena
 from embevo.sim import world as world_module
+from embevo.sim.arena import Arena
 from embevo.sim.bench import swarm_arena
 
 PAPER = get_robot("paper-sim")
@@ -50,10 +53,41 @@ def test_every_cell_lists_its_walls_and_discs_in_order(
     assert len(geo.lists) < cells  # cells share lists: the table is smaller than the grid
 
 
-def test_preflight_estimates_the_simulators_own_grid() -> None:
-    arena = swarm_arena(2000)  # large enough for the grid's cell cap to set the cell width
-    world = BatchWorld(arena, PAPER, 1)
+def _diagonal_walls(n: int, size: float = 60.0) -> Arena:
+    """Long walls at random angles: blocks of cells to test much larger than the cells kept."""
+    rng = np.random.default_rng(3)
+    corners = np.array([[0, 0], [size, 0], [size, size], [0, size]], dtype=float)
+    box = np.column_stack([corners, np.roll(corners, -1, axis=0)])
+    return Arena(
+        name="diagonal",
+        walls=np.vstack([box, rng.random((n, 4)) * size]),
+        obstacles=rng.random((40, 3)) * [size, size, 1.0],
+        poses=[(size / 2, size / 2, 0.0)],
+        pose_names=["middle"],
+        boundary=corners,
+    )
+
+
+@pytest.mark.parametrize("which", ["maze", "swarm", "diagonal"])
+def test_preflight_bounds_the_grids_measured_peak(
+    monkeypatch: pytest.MonkeyPatch, which: str
+) -> None:
+    """The estimate is at least the build's peak memory (tracemalloc), and not far above it;
+    the pairs it counts bound the pairs the build keeps."""
+    arena = {
+        "maze": lambda: load_arena("maze"),
+        "swarm": lambda: swarm_arena(2000),  # enough cells for the cap to set their width
+        "diagonal": lambda: _diagonal_walls(150),
+    }[which]()
+    cells, _, kept_bound = world_module.grid_pairs(arena, PAPER)
+    BatchWorld(arena, PAPER, 1)  # what a first build allocates once (numpy's caches)
+    tracemalloc.start()
+    try:
+        world, seen = _pairs_per_cell(monkeypatch, arena, PAPER)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
     rows, cols = world.grid_shape
-    assert 40_000 < rows * cols <= world_module._GRID_CELLS_CAP * 1.01
-    items = arena.n_walls + arena.obstacles.shape[0]
-    assert grid_bytes(arena, PAPER) == rows * cols * items * 8 * GRID_TEMPORARIES
+    assert cells == rows * cols <= world_module._GRID_CELLS_CAP * 1.01
+    assert sum(len(cell) for cell, _ in seen) <= kept_bound
+    assert peak <= grid_bytes(arena, PAPER) <= 2.0 * peak

@@ -3,7 +3,8 @@
 `embevo run` (and every other way of starting an experiment) calls `check_resources`
 before it makes a folder, so that an experiment that cannot fit is refused at once,
 saying how much it would need, instead of failing after a minute of swapping or a
-filled disk. The estimates are lower bounds, from measured sizes (see the constants).
+filled disk. The estimates come from measured sizes (see the constants): lower bounds,
+but for the walls' grid, whose estimate is at most about 1.6 times its measured peak.
 """
 
 from __future__ import annotations
@@ -17,7 +18,11 @@ from embevo.errors import EmbevoError
 
 SLOT_ROW_BYTES = 64  # measured: the slots table holds 64 bytes per slot
 LINEAGE_ROW_BYTES = 24  # a swarm also records each slot's lineage
-GRID_TEMPORARIES = 10  # measured: building the wall grid peaks at ~10 (cells, walls) arrays
+# Building the walls' grid (measured with tracemalloc on arenas from the maze to 536,518
+# walls): each (cell, item) pair tested at once, each pair kept, and each cell.
+GRID_TESTED_PAIR_BYTES = 200
+GRID_KEPT_PAIR_BYTES = 40
+GRID_CELL_BYTES = 40
 RUN_BASE_BYTES = 20_000  # a run's algorithm, state and checkpoint, kept while it runs
 ARRAY_OVERHEAD = 64  # an array('d') object besides its doubles
 HELD_ROW_BYTES = 200  # a slot's row (a tuple of 8) held in memory until its chunk is saved
@@ -43,15 +48,14 @@ def free_disk(folder: Path) -> int:
 
 
 def grid_bytes(arena: Any, robot: Any) -> int:
-    """Peak memory of the simulator's broad phase for `arena` (BatchWorld._build_grid):
-    per grid cell (the simulator's own grid, `embevo.sim.world.grid_layout`), the distance
-    to every wall and obstacle."""
-    from embevo.sim.world import grid_layout
+    """Peak memory of building the simulator's walls' grid for `arena`
+    (BatchWorld._build_grid), from what the build handles (`embevo.sim.world.grid_pairs`).
+    An upper estimate: between 1.05 and 1.6 times the measured peak on the arenas measured,
+    because the pairs kept are bounded from above."""
+    from embevo.sim.world import grid_pairs
 
-    _, _, nx, ny = grid_layout(arena, robot)
-    cells = nx * ny
-    items = arena.n_walls + int(arena.obstacles.shape[0])
-    return cells * items * 8 * GRID_TEMPORARIES
+    cells, tested, kept = grid_pairs(arena, robot)
+    return tested * GRID_TESTED_PAIR_BYTES + kept * GRID_KEPT_PAIR_BYTES + cells * GRID_CELL_BYTES
 
 
 def run_bytes(spec: dict[str, Any], n_genes: int) -> int:

@@ -108,6 +108,61 @@ def _segment_rect_distance(
     return np.where(t0 <= t1, 0.0, d)
 
 
+def _candidate_cells(
+    boxes: np.ndarray, reach: float, xmin: float, ymin: float, h: float, nx: int, ny: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each item's block of cells to test: its box widened by ``reach`` and one cell,
+    ``(first column, first row, columns, rows)``."""
+    ix0 = np.clip(np.floor((boxes[:, 0] - reach - xmin) / h).astype(np.int64) - 1, 0, nx - 1)
+    ix1 = np.clip(np.floor((boxes[:, 2] + reach - xmin) / h).astype(np.int64) + 1, 0, nx - 1)
+    iy0 = np.clip(np.floor((boxes[:, 1] - reach - ymin) / h).astype(np.int64) - 1, 0, ny - 1)
+    iy1 = np.clip(np.floor((boxes[:, 3] + reach - ymin) / h).astype(np.int64) + 1, 0, ny - 1)
+    return ix0, iy0, ix1 - ix0 + 1, iy1 - iy0 + 1
+
+
+def _item_boxes(arena: Arena) -> tuple[np.ndarray, np.ndarray]:
+    """The bounding boxes ``(M, 4)`` of the arena's walls and of its discs."""
+    walls = arena.walls.reshape(-1, 4)
+    obs = np.asarray(arena.obstacles, dtype=np.float64).reshape(-1, 3)
+    wall_boxes = np.column_stack(
+        [np.minimum(walls[:, 0], walls[:, 2]), np.minimum(walls[:, 1], walls[:, 3]),
+         np.maximum(walls[:, 0], walls[:, 2]), np.maximum(walls[:, 1], walls[:, 3])]
+    ).reshape(-1, 4)  # fmt: skip
+    disc_boxes = np.column_stack(
+        [obs[:, 0] - obs[:, 2], obs[:, 1] - obs[:, 2], obs[:, 0] + obs[:, 2], obs[:, 1] + obs[:, 2]]
+    ).reshape(-1, 4)
+    return wall_boxes, disc_boxes
+
+
+def grid_pairs(arena: Arena, robot: RobotSpec) -> tuple[int, int, int]:
+    """What building the walls' grid of ``arena`` handles, without building it (for the
+    preflight's memory estimate): ``(cells, tested, kept)``, the grid's cells, the most
+    (cell, item) pairs the build tests at once (a batch), and a bound on the pairs it keeps.
+    A kept cell's centre
+    lies within ``reach`` plus half a cell's diagonal of its item: a stadium around a wall,
+    a disc around an obstacle, whose cell centres number at most area / h^2 + perimeter /
+    (2 h) + 1 (a convex region's lattice points, Nosarzewska's bound)."""
+    reach, h, nx, ny = grid_layout(arena, robot)
+    xmin, ymin = arena.bounds[:2]
+    wall_boxes, disc_boxes = _item_boxes(arena)
+    tested = kept = biggest = 0
+    grow = reach + h * math.sqrt(2.0) / 2.0
+    walls = arena.walls.reshape(-1, 4)
+    length = np.hypot(walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1])
+    radius = grow + np.asarray(arena.obstacles, dtype=np.float64).reshape(-1, 3)[:, 2]
+    shapes = (
+        (wall_boxes, 2 * grow * length + math.pi * grow**2, 2 * length + 2 * math.pi * grow),
+        (disc_boxes, math.pi * radius**2, 2 * math.pi * radius),
+    )
+    for boxes, area, perimeter in shapes:
+        _, _, wide, tall = _candidate_cells(boxes, reach, xmin, ymin, h, nx, ny)
+        block = wide * tall
+        tested += int(block.sum())
+        biggest = max(biggest, int(block.max(initial=0)))
+        kept += int(np.minimum(block, np.floor(area / h**2 + perimeter / (2 * h) + 1)).sum())
+    return nx * ny, min(tested, _GRID_BATCH + biggest), kept
+
+
 def _cells_near(
     boxes: np.ndarray, reach: float, xmin: float, ymin: float, h: float, nx: int, ny: int,
     near: Any,
@@ -117,11 +172,7 @@ def _cells_near(
     that meet it widened by ``reach`` are tested); ``near(items, x0, y0, x1, y1)``: whether
     each pair's cell rectangle is within reach. Items go in batches of a bounded number of
     pairs, so that memory stays proportional to the pairs kept."""
-    ix0 = np.clip(np.floor((boxes[:, 0] - reach - xmin) / h).astype(np.int64) - 1, 0, nx - 1)
-    ix1 = np.clip(np.floor((boxes[:, 2] + reach - xmin) / h).astype(np.int64) + 1, 0, nx - 1)
-    iy0 = np.clip(np.floor((boxes[:, 1] - reach - ymin) / h).astype(np.int64) - 1, 0, ny - 1)
-    iy1 = np.clip(np.floor((boxes[:, 3] + reach - ymin) / h).astype(np.int64) + 1, 0, ny - 1)
-    wide, tall = ix1 - ix0 + 1, iy1 - iy0 + 1
+    ix0, iy0, wide, tall = _candidate_cells(boxes, reach, xmin, ymin, h, nx, ny)
     counts = wide * tall
     cells, items = [], []
     first = 0
@@ -311,18 +362,7 @@ class BatchWorld:
         obs = np.ascontiguousarray(self.arena.obstacles, dtype=np.float64).reshape(-1, 3)
         reach, h, nx, ny = grid_layout(self.arena, robot)
         xmin, ymin = self.arena.bounds[:2]
-        wall_boxes = np.column_stack(
-            [np.minimum(walls[:, 0], walls[:, 2]), np.minimum(walls[:, 1], walls[:, 3]),
-             np.maximum(walls[:, 0], walls[:, 2]), np.maximum(walls[:, 1], walls[:, 3])]
-        ).reshape(-1, 4)  # fmt: skip
-        disc_boxes = np.column_stack(
-            [
-                obs[:, 0] - obs[:, 2],
-                obs[:, 1] - obs[:, 2],
-                obs[:, 0] + obs[:, 2],
-                obs[:, 1] + obs[:, 2],
-            ]
-        ).reshape(-1, 4)
+        wall_boxes, disc_boxes = _item_boxes(self.arena)
 
         def near_wall(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
             return _segment_rect_distance(walls[item], *rect) <= reach
