@@ -106,27 +106,23 @@ def scenarios(world_class: Any) -> dict[str, list[np.ndarray]]:
             steps += list(world.step(rng.uniform(-1.2, 1.2, (n, 2))))
         results[f"{robot_name}-step"] = steps
     robot = get_robot("paper-sim")
-    for n in (10, 60):  # below and above the cell-list threshold
-        rng = np.random.default_rng(n)
-        poses = free_start_poses(field, n, rng, robot.radius, 2.5 * robot.radius)
-        genomes = rng.uniform(-4, 4, (n, robot.n_genes))
-        world = world_class(field, robot, n, shared=True, sensor_noise=0.02, motor_noise=0.05)
-        results[f"swarm-{n}-reset"] = [world.reset(poses)]
-        results[f"swarm-{n}"] = _slots(world, genomes, 3)
-        steps = []
-        for _ in range(40):
-            steps += list(world.step(rng.uniform(-1, 1, (n, 2))))
-        results[f"swarm-{n}-step"] = steps
-    for n in (300, 2000):  # tiled fields: walls' grid in full, then capped (wider cells)
-        arena = swarm_arena(n)
+    # (robots, arena, slots, steps): the field below and above the cell-list threshold;
+    # tiled fields whose walls' grid is in full, then capped (wider cells)
+    swarms = (
+        (10, field, 3, 40),
+        (60, field, 3, 40),
+        (300, swarm_arena(300), 2, 10),
+        (2000, swarm_arena(2000), 2, 10),
+    )
+    for n, arena, slots, n_steps in swarms:
         rng = np.random.default_rng(n)
         poses = free_start_poses(arena, n, rng, robot.radius, 2.5 * robot.radius)
         genomes = rng.uniform(-4, 4, (n, robot.n_genes))
         world = world_class(arena, robot, n, shared=True, sensor_noise=0.02, motor_noise=0.05)
         results[f"swarm-{n}-reset"] = [world.reset(poses)]
-        results[f"swarm-{n}"] = _slots(world, genomes, 2)
+        results[f"swarm-{n}"] = _slots(world, genomes, slots)
         steps = []
-        for _ in range(10):
+        for _ in range(n_steps):
             steps += list(world.step(rng.uniform(-1, 1, (n, 2))))
         results[f"swarm-{n}-step"] = steps
     dense = load_arena("open")  # crowded: many contacts between robots

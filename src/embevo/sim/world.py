@@ -138,10 +138,10 @@ def grid_pairs(arena: Arena, robot: RobotSpec) -> tuple[int, int, int]:
     """What building the walls' grid of ``arena`` handles, without building it (for the
     preflight's memory estimate): ``(cells, tested, kept)``, the grid's cells, the most
     (cell, item) pairs the build tests at once (a batch), and a bound on the pairs it keeps.
-    A kept cell's centre
-    lies within ``reach`` plus half a cell's diagonal of its item: a stadium around a wall,
-    a disc around an obstacle, whose cell centres number at most area / h^2 + perimeter /
-    (2 h) + 1 (a convex region's lattice points, Nosarzewska's bound)."""
+    A kept cell's centre lies within ``reach`` plus half a cell's diagonal of its item: a
+    stadium around a wall, a disc around an obstacle, whose cell centres number at most
+    area / h^2 + perimeter / (2 h) + 1 (a convex region's lattice points, Nosarzewska's
+    bound)."""
     reach, h, nx, ny = grid_layout(arena, robot)
     xmin, ymin = arena.bounds[:2]
     wall_boxes, disc_boxes = _item_boxes(arena)
