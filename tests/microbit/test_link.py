@@ -3,8 +3,18 @@
 import pytest
 
 from embevo.hil import protocol as P
-from embevo.hil.host import Transport
-from embevo.hil.microbit.link import MAX_TO_BOARD, CompactLink, fixed, frame, parse, single
+from embevo.hil.host import BoardTimeout, Transport
+from embevo.hil.microbit import link as link_module
+from embevo.hil.microbit.firmware import INSTALL
+from embevo.hil.microbit.link import (
+    MAX_INSTALLS,
+    MAX_TO_BOARD,
+    CompactLink,
+    fixed,
+    frame,
+    parse,
+    single,
+)
 
 
 class Lines(Transport):
@@ -81,3 +91,95 @@ def test_firmware_refuses_mpy_for_the_micro_bit(tmp_path, capsys):
 
     assert main(["firmware", "--board", "microbit", "--mpy", "--out", str(tmp_path)]) != 0
     assert "imports no .mpy" in capsys.readouterr().err
+
+
+class Repl(Lines):
+    """A fake board at its REPL: hands out the given lines, then times out (a quiet REPL)
+    until something is typed, then hands out `after`."""
+
+    def __init__(self, lines, after=()):
+        super().__init__(lines)
+        self.after = list(after)
+
+    def readline(self, timeout):
+        if self.lines:
+            return self.lines.pop(0)
+        if self.after and INSTALL.encode() in b"".join(self.sent):
+            return self.after.pop(0)
+        raise BoardTimeout("quiet")
+
+
+@pytest.fixture
+def quick(monkeypatch):
+    monkeypatch.setattr(link_module, "TYPING", 0.0)
+    monkeypatch.setattr(link_module, "QUIET", 0.0)
+
+
+BOOT_WITHOUT_FILES = [
+    b"\x00Traceback (most recent call last):\r\n",
+    b'  File "__main__", line 3, in <module>\r\n',
+    b"OSError: file not found\r\n",
+    b"MicroPython v1.9.2 on 2017-09-01; micro:bit v1.0.1 with nRF51822\r\n",
+    b'Type "help()" for more information.\r\n',
+]
+
+
+def test_a_board_without_its_files_gets_the_install_line_at_its_repl(quick):
+    board = Repl(BOOT_WITHOUT_FILES, after=[b"\x00\r\n", frame("HELLO mb2 embevo 3120")])
+    link = CompactLink(board)
+    lines = []
+    while not link.compact:
+        lines.append(link.readline(1.0))
+    # first Ctrl-C (the REPL drops what it holds), then INSTALL and Enter, in pieces
+    assert board.sent[0] == b"\x03"
+    assert b"".join(board.sent[1:]) == INSTALL.encode() + b"\r"
+    assert max(len(piece) for piece in board.sent[1:]) <= 16
+    assert lines[0].startswith(b"\x00Traceback") and P.parse_line(lines[-1]).type == "HELLO"
+    assert link.installs == 1
+
+
+def test_the_repl_lines_after_an_install_do_not_make_a_second_one(quick):
+    stale = [b">>> HELLO 3 host*c4c9d\r\n", b">>> " + INSTALL.encode() + b"\r\n"]
+    board = Repl(BOOT_WITHOUT_FILES + stale, after=[frame("HELLO mb2 embevo 3120")])
+    link = CompactLink(board)
+    while not link.compact:
+        link.readline(1.0)
+    assert link.installs == 1 and board.sent.count(b"\x03") == 1
+
+
+def test_a_board_that_says_hello_while_the_link_waits_gets_nothing_typed(quick):
+    # its program runs: a Ctrl-C would stop it
+    board = Repl([b">>> HELLO 3 host*c4c9daca\r\n", frame("HELLO mb2 embevo 3120")])
+    link = CompactLink(board)
+    assert P.parse_line(link.readline(1.0)).type == "HELLO" and link.compact
+    assert board.sent == [] and link.installs == 0
+
+
+def test_a_board_that_stays_without_files_is_installed_at_most_twice(quick):
+    board = Repl(BOOT_WITHOUT_FILES, after=BOOT_WITHOUT_FILES * 3)
+    link = CompactLink(board)
+    with pytest.raises(BoardTimeout):
+        while True:
+            link.readline(1.0)
+    assert link.installs == MAX_INSTALLS == 2
+    assert board.sent.count(b"\x03") == 2
+
+
+def test_a_hello_to_a_board_not_yet_speaking_mb2_ends_with_a_carriage_return():
+    # a board at its REPL runs (and echoes) a line only at a "\r"; the board's program
+    # and a generic board strip it
+    board = Lines([])
+    CompactLink(board).write(P.frame("HELLO 3 host"))
+    assert board.sent[0].endswith(b"\r\n") and P.parse_line(board.sent[0]).type == "HELLO"
+
+
+def test_the_repl_echo_of_the_hosts_hello_is_no_hello_of_the_board(quick):
+    # a board that reached its REPL before the host opened the line: its prompt is lost,
+    # its echo of the host's HELLO is a valid HELLO line
+    hello = P.frame("HELLO 3 host")
+    board = Repl([hello.rstrip(b"\n") + b"\r\n"], after=[frame("HELLO mb2 embevo 3120")])
+    link = CompactLink(board)
+    link.write(hello)
+    line = link.readline(1.0)
+    assert line.strip() == b"" and link.installs == 1
+    assert P.parse_line(link.readline(1.0)).fields[1] == "embevo" and link.compact

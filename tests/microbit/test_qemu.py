@@ -67,43 +67,36 @@ def _flash(hex_text):
     return flash
 
 
-def test_the_hex_holds_the_board_program(hex_file):
+def test_the_hex_holds_the_board_program_in_its_script_region_only(hex_file):
     from embevo.hil.microbit.firmware import (
-        CHUNK,
-        FS_END,
-        FS_START,
+        INSTALLER_AT,
+        SCRIPT_REGION,
         board_files,
         board_script,
-        filesystem_image,
-        used_chunks,
+        installer,
     )
 
     flash = _flash(hex_file.read_text())
     script = board_script().encode()
+    assert bytes(flash[SCRIPT_REGION + k] for k in range(4)) == b"MP" + len(script).to_bytes(
+        2, "little"
+    )
     assert bytes(flash[0x3E004 + k] for k in range(len(script))) == script
-    files = {name: text.encode() for name, text in board_files().items()}
-    image = filesystem_image(files)
-    used = len(used_chunks(image))
-    assert 0 < used < len(image) and used % CHUNK == 0
-    assert bytes(flash[FS_START + a] for a in range(used)) == image[:used]
-    # the free chunks are not in the hex: QEMU's loader writes the hex again at a reset,
-    # and the board's journal must survive it there
-    assert not any(FS_START + used <= a < FS_END for a in flash)
-    assert set(image[used:]) == {0xFF}
-
-
-def test_the_filesystem_image_chains_chunks_as_the_firmware_does():
-    from embevo.hil.microbit.firmware import CHUNK, filesystem_image
-
-    data = bytes(range(200))
-    image = filesystem_image({"ab": data, "c": b"xy"})
-    first, second, third = (image[k * CHUNK : (k + 1) * CHUNK] for k in range(3))
-    # "ab": 2 + 2 header bytes and 122 data bytes in chunk 1, the other 78 in chunk 2
-    assert first[0] == 0xFE and first[2] == 2 and first[3:5] == b"ab" and first[127] == 2
-    assert first[5:127] + second[1 : 1 + 78] == data and first[1] == 78
-    assert second[0] == 1 and second[127] == 0xFF
-    assert third[0] == 0xFE and third[1] == 2 + 1 + 2 and third[3:6] == b"cxy"
-    assert set(image[3 * CHUNK :]) == {0xFF}
+    # the files after main.py, read as install.py reads them
+    files, at = {}, 0x3E004 + len(script)
+    while flash[at]:
+        name = bytes(flash[at + 1 + k] for k in range(flash[at])).decode()
+        at += 1 + flash[at]
+        size = flash[at] + 256 * flash[at + 1]
+        files[name] = bytes(flash[at + 2 + k] for k in range(size)).decode()
+        at += 2 + size
+    assert files == board_files() and list(files)[-1] == "n"  # names.py, main's first, last
+    assert at < INSTALLER_AT
+    tail = bytes(flash[a] for a in range(INSTALLER_AT, SCRIPT_REGION + 0x2000))
+    assert tail.lstrip(b"\n") == installer().encode()
+    # nothing in the filesystem's flash: QEMU's loader writes the hex again at every reset,
+    # where the filesystem may have moved its chunks (it compacts by moving them a page)
+    assert not any(0x38C00 <= a < SCRIPT_REGION for a in flash)
 
 
 @needs_qemu
@@ -198,14 +191,19 @@ def test_the_board_boots_into_the_runs_the_link_allows(hex_file, algorithm, hall
     # INIT resets the board, which makes the run at boot: its smallest and largest
     # halls of fame, for either algorithm, boot and answer
     with emulated(hex_file) as link:
-        while parse(link.inner.readline(30.0)) is None:
-            pass  # the stray byte, then the boot HELLO
+        _until_hello(link)
         restart = "-" if algorithm == "o" else "7"
         link.inner.write(frame(f"INIT mb2 8 2 {algorithm} 0 0 123456789 {hall} 2 2 {restart}"))
         lines = [parse(link.inner.readline(20.0)) for _ in range(2)]
         assert [f[:3] for f in lines if f] == [["READY", "0", "0"]], lines
         link.inner.write(frame("FINISH"))
         assert parse(link.inner.readline(20.0))[:2] == ["FINAL", "0"]
+
+
+def _until_hello(link):
+    """Read the board's lines until its HELLO (the link installs its files first)."""
+    while not link.compact:
+        link.readline(30.0)
 
 
 def _scripted_value(slot):
@@ -230,8 +228,7 @@ def test_the_board_takes_the_cores_decisions_on_a_scripted_fitness(hex_file):
                 return fields
 
     with emulated(hex_file) as link:
-        while parse(link.inner.readline(30.0)) is None:
-            pass  # the stray byte, then the boot HELLO
+        _until_hello(link)
         assert ask(f"INIT mb2 8 2 r 0 0 {seed} 3 {rec} {ev} 3")[0] == "READY"
         length = rec + ev
         genome = core.ask()

@@ -12,6 +12,7 @@ from test_qemu import QEMU, hex_file, needs_qemu  # noqa: F401 (hex_file: a fixt
 
 from embevo.cli.main import main
 from embevo.experiment.store import Store
+from embevo.hil.microbit.emulator import ICOUNT
 
 SLOTS = 6
 
@@ -20,13 +21,15 @@ SLOTS = 6
 def board_on_a_pty(hex_file):  # noqa: F811
     """The pseudo-terminal of a QEMU micro:bit running the hex (QEMU killed at the end)."""
     command = [QEMU, "-M", "microbit", "-device", f"loader,file={hex_file}", "-nographic"]
-    command += ["-serial", "pty", "-display", "none", "-monitor", "none"]
+    command += ["-serial", "pty", "-display", "none", "-monitor", "none", *ICOUNT]
     qemu = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         said = qemu.stdout.readline()  # "char device redirected to /dev/pts/N (label serial0)"
         found = re.search(r"/dev/pts/\d+", said)
         assert found, f"QEMU did not say its pty: {said!r}"
-        time.sleep(0.5)  # the board boots and says HELLO to nobody, as a micro:bit plugged in
+        # the board boots and says to nobody that it has no files yet (a micro:bit just
+        # flashed): the host finds it at its REPL and installs them
+        time.sleep(1.5)
         yield found.group(0)
     finally:
         qemu.kill()

@@ -11,6 +11,10 @@ from __future__ import annotations
 from pathlib import Path
 
 QEMU = "qemu-system-arm"
+# The emulated clock counts instructions and skips the time the board waits (sleep=off):
+# the firmware's display scrolls the error of a board just flashed for some 20 s of its
+# clock before its REPL answers (link.py installs the board's files there).
+ICOUNT = ("-icount", "shift=auto,sleep=off")
 
 
 def qemu_command(hex_path: str | Path, *, monitor: str | Path | None = None) -> list[str]:
@@ -29,4 +33,5 @@ def qemu_command(hex_path: str | Path, *, monitor: str | Path | None = None) -> 
         "none",
         "-monitor",
         f"unix:{monitor},server=on,wait=off" if monitor else "none",
+        *ICOUNT,
     ]

@@ -1,10 +1,17 @@
 """`embevo firmware --board microbit`: the micro:bit hex with embevo's board program.
 
-The hex is the BBC micro:bit v1 MicroPython runtime that PyPI `uflash` 1.3.0 bundles,
-with a two-line main.py as its script, and the board's modules (`MODULES`, minified:
-`minify`) as files in the micro:bit's filesystem, written straight into the hex
-(`filesystem_image`): that firmware compiles every module on the board in about 9.5 KB of
-heap, so nothing of a loader may stay on it.
+The hex is the BBC micro:bit v1 MicroPython runtime that PyPI `uflash` 1.3.0 bundles, with
+embevo's main.py as its script, and the board's modules (`MODULES`, minified: `minify`)
+after that script in the same flash region (`script_region`). At its first boot the board
+copies them into its filesystem and resets; that firmware compiles every module on the
+board in about 9.5 KB of heap, so nothing of a loader may stay on it.
+
+Why not put the files in the filesystem's own flash, as tools do for a real micro:bit:
+QEMU's loader writes the whole hex again at every reset of the emulated board, and that
+firmware's filesystem compacts itself by moving every chunk one page (1 KB) up or down.
+After such a move a reset wrote the program's chunks over whatever lay there then (the
+journal, or the moved program) and the board no longer booted. The script region is never
+part of the filesystem, so writing it again changes nothing.
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ from embevo.errors import EmbevoError
 
 BOARD = Path(__file__).resolve().parent / "board"  # the board program's modules
 ENTRY = "main.py"  # the script in the hex: it imports the resident module
+INSTALLER = "install.py"  # main.py's at a first boot, at the end of the script region
 # The files of the board's filesystem: the resident module, then the overlays.
 MODULES = (
     "m.py",
@@ -42,19 +50,21 @@ MODULES = (
 # The modules of functions (their functions' own names are not the board's globals); the
 # rest are overlays, plain statements.
 FUNCTIONS = MODULES[:7]
-# The micro:bit v1 filesystem of this runtime (MicroPython 1.0.1, measured in QEMU): 152
-# chunks of 128 bytes from the first page after the runtime (UICR: runtime end page 227 of
-# 1 KB) to 2 KB below the script at 0x3e000. A chunk is a marker byte (0xFE: a file's
-# first chunk, else the index of the chunk before it; 0xFF unused), 126 bytes of data and
-# the index of the next chunk (0xFF: none). A file's first chunk starts its data with the
-# length of the data in its last chunk (counted from the chunk's data start), the name's
-# length and the name.
-FS_START = 0x38C00
-FS_END = 0x3D800
-CHUNK = 128
 HEX_NAME = "embevo-microbit.hex"
 UFLASH_VERSION = "1.3.0"  # 2.x hexes (universal V1 + V2) do not boot in QEMU's micro:bit
-MAX_SCRIPT = 8188  # uflash's limit for an embedded main.py
+# The runtime's script region: "MP", the script's length (2 bytes, little-endian), the
+# script; the runtime runs it at every boot, and the flash after it is embevo's.
+SCRIPT_REGION = 0x3E000
+SCRIPT_REGION_SIZE = 0x40000 - SCRIPT_REGION  # to the end of the nRF51822's 256 KB
+# install.py's place: the region's last 512 bytes.
+INSTALLER_AT = 0x3FE00
+INSTALLER_SIZE = SCRIPT_REGION + SCRIPT_REGION_SIZE - INSTALLER_AT
+# The line that the host types at the REPL of a board just flashed (its main.py stops at a
+# missing file): it runs install.py from the flash.
+INSTALL = (
+    "import machine;exec(bytes(machine.mem8[a] for a in"
+    f" range({INSTALLER_AT:#x}, {SCRIPT_REGION + SCRIPT_REGION_SIZE:#x})))"
+)
 
 
 def _joins(left: str, right: str) -> bool:
@@ -299,36 +309,29 @@ def board_script() -> str:
     return minify((BOARD / ENTRY).read_text(), names=program_names(), files=file_names())
 
 
-def filesystem_image(files: dict[str, bytes]) -> bytes:
-    """The bytes of the micro:bit's filesystem (FS_START to FS_END) holding `files`."""
-    image = bytearray(b"\xff" * (FS_END - FS_START))
-    index = 1  # the next free chunk (numbered from 1)
+def installer() -> str:
+    """install.py, minified, as at the end of the hex's script region."""
+    return minify((BOARD / INSTALLER).read_text(), names=program_names(), files=file_names())
+
+
+def script_region(script: bytes, files: dict[str, bytes], install: bytes) -> bytes:
+    """The script region's bytes: the runtime's header and `script`, then `files` as
+    install.py reads them (for each, its name's length, its name, its size in 2 bytes,
+    little-endian, and its bytes; a 0 byte ends them), then unused flash (0xFF), then
+    `install` in the region's last `INSTALLER_SIZE` bytes, after blank lines."""
+    region = b"MP" + len(script).to_bytes(2, "little") + script
     for name, data in files.items():
-        body = bytes([0, len(name)]) + name.encode("ascii") + data
-        pieces = [body[k : k + CHUNK - 2] for k in range(0, len(body), CHUNK - 2)]
-        if (index - 1 + len(pieces)) * CHUNK > len(image):
-            raise EmbevoError(
-                f"the board program does not fit the micro:bit's filesystem ({len(image)} bytes)"
-            )
-        first = (index - 1) * CHUNK
-        for k, piece in enumerate(pieces):
-            at = (index - 1) * CHUNK
-            image[at] = 0xFE if k == 0 else index - 1
-            image[at + 1 : at + 1 + len(piece)] = piece
-            if k + 1 < len(pieces):
-                image[at + CHUNK - 1] = index + 1
-            index += 1
-        image[first + 1] = len(pieces[-1])
-    return bytes(image)
-
-
-def used_chunks(image: bytes) -> bytes:
-    """The chunks of a filesystem image that hold files (they come first). The hex holds
-    only these: QEMU's loader writes the hex again at every reset of the emulated board,
-    and the board's own files (its journal) must survive that, in the chunks the hex does
-    not hold (an erased board's: 0xFF)."""
-    end = len(image.rstrip(b"\xff"))
-    return image[: end + -end % CHUNK]
+        region += bytes([len(name)]) + name.encode("ascii") + len(data).to_bytes(2, "little")
+        region += data
+    region += b"\0"
+    room = INSTALLER_AT - SCRIPT_REGION
+    if len(region) > room or len(install) > INSTALLER_SIZE:
+        raise EmbevoError(
+            f"the board program ({len(region)} bytes with its main.py, and an installer of"
+            f" {len(install)}) does not fit the micro:bit's script region ({room} bytes, and"
+            f" {INSTALLER_SIZE} for the installer)"
+        )
+    return region.ljust(room, b"\xff") + install.rjust(INSTALLER_SIZE, b"\n")
 
 
 def hex_records(address: int, data: bytes) -> list[str]:
@@ -349,18 +352,20 @@ def hex_records(address: int, data: bytes) -> list[str]:
     return lines
 
 
-def board_hex(uflash) -> str:
-    """The hex: uflash's runtime, its script (main.py) and the filesystem's chunks with the
-    board's modules (placed before the runtime's UICR records, as uflash places the
-    script)."""
+def board_region() -> bytes:
+    """The hex's script region: main.py, the board's files (names.py, the first that
+    main.py reads, last: install.py writes them in this order) and install.py."""
     script = board_script().encode("ascii")
-    if len(script) > MAX_SCRIPT:
-        raise EmbevoError(f"the board's main.py is {len(script)} bytes, uflash takes {MAX_SCRIPT}")
-    lines = uflash.embed_hex(uflash._RUNTIME, uflash.hexlify(script)).splitlines()
     files = {name: text.encode("ascii") for name, text in board_files().items()}
-    at = lines.index(":020000041000EA")  # the UICR's extended address record
-    fs = hex_records(FS_START, used_chunks(filesystem_image(files)))
-    return "\n".join(lines[:at] + fs + lines[at:]) + "\n"
+    files = dict(reversed(files.items()))
+    return script_region(script, files, installer().encode("ascii"))
+
+
+def board_hex(uflash) -> str:
+    """The hex: uflash's runtime with the script region (`board_region`) where uflash
+    places a script, before the runtime's UICR records."""
+    records = hex_records(SCRIPT_REGION, board_region())
+    return uflash.embed_hex(uflash._RUNTIME, "\n".join(records))
 
 
 def _uflash():

@@ -8,6 +8,11 @@ the host's protocol for `HilHost`. A line from the board that fails the mb2 chec
 handed on as a line that fails the host's checksum, so the host names every
 fault as it does for a generic board. The board's free heap, which it reports in HELLO,
 READY, END and FINAL, is kept: `min_free_heap`.
+
+A micro:bit just flashed has no files yet (`embevo.hil.microbit.firmware`): its main.py
+stops at the first one and the firmware's REPL answers instead. Seeing that before HELLO,
+the link types `firmware.INSTALL` at the REPL, which copies the board's files from the
+hex into its filesystem and resets it (at most `MAX_INSTALLS` times a link).
 """
 
 from __future__ import annotations
@@ -19,7 +24,8 @@ import time
 import numpy as np
 
 from embevo.hil import protocol as P
-from embevo.hil.host import Transport
+from embevo.hil.host import BoardTimeout, Transport
+from embevo.hil.microbit.firmware import INSTALL
 
 VERSION = "mb2"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
@@ -41,6 +47,16 @@ REPLIES = {
 # The largest hall of fame the board keeps: its entries are made at INIT (measured on QEMU:
 # 8 entries leave about 2 KB of heap free during a run, 10 do not boot).
 MAX_HALL = 8
+# A board just flashed: its main.py stops at its first file, the firmware scrolls the error
+# on its display (some 20 s on its clock), then its REPL starts (the banner's last line, then
+# its prompt), which echoes what it is sent after the prompt.
+MISSING = b"OSError: file not found"
+BANNER = b'Type "help()" for more information.'
+PROMPT = b">>> "
+MAX_INSTALLS = 2
+SCROLL = 60.0  # seconds to wait for the REPL after the error
+QUIET = 0.3  # seconds without a line from the board: its REPL waits at its prompt
+TYPED, TYPING = 16, 0.02  # INSTALL goes to the REPL 16 bytes at a time, 20 ms apart
 # The INIT parameters the board takes, and the core's defaults of those it does not.
 TAKES = ("n_genes", "seed", "hall_of_fame_size", "restart_after")
 DEFAULTS = {
@@ -118,10 +134,18 @@ class CompactLink(Transport):
         self.compact = False
         self.settle = SETTLE
         self.min_free_heap: int | None = None
+        self.installs = 0  # how many times the link has typed INSTALL
+        self.armed = True  # may a REPL's line make it type INSTALL?
+        self.hello = b""  # the host's last HELLO (a REPL echoes it)
 
     # -- host to board -----------------------------------------------------------
 
     def write(self, data: bytes) -> None:
+        if not self.compact and data.startswith(b"HELLO"):
+            # "\r" too: a board at its REPL runs the line and echoes it (see _install); a
+            # board's program reads the line without it
+            data = data.rstrip(b"\n") + b"\r\n"
+            self.hello = data.rstrip(b"\r\n")
         if self.compact:
             data = self._to_board(data)
             if self.settle:
@@ -185,11 +209,57 @@ class CompactLink(Transport):
             f" {params.get('evaluation_steps', '60')} {restart}"
         )
 
+    def _unless_not_installed(self, line: bytes) -> bytes:
+        """`line`, or if it says that the board has not installed its files, the board's
+        next line after INSTALL has been typed at its REPL (see `_install`). The REPL's
+        echo of the host's HELLO (its prompt unseen) is no HELLO of the board's: an empty
+        line."""
+        text = line.lstrip(b"\x00")
+        echo = bool(self.hello) and text.rstrip(b"\r\n") == self.hello
+        if MISSING in text:
+            self.armed = True  # a boot that found no files (again)
+        at_repl = MISSING in text or BANNER in text or text.startswith(PROMPT) or echo
+        if at_repl and self.armed and self.installs < MAX_INSTALLS:
+            self.armed = False  # the REPL's lines that follow are no new boot's
+            said = self._install(wait_for_repl=MISSING in text)
+            if said is not None:
+                return said
+        return b"\n" if echo else line
+
+    def _install(self, *, wait_for_repl: bool) -> bytes | None:
+        """Type INSTALL at the REPL of a board without its files (`wait_for_repl`: first
+        wait until its REPL starts), once the REPL is quiet (it has answered what came
+        while it started, and waits at its prompt); a few characters at a time, as a person
+        types: the REPL echoes each one, and the board's UART buffer is small. A board that
+        says HELLO meanwhile runs its program: nothing is typed, and that line is returned."""
+        deadline = time.monotonic() + SCROLL
+        while wait_for_repl:
+            line = self.inner.readline(max(deadline - time.monotonic(), 0.0))
+            if _says_hello(line):
+                return line
+            wait_for_repl = BANNER not in line
+        try:
+            while True:
+                line = self.inner.readline(QUIET)
+                if _says_hello(line):
+                    return line
+        except BoardTimeout:
+            pass
+        self.inner.write(b"\x03")  # Ctrl-C: the REPL drops any line it holds
+        typed = INSTALL.encode("ascii") + b"\r"
+        for k in range(0, len(typed), TYPED):
+            time.sleep(TYPING)
+            self.inner.write(typed[k : k + TYPED])
+        self.installs += 1
+        return None
+
     # -- board to host -----------------------------------------------------------
 
     def readline(self, timeout: float) -> bytes:
         while True:
             line = self.inner.readline(timeout)
+            if not self.compact and not _says_hello(line):
+                line = self._unless_not_installed(line)
             fields = parse(line)
             if not self.compact:
                 if fields is None or fields[:2] != ["HELLO", VERSION]:
@@ -249,6 +319,12 @@ class CompactLink(Transport):
 
     def close(self) -> None:
         self.inner.close()
+
+
+def _says_hello(line: bytes) -> bool:
+    """Whether `line` is the micro:bit board's HELLO (its program runs)."""
+    fields = parse(line)
+    return fields is not None and fields[:2] == ["HELLO", VERSION]
 
 
 def _param(text: str) -> object:

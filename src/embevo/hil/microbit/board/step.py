@@ -61,7 +61,7 @@ def step(f):
     # the bias last
     e = 0
     t = "OUT %d %d" % (k, slots)
-    for j in range(len(pending) // (n_in + 1)):  # the n_out outputs
+    for j in range(len(pending) // (n_in + 1)):  # noqa: B007 (the n_out outputs)
         x = 0.0
         for i in range(n_in):
             x += pending[e + i] * r[i]
