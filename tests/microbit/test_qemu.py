@@ -1,5 +1,6 @@
 """The real micro:bit v1 firmware, emulated by QEMU (`-M microbit`): the hex of `embevo
-firmware --board microbit` boots with the board program in its filesystem, runs HIL runs
+firmware --board microbit` boots, the link installs the board program from the hex into
+its filesystem (at the REPL of a board just flashed, every QEMU here), runs HIL runs
 (and resumes after a reset inside the same QEMU process, whose flash keeps the journal),
 and takes the same decisions as embevo.core on a scripted fitness. Skipped without
 qemu-system-arm (Debian package; .ci/run installs it). Every QEMU started here is killed
@@ -160,16 +161,17 @@ class ResetAt(Transport):
         self.inner.close()
 
 
-@needs_qemu
-def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
-    # QEMU's system_reset reboots the board inside the same QEMU process: its flash keeps
-    # the journal (the hex holds only the program's chunks of the filesystem, which QEMU's
-    # loader writes again at the reset), and the host resumes it there
+@pytest.fixture(scope="module")
+def uninterrupted(hex_file):
+    """The run of SETTINGS on a QEMU micro:bit, uninterrupted."""
     with emulated(hex_file) as link:
-        reference = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
-    monitor = tmp_path / "monitor.sock"
-    spawn = SpawnTransport(qemu_command(hex_file, monitor=monitor))
-    link = CompactLink(ResetAt(spawn, monitor, step=45))  # in the middle of slot 11
+        return HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
+
+
+def _resumed_run(spawn, monitor, step, through=None):
+    """The run of SETTINGS on `spawn`'s QEMU (`through` a transport of its own), with a
+    QEMU reset instead of STEP `step`: (result, warnings); QEMU killed at the end."""
+    link = CompactLink(ResetAt(through or spawn, monitor, step=step))
     warnings = []
     try:
         result = HilHost(
@@ -178,11 +180,94 @@ def test_a_reset_board_resumes_from_its_flash_journal(hex_file, tmp_path):
     finally:
         spawn.proc.kill()
         spawn.proc.wait()
+    return result, warnings
+
+
+@needs_qemu
+def test_a_reset_board_resumes_from_its_flash_journal(hex_file, uninterrupted, tmp_path):
+    # QEMU's system_reset reboots the board inside the same QEMU process: its flash keeps
+    # the journal (QEMU's loader writes the hex again at the reset, which holds nothing of
+    # the filesystem), and the host resumes it there
+    monitor = tmp_path / "monitor.sock"
+    spawn = SpawnTransport(qemu_command(hex_file, monitor=monitor))
+    result, warnings = _resumed_run(spawn, monitor, step=45)  # in the middle of slot 11
     assert result.resets == 1, warnings
     assert any("the board has reset" in w for w in warnings), warnings
-    assert result.trace() == reference.trace()
-    assert result.champion == reference.champion
-    assert result.hall_of_fame == reference.hall_of_fame
+    assert result.trace() == uninterrupted.trace()
+    assert result.champion == uninterrupted.champion
+    assert result.hall_of_fame == uninterrupted.hall_of_fame
+
+
+def _monitor(monitor, command):
+    """What QEMU's monitor answers to `command`."""
+    with socket.socket(socket.AF_UNIX) as s:
+        s.connect(str(monitor))
+        s.settimeout(0.5)
+        s.sendall(command.encode() + b"\n")
+        said = b""
+        with contextlib.suppress(TimeoutError):
+            while True:
+                said += s.recv(65536)
+    return said.decode(errors="replace")
+
+
+def _flash_byte(monitor, address):
+    return int(_monitor(monitor, f"xp /1xb {address:#x}").split(":")[-1].split()[0], 16)
+
+
+def _type(spawn, line):
+    """`line` typed at the board's REPL (16 bytes at a time), and Enter."""
+    data = line.encode() + b"\r"
+    for k in range(0, len(data), 16):
+        spawn.write(data[k : k + 16])
+        time.sleep(0.02)
+
+
+# At the board's REPL: every erased chunk of the filesystem filled with a file of one
+# chunk, then all but every eighth removed. The chunks are taken in order, so that every
+# page keeps a file: the next file written finds no erased chunk and no page to erase, and
+# the filesystem compacts, moving every chunk a page (its spare page goes from 0x3D800,
+# the last, to 0x38C00, the first).
+FRAGMENT = (
+    "import os,machine\nfor i in range(160):\n try:\n  f=open('z%d'%i,'w');f.write('x'*100)"
+    ";f.close()\n except OSError:\n  break\nfor i in range(160):\n try:\n  if i%8:"
+    "os.remove('z%d'%i)\n except OSError:\n  pass\nmachine.reset()"
+)
+
+
+@needs_qemu
+def test_a_reset_after_the_filesystem_has_compacted_resumes(hex_file, uninterrupted, tmp_path):
+    # Files in the hex's filesystem did not survive this: at the reset QEMU's loader wrote
+    # them where the compaction had moved other chunks (the journal)
+    monitor = tmp_path / "monitor.sock"
+    spawn = SpawnTransport(qemu_command(hex_file, monitor=monitor))
+    _until_hello(CompactLink(spawn))  # installed: the board runs its program
+    spawn.write(b"\x03")  # Ctrl-C stops it: its REPL
+    while b"for more information" not in spawn.readline(30.0):
+        pass
+    time.sleep(0.3)
+    assert _flash_byte(monitor, 0x3D800) == 0xFD  # the spare page, last
+    _type(spawn, f"exec({FRAGMENT!r})")
+    compacted = []
+
+    class Watched(Transport):
+        # notes where the spare page is just before the reset (QEMU's monitor)
+        description = spawn.description
+
+        def write(self, data):
+            if data.startswith(b"STEP 44 "):
+                compacted.append(_flash_byte(monitor, 0x38C00) == 0xFD)
+            spawn.write(data)
+
+        def readline(self, timeout):
+            return spawn.readline(timeout)
+
+    result, warnings = _resumed_run(spawn, monitor, step=45, through=Watched())
+    assert result.resets == 1, warnings
+    assert compacted[0], "the filesystem did not compact before the reset"
+    assert result.trace() == uninterrupted.trace()
+    assert result.champion == uninterrupted.champion
+    assert result.hall_of_fame == uninterrupted.hall_of_fame
 
 
 @needs_qemu

@@ -2,9 +2,11 @@
 
 The hex is the BBC micro:bit v1 MicroPython runtime that PyPI `uflash` 1.3.0 bundles, with
 embevo's main.py as its script, and the board's modules (`MODULES`, minified: `minify`)
-after that script in the same flash region (`script_region`). At its first boot the board
-copies them into its filesystem and resets; that firmware compiles every module on the
-board in about 9.5 KB of heap, so nothing of a loader may stay on it.
+after that script in the same flash region (`script_region`), with install.py at its end.
+A board just flashed stops at its first missing file and opens its REPL, where the host
+types `INSTALL` (link.py), which runs install.py: it copies the modules into the
+filesystem and resets the board. That firmware compiles every module on the board in
+about 9.5 KB of heap, so nothing of a loader may stay on it.
 
 Why not put the files in the filesystem's own flash, as tools do for a real micro:bit:
 QEMU's loader writes the whole hex again at every reset of the emulated board, and that

@@ -11,9 +11,9 @@
 # seed.py, lists.py, make.py, resume.py, replay.py: files of plain statements, compiled
 # one at a time, executed in these globals and dropped), on a heap that holds only the
 # algorithm's code yet.
-# `embevo firmware --board microbit` puts the files into the hex's filesystem, minified
-# (firmware.py); under CPython they run with a stand-in `microbit` module
-# (tests/microbit/standin).
+# `embevo firmware --board microbit` puts the files into the hex, minified, and install.py
+# copies them into the filesystem at the first boot (firmware.py); under CPython they run
+# with a stand-in `microbit` module (tests/microbit/standin).
 # Every global costs the board's heap: the namespace's table has room for 53 names
 # (tests/microbit/test_board_cpython.py counts them), so the board's own constants are literals
 # and its functions' working values locals.
