@@ -180,6 +180,13 @@ def test_the_repl_echo_of_the_hosts_hello_is_no_hello_of_the_board(quick):
     board = Repl([hello.rstrip(b"\n") + b"\r\n"], after=[frame("HELLO mb2 embevo 3120")])
     link = CompactLink(board)
     link.write(hello)
-    line = link.readline(1.0)
-    assert line.strip() == b"" and link.installs == 1
     assert P.parse_line(link.readline(1.0)).fields[1] == "embevo" and link.compact
+    assert link.installs == 1
+
+
+def test_an_echo_of_the_hosts_hello_after_the_installs_is_an_empty_line(quick):
+    hello = P.frame("HELLO 3 host")
+    link = CompactLink(Lines([hello.rstrip(b"\n") + b"\r\n"]))
+    link.installs = MAX_INSTALLS
+    link.write(hello)
+    assert link.readline(1.0).strip() == b"" and not link.compact

@@ -18,6 +18,7 @@ hex into its filesystem and resets it (at most `MAX_INSTALLS` times a link).
 from __future__ import annotations
 
 import binascii
+import contextlib
 import struct
 import time
 
@@ -56,6 +57,7 @@ PROMPT = b">>> "
 MAX_INSTALLS = 2
 SCROLL = 60.0  # seconds to wait for the REPL after the error
 QUIET = 0.3  # seconds without a line from the board: its REPL waits at its prompt
+BOOT = 30.0  # seconds to wait for the board's HELLO after INSTALL
 TYPED, TYPING = 16, 0.02  # INSTALL goes to the REPL 16 bytes at a time, 20 ms apart
 # The INIT parameters the board takes, and the core's defaults of those it does not.
 TAKES = ("n_genes", "seed", "hall_of_fame_size", "restart_after")
@@ -211,27 +213,34 @@ class CompactLink(Transport):
 
     def _unless_not_installed(self, line: bytes) -> bytes:
         """`line`, or if it says that the board has not installed its files, the board's
-        next line after INSTALL has been typed at its REPL (see `_install`). The REPL's
-        echo of the host's HELLO (its prompt unseen) is no HELLO of the board's: an empty
-        line."""
-        text = line.lstrip(b"\x00")
-        echo = bool(self.hello) and text.rstrip(b"\r\n") == self.hello
-        if MISSING in text:
-            self.armed = True  # a boot that found no files (again)
-        at_repl = MISSING in text or BANNER in text or text.startswith(PROMPT) or echo
-        if at_repl and self.armed and self.installs < MAX_INSTALLS:
+        line after INSTALL has been typed at its REPL (see `_install`): its HELLO, or a
+        line of its next boot to look at again. The REPL's echo of the host's HELLO (its
+        prompt unseen) is no HELLO of the board's: an empty line."""
+        while True:
+            text = line.lstrip(b"\x00")
+            echo = bool(self.hello) and text.rstrip(b"\r\n") == self.hello
+            if MISSING in text:
+                self.armed = True  # a boot that found no files (again)
+            at_repl = MISSING in text or BANNER in text or text.startswith(PROMPT) or echo
+            if not (at_repl and self.armed and self.installs < MAX_INSTALLS):
+                return b"\n" if echo else line
             self.armed = False  # the REPL's lines that follow are no new boot's
             said = self._install(wait_for_repl=MISSING in text)
-            if said is not None:
+            if said is None:
+                return b"\n" if echo else line
+            if _says_hello(said):
                 return said
-        return b"\n" if echo else line
+            line = said
 
     def _install(self, *, wait_for_repl: bool) -> bytes | None:
         """Type INSTALL at the REPL of a board without its files (`wait_for_repl`: first
         wait until its REPL starts), once the REPL is quiet (it has answered what came
         while it started, and waits at its prompt); a few characters at a time, as a person
-        types: the REPL echoes each one, and the board's UART buffer is small. A board that
-        says HELLO meanwhile runs its program: nothing is typed, and that line is returned."""
+        types: the REPL echoes each one, and the board's UART buffer is small. Returns the
+        board's HELLO after its reset, or its error if it found no files again (None if
+        neither came). A board that says HELLO
+        before anything is typed runs its program: nothing is typed, and that line is
+        returned."""
         deadline = time.monotonic() + SCROLL
         while wait_for_repl:
             line = self.inner.readline(max(deadline - time.monotonic(), 0.0))
@@ -251,6 +260,14 @@ class CompactLink(Transport):
             time.sleep(TYPING)
             self.inner.write(typed[k : k + TYPED])
         self.installs += 1
+        # the board copies its files and resets: its HELLO, before the host's wait for it
+        # (which the scroll may have outlasted) ends
+        deadline = time.monotonic() + BOOT
+        with contextlib.suppress(BoardTimeout):
+            while (left := deadline - time.monotonic()) > 0:
+                line = self.inner.readline(left)
+                if _says_hello(line) or MISSING in line:
+                    return line
         return None
 
     # -- board to host -----------------------------------------------------------
