@@ -22,7 +22,15 @@ from pathlib import Path
 
 from embevo.hil.host import HilHost, HilSettings, SpawnTransport
 from embevo.hil.microbit.emulator import qemu_command
-from embevo.hil.microbit.firmware import BOARD, ENTRY, MODULES, board_files, write_hex
+from embevo.hil.microbit.firmware import (
+    BOARD,
+    ENTRY,
+    INSTALLER,
+    MODULES,
+    board_files,
+    installer,
+    write_hex,
+)
 from embevo.hil.microbit.link import CompactLink
 
 
@@ -42,7 +50,8 @@ def main() -> int:
     print(f"board program: {source} bytes of source in {len(MODULES) + 1} modules,")
     print(
         f"  {sum(len(t) for t in files.values())} bytes minified in {len(files)} files"
-        " of the hex's filesystem"
+        f" (after main.py in the hex's script region), and {INSTALLER}:"
+        f" {(BOARD / INSTALLER).stat().st_size} bytes, {len(installer())} minified"
     )
     settings = HilSettings(
         slots=args.slots,

@@ -143,7 +143,8 @@ def run_firmware(args: argparse.Namespace) -> int:
         print(
             f"wrote {target} ({target.stat().st_size} bytes; board program"
             f" {len(board_script()) + sum(len(t) for t in board_files().values())} bytes):"
-            " copy it onto the micro:bit's USB drive"
+            " copy it onto the micro:bit's USB drive (at its first boot, `embevo hil`"
+            " installs the board's files from it: README, On a micro:bit)"
         )
         return 0
 
