@@ -190,3 +190,12 @@ def test_an_echo_of_the_hosts_hello_after_the_installs_is_an_empty_line(quick):
     link.installs = MAX_INSTALLS
     link.write(hello)
     assert link.readline(1.0).strip() == b"" and not link.compact
+
+
+def test_a_board_whose_flash_is_full_says_so_in_words():
+    board = Lines([frame("HELLO mb2 embevo 4000"), frame("ERR OSError(28,)")])
+    link = CompactLink(board)
+    link.readline(1.0)
+    said = P.parse_line(link.readline(1.0))
+    assert said.type == "ERR" and "flash is full" in " ".join(said.fields)
+    assert "run fewer slots" in " ".join(said.fields)

@@ -45,6 +45,13 @@ REPLIES = {
     ("ERR", "v"): f"protocol version mismatch: this board speaks {VERSION}",
     ("ERR", "r"): "cannot resume at slot {}: no journal of this run holds it",
 }
+# The board's error when its flash is full (errno 28, ENOSPC): its journal keeps every
+# slot's fitness, twice (measured on QEMU, hall of fame of 8 and of 1, 1 + 1 steps: the
+# slot's end at slot 1,191 and 1,364 found no room).
+FLASH_FULL = (
+    "its flash is full (OSError 28): the micro:bit's journal holds about 1,190 slots"
+    " (with a hall of fame of 8; 1,360 with 1): run fewer slots"
+)
 # The largest hall of fame the board keeps: its entries are made at INIT (measured on QEMU:
 # 8 entries leave about 2 KB of heap free during a run, 10 do not boot).
 MAX_HALL = 8
@@ -332,6 +339,8 @@ class CompactLink(Transport):
             return " ".join(["FINAL", f[1], _double(f[2])] + [_double(t) for t in f[4:]])
         if len(f) > 1 and (kind, f[1]) in REPLIES:
             return f"{kind} " + REPLIES[kind, f[1]].format(*f[2:3])
+        if kind == "ERR" and len(f) > 1 and f[1].startswith("OSError(28"):
+            return f"ERR {FLASH_FULL}"
         return " ".join(f)  # CLOSED, an ERR with the board's exception
 
     def close(self) -> None:
