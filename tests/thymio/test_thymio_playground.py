@@ -34,13 +34,17 @@ def playground(tmp_path_factory):
     sim.stop()
 
 
-def start_host(address, *args):
-    """`embevo thymio` in a process of its own (to be killed)."""
+def start_host(address, *args, sigint_ignored=False):
+    """`embevo thymio` in a process of its own (to be killed); `sigint_ignored`: started
+    with SIGINT ignored, as a shell without job control starts a background command."""
     return subprocess.Popen(
         [sys.executable, "-m", "embevo.cli.main", "thymio", "--tcp", address, *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+        if sigint_ignored
+        else None,
     )
 
 
@@ -110,7 +114,19 @@ def test_a_killed_host_stops_the_robot_and_resumes(playground, tmp_path, capsys)
 def test_ctrl_c_and_sigterm_stop_the_motors_at_once(playground, tmp_path, sig):
     out = tmp_path / "interrupted"
     address = playground.address(2)
-    host = start_host(address, "--slots", "50", *SHORTER, "--watchdog", "5", "--out", str(out))
+    # Started with SIGINT ignored, as by a shell without job control (`make test &` in a
+    # script): the host still stops at a SIGINT (it used to ignore it then)
+    host = start_host(
+        address,
+        "--slots",
+        "50",
+        *SHORTER,
+        "--watchdog",
+        "5",
+        "--out",
+        str(out),
+        sigint_ignored=True,
+    )
     try:
         wait_for(lambda: slots_logged(out) >= 1, 60, "a slot logged")
         host.send_signal(sig)

@@ -184,10 +184,13 @@ def _drive(
             store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
         progress(report.slot + 1, settings.slots, int(report.slot + 1 == settings.slots))
 
-    def on_term(signum: int, _frame: Any) -> None:
-        raise KeyboardInterrupt  # the same clean stop as Ctrl-C: motors 0, database closed
+    def on_signal(signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt  # the clean stop: motors 0, database closed
 
-    previous = signal.signal(signal.SIGTERM, on_term)
+    # SIGINT too, as `embevo run` does: a process started in the background by a shell
+    # without job control inherits SIGINT ignored, and Python then keeps it ignored, so
+    # that a SIGINT (a Ctrl-C sent with kill) would not stop the robot
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGINT)}
     link = _link(args, watchdog)
     try:
         link.open()
@@ -200,7 +203,8 @@ def _drive(
     finally:
         link.close()
         progress.close()
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
     return result, link
 
 
