@@ -70,6 +70,7 @@ def _flash(hex_text):
 
 def test_the_hex_holds_the_board_program_in_its_script_region_only(hex_file):
     from embevo.hil.microbit.firmware import (
+        FLASH_END,
         INSTALLER_AT,
         SCRIPT_REGION,
         board_files,
@@ -93,7 +94,7 @@ def test_the_hex_holds_the_board_program_in_its_script_region_only(hex_file):
         at += 2 + size
     assert files == board_files() and list(files)[-1] == "n"  # names.py, main's first, last
     assert at < INSTALLER_AT
-    tail = bytes(flash[a] for a in range(INSTALLER_AT, SCRIPT_REGION + 0x2000))
+    tail = bytes(flash[a] for a in range(INSTALLER_AT, FLASH_END))
     assert tail.lstrip(b"\n") == installer().encode()
     # nothing in the filesystem's flash: QEMU's loader writes the hex again at every reset,
     # where the filesystem may have moved its chunks (it compacts by moving them a page)

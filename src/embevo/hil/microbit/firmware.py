@@ -18,7 +18,6 @@ part of the filesystem, so writing it again changes nothing.
 
 from __future__ import annotations
 
-import ast
 import builtins
 import io
 import keyword
@@ -31,7 +30,7 @@ from embevo.errors import EmbevoError
 
 BOARD = Path(__file__).resolve().parent / "board"  # the board program's modules
 ENTRY = "main.py"  # the script in the hex: it imports the resident module
-INSTALLER = "install.py"  # main.py's at a first boot, at the end of the script region
+INSTALLER = "install.py"  # typed at a first boot's REPL (INSTALL): at the region's end
 # The files of the board's filesystem: the resident module, then the overlays.
 MODULES = (
     "m.py",
@@ -57,15 +56,15 @@ UFLASH_VERSION = "1.3.0"  # 2.x hexes (universal V1 + V2) do not boot in QEMU's 
 # The runtime's script region: "MP", the script's length (2 bytes, little-endian), the
 # script; the runtime runs it at every boot, and the flash after it is embevo's.
 SCRIPT_REGION = 0x3E000
-SCRIPT_REGION_SIZE = 0x40000 - SCRIPT_REGION  # to the end of the nRF51822's 256 KB
+FLASH_END = 0x40000  # the end of the nRF51822's 256 KB
+SCRIPT_REGION_SIZE = FLASH_END - SCRIPT_REGION
 # install.py's place: the region's last 512 bytes.
 INSTALLER_AT = 0x3FE00
-INSTALLER_SIZE = SCRIPT_REGION + SCRIPT_REGION_SIZE - INSTALLER_AT
+INSTALLER_SIZE = FLASH_END - INSTALLER_AT
 # The line that the host types at the REPL of a board just flashed (its main.py stops at a
 # missing file): it runs install.py from the flash.
 INSTALL = (
-    "import machine;exec(bytes(machine.mem8[a] for a in"
-    f" range({INSTALLER_AT:#x}, {SCRIPT_REGION + SCRIPT_REGION_SIZE:#x})))"
+    f"import machine;exec(bytes(machine.mem8[a] for a in range({INSTALLER_AT:#x}, {FLASH_END:#x})))"
 )
 
 
@@ -218,24 +217,9 @@ def names_module(modules: dict[str, str]) -> str:
     """names.py, which main.py runs first: every global name of the board's namespace (the
     names that its modules bind outside a function, or declare global in one) set to None,
     so that the namespace's table is made once, at boot, at the bottom of the heap, instead
-    of growing between the code of the modules. Before them, a tuple of the modules' short
-    strings: the board's compiler keeps a string of at most 10 characters for good (an
-    interned qstr), so that they all go to the bottom of the heap too, and no compile later
-    grows the table of qstrs in the middle of the free heap."""
+    of growing between the code of the modules."""
     lines = ["=".join(chunk) + "=None\n" for chunk in _chunks(sorted(board_globals(modules)), 8)]
     return "".join(lines)  # (a few items a line: a long line takes more heap to compile)
-
-
-def short_strings(modules: dict[str, str]) -> set[str]:
-    """The string and bytes literals of at most 10 characters in `modules`, as written."""
-    found: set[str] = set()
-    for text in modules.values():
-        for tok in _tokens(text):
-            if tok.type == tokenize.STRING:
-                value = ast.literal_eval(tok.string)
-                if len(value) <= 10:
-                    found.add(tok.string)
-    return found
 
 
 def _chunks(items: list[str], size: int) -> list[list[str]]:
