@@ -28,6 +28,7 @@ from embevo.hil.microbit.link import (
     frame,
     parse,
     single,
+    type_at_repl,
 )
 
 QEMU = shutil.which("qemu-system-arm")
@@ -148,10 +149,7 @@ class ResetAt(Transport):
     def write(self, data):
         if self.step is not None and data.startswith(f"STEP {self.step} ".encode()):
             self.step = None
-            with socket.socket(socket.AF_UNIX) as s:
-                s.connect(str(self.monitor))
-                s.sendall(b"system_reset\n")
-                time.sleep(0.5)
+            _monitor(self.monitor, "system_reset")
             return
         self.inner.write(data)
 
@@ -216,14 +214,6 @@ def _flash_byte(monitor, address):
     return int(_monitor(monitor, f"xp /1xb {address:#x}").split(":")[-1].split()[0], 16)
 
 
-def _type(spawn, line):
-    """`line` typed at the board's REPL (16 bytes at a time), and Enter."""
-    data = line.encode() + b"\r"
-    for k in range(0, len(data), 16):
-        spawn.write(data[k : k + 16])
-        time.sleep(0.02)
-
-
 # At the board's REPL: every erased chunk of the filesystem filled with a file of one
 # chunk, then all but every eighth removed. The chunks are taken in order, so that every
 # page keeps a file: the next file written finds no erased chunk and no page to erase, and
@@ -248,7 +238,7 @@ def test_a_reset_after_the_filesystem_has_compacted_resumes(hex_file, uninterrup
         pass
     time.sleep(0.3)
     assert _flash_byte(monitor, 0x3D800) == 0xFD  # the spare page, last
-    _type(spawn, f"exec({FRAGMENT!r})")
+    type_at_repl(spawn, f"exec({FRAGMENT!r})")
     compacted = []
 
     class Watched(Transport):

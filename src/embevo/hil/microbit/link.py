@@ -242,12 +242,10 @@ class CompactLink(Transport):
     def _install(self, *, wait_for_repl: bool) -> bytes | None:
         """Type INSTALL at the REPL of a board without its files (`wait_for_repl`: first
         wait until its REPL starts), once the REPL is quiet (it has answered what came
-        while it started, and waits at its prompt); a few characters at a time, as a person
-        types: the REPL echoes each one, and the board's UART buffer is small. Returns the
-        board's HELLO after its reset, or its error if it found no files again (None if
-        neither came). A board that says HELLO
-        before anything is typed runs its program: nothing is typed, and that line is
-        returned."""
+        while it started, and waits at its prompt), as a person types (`type_at_repl`).
+        Returns the board's HELLO after its reset, or its error if it found no files again
+        (None if neither came). A board that says HELLO before anything is typed runs its
+        program: nothing is typed, and that line is returned."""
         deadline = time.monotonic() + SCROLL
         while wait_for_repl:
             line = self.inner.readline(max(deadline - time.monotonic(), 0.0))
@@ -262,10 +260,7 @@ class CompactLink(Transport):
         except BoardTimeout:
             pass
         self.inner.write(b"\x03")  # Ctrl-C: the REPL drops any line it holds
-        typed = INSTALL.encode("ascii") + b"\r"
-        for k in range(0, len(typed), TYPED):
-            time.sleep(TYPING)
-            self.inner.write(typed[k : k + TYPED])
+        type_at_repl(self.inner, INSTALL)
         self.installs += 1
         # the board copies its files and resets: its HELLO, before the host's wait for it
         # (which the scroll may have outlasted) ends
@@ -345,6 +340,15 @@ class CompactLink(Transport):
 
     def close(self) -> None:
         self.inner.close()
+
+
+def type_at_repl(transport: Transport, line: str) -> None:
+    """`line` and Enter typed at a micro:bit's REPL, `TYPED` bytes every `TYPING` seconds:
+    the REPL echoes each character, and the board's UART buffer is small."""
+    typed = line.encode("ascii") + b"\r"
+    for k in range(0, len(typed), TYPED):
+        time.sleep(TYPING)
+        transport.write(typed[k : k + TYPED])
 
 
 def _says_hello(line: bytes) -> bool:
