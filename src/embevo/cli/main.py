@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "embevo.cli.sweep_commands",
     "embevo.cli.hil_commands",
     "embevo.cli.thymio_commands",
+    "embevo.cli.looking_commands",
 ]
 
 
