@@ -191,10 +191,17 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from embevo.experiment.export import export
+    from embevo.experiment.export import export, export_folder
     from embevo.experiment.store import Store
+    from embevo.experiment.sweep import PLAN
 
-    with Store(_usable(args.dir)) as store, _readable(store):
+    if (Path(_usable(args.dir)) / PLAN).exists():  # a reproduce or sweep: combined tables
+        for path in export_folder(
+            Path(args.dir), Path(args.out or Path(args.dir) / "export"), args.format
+        ):
+            print(path)
+        return 0
+    with Store(args.dir) as store, _readable(store):
         store.config()  # refuse a database that holds no experiment before writing anything
         for path in export(store, Path(args.out or Path(args.dir) / "export"), args.format):
             print(path)
@@ -401,7 +408,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="folder for the PNG files (default: the experiment's folder)")
     p.set_defaults(func=cmd_plot)
 
-    p = subparsers.add_parser("export", help="export an experiment's tables to CSV or Parquet")
+    p = subparsers.add_parser(
+        "export", help="export the tables of an experiment, reproduce or sweep to CSV or Parquet"
+    )
     p.add_argument("dir")
     p.add_argument("--format", choices=("csv", "parquet"), default="csv")
     p.add_argument("--out", help="folder for the tables (default: DIR/export)")
