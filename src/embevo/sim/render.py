@@ -28,6 +28,21 @@ def _as_poses(robots: np.ndarray | Sequence[Pose] | None) -> np.ndarray:
     return np.asarray(robots, dtype=np.float64).reshape(-1, 3)
 
 
+def ray_segments(
+    arena: Arena, robot: RobotSpec | str, poses: np.ndarray, shared: bool = False
+) -> np.ndarray:
+    """Each sensor ray from the body's edge to what it hits (or to its full range when it
+    hits nothing): ``(n, S, 2, 2)`` start and end points, as the simulator senses them
+    (other robots count when ``shared``)."""
+    spec = get_robot(robot)
+    bodies = _as_poses(poses)
+    dist = ray_distances(arena, spec, bodies, shared=shared)  # (n, S), from the centre
+    angles = bodies[:, 2:3] + np.asarray(spec.sensor_angles)[None, :]
+    unit = np.stack([np.cos(angles), np.sin(angles)], axis=-1)  # (n, S, 2)
+    centre = bodies[:, None, :2]
+    return np.stack([centre + spec.radius * unit, centre + dist[..., None] * unit], axis=2)
+
+
 def draw_arena(
     arena: Arena,
     ax: Any = None,
@@ -98,23 +113,12 @@ def draw_arena(
     bodies = _as_poses(robots)
     if bodies.shape[0]:
         if rays:
-            dist = ray_distances(arena, spec, bodies, shared=shared)
-            angles = np.asarray(spec.sensor_angles)
-            for i, (x, y, heading) in enumerate(bodies):
-                start = np.column_stack(
-                    [
-                        x + spec.radius * np.cos(heading + angles),
-                        y + spec.radius * np.sin(heading + angles),
-                    ]
+            segments = ray_segments(arena, spec, bodies, shared=shared)
+            ax.add_collection(
+                LineCollection(
+                    segments.reshape(-1, 2, 2), colors=RAY_COLOR, linewidths=0.8, zorder=5
                 )
-                end = np.column_stack(
-                    [x + dist[i] * np.cos(heading + angles), y + dist[i] * np.sin(heading + angles)]
-                )
-                ax.add_collection(
-                    LineCollection(
-                        np.stack([start, end], axis=1), colors=RAY_COLOR, linewidths=0.8, zorder=5
-                    )  # fmt: skip
-                )
+            )
         for x, y, heading in bodies:
             ax.add_patch(
                 Circle((x, y), spec.radius, facecolor="none", edgecolor=ROBOT_COLOR, zorder=6)
