@@ -256,6 +256,11 @@ def all_figures(
         made.append(dynamics_figure(store, label, folder / name, colour=palette[label]))
         if made[-1] is None:
             skip(name, f"no slot of {label} has run yet")
+    from embevo.analysis.learning_curves import experiment_figure
+
+    made.append(experiment_figure(store, folder))
+    if made[-1] is None:
+        skip("learning-curves.png", "no slot of an algorithm with a champion has run yet")
     if config["robots"] > 1:
         made += [lineage_figure(store, label, folder / f"lineages-{label}.png") for label in labels]
         made.append(mean_champion_figure(store, labels, folder / "mean-champion-fitness.png"))

@@ -367,6 +367,10 @@ def write_reproduce_report(
     ]
     with Store(folder / f"seed-{seeds[0]}") as store:
         figures += all_figures(store, folder)
+    from embevo.analysis.learning_curves import seeds_figure
+
+    across = {seed: folder / f"seed-{seed}" for seed in seeds}
+    figures.append(seeds_figure(across, folder / "learning-curves-seeds.png"))
     if started is not None:  # the wall time of the whole command, figures included
         import time
 
