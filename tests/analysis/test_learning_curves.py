@@ -1,5 +1,7 @@
-"""Learning curves: the reduced series are the slots' own values, the quartiles are across
-runs (swarms in a swarm experiment, runs of every seed across seeds)."""
+"""Learning curves: the reduced series are the means of the slots' own values, the
+quartiles are across runs (swarms in a swarm experiment, runs of every seed across seeds)."""
+
+import warnings
 
 import numpy as np
 import pytest
@@ -57,7 +59,7 @@ def slot_table(store, label):
     return out
 
 
-@pytest.mark.parametrize("bins", [1000, 4])  # every slot kept; bins of 4 slots
+@pytest.mark.parametrize("bins", [1000, 6])  # every slot kept; 6 bins of 5 slots
 def test_curves_are_the_slots_values_at_each_bins_end(small, bins):
     with Store(small) as store:
         for label, cap in (("online", None), ("restart", 6)):
@@ -66,9 +68,16 @@ def test_curves_are_the_slots_values_at_each_bins_end(small, bins):
             assert curves.unit == "run" and curves.champion.shape[0] == len(table)
             ends = curves.slots.astype(int)
             assert ends[-1] == 29 and (len(ends) == 30) == (bins == 1000)
+            width = 30 // len(ends)
+            assert list(ends) == list(range(width - 1, 30, width))
             for k, rows in enumerate(table.values()):
-                np.testing.assert_array_equal(curves.champion[k], rows[ends, 1])
-                np.testing.assert_array_equal(curves.sigma[k], rows[ends, 2])
+                cells = rows.reshape(len(ends), width, 4)  # the bins' slots
+                with np.errstate(all="ignore"), warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)  # a bin with no champion
+                    np.testing.assert_allclose(
+                        curves.champion[k], np.nanmean(cells[..., 1], axis=1)
+                    )
+                np.testing.assert_allclose(curves.sigma[k], cells[..., 2].mean(axis=1))
                 crowned = np.cumsum(rows[:, 3])[ends]
                 np.testing.assert_array_equal(curves.hall[k], np.minimum(crowned, cap or 1e9))
             # the last point is the hall of fame each run keeps

@@ -8,9 +8,10 @@ band. On a reproduce folder the units are the runs of every seed, and each seed'
 is drawn thin.
 
 Memory is bounded by the figure's resolution, not the runs' length: SQLite reduces each
-run to at most `2 * BINS` bins of equal slots in one grouped query (the value at each
-bin's last slot, and the bin's count of new champions), so a million-slot database plots
-in seconds. The hall's size at a slot is the number of champions crowned up to it (each
+run to at most `2 * BINS` bins of equal slots in one grouped query (the means of the
+champion's fitness and of sigma over each bin's slots, and its count of new champions),
+so a million-slot database plots in seconds; a run of at most `2 * BINS` slots keeps
+every slot. The hall's size at a slot is the number of champions crowned up to it (each
 reign becomes one entry when it ends; `hall_of_fame_size` caps it).
 """
 
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from embevo.analysis.series import BINS, bin_width
+from embevo.text import plural
 
 
 @dataclass(frozen=True)
@@ -32,8 +34,8 @@ class Curves:
     """The units' series of one algorithm, on a common grid of bins."""
 
     slots: np.ndarray  # (bins,): each bin's last slot
-    champion: np.ndarray  # (units, bins): champion fitness (nan: none yet, or run ended)
-    sigma: np.ndarray  # (units, bins)
+    champion: np.ndarray  # (units, bins): mean champion fitness (nan: none, or not run)
+    sigma: np.ndarray  # (units, bins): mean sigma
     hall: np.ndarray  # (units, bins): hall-of-fame entries so far
     unit: str  # "run" or "swarm"
 
@@ -60,9 +62,9 @@ def algorithm_curves(
     sigma = np.full((len(runs), n_bins), np.nan)
     crowned = np.zeros((len(runs), n_bins))
     reached = np.full(len(runs), -1)  # each run's last bin
-    # One row per (run, bin): SQLite takes the bare columns from the row of MAX(slot).
+    # One row per (run, bin): the means over the bin's slots (AVG skips a NULL champion).
     cursor = db.execute(
-        "SELECT s.run_id, s.slot / ? AS bin, MAX(s.slot), s.champion_fitness, s.sigma,"
+        "SELECT s.run_id, s.slot / ? AS bin, MAX(s.slot), AVG(s.champion_fitness), AVG(s.sigma),"
         " SUM(s.event IN ('initial', 'adopted')) FROM slots s JOIN runs r USING (run_id)"
         " WHERE r.algorithm = ? GROUP BY s.run_id, bin",
         (width, label),
@@ -162,7 +164,7 @@ def learning_curves_figure(
     for label in labels:
         seeds = [c[label] for c in per_seed.values() if label in c]
         curves = pooled(seeds)
-        counts.append(f"{label}: {len(curves.champion)} {curves.unit}s")
+        counts.append(f"{label}: {plural(len(curves.champion), curves.unit)}")
         for ax, name in zip(axes, ("champion", "sigma", "hall"), strict=True):
             low, mid, high = quartiles(getattr(curves, name))
             ax.fill_between(curves.slots, low, high, color=palette[label], alpha=0.2, lw=0)
@@ -181,7 +183,10 @@ def learning_curves_figure(
     )
     axes[2].set_xlabel("evaluation slot")
     axes[0].legend(loc="lower right", fontsize=8)
+    width = bin_width(config["slots"], BINS)
     across = f"median and interquartile band across {unit}s"
+    if width > 1:
+        across += f"; each point the mean over {width:,} slots"
     if several:
         across += f" of {len(per_seed)} seeds (thin: each seed's median)"
     if unit == "swarm":
