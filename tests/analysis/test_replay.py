@@ -183,3 +183,11 @@ def test_replay_writes_what_the_suffix_names_and_refuses_others(experiment, tmp_
                  "--steps", "5", "--out", str(out)]) == 0  # fmt: skip
     assert out.read_text().startswith("<!DOCTYPE html>")
     assert parse_start("0.3,1.0,90") == pytest.approx((0.3, 1.0, np.pi / 2))
+
+
+def test_another_arena_starts_from_its_poses(experiment):
+    with Store(experiment) as store:
+        replay = replay_of(store, choose(store, entry=2), arena_name="loop", pose=None, steps=8)
+    first = replay.arena.poses[0]
+    assert replay.arena.name == "loop" and "loop" in replay.title
+    np.testing.assert_allclose(replay.poses[0, 0], [first.x, first.y, first.heading])

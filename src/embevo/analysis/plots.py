@@ -73,7 +73,9 @@ def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0")
         color="k",
         ms=6,
     )
-    top.set_ylabel("champion fitness")
+    from embevo.analysis.learning_curves import fitness_label
+
+    top.set_ylabel(fitness_label(store.config()))
     top.set_title(f"{label}: run {run_index} (the longest champion reign); ticks: new champions")
     # One filled outline of width-1 bars centred on the slots: a single artist, where a bar
     # per slot made a million-slot run's figure take hours (fill_between: its limits come
@@ -199,7 +201,9 @@ def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
             slots, means = zip(*rows, strict=True)
             ax.plot(slots, means, color=palette[label], label=label, lw=1.2)
     ax.set_xlabel("slot")
-    ax.set_ylabel("mean champion fitness (active robots)")
+    from embevo.analysis.learning_curves import fitness_label
+
+    ax.set_ylabel(fitness_label(store.config(), "mean champion fitness (active robots)"))
     ax.legend()
     return _save(fig, path)
 
