@@ -102,17 +102,25 @@ def test_the_page_draws_the_simulators_poses(browser, page):
 def test_play_pause_and_speed(browser, page):
     import time
 
+    from selenium.webdriver.support.select import Select
+
     path, _ = page
     browser.get(path.as_uri())
-    browser.find_element("css selector", "#speed option[value='8']").click()
-    assert browser.execute_script("return window.embevoReplay.state.speed") == 8
+    speed = Select(browser.find_element("id", "speed"))
+    speed.select_by_value("0.5")  # 5 steps a second (dt 0.1 s): 60 steps take 12 s
+    assert browser.execute_script("return window.embevoReplay.state.speed") == 0.5
     button = browser.find_element("id", "play")
     button.click()
     time.sleep(0.6)
     assert button.text == "Pause"
     button.click()
     stopped = browser.execute_script("return window.embevoReplay.state.frame")
-    assert stopped > 0 and button.text == "Play"
+    assert 0 < stopped < 60 and button.text == "Play"
     time.sleep(0.3)
     assert browser.execute_script("return window.embevoReplay.state.frame") == stopped
+    speed.select_by_value("8")  # 80 steps a second: the rest plays within a second
+    button.click()
+    time.sleep(1.5)
+    assert browser.execute_script("return window.embevoReplay.state.frame") == 60
+    assert button.text == "Play"  # it stops at the end
     assert not [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]

@@ -201,9 +201,16 @@ def page_data(replay: Replay) -> dict[str, Any]:
         "colours": _colours(len(replay.names)),
         "poses": replay.poses.tolist(),  # full precision: the page draws the simulator's poses
         "fitness": np.round(replay.fitness, 6).tolist(),
-        "rays": np.round(replay.rays[..., 1, :], 6).tolist(),  # each ray's hit
-        "ray_starts": np.round(replay.rays[..., 0, :], 6).tolist(),
+        # each ray as its length from the centre to its hit (the page draws it from the
+        # body's edge), at the robot's heading plus the sensor's angle
+        "sensor_angles": [float(a) for a in replay.robot.sensor_angles],
+        "ray_lengths": np.round(ray_lengths(replay), 6).tolist(),
     }
+
+
+def ray_lengths(replay: Replay) -> np.ndarray:
+    """(robots, frames, sensors): each ray's length from the robot's centre to its hit."""
+    return np.linalg.norm(replay.rays[..., 1, :] - replay.poses[:, :, None, :2], axis=-1)
 
 
 def html_page(replay: Replay) -> str:
