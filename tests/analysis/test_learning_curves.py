@@ -9,12 +9,12 @@ import pytest
 from embevo.analysis.learning_curves import (
     algorithm_curves,
     experiment_curves,
+    experiment_figure,
     fitness_label,
     pooled,
     quartiles,
     seeds_figure,
 )
-from embevo.analysis.plots import all_figures
 from embevo.experiment.config import validate
 from embevo.experiment.runner import execute, new_experiment
 from embevo.experiment.store import Store
@@ -126,9 +126,9 @@ def test_across_seeds_the_units_are_every_seeds_runs(small, tmp_path):
 
 def test_plot_draws_the_learning_curves_with_a_labelled_fitness_axis(small, tmp_path):
     with Store(small) as store:
-        paths = all_figures(store, tmp_path)
+        path = experiment_figure(store, tmp_path)
         label = fitness_label(store.config())
-    assert tmp_path / "learning-curves.png" in paths
+    assert path == tmp_path / "learning-curves.png" and path.stat().st_size > 10_000
     assert "sum over 5 scored steps, max 5" in label
 
 

@@ -39,6 +39,7 @@ def test_figures_of_a_swarm_and_what_they_skip(tmp_path):
         made = all_figures(store, tmp_path / "f", on_skip=skipped.__setitem__)
         names = {p.name for p in made}
         assert "dynamics-isolated.png" in names and "active-robots.png" in names
+        assert "learning-curves.png" in names
         assert "dynamics-medea.png" not in names and "mEDEA" in skipped["dynamics-medea.png"]
         assert "not validated" in skipped["validation-density.png"]
         slots, isolated = active_share(store, "isolated")

@@ -111,16 +111,19 @@ def test_play_pause_and_speed(browser, page):
     assert browser.execute_script("return window.embevoReplay.state.speed") == 0.5
     button = browser.find_element("id", "play")
     button.click()
-    time.sleep(0.6)
+    time.sleep(0.4)
     assert button.text == "Pause"
     button.click()
     stopped = browser.execute_script("return window.embevoReplay.state.frame")
     assert 0 < stopped < 60 and button.text == "Play"
-    time.sleep(0.3)
+    time.sleep(0.2)
     assert browser.execute_script("return window.embevoReplay.state.frame") == stopped
     speed.select_by_value("8")  # 80 steps a second: the rest plays within a second
     button.click()
-    time.sleep(1.5)
+    for _ in range(50):  # 0.75 s at 8x, however slow the machine is
+        time.sleep(0.1)
+        if browser.execute_script("return window.embevoReplay.state.frame") == 60:
+            break
     assert browser.execute_script("return window.embevoReplay.state.frame") == 60
     assert button.text == "Play"  # it stops at the end
     assert not [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]

@@ -3,6 +3,7 @@
 import csv
 import json
 import sqlite3
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -16,9 +17,9 @@ pa = pytest.importorskip("pyarrow")
 TINY = """name = "tiny"
 seed = 5
 runs = 2
-slots = 12
-recovery_steps = 3
-evaluation_steps = 4
+slots = 8
+recovery_steps = 2
+evaluation_steps = 3
 checkpoint_every = 5
 [validation]
 top = 3
@@ -33,13 +34,21 @@ restart_after = 2
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory) -> Path:
-    """A 2 x 1 sweep over 2 seeds (4 tiny experiments)."""
+    """A sweep folder of 2 x 1 cells over 2 seeds (4 tiny experiments), laid out as
+    `embevo sweep` lays it out (its plan, then each experiment run; no report needed)."""
+    from embevo.experiment import sweep as sets
+    from embevo.experiment.config import validate
+    from embevo.experiment.runner import execute, new_experiment
+
     root = tmp_path_factory.mktemp("sweep")
-    config = root / "tiny.toml"
-    config.write_text(TINY)
     out = root / "s"
-    grid = ["--grid", "sensor_noise=0,0.05", "--grid", "algorithms.restart.restart_after=3"]
-    assert main(["sweep", str(config), *grid, "--seeds", "2", "--out", str(out), "--quiet"]) == 0
+    grid = {"sensor_noise": ["0", "0.05"], "algorithms.restart.restart_after": ["3"]}
+    cells = sets.sweep_cells(tomllib.loads(TINY), "tiny.toml", [], grid, out)
+    plan = {"kind": "sweep", "seeds": [5, 6], "margin": 0.1, "grid": grid, "cells": cells}
+    sets.write_plan(out, plan)
+    for task in sets.tasks_of(out, plan):
+        with new_experiment(Path(task.folder), validate(task.config)) as store:
+            execute(store)
     return out
 
 
