@@ -8,11 +8,3 @@ if sys.implementation.name == "cpython":  # help() on the core's classes (see ap
     from embevo.api_docs import attach as _attach_docs
 
     _attach_docs()
-
-
-def load(folder, **options):  # no annotations: MicroPython reads this file
-    """The tables of an experiment, reproduce or sweep folder as pandas data frames, by
-    name (`frames="polars"` for polars): see `embevo.experiment.export.load`."""
-    from embevo.experiment.export import load as _load
-
-    return _load(folder, **options)

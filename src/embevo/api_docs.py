@@ -4,9 +4,16 @@ The core's classes carry comments instead of long docstrings: a board compiling 
 would hold every docstring on its heap. A PC has room, so `import embevo` attaches these
 texts to the classes' ``__doc__`` (the board's bundle never contains this module).
 See docs/algorithms.md for what the algorithms do.
+
+`attach` also gives the package its CPython-only name `embevo.load` (the tables of an
+experiment as data frames): a board compiles `embevo/__init__.py`, whose every line
+costs heap there, so the name is set from here.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
 
 _ONE_PLUS_ONE = """
 Parameters (all keywords; `get_params()` gives them back, so a config round-trips):
@@ -125,3 +132,15 @@ def attach() -> None:
         doc = cls.__doc__ or ""
         if text not in doc:
             cls.__doc__ = doc.rstrip() + "\n" + text
+    import embevo
+
+    embevo.load = load
+
+
+def load(folder: str | Path, **options: Any) -> dict[str, Any]:
+    """The tables of an experiment, reproduce or sweep folder as pandas data frames, by
+    name (`frames="polars"` for polars): `embevo.load(DIR)`, see
+    `embevo.experiment.export.load` (imported when called: `import embevo` stays light)."""
+    from embevo.experiment.export import load as tables
+
+    return tables(folder, **options)
