@@ -44,7 +44,7 @@ def write(replay: Replay, path: str | Path) -> Path:
         target.write_text(html_page(replay))
         return target
     stride = -(-replay.poses.shape[1] // MAX_VIDEO_FRAMES)
-    frames = list(frames_of(replay, stride=stride))
+    frames = list(_shown(frames_of(replay, stride=stride), -(-replay.poses.shape[1] // stride)))
     fps = 1.0 / (replay.dt * stride)  # real time
     if suffix == ".gif":
         return write_gif(frames, target, fps=fps)
@@ -52,6 +52,18 @@ def write(replay: Replay, path: str | Path) -> Path:
 
 
 # -- frames -----------------------------------------------------------------------------
+
+
+def _shown(frames: Any, total: int) -> Any:
+    """`frames`, with a progress bar on a terminal (drawing takes about 25 ms a frame)."""
+    import sys
+
+    if not sys.stderr.isatty() or total < 100:
+        return frames
+    from rich.console import Console
+    from rich.progress import track
+
+    return track(frames, total=total, description="drawing frames", console=Console(stderr=True))
 
 
 def _colours(n: int) -> list[str]:
