@@ -145,3 +145,23 @@ def test_load_names_bad_input(tmp_path):
         embevo.load(tmp_path, tables=("nope",))
     with pytest.raises(embevo.errors.EmbevoError, match="no experiment here"):
         embevo.load(tmp_path)
+
+
+def test_a_reproduce_folder_exports_its_seeds(tmp_path):
+    from embevo.experiment import sweep as sets
+    from embevo.experiment.config import validate
+    from embevo.experiment.runner import execute, new_experiment
+
+    config = validate(tomllib.loads(TINY)).to_dict()
+    plan = {"kind": "reproduce", "seeds": [5, 6], "margin": 0.1, "grid": {},
+            "cells": [{"params": {}, "folder": "", "config": config}]}  # fmt: skip
+    folder = tmp_path / "r"
+    sets.write_plan(folder, plan)
+    task = sets.tasks_of(folder, plan)[0]  # only the first seed has run so far
+    with new_experiment(Path(task.folder), validate(task.config)) as store:
+        execute(store)
+    assert main(["export", str(folder), "--out", str(tmp_path / "t")]) == 0
+    with open(tmp_path / "t" / "runs.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0])[:3] == ["seed", "run_id", "algorithm"] and "run_seed" in rows[0]
+    assert {r["seed"] for r in rows} == {"5"} and len(rows) == 4
