@@ -165,3 +165,10 @@ def test_a_reproduce_folder_exports_its_seeds(tmp_path):
         rows = list(csv.DictReader(f))
     assert list(rows[0])[:3] == ["seed", "run_id", "algorithm"] and "run_seed" in rows[0]
     assert {r["seed"] for r in rows} == {"5"} and len(rows) == 4
+
+
+def test_load_gives_polars_frames_when_installed(sweep):
+    polars = pytest.importorskip("polars", reason="polars is not installed (optional)")
+    tables = embevo.load(sweep, tables=("slots",), frames="polars")
+    assert isinstance(tables["slots"], polars.DataFrame)
+    assert tables["slots"].schema["slot"] == polars.Int64
