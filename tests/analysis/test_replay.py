@@ -191,3 +191,11 @@ def test_another_arena_starts_from_its_poses(experiment):
     first = replay.arena.poses[0]
     assert replay.arena.name == "loop" and "loop" in replay.title
     np.testing.assert_allclose(replay.poses[0, 0], [first.x, first.y, first.heading])
+
+
+def test_an_unwritable_out_is_a_clear_error(experiment, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    out = blocker / "r.html"  # a folder that is a file
+    assert main(["replay", str(experiment), "--entry", "1", "--out", str(out)]) == 2
+    assert f"--out {out}: cannot write it" in capsys.readouterr().err

@@ -29,7 +29,13 @@ SIZE = 560  # pixels of a GIF or MP4 frame (and the page's canvas), square
 
 def write(replay: Replay, path: str | Path) -> Path:
     """Write `replay` to `path`, in the format its suffix names."""
-    target = Path(path)
+    try:
+        return _write(replay, Path(path))
+    except OSError as error:
+        raise EmbevoError(f"--out {path}: cannot write it ({error.strerror or error})") from None
+
+
+def _write(replay: Replay, target: Path) -> Path:
     suffix = target.suffix.lower()
     if suffix not in FORMATS:
         raise EmbevoError(f"--out {target}: expected a .gif, .mp4 or .html file name")
