@@ -47,13 +47,22 @@ def __getattr__(name: str) -> Any:
 
 
 def _register_gym() -> None:
-    """Register ``embevo/Maze-v0`` with Gymnasium once (importing embevo.sim twice is harmless)."""
+    """Register ``embevo/Maze-v0`` with Gymnasium once (importing embevo.sim twice is
+    harmless): the one-robot env, its vector entry point (all robots in one world) and the
+    time limit of an episode (its ``max_steps``' default)."""
     try:
         import gymnasium
     except ImportError:  # pragma: no cover - gymnasium is a dependency
         return
+    from embevo.sim.gym_env import DEFAULT_MAX_STEPS
+
     if GYM_ID not in gymnasium.registry:
-        gymnasium.register(id=GYM_ID, entry_point="embevo.sim.gym_env:MazeEnv")
+        gymnasium.register(
+            id=GYM_ID,
+            entry_point="embevo.sim.gym_env:MazeEnv",
+            vector_entry_point="embevo.sim.gym_env:MazeVectorEnv",
+            max_episode_steps=DEFAULT_MAX_STEPS,
+        )
 
 
 _register_gym()

@@ -60,6 +60,8 @@ def first_calls() -> dict[str, Any]:
         world.run_slot(genomes, 1, 1)
         world.run_slot(genomes, 1, 1, trajectory=True)
         world.step(world.perceptron_outputs(genomes))
+        if not shared:
+            world.reset_robots([0], world.poses[:1])  # a vector env's autoreset of some
     seconds = time.perf_counter() - start
     cpu = time.process_time() - cpu
     dispatchers = [
@@ -67,6 +69,7 @@ def first_calls() -> dict[str, Any]:
         for name in (
             "step_batch",
             "sense_all",
+            "sense_some",
             "slot_independent",
             "slot_shared",
         )
@@ -122,6 +125,22 @@ def _rate(run: Any, robot_steps: int, min_time: float, repeats: int) -> float:
     return float(np.median(rates))
 
 
+def step_path(world: Any, genomes: np.ndarray, steps: int) -> Callable[[], None]:
+    """The step path: ``steps`` calls of ``world.step``, each robot's perceptron computed
+    with numpy in Python from the last readings (what a user stepping the world does)."""
+    n, s = world.n_robots, world.robot.n_sensors
+    weights = genomes.reshape(n, 2, s + 1)
+    w_in, bias = weights[:, :, :s], weights[:, :, s]
+
+    def run() -> None:
+        readings = world.readings
+        for _ in range(steps):
+            outputs = np.tanh(np.einsum("nos,ns->no", w_in, readings) + bias)
+            readings = world.step(outputs)[0]
+
+    return run
+
+
 def run_bench(
     sizes: Sequence[int] = DEFAULT_SIZES,
     min_time: float = 0.5,
@@ -164,16 +183,7 @@ def run_bench(
                 repeats,
             )  # fmt: skip
         )
-        s = spec.n_sensors
-        weights = genomes.reshape(n, 2, s + 1)
-        w_in, bias = weights[:, :, :s], weights[:, :, s]
-
-        def step_run(w: BatchWorld = world, a: np.ndarray = w_in, b: np.ndarray = bias) -> None:
-            readings = w.readings
-            for _ in range(steps):
-                outputs = np.tanh(np.einsum("nos,ns->no", a, readings) + b)
-                readings = w.step(outputs)[0]
-
+        step_run = step_path(world, genomes, steps)
         result[f"step.{n}"] = round(_rate(step_run, n * steps, min_time, repeats))
     result["ns_per_robot_step"] = {
         key: round(1e9 / value, 1) for key, value in result.items() if value > 0

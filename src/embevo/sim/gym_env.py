@@ -2,9 +2,11 @@
 
 Observation: the sensor readings (float32 Box in [0, 1]); action: the robot's two outputs in
 [-1, 1]; reward: the step's obstacle-avoidance fitness; never terminated, truncated after
-``max_steps`` steps. Registered by ``import embevo.sim``::
+``max_steps`` steps. Registered by ``import embevo.sim`` (or named ``"embevo.sim:embevo/Maze-v0"``,
+which has Gymnasium import it), with a vector entry point, :class:`MazeVectorEnv`::
 
     env = gymnasium.make("embevo/Maze-v0", arena="maze", start="4", render_mode="rgb_array")
+    envs = gymnasium.make_vec("embevo/Maze-v0", num_envs=1024, vectorization_mode="vector_entry_point")
 
 ``fitness``: the reward of a step, the paper's by default, or a user fitness
 (``"module:function"`` or a compiled function, see `embevo.sim.user_fitness`), whose
@@ -13,11 +15,15 @@ Observation: the sensor readings (float32 Box in [0, 1]); action: the robot's tw
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
 
 from embevo.errors import EmbevoError
 from embevo.sim.arena import DEFAULT_ARENA, Arena, load_arena
@@ -147,3 +153,176 @@ class MazeEnv(gymnasium.Env):
 
             plt.close(self._figure)
             self._figure = None
+
+
+def _positive(label: str, value: Any) -> int:
+    """``value`` as an int >= 1 (a clear error naming ``label`` otherwise)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise EmbevoError(f"{label}: expected a positive int, got {value!r}")
+    return int(value)
+
+
+class MazeVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`MazeEnv` stepped together: one robot per copy of the
+    arena, all in one :class:`~embevo.sim.world.BatchWorld`, so a step is one kernel call.
+
+    Made by ``gymnasium.make_vec("embevo/Maze-v0", num_envs=N,
+    vectorization_mode="vector_entry_point", **kwargs)`` with :class:`MazeEnv`'s arguments
+    (``render_mode`` None only). It gives what Gymnasium's ``SyncVectorEnv`` of ``N``
+    :class:`MazeEnv` gives, bit for bit: the same seeding (``reset(seed=s)`` seeds copy
+    ``i`` with ``s + i``, a list gives one seed per copy, None goes on with each copy's
+    generator), the autoreset mode ``NEXT_STEP`` (the step after a copy's episode ended
+    resets it: its observation is the new episode's first, reward 0), ``options["pose"]``
+    and ``options["reset_mask"]`` (reset only those copies), the infos ``pose`` and
+    ``speeds`` with their ``_pose`` and ``_speeds`` masks. An episode is truncated after
+    ``min(max_steps, max_episode_steps)`` steps (``max_episode_steps``: the registration's
+    time limit, 500). A user fitness's ``step`` counts the steps since the last reset of all
+    copies at once (every copy's, unless some were reset alone).
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        arena: Arena | str = DEFAULT_ARENA,
+        robot: RobotSpec | str = DEFAULT_ROBOT,
+        max_steps: int = DEFAULT_MAX_STEPS,
+        start: str = "random",
+        sensor_noise: float = 0.0,
+        motor_noise: float = 0.0,
+        fitness: Any = None,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        from embevo.sim.world import BatchWorld
+
+        self.num_envs = _positive("num_envs", num_envs)
+        limit = _positive("max_steps", max_steps)
+        if max_episode_steps is not None:
+            limit = min(limit, _positive("max_episode_steps", max_episode_steps))
+        if render_mode is not None:
+            raise EmbevoError(
+                f"render_mode: the vector env draws nothing (expected None, got {render_mode!r});"
+                " MazeEnv draws one robot"
+            )
+        self.arena = load_arena(arena)
+        self.robot = get_robot(robot)
+        if start != "random":
+            self.arena.pose(start)  # raises for an unknown pose name
+        self.start = start
+        self.max_steps = limit
+        self.render_mode = None
+        self.world = BatchWorld(
+            self.arena,
+            self.robot,
+            self.num_envs,
+            sensor_noise=sensor_noise,
+            motor_noise=motor_noise,
+            fitness=fitness,
+        )
+        n = self.robot.n_sensors
+        self.single_observation_space = spaces.Box(0.0, 1.0, shape=(n,), dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._generators: list[np.random.Generator | None] = [None] * self.num_envs
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._ended = np.zeros(self.num_envs, dtype=np.bool_)  # reset at the next step
+        self._reset_once = False
+
+    def _seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            return [int(seed) + i for i in range(self.num_envs)]
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise EmbevoError(
+                f"seed: expected an int, None or a list of {self.num_envs} seeds, got {len(seeds)}"
+            )
+        return seeds
+
+    def _place(self, robots: np.ndarray, seeds: Sequence[int | None], start: str) -> np.ndarray:
+        """Each chosen copy's start pose and noise stream, drawn from its generator as
+        :meth:`MazeEnv.reset` draws them; the world's robots placed there."""
+        poses, noise = [], []
+        for i, seed in zip(robots.tolist(), seeds, strict=True):
+            if seed is not None or self._generators[i] is None:
+                self._generators[i] = seeding.np_random(seed)[0]
+            rng = self._generators[i]
+            if start == "random":
+                poses.append(self.arena.random_free_pose(rng, self.robot.radius))
+            else:
+                poses.append(self.arena.pose(start))
+            noise.append(int(rng.integers(0, 2**63)))
+        everyone = len(robots) == self.num_envs
+        self.world.seed_noise(noise, None if everyone else robots)
+        self._steps[robots] = 0
+        self._ended[robots] = False
+        if everyone:
+            return self.world.reset(poses)
+        return self.world.reset_robots(robots, poses)
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every copy (or those of ``options["reset_mask"]``); their first observations."""
+        seeds = self._seeds(seed)
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            super().reset(seed=int(seed))
+        options = options or {}
+        mask = options.get("reset_mask")
+        if mask is None:
+            mask = np.ones(self.num_envs, dtype=np.bool_)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
+                raise EmbevoError(
+                    f"options['reset_mask']: expected {self.num_envs} bools, at least one True"
+                )
+            if not self._reset_once and not mask.all():
+                raise EmbevoError("options['reset_mask']: the first reset resets every copy")
+        robots = np.flatnonzero(mask)
+        start = options.get("pose", self.start)
+        readings = self._place(robots, [seeds[i] for i in robots], start)
+        self._reset_once = True
+        obs = self.world.readings.astype(np.float32)
+        obs[robots] = readings
+        pose = np.zeros((self.num_envs, 3))
+        pose[robots] = self.world.poses[robots]
+        return obs, {"pose": pose, "_pose": mask.copy()}
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Every copy moves by its action (one kernel call), except those whose episode ended
+        at the last step: they start a new one (autoreset ``NEXT_STEP``)."""
+        outputs = np.asarray(actions, dtype=np.float64)
+        if outputs.shape != (self.num_envs, 2):
+            raise EmbevoError(f"actions: expected shape ({self.num_envs}, 2), got {outputs.shape}")
+        ended = np.flatnonzero(self._ended)
+        if len(ended) == self.num_envs:  # all start anew: nothing moves
+            readings = self._place(ended, [None] * len(ended), self.start)
+            zeros = np.zeros(self.num_envs)
+            rewards, speeds = zeros, np.zeros((self.num_envs, 2))
+        else:
+            readings, speeds, rewards = self.world.step(outputs)
+            if len(ended):  # the step moved them too: their reset overwrites all of it
+                readings[ended] = self._place(ended, [None] * len(ended), self.start)
+                rewards[ended] = 0.0
+                speeds[ended] = 0.0
+        self._steps += 1
+        self._steps[ended] = 0
+        truncated = self._steps >= self.max_steps
+        self._ended = truncated.copy()
+        moved = np.ones(self.num_envs, dtype=np.bool_)
+        moved[ended] = False
+        infos = {"pose": self.world.poses, "_pose": np.ones(self.num_envs, dtype=np.bool_)}
+        if moved.any():  # a copy just reset has no speeds (as in MazeEnv.reset's info)
+            infos |= {"speeds": speeds, "_speeds": moved}
+        terminated = np.zeros(self.num_envs, dtype=np.bool_)
+        return readings.astype(np.float32), rewards, terminated, truncated, infos

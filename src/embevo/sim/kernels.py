@@ -731,6 +731,14 @@ def sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
 
 
 @kernel
+def sense_some(robots: np.ndarray, geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
+    """The readings of robots ``robots`` (each in its own arena copy) at their poses."""
+    geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
+    for q in range(robots.shape[0]):
+        sense_one(robots[q], geo, model, state, crowd, False)
+
+
+@kernel
 def _record(traj: np.ndarray, i: int, step: int, pos: np.ndarray) -> None:
     traj[i, step, 0] = pos[i, 0]
     traj[i, step, 1] = pos[i, 1]

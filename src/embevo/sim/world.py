@@ -430,14 +430,23 @@ class BatchWorld:
         geo = self._geo
         return float(np.mean(geo.lists[geo.cell_list, 1] - geo.lists[geo.cell_list, 0]))
 
-    def seed_noise(self, noise_seeds: Sequence[int | np.random.SeedSequence] | None) -> None:
-        """(Re)start the per-robot noise streams from one seed per robot."""
+    def seed_noise(
+        self,
+        noise_seeds: Sequence[int | np.random.SeedSequence] | None,
+        robots: Sequence[int] | None = None,
+    ) -> None:
+        """(Re)start the per-robot noise streams from one seed per robot (``robots``: of
+        those robots only, one seed each)."""
+        chosen = range(self.n_robots) if robots is None else [int(i) for i in robots]
+        if any(not 0 <= i < self.n_robots for i in chosen):
+            raise EmbevoError(f"robots: expected indices in 0..{self.n_robots - 1}, got {robots!r}")
         if noise_seeds is None:
             seqs = np.random.SeedSequence(0).spawn(self.n_robots)
+            seqs = [seqs[i] for i in chosen]
         else:
-            if len(noise_seeds) != self.n_robots:
+            if len(noise_seeds) != len(chosen):
                 raise EmbevoError(
-                    f"noise_seeds: expected {self.n_robots} seeds (one per robot), got {len(noise_seeds)}"
+                    f"noise_seeds: expected {len(chosen)} seeds (one per robot), got {len(noise_seeds)}"
                 )
             seqs = []
             for k, seed in enumerate(noise_seeds):
@@ -451,7 +460,7 @@ class BatchWorld:
                     raise EmbevoError(
                         f"noise_seeds[{k}]: expected an int >= 0 or a numpy SeedSequence, got {seed!r}"
                     )
-        for i, seq in enumerate(seqs):
+        for i, seq in zip(chosen, seqs, strict=True):
             self._state.rng[i] = seq.generate_state(1, dtype=np.uint64)[0]
 
     # -- state ---------------------------------------------------------------------------------
@@ -490,16 +499,16 @@ class BatchWorld:
                 )
             target[...] = value
 
-    def reset(self, poses: np.ndarray | Sequence[Pose] | Sequence[Sequence[float]]) -> np.ndarray:
-        """Place the robots (``(n, 3)`` x, y, heading in radians, or Poses); return the readings."""
+    def _free_poses(self, poses: Any, n: int) -> np.ndarray:
+        """``poses`` as an ``(n, 3)`` float array, headings in (-pi, pi], each checked free."""
         try:
             array = np.array(poses, dtype=np.float64)
         except (TypeError, ValueError):
             raise EmbevoError(
                 "poses: expected an (n, 3) array of x, y, heading or a list of Pose"
             ) from None
-        if array.shape != (self.n_robots, 3):
-            raise EmbevoError(f"poses: expected shape ({self.n_robots}, 3), got {array.shape}")
+        if array.shape != (n, 3):
+            raise EmbevoError(f"poses: expected shape ({n}, 3), got {array.shape}")
         if not np.all(np.isfinite(array)):
             raise EmbevoError("poses: expected finite numbers")
         array[:, 2] = np.remainder(array[:, 2] + math.pi, 2 * math.pi) - math.pi
@@ -512,6 +521,12 @@ class BatchWorld:
                 f"poses[{i}]: ({x:g}, {y:g}) is not free space in arena {self.arena.name!r}"
                 f" for a robot of radius {radius} m"
             )
+        return array
+
+    def reset(self, poses: np.ndarray | Sequence[Pose] | Sequence[Sequence[float]]) -> np.ndarray:
+        """Place the robots (``(n, 3)`` x, y, heading in radians, or Poses); return the readings."""
+        array = self._free_poses(poses, self.n_robots)
+        radius = self.robot.radius
         if self.shared and self.n_robots > 1:
             diff = array[:, None, :2] - array[None, :, :2]
             dist = np.hypot(diff[..., 0], diff[..., 1]) + np.eye(self.n_robots) * 1e9
@@ -528,6 +543,36 @@ class BatchWorld:
         self.begin_evaluation()
         self.reset_controllers()
         return self._state.readings.copy()
+
+    def reset_robots(
+        self, robots: Sequence[int] | np.ndarray, poses: np.ndarray | Sequence[Pose]
+    ) -> np.ndarray:
+        """Place only the robots ``robots`` (distinct indices) at ``poses`` (``(k, 3)`` or
+        Poses), as :meth:`reset` places all, and return their readings ``(k, S)``; the
+        others, their noise streams included, go on untouched. Robots in their own arena
+        copies only (a vector env resets some of its robots so; the step counter of
+        :meth:`step`'s rewards is the world's, from its last :meth:`reset`)."""
+        self._require_reset()
+        if self.shared:
+            raise EmbevoError("reset_robots: robots sharing an arena are reset together (reset)")
+        index = np.asarray(robots)
+        if (
+            index.ndim != 1
+            or not np.issubdtype(index.dtype, np.integer)
+            or np.any((index < 0) | (index >= self.n_robots))
+            or len(np.unique(index)) != len(index)
+        ):
+            raise EmbevoError(
+                f"robots: expected distinct indices in 0..{self.n_robots - 1}, got {robots!r}"
+            )
+        index = np.ascontiguousarray(index, dtype=np.int64)
+        st = self._state
+        st.pos[index] = self._free_poses(poses, len(index))
+        st.speeds[index] = 0.0
+        st.start[index] = st.pos[index]
+        st.memory[index] = 0.0
+        K.sense_some(index, *self._bundles())
+        return st.readings[index]
 
     def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
         """What every kernel takes: the arena, the robot model, the state, the crowd."""
