@@ -187,19 +187,30 @@ def test_bad_inputs_are_embevo_errors() -> None:
         BatchWorld(MAZE, PAPER, 0)
 
 
-def test_one_thread_threads_and_the_adaptive_choice_give_the_same_results() -> None:
+def test_one_thread_threads_and_the_choice_by_work_size_give_the_same_results(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from embevo.sim import world as world_module
+
     n = 16
     poses, g = free_poses(n, 13), genomes(n, 14)
     results = []
     for parallel in (False, True, None):
         world = BatchWorld(MAZE, PAPER, n, motor_noise=0.05, parallel=parallel)
         world.reset(poses)
-        fits = [world.run_slot(g, 5, 10) for _ in range(40)]  # adaptive: probes both kernels
+        fits = [world.run_slot(g, 5, 10 + 400 * (k % 2)) for k in range(6)]  # small, large
         results.append((np.array(fits), world.poses))
-        if parallel is None:
-            assert all(cost is not None for cost in world._cost.values())
     for fits, poses_now in results[1:]:
         assert np.array_equal(fits, results[0][0]) and np.array_equal(poses_now, results[0][1])
+    # The choice: threads for a slot of THREADS_MIN_WORK robot-steps or more, whatever the load.
+    monkeypatch.setattr(world_module, "thread_count", lambda: 2)
+    monkeypatch.setattr("os.getloadavg", lambda: (9.0, 9.0, 9.0))
+    world = BatchWorld(MAZE, PAPER, n)
+    big = -(-world_module.THREADS_MIN_WORK // n)  # steps that make the work
+    assert world._use_threads(big) and not world._use_threads(big - 1)
+    assert not BatchWorld(MAZE, PAPER, world_module.PARALLEL_MIN_ROBOTS - 1)._use_threads(10**6)
+    monkeypatch.setattr(world_module, "thread_count", lambda: 1)
+    assert not world._use_threads(big)
 
 
 def test_a_world_set_back_to_a_state_goes_on_exactly_as_before():

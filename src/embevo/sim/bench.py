@@ -157,7 +157,13 @@ def run_bench(
     import numba
 
     from embevo.sim.radio import free_start_poses
-    from embevo.sim.world import HASH_MIN_ROBOTS, PARALLEL_MIN_ROBOTS, BatchWorld, thread_count
+    from embevo.sim.world import (
+        HASH_MIN_ROBOTS,
+        PARALLEL_MIN_ROBOTS,
+        THREADS_MIN_WORK,
+        BatchWorld,
+        thread_count,
+    )
 
     compile_info = first_calls()
     the_arena = load_arena(arena)
@@ -207,7 +213,8 @@ def run_bench(
             f" beyond {SWARM_ROBOTS_PER_FIELD * 3 // 2} robots, copies of '{SWARM_ARENA}' side by"
             f" side, about {SWARM_ROBOTS_PER_FIELD} robots each)"
             if shared
-            else "adaptive: one thread or a thread pool, whichever times faster"
+            else f"by the slot's size: threads from {THREADS_MIN_WORK} robot-steps"
+            f" and {PARALLEL_MIN_ROBOTS} robots, else one thread"
         ),
         "load_average_1min": round(os.getloadavg()[0], 2),
         "cpu_count": os.cpu_count(),

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -28,9 +27,11 @@ from embevo.sim.controllers import (
 )
 from embevo.sim.robot import RobotSpec, get_robot
 
-PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking numba's pool
-_PROBE_FIRST = 16  # slots between re-timings of the slower kernel (doubling while it loses)
-_PROBE_MAX = 1024
+PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking the thread pool
+# Threads for a slot of at least this many robot-steps (robots x steps): below, handing out
+# the ranges (a Python call each) costs more than the second core gives (measured in
+# benchmarks/threads.py: 32 robots x 120 steps ran 0.85x one thread, 64 x 120 1.3-1.8x).
+THREADS_MIN_WORK = 6000
 HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
 # The walls' grid: cells half a reach wide, up to this many (then wider: more walls per
 # cell, but a grid that stays in the cache; measured on swarms of 1024-4096 robots). Only
@@ -255,10 +256,11 @@ class BatchWorld:
     ``noise_seeds``: one int or ``numpy.random.SeedSequence`` per robot, giving each robot its
     own noise stream, so that a robot's results never depend on its batch; by default robot
     ``i`` gets ``SeedSequence(0).spawn(n)[i]``.
-    ``parallel``: how :meth:`run_slot` runs independent robots: ``None`` (default) picks
-    between one thread and numba's threads by timing both now and then (threads lose badly
-    when other processes keep the cores busy), ``True`` always uses the threads, ``False``
-    never. Results are the same either way.
+    ``parallel``: how :meth:`run_slot` runs independent robots: ``None`` (default) uses
+    threads for a slot of at least :data:`THREADS_MIN_WORK` robot-steps and
+    :data:`PARALLEL_MIN_ROBOTS` robots (by the work's size, whatever the machine's load:
+    the scheduler gives threads a larger share of busy cores too), ``True`` always uses the
+    threads, ``False`` never. Results are the same either way.
     ``controller``, ``hidden``: the robots' controller, whose weights a genome holds:
     ``"perceptron"`` (default), ``"mlp"`` or ``"elman"`` with its hidden layer sizes (see
     `embevo.sim.controllers`); ``n_genes`` is its genome length.
@@ -340,12 +342,6 @@ class BatchWorld:
         self._steps = 0  # step(): steps since the last reset, the reward's `step`
         self._drivers = drivers_for(self._spec, fitness) if drivers is None else drivers
         self.parallel = parallel
-        # Adaptive kernel choice: seconds per robot-step of each kernel (None = not timed yet).
-        self._cost: dict[bool, float | None] = {False: None, True: None}
-        self._calls = 0
-        self._probe_every = _PROBE_FIRST
-        self._next_probe = _PROBE_FIRST
-        self._probing = False
 
     # -- set-up --------------------------------------------------------------------------------
 
@@ -616,10 +612,12 @@ class BatchWorld:
         ``(n, steps + 1, 3)`` from the start pose on. :meth:`run_slot_part` runs a slot in
         pieces with exactly the same results.
         """
+        self._require_reset()
+        g = self._genomes(genomes)
         _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
         steps = int(recovery_steps) + int(evaluation_steps)
-        zero = np.zeros(self.n_robots)
-        return self.run_slot_part(genomes, recovery_steps, 0, steps, zero, trajectory)
+        self._fit[:] = 0.0
+        return self._slot(g, int(recovery_steps), 0, steps, trajectory)
 
     def run_slot_part(
         self,
@@ -646,17 +644,20 @@ class BatchWorld:
         if sums.shape != (self.n_robots,) or not np.all(np.isfinite(sums)):
             raise EmbevoError(f"fitness: expected {self.n_robots} finite numbers, got {fitness!r}")
         self._fit[:] = sums
-        steps = int(stop) - int(start)
+        return self._slot(g, int(recovery_steps), int(start), int(stop), trajectory)
+
+    def _slot(
+        self, g: np.ndarray, recovery_steps: int, start: int, stop: int, trajectory: bool
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Steps ``start`` to ``stop - 1`` of a slot (checked arguments), the rewards added
+        to ``self._fit``: :meth:`run_slot_part`'s result."""
+        steps = stop - start
         traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
-        use_threads = self._use_threads()
-        run = (g, int(recovery_steps), int(start), int(stop), *self._bundles(), traj)
-        run += (bool(trajectory), self._fit)
+        run = (g, recovery_steps, start, stop, *self._bundles(), traj, bool(trajectory), self._fit)
         kernel = self._drivers.slot_shared if self.shared else self._drivers.slot_independent
-        compiled = bool(kernel.signatures)  # a first call (compiling, loading) is not timed
-        start = time.perf_counter()
         if self.shared:
             kernel(*run)
-        elif use_threads and compiled:
+        elif self._use_threads(steps) and kernel.overloads:  # a first call compiles alone
             # Disjoint robot ranges on the calling thread and the pool's: the same compiled
             # kernel (which releases the GIL), so threads cost no compilation and give the
             # same results. Each thread takes the next range when done (no idle core while
@@ -683,43 +684,21 @@ class BatchWorld:
                 job.result()
         else:
             kernel(0, self.n_robots, *run)
-        if self.parallel is None and not self.shared and steps > 0 and compiled:
-            self._record_cost(use_threads, (time.perf_counter() - start) / (steps * self.n_robots))
         fit = self._fit.copy()
         return (fit, traj) if trajectory else fit
 
-    def _use_threads(self) -> bool:
-        """Whether this slot runs on numba's threads (see ``parallel`` in the class doc)."""
-        self._probing = False
+    def _use_threads(self, steps: int) -> bool:
+        """Whether a slot of ``steps`` steps runs on the threads (see ``parallel`` in the
+        class doc)."""
         if self.shared:
             return False
         if self.parallel is not None:
             return self.parallel
-        if self.n_robots < PARALLEL_MIN_ROBOTS or thread_count() < 2:
-            return False
-        serial, threads = self._cost[False], self._cost[True]
-        if serial is None or threads is None:
-            return serial is not None  # time one thread first, then the threads
-        best = threads < serial
-        self._calls += 1
-        if self._calls >= self._next_probe:  # now and then, re-time the slower kernel
-            self._probing = True
-            return not best
-        return best
-
-    def _record_cost(self, threads: bool, cost: float) -> None:
-        """Update one kernel's timing; re-time a kernel that keeps losing less and less often."""
-        old = self._cost[threads]
-        if self._probing or old is None:
-            self._cost[threads] = cost  # a probe: its latest timing counts
-        else:
-            self._cost[threads] = 0.5 * (old + cost)
-        if self._probing:
-            still_slower = self._cost[threads] >= (self._cost[not threads] or 0.0)
-            self._probe_every = (
-                min(2 * self._probe_every, _PROBE_MAX) if still_slower else _PROBE_FIRST
-            )
-            self._next_probe = self._calls + self._probe_every
+        return (
+            thread_count() >= 2
+            and self.n_robots >= PARALLEL_MIN_ROBOTS
+            and self.n_robots * steps >= THREADS_MIN_WORK
+        )
 
     def _genomes(self, genomes: np.ndarray) -> np.ndarray:
         g = np.ascontiguousarray(genomes, dtype=np.float64)
