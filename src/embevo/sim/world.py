@@ -342,6 +342,7 @@ class BatchWorld:
         self._steps = 0  # step(): steps since the last reset, the reward's `step`
         self._drivers = drivers_for(self._spec, fitness) if drivers is None else drivers
         self.parallel = parallel
+        self._entries: dict[Any, Any] = {}  # kernel -> its compiled entry (see _call)
 
     # -- set-up --------------------------------------------------------------------------------
 
@@ -592,7 +593,7 @@ class BatchWorld:
         if not np.all(np.isfinite(out)):
             raise EmbevoError("outputs: expected finite numbers in [-1, 1]")
         out = np.ascontiguousarray(np.clip(out, -1.0, 1.0))
-        self._drivers.step_batch(out, self._rewards, *self._bundles(), self._steps)
+        self._call(self._drivers.step_batch, out, self._rewards, *self._bundles(), self._steps)
         self._steps += 1
         st = self._state
         return st.readings.copy(), st.speeds.copy(), self._rewards.copy()
@@ -656,8 +657,8 @@ class BatchWorld:
         run = (g, recovery_steps, start, stop, *self._bundles(), traj, bool(trajectory), self._fit)
         kernel = self._drivers.slot_shared if self.shared else self._drivers.slot_independent
         if self.shared:
-            kernel(*run)
-        elif self._use_threads(steps) and kernel.overloads:  # a first call compiles alone
+            self._call(kernel, *run)
+        elif self._use_threads(steps) and kernel in self._entries:  # a first call compiles alone
             # Disjoint robot ranges on the calling thread and the pool's: the same compiled
             # kernel (which releases the GIL), so threads cost no compilation and give the
             # same results. Each thread takes the next range when done (no idle core while
@@ -675,17 +676,38 @@ class BatchWorld:
                         part = next(ranges, None)
                     if part is None:
                         return
-                    kernel(part[0], part[1], *run)
+                    entry(part[0], part[1], *run)
 
+            entry = self._entries[kernel]
             pool = _thread_pool()
             jobs = [pool.submit(work) for _ in range(thread_count() - 1)]
             work()
             for job in jobs:
                 job.result()
         else:
-            kernel(0, self.n_robots, *run)
+            self._call(kernel, 0, self.n_robots, *run)
         fit = self._fit.copy()
         return (fit, traj) if trajectory else fit
+
+    def _call(self, kernel: Any, *args: Any) -> None:
+        """``kernel(*args)``, through the compiled code's own entry after the first call.
+
+        Why: numba's dispatcher finds the machine code for the arguments' types at every
+        call, about a microsecond for each bundle (a named tuple), 3.5 us a call, a fifth of
+        a 1-robot slot. A world hands a kernel arguments of the same types every time (its
+        own arrays, C-contiguous writable float64 genomes, Python ints and bools), so the
+        entry the dispatcher chose the first time (after compiling, with its checks) is
+        kept and called directly; if numba lists no such entry, the dispatcher stays."""
+        entry = self._entries.get(kernel)
+        if entry is not None:
+            entry(*args)
+            return
+        kernel(*args)
+        try:
+            signature = tuple(kernel.typeof_pyval(a) for a in args)
+            self._entries[kernel] = kernel.overloads[signature].entry_point
+        except (KeyError, AttributeError):  # pragma: no cover - another numba
+            self._entries[kernel] = kernel
 
     def _use_threads(self, steps: int) -> bool:
         """Whether a slot of ``steps`` steps runs on the threads (see ``parallel`` in the
@@ -701,7 +723,7 @@ class BatchWorld:
         )
 
     def _genomes(self, genomes: np.ndarray) -> np.ndarray:
-        g = np.ascontiguousarray(genomes, dtype=np.float64)
+        g = np.require(genomes, dtype=np.float64, requirements=["C", "W"])  # one numba type
         if g.shape != (self.n_robots, self.n_genes):
             raise EmbevoError(
                 f"genomes: expected shape ({self.n_robots}, {self.n_genes}) for the"
