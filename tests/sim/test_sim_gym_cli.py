@@ -121,10 +121,16 @@ def test_cli_bench_json_has_the_specified_keys(capsys: pytest.CaptureFixture[str
         "step.3",
         "conditions",
         "ns_per_robot_step",
+        "floor_ns_per_robot_step",
+        "vs_floor",
     }
-    rates = {k: v for k, v in result.items() if k not in ("conditions", "ns_per_robot_step")}
+    rates = {k: v for k, v in result.items() if k.startswith(("slot.", "step."))}
     assert all(v > 0 for v in rates.values())
-    assert result["ns_per_robot_step"] == {k: round(1e9 / v, 1) for k, v in rates.items()}
+    ns = result["ns_per_robot_step"]
+    assert ns == {k: round(1e9 / v, 1) for k, v in rates.items()}
+    floor = result["floor_ns_per_robot_step"]
+    assert floor["scalar"] > 0 and 1.0 < floor["walls_per_step"] < 3.0  # the maze: about 1.4
+    assert result["vs_floor"] == {k: round(v / floor["scalar"], 2) for k, v in ns.items()}
     cond = result["conditions"]
     for key in ("robots", "sensors", "walls", "threads", "cpu_count", "first_call_s"):
         assert key in cond

@@ -128,13 +128,22 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         )
         + f"; load average {cond['load_average_1min']}"
     )
-    ns = result["ns_per_robot_step"]
-    print(f"{'robots':>7} {'slot path':>24} {'step path':>24}   (robot-steps/s, ns per robot-step)")
+    ns, vs = result["ns_per_robot_step"], result["vs_floor"]
+    floor = result["floor_ns_per_robot_step"]
+    print(
+        f"{'robots':>7} {'slot path':>31} {'step path':>31}"
+        "   (robot-steps/s, ns per robot-step, x the floor)"
+    )
     for n in sizes:
         slot, step = f"slot.{n}", f"step.{n}"
         print(
-            f"{n:>7} {result[slot]:>14,} {ns[slot]:>7.0f} ns {result[step]:>14,} {ns[step]:>7.0f} ns"
+            f"{n:>7} {result[slot]:>14,} {ns[slot]:>7.0f} ns {vs[slot]:>4.1f}x"
+            f" {result[step]:>14,} {ns[step]:>7.0f} ns {vs[step]:>4.1f}x"
         )
+    print(
+        f"floor: {floor['scalar']:.0f} ns per robot-step (the work a step cannot do without,"
+        f" alone, one thread, at {floor['walls_per_step']} walls a step; docs/sim.md)"
+    )
     if args.profile:
         parts = result["profile_ns_per_robot_step"]
         print(

@@ -7,6 +7,9 @@ Each size runs the paper-sim robot, each robot in its own copy of the default ma
   everything inside compiled code.
 * ``step.N``: :meth:`BatchWorld.step` once per step, the perceptron computed with numpy in
   Python (what a user stepping the world by hand does).
+* the floor (:func:`floor`): the work a robot-step cannot do without, alone in a bare
+  kernel (:mod:`embevo.sim.floor`), one thread; ``vs_floor`` gives each path's ns per
+  robot-step as a multiple of it.
 
 A figure is the median over the repeats of ``N * steps / seconds`` (each repeat runs at least
 ``min_time`` seconds).
@@ -194,6 +197,11 @@ def run_bench(
     result["ns_per_robot_step"] = {
         key: round(1e9 / value, 1) for key, value in result.items() if value > 0
     }
+    floor_ns = floor(min_time, repeats)
+    result["floor_ns_per_robot_step"] = floor_ns
+    result["vs_floor"] = {
+        key: round(ns / floor_ns["scalar"], 2) for key, ns in result["ns_per_robot_step"].items()
+    }
     world = BatchWorld(the_arena, spec, 1)
     result["conditions"] = {
         "arena": the_arena.name,
@@ -224,6 +232,61 @@ def run_bench(
         **compile_info,
     }
     return result
+
+
+def floor_inputs(arena: str = DEFAULT_ARENA, seed: int = 0) -> dict[str, Any]:
+    """What :func:`embevo.sim.floor.scalar_floor` takes: the poses of a real slot of 16
+    robots (each in its own copy of ``arena``), each pose's walls (``lo``, ``hi`` into the
+    grid's ``seg_idx``), the grid's walls, the robot model and a genome."""
+    from embevo.sim.world import BatchWorld
+
+    the_arena = load_arena(arena)
+    spec = get_robot(DEFAULT_ROBOT)
+    rng = np.random.default_rng(seed)
+    world = BatchWorld(the_arena, spec, 16, parallel=False)
+    world.reset(_free_poses(the_arena, spec.radius, 16, rng))
+    genomes = rng.uniform(-4.0, 4.0, (16, spec.n_genes))
+    poses = world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS, trajectory=True)[1]
+    poses = np.ascontiguousarray(poses.reshape(-1, 3))
+    geo, model = world._geo, world._model
+    ix = np.clip(np.floor((poses[:, 0] - geo.x0) * geo.inv_h).astype(np.int64), 0, geo.nx - 1)
+    iy = np.clip(np.floor((poses[:, 1] - geo.y0) * geo.inv_h).astype(np.int64), 0, geo.ny - 1)
+    ranges = geo.lists[geo.cell_list[iy * geo.nx + ix]]
+    return {
+        "poses": poses,
+        "lo": ranges[:, 0].astype(np.int64),
+        "hi": ranges[:, 1].astype(np.int64),
+        "segs": geo.segs,
+        "seg_idx": geo.seg_idx,
+        "sensors": model.sensors,
+        "genome": genomes[0],
+        "radius": model.radius,
+        "v_max": model.v_max,
+        "w_max": model.w_max,
+        "dt": model.dt,
+    }
+
+
+def floor(
+    min_time: float = 0.2, repeats: int = 3, arena: str = DEFAULT_ARENA, seed: int = 0
+) -> dict[str, float]:
+    """The floor of a robot-step (:func:`embevo.sim.floor.scalar_floor`: the counted work
+    alone, one robot-step after the other, one thread), in ns per robot-step (wall clock,
+    as the paths, median of ``repeats``), at the poses of a real slot (``walls_per_step``:
+    how many walls their cells list on average)."""
+    from embevo.sim.floor import scalar_floor
+
+    inputs = floor_inputs(arena, seed)
+
+    def run() -> None:
+        scalar_floor(**inputs)
+
+    run()  # compile or load
+    n = len(inputs["poses"])
+    return {
+        "scalar": round(1e9 / _rate(run, n, min_time, repeats), 1),
+        "walls_per_step": round(float(np.mean(inputs["hi"] - inputs["lo"])), 2),
+    }
 
 
 SWARM_ROBOTS_PER_FIELD = 50  # the density of ``embevo bench --swarm``: 50 robots in the field
