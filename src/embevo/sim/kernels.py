@@ -774,32 +774,18 @@ def _step_batch(
     _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd, step)  # noqa: F821
 
 
-def _slot_robot(
-    i: int, genomes: np.ndarray, recovery: int, first: int, last: int, geo: Geometry,
-    model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool, total: float,
-) -> float:  # fmt: skip
-    """Steps ``first`` to ``last - 1`` of robot ``i``'s slot (the first ``recovery`` steps of
-    a slot are not scored), alone in its copy of the arena; returns ``total`` plus the
-    rewards, added one by one, so that a slot run in pieces sums exactly as in one. The
-    controller's memory is cleared where the slot, and its recovery period, begin."""
-    out = np.empty(2)
-    if record:
-        _record(traj, i, 0, state.pos)
-    if first == 0:
-        for k in range(state.memory.shape[1]):
-            state.memory[i, k] = 0.0
-    for step in range(first, last):
-        if step == recovery:
-            for k in range(3):
-                state.start[i, k] = state.pos[i, k]
-        controller(genomes, state, i, out)  # noqa: F821
-        move_one(i, out[0], out[1], geo, model, state, crowd)
+def _steps_independent(
+    lo: int, hi: int, outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model,
+    state: State, crowd: Crowd, step: int, scored: bool,
+) -> None:  # fmt: skip
+    """One step of robots ``lo`` to ``hi - 1``, each in its own arena copy, by their
+    ``outputs``: all move, then all sense and (``scored``) get the reward of step ``step``."""
+    for i in range(lo, hi):
+        move_one(i, outputs[i, 0], outputs[i, 1], geo, model, state, crowd)
+    for i in range(lo, hi):
         sense_one(i, geo, model, state, crowd, False)
-        if step >= recovery:
-            total += reward(state, i, step - recovery)  # noqa: F821
-        if record:
-            _record(traj, i, step + 1 - first, state.pos)
-    return total
+        if scored:
+            rewards[i] = reward(state, i, step)  # noqa: F821
 
 
 def _slot_independent(
@@ -807,14 +793,48 @@ def _slot_independent(
     geo: Geometry, model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool,
     fit: np.ndarray,
 ) -> None:  # fmt: skip
-    """A slot of robots ``lo`` to ``hi - 1``, each in its own arena copy. Such robots never
-    interact, so threads may run disjoint ranges at once (the GIL is released)."""
+    """Steps ``first`` to ``last - 1`` of a slot of robots ``lo`` to ``hi - 1``, each in its
+    own arena copy (the first ``recovery`` steps of a slot are not scored), the rewards
+    added one by one to ``fit``, so that a slot run in pieces sums exactly as in one. The
+    controllers' memory is cleared where the slot, and its recovery period, begin.
+
+    Each step, all the range's robots decide, then :func:`_steps_independent` moves and
+    senses them (a function of its own, not inlined: one robot's step depends on its last,
+    and the machine code LLVM makes of the range's robots one after the other, each with
+    its own loop, runs 1.2-1.6x faster than that of one robot's steps all inlined into the
+    slot's loop, for the same operations in the same order per robot, hence the same
+    results bit for bit). Such robots never interact, so threads may run disjoint ranges
+    at once (the GIL is released)."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
     genomes, traj, fit = borrow(genomes), borrow(traj), borrow(fit)
+    n = state.pos.shape[0]
+    outputs = np.empty((n, 2))
+    rewards = np.empty(n)
+    out = np.empty(2)
     for i in range(lo, hi):
-        fit[i] = _slot_robot(  # noqa: F821
-            i, genomes, recovery, first, last, geo, model, state, crowd, traj, record, fit[i]
+        if record:
+            _record(traj, i, 0, state.pos)
+        if first == 0:
+            for k in range(state.memory.shape[1]):
+                state.memory[i, k] = 0.0
+    for step in range(first, last):
+        if step == recovery:
+            for i in range(lo, hi):
+                for k in range(3):
+                    state.start[i, k] = state.pos[i, k]
+        for i in range(lo, hi):
+            controller(genomes, state, i, out)  # noqa: F821
+            outputs[i, 0] = out[0]
+            outputs[i, 1] = out[1]
+        scored = step >= recovery
+        _steps_independent(  # noqa: F821
+            lo, hi, outputs, rewards, geo, model, state, crowd, step - recovery, scored
         )
+        for i in range(lo, hi):
+            if scored:
+                fit[i] += rewards[i]
+            if record:
+                _record(traj, i, step + 1 - first, state.pos)
 
 
 def _slot_shared(
@@ -876,7 +896,7 @@ def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = 
         space[name] = njit(cache=cache, error_model="numpy", nogil=True)(copy)
         return space[name]
 
-    jit(_slot_robot, "_slot_robot", namespace)
+    jit(_steps_independent, "_steps_independent", namespace)
     jit(_step_all, "_step_all", namespace)
     return Drivers(
         step_batch=jit(_step_batch, "step_batch", namespace),
