@@ -7,9 +7,13 @@ once per evaluation slot (:meth:`run_slot`).
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import math
+import os
+import tempfile
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
@@ -60,6 +64,34 @@ def _thread_pool() -> ThreadPoolExecutor:
         if _pool is None or _pool._max_workers != workers:
             _pool = ThreadPoolExecutor(workers, thread_name_prefix="embevo-sim")
         return _pool
+
+
+@contextlib.contextmanager
+def compile_lock(kernel: Any) -> Iterator[None]:
+    """Hold, across the processes of this machine and user, the lock of ``kernel``'s numba
+    disk cache while ``kernel`` is first called in this process.
+
+    Why: several processes started at once with an empty cache (a runner's workers after a
+    fresh install) would each compile the same kernels (seconds of CPU each); under the lock
+    the first compiles and saves each kernel, and the others load it from the cache. A
+    kernel without a disk cache, or a platform without ``fcntl``, takes no lock."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    folder = getattr(getattr(kernel, "stats", None), "cache_path", None)
+    if not folder:
+        yield
+        return
+    digest = hashlib.sha256(str(folder).encode()).hexdigest()[:16]
+    path = os.path.join(tempfile.gettempdir(), f"embevo-numba-{os.getuid()}-{digest}.lock")
+    with open(path, "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def grid_layout(arena: Arena, robot: RobotSpec) -> tuple[float, float, int, int]:
@@ -534,7 +566,7 @@ class BatchWorld:
                     f" radius {radius} m need {2 * radius:g} m in a shared arena"
                 )
         self._state.pos[:] = array
-        K.sense_all(*self._bundles())
+        self._call(K.sense_all, *self._bundles())
         self._state.speeds[:] = 0.0
         self._is_reset = True
         self.begin_evaluation()
@@ -568,7 +600,7 @@ class BatchWorld:
         st.speeds[index] = 0.0
         st.start[index] = st.pos[index]
         st.memory[index] = 0.0
-        K.sense_some(index, *self._bundles())
+        self._call(K.sense_some, index, *self._bundles())
         return st.readings[index]
 
     def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
@@ -702,7 +734,8 @@ class BatchWorld:
         if entry is not None:
             entry(*args)
             return
-        kernel(*args)
+        with compile_lock(kernel):
+            kernel(*args)
         try:
             signature = tuple(kernel.typeof_pyval(a) for a in args)
             self._entries[kernel] = kernel.overloads[signature].entry_point
