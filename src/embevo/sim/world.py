@@ -94,6 +94,47 @@ def compile_lock(kernel: Any) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
+def _run_ranges(entry: Any, n_robots: int, run: tuple) -> None:
+    """``entry(lo, hi, *run)`` over disjoint robot ranges on the calling thread and the
+    pool's: the same compiled kernel (which releases the GIL), so threads cost no
+    compilation and give the same results. Each thread takes the next range when done (no
+    idle core while a slow range finishes elsewhere), and the calling thread waits only for
+    ranges begun, not for a pool thread that the machine has not run yet (on a busy machine
+    it may wait milliseconds for a core: the calling thread does its share meanwhile)."""
+    edges = np.linspace(0, n_robots, min(n_robots, _CHUNKS_PER_THREAD * thread_count()) + 1)
+    bounds = edges.astype(np.int64).tolist()
+    ranges = list(zip(bounds[:-1], bounds[1:], strict=True))
+    done = threading.Condition()
+    state = {"next": 0, "busy": 0}
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        while True:
+            with done:
+                if state["next"] == len(ranges):
+                    return
+                lo, hi = ranges[state["next"]]
+                state["next"] += 1
+                state["busy"] += 1
+            try:
+                entry(lo, hi, *run)
+            except BaseException as error:  # pragma: no cover - a kernel does not raise
+                errors.append(error)
+            finally:
+                with done:
+                    state["busy"] -= 1
+                    done.notify_all()
+
+    pool = _thread_pool()
+    for _ in range(thread_count() - 1):
+        pool.submit(work)
+    work()
+    with done:
+        done.wait_for(lambda: state["busy"] == 0)
+    if errors:  # pragma: no cover
+        raise errors[0]
+
+
 def grid_layout(arena: Arena, robot: RobotSpec) -> tuple[float, float, int, int]:
     """The walls' grid of ``arena`` for ``robot``: ``(reach, cell width, columns, rows)``;
     a cell lists what lies within ``reach`` of it (the sensors' range or a move beyond the
@@ -691,31 +732,7 @@ class BatchWorld:
         if self.shared:
             self._call(kernel, *run)
         elif self._use_threads(steps) and kernel in self._entries:  # a first call compiles alone
-            # Disjoint robot ranges on the calling thread and the pool's: the same compiled
-            # kernel (which releases the GIL), so threads cost no compilation and give the
-            # same results. Each thread takes the next range when done (no idle core while
-            # a slow range finishes elsewhere).
-            edges = np.linspace(
-                0, self.n_robots, min(self.n_robots, _CHUNKS_PER_THREAD * thread_count()) + 1
-            )
-            bounds = edges.astype(np.int64).tolist()
-            ranges = iter(list(zip(bounds[:-1], bounds[1:], strict=True)))
-            lock = threading.Lock()
-
-            def work() -> None:
-                while True:
-                    with lock:
-                        part = next(ranges, None)
-                    if part is None:
-                        return
-                    entry(part[0], part[1], *run)
-
-            entry = self._entries[kernel]
-            pool = _thread_pool()
-            jobs = [pool.submit(work) for _ in range(thread_count() - 1)]
-            work()
-            for job in jobs:
-                job.result()
+            _run_ranges(self._entries[kernel], self.n_robots, run)
         else:
             self._call(kernel, 0, self.n_robots, *run)
         fit = self._fit.copy()
