@@ -128,22 +128,24 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         )
         + f"; load average {cond['load_average_1min']}"
     )
-    ns, vs = result["ns_per_robot_step"], result["vs_floor"]
-    floor = result["floor_ns_per_robot_step"]
+    ns, vs = result["ns_per_robot_step"], result.get("vs_floor")
     print(
-        f"{'robots':>7} {'slot path':>31} {'step path':>31}"
-        "   (robot-steps/s, ns per robot-step, x the floor)"
+        f"{'robots':>7} {'slot path':>31} {'step path':>31}   (robot-steps/s, ns per robot-step"
+        + (", x the floor)" if vs else ")")
     )
     for n in sizes:
         slot, step = f"slot.{n}", f"step.{n}"
+        times = (f"{vs[slot]:>4.1f}x", f"{vs[step]:>4.1f}x") if vs else ("", "")
         print(
-            f"{n:>7} {result[slot]:>14,} {ns[slot]:>7.0f} ns {vs[slot]:>4.1f}x"
-            f" {result[step]:>14,} {ns[step]:>7.0f} ns {vs[step]:>4.1f}x"
+            f"{n:>7} {result[slot]:>14,} {ns[slot]:>7.0f} ns {times[0]:>5}"
+            f" {result[step]:>14,} {ns[step]:>7.0f} ns {times[1]:>5}"
         )
-    print(
-        f"floor: {floor['scalar']:.0f} ns per robot-step (the work a step cannot do without,"
-        f" alone, one thread, at {floor['walls_per_step']} walls a step; docs/sim.md)"
-    )
+    if vs:
+        floor = result["floor_ns_per_robot_step"]
+        print(
+            f"floor: {floor['scalar']:.0f} ns per robot-step (the work a step cannot do"
+            f" without, alone, one thread, at {floor['walls_per_step']} walls a step; docs/sim.md)"
+        )
     if args.profile:
         parts = result["profile_ns_per_robot_step"]
         print(

@@ -9,7 +9,7 @@ Each size runs the paper-sim robot, each robot in its own copy of the default ma
   Python (what a user stepping the world by hand does).
 * the floor (:func:`floor`): the work a robot-step cannot do without, alone in a bare
   kernel (:mod:`embevo.sim.floor`), one thread; ``vs_floor`` gives each path's ns per
-  robot-step as a multiple of it.
+  robot-step as a multiple of it (robots in their own arena copies only).
 
 A figure is the median over the repeats of ``N * steps / seconds`` (each repeat runs at least
 ``min_time`` seconds).
@@ -197,11 +197,13 @@ def run_bench(
     result["ns_per_robot_step"] = {
         key: round(1e9 / value, 1) for key, value in result.items() if value > 0
     }
-    floor_ns = floor(min_time, repeats)
-    result["floor_ns_per_robot_step"] = floor_ns
-    result["vs_floor"] = {
-        key: round(ns / floor_ns["scalar"], 2) for key, ns in result["ns_per_robot_step"].items()
-    }
+    if not shared:  # the floor is that of a robot alone in its arena copy
+        floor_ns = floor(min_time, repeats)
+        result["floor_ns_per_robot_step"] = floor_ns
+        result["vs_floor"] = {
+            key: round(ns / floor_ns["scalar"], 2)
+            for key, ns in result["ns_per_robot_step"].items()
+        }
     world = BatchWorld(the_arena, spec, 1)
     result["conditions"] = {
         "arena": the_arena.name,

@@ -32,6 +32,30 @@ from embevo.sim.robot import DEFAULT_ROBOT, RobotSpec, get_robot
 DEFAULT_MAX_STEPS = 500
 
 
+def _positive(label: str, value: Any) -> int:
+    """``value`` as an int >= 1 (a clear error naming ``label`` otherwise)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise EmbevoError(f"{label}: expected a positive int, got {value!r}")
+    return int(value)
+
+
+def _robots_in_copies(
+    env: Any, n: int, arena: Arena | str, robot: RobotSpec | str, start: str, **world: Any
+) -> spaces.Box:
+    """Set ``env``'s arena, robot, start and world (``n`` robots, each in its own copy of
+    the arena); return one robot's observation space (its readings)."""
+    from embevo.sim.world import BatchWorld
+
+    env.arena = load_arena(arena)
+    env.robot = get_robot(robot)
+    if start != "random":
+        env.arena.pose(start)  # raises for an unknown pose name
+    env.start = start
+    env.world = BatchWorld(env.arena, env.robot, n, **world)
+    shape = (env.robot.n_sensors,)
+    return spaces.Box(0.0, 1.0, shape=shape, dtype=np.float32)
+
+
 class MazeEnv(gymnasium.Env):
     """One robot of ``robot`` in ``arena``, starting at a random free pose or a named one.
 
@@ -54,32 +78,17 @@ class MazeEnv(gymnasium.Env):
         render_mode: str | None = None,
         render_size: int = 400,
     ) -> None:
-        from embevo.sim.world import BatchWorld
-
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise EmbevoError(
                 f"render_mode: expected 'rgb_array', 'human' or None, got {render_mode!r}"
             )
-        if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-            raise EmbevoError(f"max_steps: expected a positive int, got {max_steps!r}")
-        self.arena = load_arena(arena)
-        self.robot = get_robot(robot)
-        if start != "random":
-            self.arena.pose(start)  # raises for an unknown pose name
-        self.start = start
-        self.max_steps = max_steps
+        self.max_steps = _positive("max_steps", max_steps)
         self.render_mode = render_mode
         self.render_size = render_size
-        self.world = BatchWorld(
-            self.arena,
-            self.robot,
-            1,
-            sensor_noise=sensor_noise,
-            motor_noise=motor_noise,
-            fitness=fitness,
+        noise = {"sensor_noise": sensor_noise, "motor_noise": motor_noise}
+        self.observation_space = _robots_in_copies(
+            self, 1, arena, robot, start, **noise, fitness=fitness
         )
-        n = self.robot.n_sensors
-        self.observation_space = spaces.Box(0.0, 1.0, shape=(n,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._steps = 0
         self._path: list[np.ndarray] = []
@@ -155,13 +164,6 @@ class MazeEnv(gymnasium.Env):
             self._figure = None
 
 
-def _positive(label: str, value: Any) -> int:
-    """``value`` as an int >= 1 (a clear error naming ``label`` otherwise)."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise EmbevoError(f"{label}: expected a positive int, got {value!r}")
-    return int(value)
-
-
 class MazeVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`MazeEnv` stepped together: one robot per copy of the
     arena, all in one :class:`~embevo.sim.world.BatchWorld`, so a step is one kernel call.
@@ -195,8 +197,6 @@ class MazeVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
     ) -> None:
-        from embevo.sim.world import BatchWorld
-
         self.num_envs = _positive("num_envs", num_envs)
         limit = _positive("max_steps", max_steps)
         if max_episode_steps is not None:
@@ -206,23 +206,12 @@ class MazeVectorEnv(VectorEnv):
                 f"render_mode: the vector env draws nothing (expected None, got {render_mode!r});"
                 " MazeEnv draws one robot"
             )
-        self.arena = load_arena(arena)
-        self.robot = get_robot(robot)
-        if start != "random":
-            self.arena.pose(start)  # raises for an unknown pose name
-        self.start = start
         self.max_steps = limit
         self.render_mode = None
-        self.world = BatchWorld(
-            self.arena,
-            self.robot,
-            self.num_envs,
-            sensor_noise=sensor_noise,
-            motor_noise=motor_noise,
-            fitness=fitness,
+        noise = {"sensor_noise": sensor_noise, "motor_noise": motor_noise}
+        self.single_observation_space = _robots_in_copies(
+            self, self.num_envs, arena, robot, start, **noise, fitness=fitness
         )
-        n = self.robot.n_sensors
-        self.single_observation_space = spaces.Box(0.0, 1.0, shape=(n,), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)

@@ -745,6 +745,28 @@ def _record(traj: np.ndarray, i: int, step: int, pos: np.ndarray) -> None:
     traj[i, step, 2] = pos[i, 2]
 
 
+@kernel
+def _slot_begins(
+    lo: int, hi: int, first: int, state: State, traj: np.ndarray, record: bool
+) -> None:
+    """Where a slot (or its part from step ``first``) begins for robots ``lo`` to ``hi - 1``:
+    their poses recorded, and at the slot's first step their controllers' memory cleared."""
+    for i in range(lo, hi):
+        if record:
+            _record(traj, i, 0, state.pos)
+        if first == 0:
+            for k in range(state.memory.shape[1]):
+                state.memory[i, k] = 0.0
+
+
+@kernel
+def _evaluation_begins(lo: int, hi: int, state: State) -> None:
+    """The evaluation period of robots ``lo`` to ``hi - 1`` begins: ``start`` is their pose."""
+    for i in range(lo, hi):
+        for k in range(3):
+            state.start[i, k] = state.pos[i, k]
+
+
 def _step_all(
     outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model, state: State,
     crowd: Crowd, step: int,
@@ -811,17 +833,10 @@ def _slot_independent(
     outputs = np.empty((n, 2))
     rewards = np.empty(n)
     out = np.empty(2)
-    for i in range(lo, hi):
-        if record:
-            _record(traj, i, 0, state.pos)
-        if first == 0:
-            for k in range(state.memory.shape[1]):
-                state.memory[i, k] = 0.0
+    _slot_begins(lo, hi, first, state, traj, record)
     for step in range(first, last):
         if step == recovery:
-            for i in range(lo, hi):
-                for k in range(3):
-                    state.start[i, k] = state.pos[i, k]
+            _evaluation_begins(lo, hi, state)
         for i in range(lo, hi):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -849,17 +864,10 @@ def _slot_shared(
     outputs = np.empty((n, 2))
     out = np.empty(2)
     rewards = np.empty(n)
-    for i in range(n):
-        if record:
-            _record(traj, i, 0, state.pos)
-        if first == 0:
-            for k in range(state.memory.shape[1]):
-                state.memory[i, k] = 0.0
+    _slot_begins(0, n, first, state, traj, record)
     for step in range(first, last):
         if step == recovery:
-            for i in range(n):
-                for k in range(3):
-                    state.start[i, k] = state.pos[i, k]
+            _evaluation_begins(0, n, state)
         for i in range(n):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
