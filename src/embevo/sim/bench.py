@@ -55,7 +55,7 @@ def first_calls() -> dict[str, Any]:
     start = time.perf_counter()
     cpu = time.process_time()
     for n, shared in ((1, False), (PARALLEL_MIN_ROBOTS, False), (2, True)):
-        world = BatchWorld(arena, robot, n, shared=shared)
+        world = BatchWorld(arena, robot, n, shared=shared, parallel=not shared and n > 1)
         world.reset(
             arena.poses[:n] if n <= len(arena.poses) else _free_poses(arena, robot.radius, n, rng)
         )
