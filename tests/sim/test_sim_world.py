@@ -187,19 +187,30 @@ def test_bad_inputs_are_embevo_errors() -> None:
         BatchWorld(MAZE, PAPER, 0)
 
 
-def test_one_thread_threads_and_the_adaptive_choice_give_the_same_results() -> None:
+def test_one_thread_threads_and_the_choice_by_work_size_give_the_same_results(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from embevo.sim import world as world_module
+
     n = 16
     poses, g = free_poses(n, 13), genomes(n, 14)
     results = []
     for parallel in (False, True, None):
         world = BatchWorld(MAZE, PAPER, n, motor_noise=0.05, parallel=parallel)
         world.reset(poses)
-        fits = [world.run_slot(g, 5, 10) for _ in range(40)]  # adaptive: probes both kernels
+        fits = [world.run_slot(g, 5, 10 + 400 * (k % 2)) for k in range(6)]  # small, large
         results.append((np.array(fits), world.poses))
-        if parallel is None:
-            assert all(cost is not None for cost in world._cost.values())
     for fits, poses_now in results[1:]:
         assert np.array_equal(fits, results[0][0]) and np.array_equal(poses_now, results[0][1])
+    # The choice: threads for a slot of THREADS_MIN_WORK robot-steps or more, whatever the load.
+    monkeypatch.setattr(world_module, "thread_count", lambda: 2)
+    monkeypatch.setattr("os.getloadavg", lambda: (9.0, 9.0, 9.0))
+    world = BatchWorld(MAZE, PAPER, n)
+    big = -(-world_module.THREADS_MIN_WORK // n)  # steps that make the work
+    assert world._use_threads(big) and not world._use_threads(big - 1)
+    assert not BatchWorld(MAZE, PAPER, world_module.PARALLEL_MIN_ROBOTS - 1)._use_threads(10**6)
+    monkeypatch.setattr(world_module, "thread_count", lambda: 1)
+    assert not world._use_threads(big)
 
 
 def test_a_world_set_back_to_a_state_goes_on_exactly_as_before():
@@ -226,3 +237,30 @@ def test_a_world_set_back_to_a_state_goes_on_exactly_as_before():
         assert np.array_equal(r1, r2) and np.array_equal(s1, s2) and np.array_equal(w1, w2)
     with pytest.raises(EmbevoError, match="poses"):
         world.set_state({**saved, "poses": np.zeros((2, 3))})
+
+
+def test_a_first_kernel_call_waits_while_another_process_compiles_it() -> None:
+    """Processes starting at once with an empty cache compile each kernel once: while one
+    holds a kernel's compile lock, another's first call of that kernel waits for it (then
+    loads what the first saved)."""
+    import subprocess
+    import sys
+    import time
+
+    from embevo.sim.world import compile_lock
+
+    code = (
+        "from embevo.sim import BatchWorld, load_arena\n"
+        "arena = load_arena('maze')\n"
+        "world = BatchWorld(arena, 'paper-sim', 1)\n"
+        "print('ready', flush=True)\n"
+        "world.reset(arena.poses[:1])\n"
+        "print('done', flush=True)\n"
+    )
+    with compile_lock(K.sense_all):
+        child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.5)
+        assert child.poll() is None  # its first call of sense_all waits for the lock
+    assert child.stdout.readline().strip() == "done"
+    assert child.wait(timeout=120) == 0

@@ -7,6 +7,9 @@ Each size runs the paper-sim robot, each robot in its own copy of the default ma
   everything inside compiled code.
 * ``step.N``: :meth:`BatchWorld.step` once per step, the perceptron computed with numpy in
   Python (what a user stepping the world by hand does).
+* the floor (:func:`floor`): the work a robot-step cannot do without, alone in a bare
+  kernel (:mod:`embevo.sim.floor`), one thread; ``vs_floor`` gives each path's ns per
+  robot-step as a multiple of it (robots in their own arena copies only).
 
 A figure is the median over the repeats of ``N * steps / seconds`` (each repeat runs at least
 ``min_time`` seconds).
@@ -52,7 +55,7 @@ def first_calls() -> dict[str, Any]:
     start = time.perf_counter()
     cpu = time.process_time()
     for n, shared in ((1, False), (PARALLEL_MIN_ROBOTS, False), (2, True)):
-        world = BatchWorld(arena, robot, n, shared=shared)
+        world = BatchWorld(arena, robot, n, shared=shared, parallel=not shared and n > 1)
         world.reset(
             arena.poses[:n] if n <= len(arena.poses) else _free_poses(arena, robot.radius, n, rng)
         )
@@ -60,6 +63,8 @@ def first_calls() -> dict[str, Any]:
         world.run_slot(genomes, 1, 1)
         world.run_slot(genomes, 1, 1, trajectory=True)
         world.step(world.perceptron_outputs(genomes))
+        if not shared:
+            world.reset_robots([0], world.poses[:1])  # a vector env's autoreset of some
     seconds = time.perf_counter() - start
     cpu = time.process_time() - cpu
     dispatchers = [
@@ -67,6 +72,7 @@ def first_calls() -> dict[str, Any]:
         for name in (
             "step_batch",
             "sense_all",
+            "sense_some",
             "slot_independent",
             "slot_shared",
         )
@@ -122,6 +128,22 @@ def _rate(run: Any, robot_steps: int, min_time: float, repeats: int) -> float:
     return float(np.median(rates))
 
 
+def step_path(world: Any, genomes: np.ndarray, steps: int) -> Callable[[], None]:
+    """The step path: ``steps`` calls of ``world.step``, each robot's perceptron computed
+    with numpy in Python from the last readings (what a user stepping the world does)."""
+    n, s = world.n_robots, world.robot.n_sensors
+    weights = genomes.reshape(n, 2, s + 1)
+    w_in, bias = weights[:, :, :s], weights[:, :, s]
+
+    def run() -> None:
+        readings = world.readings
+        for _ in range(steps):
+            outputs = np.tanh(np.einsum("nos,ns->no", w_in, readings) + bias)
+            readings = world.step(outputs)[0]
+
+    return run
+
+
 def run_bench(
     sizes: Sequence[int] = DEFAULT_SIZES,
     min_time: float = 0.5,
@@ -138,7 +160,13 @@ def run_bench(
     import numba
 
     from embevo.sim.radio import free_start_poses
-    from embevo.sim.world import HASH_MIN_ROBOTS, PARALLEL_MIN_ROBOTS, BatchWorld, thread_count
+    from embevo.sim.world import (
+        HASH_MIN_ROBOTS,
+        PARALLEL_MIN_ROBOTS,
+        THREADS_MIN_WORK,
+        BatchWorld,
+        thread_count,
+    )
 
     compile_info = first_calls()
     the_arena = load_arena(arena)
@@ -164,20 +192,18 @@ def run_bench(
                 repeats,
             )  # fmt: skip
         )
-        s = spec.n_sensors
-        weights = genomes.reshape(n, 2, s + 1)
-        w_in, bias = weights[:, :, :s], weights[:, :, s]
-
-        def step_run(w: BatchWorld = world, a: np.ndarray = w_in, b: np.ndarray = bias) -> None:
-            readings = w.readings
-            for _ in range(steps):
-                outputs = np.tanh(np.einsum("nos,ns->no", a, readings) + b)
-                readings = w.step(outputs)[0]
-
+        step_run = step_path(world, genomes, steps)
         result[f"step.{n}"] = round(_rate(step_run, n * steps, min_time, repeats))
     result["ns_per_robot_step"] = {
         key: round(1e9 / value, 1) for key, value in result.items() if value > 0
     }
+    if not shared:  # the floor is that of a robot alone in its arena copy
+        floor_ns = floor(min_time, repeats)
+        result["floor_ns_per_robot_step"] = floor_ns
+        result["vs_floor"] = {
+            key: round(ns / floor_ns["scalar"], 2)
+            for key, ns in result["ns_per_robot_step"].items()
+        }
     world = BatchWorld(the_arena, spec, 1)
     result["conditions"] = {
         "arena": the_arena.name,
@@ -197,7 +223,8 @@ def run_bench(
             f" beyond {SWARM_ROBOTS_PER_FIELD * 3 // 2} robots, copies of '{SWARM_ARENA}' side by"
             f" side, about {SWARM_ROBOTS_PER_FIELD} robots each)"
             if shared
-            else "adaptive: one thread or a thread pool, whichever times faster"
+            else f"by the slot's size: threads from {THREADS_MIN_WORK} robot-steps"
+            f" and {PARALLEL_MIN_ROBOTS} robots, else one thread"
         ),
         "load_average_1min": round(os.getloadavg()[0], 2),
         "cpu_count": os.cpu_count(),
@@ -207,6 +234,61 @@ def run_bench(
         **compile_info,
     }
     return result
+
+
+def floor_inputs(arena: str = DEFAULT_ARENA, seed: int = 0) -> dict[str, Any]:
+    """What :func:`embevo.sim.floor.scalar_floor` takes: the poses of a real slot of 16
+    robots (each in its own copy of ``arena``), each pose's walls (``lo``, ``hi`` into the
+    grid's ``seg_idx``), the grid's walls, the robot model and a genome."""
+    from embevo.sim.world import BatchWorld
+
+    the_arena = load_arena(arena)
+    spec = get_robot(DEFAULT_ROBOT)
+    rng = np.random.default_rng(seed)
+    world = BatchWorld(the_arena, spec, 16, parallel=False)
+    world.reset(_free_poses(the_arena, spec.radius, 16, rng))
+    genomes = rng.uniform(-4.0, 4.0, (16, spec.n_genes))
+    poses = world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS, trajectory=True)[1]
+    poses = np.ascontiguousarray(poses.reshape(-1, 3))
+    geo, model = world._geo, world._model
+    ix = np.clip(np.floor((poses[:, 0] - geo.x0) * geo.inv_h).astype(np.int64), 0, geo.nx - 1)
+    iy = np.clip(np.floor((poses[:, 1] - geo.y0) * geo.inv_h).astype(np.int64), 0, geo.ny - 1)
+    ranges = geo.lists[geo.cell_list[iy * geo.nx + ix]]
+    return {
+        "poses": poses,
+        "lo": ranges[:, 0].astype(np.int64),
+        "hi": ranges[:, 1].astype(np.int64),
+        "segs": geo.segs,
+        "seg_idx": geo.seg_idx,
+        "sensors": model.sensors,
+        "genome": genomes[0],
+        "radius": model.radius,
+        "v_max": model.v_max,
+        "w_max": model.w_max,
+        "dt": model.dt,
+    }
+
+
+def floor(
+    min_time: float = 0.2, repeats: int = 3, arena: str = DEFAULT_ARENA, seed: int = 0
+) -> dict[str, float]:
+    """The floor of a robot-step (:func:`embevo.sim.floor.scalar_floor`: the counted work
+    alone, one robot-step after the other, one thread), in ns per robot-step (wall clock,
+    as the paths, median of ``repeats``), at the poses of a real slot (``walls_per_step``:
+    how many walls their cells list on average)."""
+    from embevo.sim.floor import scalar_floor
+
+    inputs = floor_inputs(arena, seed)
+
+    def run() -> None:
+        scalar_floor(**inputs)
+
+    run()  # compile or load
+    n = len(inputs["poses"])
+    return {
+        "scalar": round(1e9 / _rate(run, n, min_time, repeats), 1),
+        "walls_per_step": round(float(np.mean(inputs["hi"] - inputs["lo"])), 2),
+    }
 
 
 SWARM_ROBOTS_PER_FIELD = 50  # the density of ``embevo bench --swarm``: 50 robots in the field

@@ -7,10 +7,13 @@ once per evaluation slot (:meth:`run_slot`).
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import math
+import os
+import tempfile
 import threading
-import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
@@ -28,9 +31,11 @@ from embevo.sim.controllers import (
 )
 from embevo.sim.robot import RobotSpec, get_robot
 
-PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking numba's pool
-_PROBE_FIRST = 16  # slots between re-timings of the slower kernel (doubling while it loses)
-_PROBE_MAX = 1024
+PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking the thread pool
+# Threads for a slot of at least this many robot-steps (robots x steps): below, handing out
+# the ranges (a Python call each) costs more than the second core gives (measured in
+# benchmarks/threads.py: 32 robots x 120 steps ran 0.85x one thread, 64 x 120 1.3-1.8x).
+THREADS_MIN_WORK = 6000
 HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours by a hash
 # The walls' grid: cells half a reach wide, up to this many (then wider: more walls per
 # cell, but a grid that stays in the cache; measured on swarms of 1024-4096 robots). Only
@@ -59,6 +64,75 @@ def _thread_pool() -> ThreadPoolExecutor:
         if _pool is None or _pool._max_workers != workers:
             _pool = ThreadPoolExecutor(workers, thread_name_prefix="embevo-sim")
         return _pool
+
+
+@contextlib.contextmanager
+def compile_lock(kernel: Any) -> Iterator[None]:
+    """Hold, across the processes of this machine and user, the lock of ``kernel``'s numba
+    disk cache while ``kernel`` is first called in this process.
+
+    Why: several processes started at once with an empty cache (a runner's workers after a
+    fresh install) would each compile the same kernels (seconds of CPU each); under the lock
+    the first compiles and saves each kernel, and the others load it from the cache. A
+    kernel without a disk cache, or a platform without ``fcntl``, takes no lock."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    folder = getattr(getattr(kernel, "stats", None), "cache_path", None)
+    if not folder:
+        yield
+        return
+    digest = hashlib.sha256(str(folder).encode()).hexdigest()[:16]
+    path = os.path.join(tempfile.gettempdir(), f"embevo-numba-{os.getuid()}-{digest}.lock")
+    with open(path, "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _run_ranges(entry: Any, n_robots: int, run: tuple) -> None:
+    """``entry(lo, hi, *run)`` over disjoint robot ranges on the calling thread and the
+    pool's: the same compiled kernel (which releases the GIL), so threads cost no
+    compilation and give the same results. Each thread takes the next range when done (no
+    idle core while a slow range finishes elsewhere), and the calling thread waits only for
+    ranges begun, not for a pool thread that the machine has not run yet (on a busy machine
+    it may wait milliseconds for a core: the calling thread does its share meanwhile)."""
+    edges = np.linspace(0, n_robots, min(n_robots, _CHUNKS_PER_THREAD * thread_count()) + 1)
+    bounds = edges.astype(np.int64).tolist()
+    ranges = list(zip(bounds[:-1], bounds[1:], strict=True))
+    done = threading.Condition()
+    state = {"next": 0, "busy": 0}
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        while True:
+            with done:
+                if state["next"] == len(ranges):
+                    return
+                lo, hi = ranges[state["next"]]
+                state["next"] += 1
+                state["busy"] += 1
+            try:
+                entry(lo, hi, *run)
+            except BaseException as error:  # pragma: no cover - a kernel does not raise
+                errors.append(error)
+            finally:
+                with done:
+                    state["busy"] -= 1
+                    done.notify_all()
+
+    pool = _thread_pool()
+    for _ in range(thread_count() - 1):
+        pool.submit(work)
+    work()
+    with done:
+        done.wait_for(lambda: state["busy"] == 0)
+    if errors:  # pragma: no cover
+        raise errors[0]
 
 
 def grid_layout(arena: Arena, robot: RobotSpec) -> tuple[float, float, int, int]:
@@ -255,10 +329,11 @@ class BatchWorld:
     ``noise_seeds``: one int or ``numpy.random.SeedSequence`` per robot, giving each robot its
     own noise stream, so that a robot's results never depend on its batch; by default robot
     ``i`` gets ``SeedSequence(0).spawn(n)[i]``.
-    ``parallel``: how :meth:`run_slot` runs independent robots: ``None`` (default) picks
-    between one thread and numba's threads by timing both now and then (threads lose badly
-    when other processes keep the cores busy), ``True`` always uses the threads, ``False``
-    never. Results are the same either way.
+    ``parallel``: how :meth:`run_slot` runs independent robots: ``None`` (default) uses
+    threads for a slot of at least :data:`THREADS_MIN_WORK` robot-steps and
+    :data:`PARALLEL_MIN_ROBOTS` robots (by the work's size, whatever the machine's load:
+    the scheduler gives threads a larger share of busy cores too), ``True`` always uses the
+    threads, ``False`` never. Results are the same either way.
     ``controller``, ``hidden``: the robots' controller, whose weights a genome holds:
     ``"perceptron"`` (default), ``"mlp"`` or ``"elman"`` with its hidden layer sizes (see
     `embevo.sim.controllers`); ``n_genes`` is its genome length.
@@ -340,12 +415,7 @@ class BatchWorld:
         self._steps = 0  # step(): steps since the last reset, the reward's `step`
         self._drivers = drivers_for(self._spec, fitness) if drivers is None else drivers
         self.parallel = parallel
-        # Adaptive kernel choice: seconds per robot-step of each kernel (None = not timed yet).
-        self._cost: dict[bool, float | None] = {False: None, True: None}
-        self._calls = 0
-        self._probe_every = _PROBE_FIRST
-        self._next_probe = _PROBE_FIRST
-        self._probing = False
+        self._entries: dict[Any, Any] = {}  # kernel -> its compiled entry (see _call)
 
     # -- set-up --------------------------------------------------------------------------------
 
@@ -430,14 +500,23 @@ class BatchWorld:
         geo = self._geo
         return float(np.mean(geo.lists[geo.cell_list, 1] - geo.lists[geo.cell_list, 0]))
 
-    def seed_noise(self, noise_seeds: Sequence[int | np.random.SeedSequence] | None) -> None:
-        """(Re)start the per-robot noise streams from one seed per robot."""
+    def seed_noise(
+        self,
+        noise_seeds: Sequence[int | np.random.SeedSequence] | None,
+        robots: Sequence[int] | None = None,
+    ) -> None:
+        """(Re)start the per-robot noise streams from one seed per robot (``robots``: of
+        those robots only, one seed each)."""
+        chosen = range(self.n_robots) if robots is None else [int(i) for i in robots]
+        if any(not 0 <= i < self.n_robots for i in chosen):
+            raise EmbevoError(f"robots: expected indices in 0..{self.n_robots - 1}, got {robots!r}")
         if noise_seeds is None:
             seqs = np.random.SeedSequence(0).spawn(self.n_robots)
+            seqs = [seqs[i] for i in chosen]
         else:
-            if len(noise_seeds) != self.n_robots:
+            if len(noise_seeds) != len(chosen):
                 raise EmbevoError(
-                    f"noise_seeds: expected {self.n_robots} seeds (one per robot), got {len(noise_seeds)}"
+                    f"noise_seeds: expected {len(chosen)} seeds (one per robot), got {len(noise_seeds)}"
                 )
             seqs = []
             for k, seed in enumerate(noise_seeds):
@@ -451,7 +530,7 @@ class BatchWorld:
                     raise EmbevoError(
                         f"noise_seeds[{k}]: expected an int >= 0 or a numpy SeedSequence, got {seed!r}"
                     )
-        for i, seq in enumerate(seqs):
+        for i, seq in zip(chosen, seqs, strict=True):
             self._state.rng[i] = seq.generate_state(1, dtype=np.uint64)[0]
 
     # -- state ---------------------------------------------------------------------------------
@@ -490,16 +569,16 @@ class BatchWorld:
                 )
             target[...] = value
 
-    def reset(self, poses: np.ndarray | Sequence[Pose] | Sequence[Sequence[float]]) -> np.ndarray:
-        """Place the robots (``(n, 3)`` x, y, heading in radians, or Poses); return the readings."""
+    def _free_poses(self, poses: Any, n: int) -> np.ndarray:
+        """``poses`` as an ``(n, 3)`` float array, headings in (-pi, pi], each checked free."""
         try:
             array = np.array(poses, dtype=np.float64)
         except (TypeError, ValueError):
             raise EmbevoError(
                 "poses: expected an (n, 3) array of x, y, heading or a list of Pose"
             ) from None
-        if array.shape != (self.n_robots, 3):
-            raise EmbevoError(f"poses: expected shape ({self.n_robots}, 3), got {array.shape}")
+        if array.shape != (n, 3):
+            raise EmbevoError(f"poses: expected shape ({n}, 3), got {array.shape}")
         if not np.all(np.isfinite(array)):
             raise EmbevoError("poses: expected finite numbers")
         array[:, 2] = np.remainder(array[:, 2] + math.pi, 2 * math.pi) - math.pi
@@ -512,6 +591,12 @@ class BatchWorld:
                 f"poses[{i}]: ({x:g}, {y:g}) is not free space in arena {self.arena.name!r}"
                 f" for a robot of radius {radius} m"
             )
+        return array
+
+    def reset(self, poses: np.ndarray | Sequence[Pose] | Sequence[Sequence[float]]) -> np.ndarray:
+        """Place the robots (``(n, 3)`` x, y, heading in radians, or Poses); return the readings."""
+        array = self._free_poses(poses, self.n_robots)
+        radius = self.robot.radius
         if self.shared and self.n_robots > 1:
             diff = array[:, None, :2] - array[None, :, :2]
             dist = np.hypot(diff[..., 0], diff[..., 1]) + np.eye(self.n_robots) * 1e9
@@ -522,12 +607,42 @@ class BatchWorld:
                     f" radius {radius} m need {2 * radius:g} m in a shared arena"
                 )
         self._state.pos[:] = array
-        K.sense_all(*self._bundles())
+        self._call(K.sense_all, *self._bundles())
         self._state.speeds[:] = 0.0
         self._is_reset = True
         self.begin_evaluation()
         self.reset_controllers()
         return self._state.readings.copy()
+
+    def reset_robots(
+        self, robots: Sequence[int] | np.ndarray, poses: np.ndarray | Sequence[Pose]
+    ) -> np.ndarray:
+        """Place only the robots ``robots`` (distinct indices) at ``poses`` (``(k, 3)`` or
+        Poses), as :meth:`reset` places all, and return their readings ``(k, S)``; the
+        others, their noise streams included, go on untouched. Robots in their own arena
+        copies only (a vector env resets some of its robots so; the step counter of
+        :meth:`step`'s rewards is the world's, from its last :meth:`reset`)."""
+        self._require_reset()
+        if self.shared:
+            raise EmbevoError("reset_robots: robots sharing an arena are reset together (reset)")
+        index = np.asarray(robots)
+        if (
+            index.ndim != 1
+            or not np.issubdtype(index.dtype, np.integer)
+            or np.any((index < 0) | (index >= self.n_robots))
+            or len(np.unique(index)) != len(index)
+        ):
+            raise EmbevoError(
+                f"robots: expected distinct indices in 0..{self.n_robots - 1}, got {robots!r}"
+            )
+        index = np.ascontiguousarray(index, dtype=np.int64)
+        st = self._state
+        st.pos[index] = self._free_poses(poses, len(index))
+        st.speeds[index] = 0.0
+        st.start[index] = st.pos[index]
+        st.memory[index] = 0.0
+        self._call(K.sense_some, index, *self._bundles())
+        return st.readings[index]
 
     def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
         """What every kernel takes: the arena, the robot model, the state, the crowd."""
@@ -551,7 +666,7 @@ class BatchWorld:
         if not np.all(np.isfinite(out)):
             raise EmbevoError("outputs: expected finite numbers in [-1, 1]")
         out = np.ascontiguousarray(np.clip(out, -1.0, 1.0))
-        self._drivers.step_batch(out, self._rewards, *self._bundles(), self._steps)
+        self._call(self._drivers.step_batch, out, self._rewards, *self._bundles(), self._steps)
         self._steps += 1
         st = self._state
         return st.readings.copy(), st.speeds.copy(), self._rewards.copy()
@@ -571,10 +686,12 @@ class BatchWorld:
         ``(n, steps + 1, 3)`` from the start pose on. :meth:`run_slot_part` runs a slot in
         pieces with exactly the same results.
         """
+        self._require_reset()
+        g = self._genomes(genomes)
         _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
         steps = int(recovery_steps) + int(evaluation_steps)
-        zero = np.zeros(self.n_robots)
-        return self.run_slot_part(genomes, recovery_steps, 0, steps, zero, trajectory)
+        self._fit[:] = 0.0
+        return self._slot(g, int(recovery_steps), 0, steps, trajectory)
 
     def run_slot_part(
         self,
@@ -601,83 +718,62 @@ class BatchWorld:
         if sums.shape != (self.n_robots,) or not np.all(np.isfinite(sums)):
             raise EmbevoError(f"fitness: expected {self.n_robots} finite numbers, got {fitness!r}")
         self._fit[:] = sums
-        steps = int(stop) - int(start)
+        return self._slot(g, int(recovery_steps), int(start), int(stop), trajectory)
+
+    def _slot(
+        self, g: np.ndarray, recovery_steps: int, start: int, stop: int, trajectory: bool
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Steps ``start`` to ``stop - 1`` of a slot (checked arguments), the rewards added
+        to ``self._fit``: :meth:`run_slot_part`'s result."""
+        steps = stop - start
         traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
-        use_threads = self._use_threads()
-        run = (g, int(recovery_steps), int(start), int(stop), *self._bundles(), traj)
-        run += (bool(trajectory), self._fit)
+        run = (g, recovery_steps, start, stop, *self._bundles(), traj, bool(trajectory), self._fit)
         kernel = self._drivers.slot_shared if self.shared else self._drivers.slot_independent
-        compiled = bool(kernel.signatures)  # a first call (compiling, loading) is not timed
-        start = time.perf_counter()
         if self.shared:
-            kernel(*run)
-        elif use_threads and compiled:
-            # Disjoint robot ranges on the calling thread and the pool's: the same compiled
-            # kernel (which releases the GIL), so threads cost no compilation and give the
-            # same results. Each thread takes the next range when done (no idle core while
-            # a slow range finishes elsewhere).
-            edges = np.linspace(
-                0, self.n_robots, min(self.n_robots, _CHUNKS_PER_THREAD * thread_count()) + 1
-            )
-            bounds = edges.astype(np.int64).tolist()
-            ranges = iter(list(zip(bounds[:-1], bounds[1:], strict=True)))
-            lock = threading.Lock()
-
-            def work() -> None:
-                while True:
-                    with lock:
-                        part = next(ranges, None)
-                    if part is None:
-                        return
-                    kernel(part[0], part[1], *run)
-
-            pool = _thread_pool()
-            jobs = [pool.submit(work) for _ in range(thread_count() - 1)]
-            work()
-            for job in jobs:
-                job.result()
+            self._call(kernel, *run)
+        elif self._use_threads(steps) and kernel in self._entries:  # a first call compiles alone
+            _run_ranges(self._entries[kernel], self.n_robots, run)
         else:
-            kernel(0, self.n_robots, *run)
-        if self.parallel is None and not self.shared and steps > 0 and compiled:
-            self._record_cost(use_threads, (time.perf_counter() - start) / (steps * self.n_robots))
+            self._call(kernel, 0, self.n_robots, *run)
         fit = self._fit.copy()
         return (fit, traj) if trajectory else fit
 
-    def _use_threads(self) -> bool:
-        """Whether this slot runs on numba's threads (see ``parallel`` in the class doc)."""
-        self._probing = False
+    def _call(self, kernel: Any, *args: Any) -> None:
+        """``kernel(*args)``, through the compiled code's own entry after the first call.
+
+        Why: numba's dispatcher finds the machine code for the arguments' types at every
+        call, about a microsecond for each bundle (a named tuple), 3.5 us a call, a fifth of
+        a 1-robot slot. A world hands a kernel arguments of the same types every time (its
+        own arrays, C-contiguous writable float64 genomes, Python ints and bools), so the
+        entry the dispatcher chose the first time (after compiling, with its checks) is
+        kept and called directly; if numba lists no such entry, the dispatcher stays."""
+        entry = self._entries.get(kernel)
+        if entry is not None:
+            entry(*args)
+            return
+        with compile_lock(kernel):
+            kernel(*args)
+        try:
+            signature = tuple(kernel.typeof_pyval(a) for a in args)
+            self._entries[kernel] = kernel.overloads[signature].entry_point
+        except (KeyError, AttributeError):  # pragma: no cover - another numba
+            self._entries[kernel] = kernel
+
+    def _use_threads(self, steps: int) -> bool:
+        """Whether a slot of ``steps`` steps runs on the threads (see ``parallel`` in the
+        class doc)."""
         if self.shared:
             return False
         if self.parallel is not None:
             return self.parallel
-        if self.n_robots < PARALLEL_MIN_ROBOTS or thread_count() < 2:
-            return False
-        serial, threads = self._cost[False], self._cost[True]
-        if serial is None or threads is None:
-            return serial is not None  # time one thread first, then the threads
-        best = threads < serial
-        self._calls += 1
-        if self._calls >= self._next_probe:  # now and then, re-time the slower kernel
-            self._probing = True
-            return not best
-        return best
-
-    def _record_cost(self, threads: bool, cost: float) -> None:
-        """Update one kernel's timing; re-time a kernel that keeps losing less and less often."""
-        old = self._cost[threads]
-        if self._probing or old is None:
-            self._cost[threads] = cost  # a probe: its latest timing counts
-        else:
-            self._cost[threads] = 0.5 * (old + cost)
-        if self._probing:
-            still_slower = self._cost[threads] >= (self._cost[not threads] or 0.0)
-            self._probe_every = (
-                min(2 * self._probe_every, _PROBE_MAX) if still_slower else _PROBE_FIRST
-            )
-            self._next_probe = self._calls + self._probe_every
+        return (
+            thread_count() >= 2
+            and self.n_robots >= PARALLEL_MIN_ROBOTS
+            and self.n_robots * steps >= THREADS_MIN_WORK
+        )
 
     def _genomes(self, genomes: np.ndarray) -> np.ndarray:
-        g = np.ascontiguousarray(genomes, dtype=np.float64)
+        g = np.require(genomes, dtype=np.float64, requirements=["C", "W"])  # one numba type
         if g.shape != (self.n_robots, self.n_genes):
             raise EmbevoError(
                 f"genomes: expected shape ({self.n_robots}, {self.n_genes}) for the"
