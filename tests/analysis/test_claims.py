@@ -111,7 +111,9 @@ def test_the_bootstrap_is_reproducible_and_uses_the_stream_given():
     a = no_validation_loss(values, rng=bootstrap_rng(1))
     b = no_validation_loss(values, rng=bootstrap_rng(1))
     c = no_validation_loss(values, rng=bootstrap_rng(2))
-    assert a == b and a["ci95"] != c["ci95"]
+    # The pooled CI is a t interval over the seeds (no resampling); the seeds' own CIs
+    # resample their runs from the stream given.
+    assert a == b and a["per_seed"][0]["ci95"] != c["per_seed"][0]["ci95"]
 
 
 def test_public_claims_have_exactly_the_promised_keys():

@@ -225,9 +225,13 @@ def test_reproduce_over_seeds_is_the_same_with_one_or_two_jobs_and_resumes(tmp_p
     assert one["seeds"] == [2009, 2010] and [s["seed"] for s in one["per_seed"]] == [2009, 2010]
     assert one["algorithms"] == one["per_seed"][0]["algorithms"]  # the top describes seed 2009
     hall = one["claims"]["larger_hall_of_fame"]
-    assert set(hall) == {"ratio_mean", "ci95", "holds_in", "of", "verdict"} and hall["of"] == 2
+    assert {"ratio_mean", "ci95", "holds_in", "of", "verdict"} <= set(hall) and hall["of"] == 2
     loss = one["claims"]["no_validation_loss"]
-    assert set(loss) == {"effect", "ci95", "margin", "holds_in", "of", "verdict"}
+    assert {"effect", "ci95", "margin", "holds_in", "of", "verdict"} <= set(loss)
+    assert {"by_selection", "margin_sensitivity", "margin_to_hold", "a12", "power"} <= set(loss)
+    assert list(loss["by_selection"]) == ["paper", "fraction", "all", "final", "best-per-run"]
+    for rule in loss["by_selection"].values():
+        assert {"effect", "ci95", "verdict", "holds_in", "of"} <= set(rule)
     assert loss["verdict"] in ("holds", "refuted", "inconclusive")
     md = (tmp_path / "one" / "report.md").read_text()
     assert md.index("## Verdicts") < md.index("## Per seed") < md.index("## The first seed")

@@ -1,38 +1,54 @@
 """The paper's two claims judged across root seeds, each with a 95% CI and a verdict.
 
-- `larger_hall_of_fame`: restart-online's hall of fame is larger than online's. The
-  estimate is the mean over seeds of the ratio of hall-of-fame sizes (challenger over
-  baseline).
+- `larger_hall_of_fame`: restart-online's hall of fame is larger than online's. A seed's
+  estimate is the ratio of hall-of-fame sizes (challenger over baseline); the pooled one is
+  the mean over seeds.
 - `no_validation_loss`: restart-online's validated entries are not worse than online's by
-  more than a margin (a non-inferiority test). The effect of a seed is the difference of
-  the median validation fitness (challenger minus baseline); the pooled effect is the mean
-  of the seeds' effects; the margin is a fraction of the baseline's pooled median.
+  more than a margin (a non-inferiority test). A seed's effect is the difference of the
+  median validation fitness of the selected entries (challenger minus baseline); the
+  pooled effect is the mean of the seeds' effects; the margin is a fraction of the
+  baseline's pooled median (or an absolute number). Judged under every selection rule
+  asked for (`embevo.analysis.selection`), the first (the paper's) being the headline.
 
-Both CIs come from one two-level percentile bootstrap: resample the seeds, then within
-each resampled seed its runs (hall of fame) or its validated entries (validation). The
-same bootstrap within one seed gives that seed's own CI, by which `holds_in` counts the
-seeds where the claim holds alone. The random stream is passed in.
+The data are hierarchical: seeds (independent replicates of the whole experiment), runs
+within a seed (independent given the seed), entries within a run (correlated: one run's
+entries descend from each other). So a seed's own CI resamples its runs (per algorithm),
+and recomputes the whole statistic from them: the hall of fame of the resampled runs, the
+selection, the medians. The pooled CI is a t interval of the mean of the seeds'
+estimates (`pooled_se` says why its variance is what it is). The random stream is
+passed in.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from embevo.analysis import selection as sel
+
 RESAMPLES = 2000
 DEFAULT_MARGIN = 0.10  # of the baseline's pooled median validation fitness
+SENSITIVITY_MARGINS = (0.05, 0.10, 0.20, 0.30)
+CHUNK = 250  # resamples computed at once (memory: CHUNK x entries per array)
+ALPHA = 0.05
 
 EFFECT_NAME = "difference of medians"
 CI_METHOD = (
-    f"95% CIs are percentile bootstraps ({RESAMPLES} resamples, seeded): the seeds are "
-    "resampled, then within each resampled seed its runs (hall of fame) or its validated "
-    "entries (validation); a seed's own CI resamples only within it."
+    "A seed's 95% CI resamples its runs (per algorithm, with replacement; "
+    f"{RESAMPLES} resamples, seeded) and recomputes the whole statistic from them: the hall of "
+    "fame of those runs, the selection, the medians, the ratio (a percentile interval). The "
+    "pooled 95% CI is a t interval (n - 1 degrees of freedom) around the mean of the seeds' "
+    "estimates: the seeds are the replicates; their variance is the spread between them, "
+    "never less than the mean variance their own resampled runs give."
 )
 EFFECT_METHOD = (
     "The validation effect of a seed is the difference of medians (restart minus online) of "
-    "its validated entries' fitness; the pooled effect is the mean of the seeds' effects."
+    "its selected entries' validation fitness; the pooled effect is the mean of the seeds' "
+    "effects. A12 (Vargha-Delaney) is the chance that a restart entry beats an online one "
+    "(0.5: no difference), on the same resampled runs."
 )
 RULES = {
     "larger_hall_of_fame": (
@@ -44,6 +60,11 @@ RULES = {
         "(non-inferior), refuted when it lies wholly below minus the margin, inconclusive otherwise."
     ),
 }
+POWER_METHOD = (
+    "seeds needed: n = ((z(0.975) + z(0.8)) s / d)^2, s the between-seed standard deviation "
+    "of the seeds' estimates, d the distance of the pooled estimate from the verdict's "
+    "threshold (80% power at the two-sided 5% level, the spread taken as known)"
+)
 
 
 def verdict(ci95: Sequence[float], threshold: float) -> str:
@@ -62,46 +83,117 @@ def bootstrap_rng(seed: int, *, cell: int = 0) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0xB007, cell)))
 
 
-def _within(
-    samples: Sequence[tuple[np.ndarray, np.ndarray]],
-    statistic: Callable[[np.ndarray, np.ndarray], np.ndarray],
-    rng: np.random.Generator,
-    resamples: int,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per seed: the statistic on its data, and `resamples` bootstrap replicates of it
-    (baseline and challenger resampled independently, each with replacement)."""
-    estimates = np.empty(len(samples))
-    replicates = np.empty((len(samples), resamples))
-    for s, (base, chal) in enumerate(samples):
-        estimates[s] = statistic(base[None, :], chal[None, :])[0]
-        base_draw = base[rng.integers(len(base), size=(resamples, len(base)))]
-        chal_draw = chal[rng.integers(len(chal), size=(resamples, len(chal)))]
-        replicates[s] = statistic(base_draw, chal_draw)
-    return estimates, replicates
+# -- intervals ------------------------------------------------------------------------
 
 
-def _pooled(replicates: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Two-level replicates of the mean over seeds: resample the seeds, and for each one
-    picked take one of its within-seed replicates at random."""
-    n_seeds, resamples = replicates.shape
-    picked = rng.integers(n_seeds, size=(resamples, n_seeds))
-    column = rng.integers(resamples, size=(resamples, n_seeds))
-    return replicates[picked, column].mean(axis=1)
-
-
-def _ci(values: np.ndarray) -> list[float]:
-    low, high = np.percentile(values, [2.5, 97.5])
+def percentile_ci(values: np.ndarray, level: float = 0.95) -> list[float]:
+    """The percentile interval of bootstrap replicates (NaN replicates left out)."""
+    tail = 50 * (1 - level)
+    low, high = np.nanpercentile(values, [tail, 100 - tail])
     return [float(low), float(high)]
 
 
-def _ratio(base: np.ndarray, chal: np.ndarray) -> np.ndarray:
-    total = base.sum(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(total > 0, chal.sum(axis=1) / np.where(total > 0, total, 1), np.nan)
+def pooled_se(estimates: np.ndarray, variances: np.ndarray) -> tuple[float, int | None]:
+    """(standard error of the mean of the seeds' estimates, its degrees of freedom; None:
+    normal). The variance of one seed's estimate is the larger of the spread between the
+    seeds (n - 1 degrees of freedom) and the mean of the seeds' own variances from their
+    resampled runs: a random-effects model (DerSimonian-Laird, equal weights, tau^2 >= 0).
+    Resampling the runs within a seed underestimates the spread for the selection rules
+    that rank entries across runs (`paper`, `fraction`), so the spread between seeds
+    decides whenever it is the larger; the floor keeps a few seeds that agree by chance
+    from giving too narrow an interval. One seed: its own variance, a normal interval."""
+    n = len(estimates)
+    within = float(np.mean(variances))
+    if n < 2:
+        return math.sqrt(within), None
+    between = float(np.var(estimates, ddof=1))
+    return math.sqrt(max(between, within) / n), n - 1
 
 
-def _median_difference(base: np.ndarray, chal: np.ndarray) -> np.ndarray:
-    return np.median(chal, axis=1) - np.median(base, axis=1)
+def pooled_ci(estimates: np.ndarray, variances: np.ndarray, *, level: float = 0.95) -> list[float]:
+    """The t interval of the mean of the seeds' estimates with `pooled_se`'s error."""
+    mean = float(estimates.mean())
+    se, df = pooled_se(estimates, variances)
+    half = quantile(level, df) * se
+    return [mean - half, mean + half]
+
+
+def quantile(level: float, df: int | None) -> float:
+    """The two-sided `level` quantile of Student's t with `df` degrees of freedom (None: normal)."""
+    from scipy.stats import norm, t
+
+    return float(norm.ppf(0.5 + level / 2) if df is None else t.ppf(0.5 + level / 2, df))
+
+
+def spending_levels(
+    seeds_at_looks: Sequence[int], max_seeds: int, alpha: float = ALPHA
+) -> list[float]:
+    """The confidence level of each look of a sequential design (O'Brien-Fleming-type
+    alpha spending, Lan & DeMets 1983): alpha(t) = 2 - 2 Phi(z(1 - alpha/2) / sqrt(t)) at
+    information t = seeds / max_seeds; look k spends alpha(t_k) - alpha(t_k-1). The spent
+    alphas add up to at most `alpha`, so (union bound) the chance that any look's interval
+    misses is at most `alpha` whatever look the design stops at."""
+    from scipy.stats import norm
+
+    z = norm.ppf(1 - alpha / 2)
+    spent, levels = 0.0, []
+    for n in seeds_at_looks:
+        t = min(n / max_seeds, 1.0)
+        total = float(2 - 2 * norm.cdf(z / math.sqrt(t)))
+        levels.append(1 - max(total - spent, 1e-12))
+        spent = max(spent, total)
+    return levels
+
+
+def power(estimates: np.ndarray, threshold: float) -> dict[str, Any]:
+    """About how many seeds would decide the claim, from the observed between-seed spread."""
+    if len(estimates) < 2:
+        return {"between_seed_sd": None, "distance": None, "seeds_needed": None}
+    s = float(estimates.std(ddof=1))
+    d = abs(float(estimates.mean()) - threshold)
+    needed = None if d == 0 else max(2, math.ceil(((1.959964 + 0.841621) * s / d) ** 2))
+    return {"between_seed_sd": s, "distance": d, "seeds_needed": needed}
+
+
+# -- the resampling units ---------------------------------------------------------------
+
+
+def _counts(rng: np.random.Generator, n_units: int, resamples: int) -> np.ndarray:
+    """(1 + resamples, n): how often each unit is drawn; row 0 the data themselves."""
+    draws = rng.multinomial(n_units, np.full(n_units, 1 / n_units), size=resamples)
+    return np.vstack([np.ones((1, n_units), dtype=np.int64), draws])
+
+
+def _statistics(
+    base: sel.Runs,
+    chal: sel.Runs,
+    rules: Sequence[str],
+    top: int,
+    rng: np.random.Generator,
+    resamples: int,
+) -> dict[str, dict[str, np.ndarray]]:
+    """Per rule, the effect and A12 of the data (index 0) and of `resamples` resamples of
+    the runs (the same resampled runs for every rule)."""
+    cb = _counts(rng, base.n_runs, resamples)
+    cc = _counts(rng, chal.n_runs, resamples)
+    out = {r: {"effect": np.empty(len(cb)), "a12": np.empty(len(cb))} for r in rules}
+    for lo in range(0, len(cb), CHUNK):
+        hi = min(lo + CHUNK, len(cb))
+        for rule in rules:
+            b = sel.selected(base, rule, cb[lo:hi], top)
+            c = sel.selected(chal, rule, cc[lo:hi], top)
+            out[rule]["effect"][lo:hi] = sel.weighted_median(*c) - sel.weighted_median(*b)
+            out[rule]["a12"][lo:hi] = sel.weighted_a12(b, c)
+    return out
+
+
+def _baseline_values(runs: sel.Runs, rule: str, top: int) -> np.ndarray:
+    """The baseline's selected values of one seed (for the pooled median of the margin)."""
+    values, weights = sel.selected(runs, rule, np.ones((1, runs.n_runs), dtype=np.int64), top)
+    return np.repeat(values, weights[0].astype(np.intp))
+
+
+# -- the claims -------------------------------------------------------------------------
 
 
 def larger_hall_of_fame(
@@ -109,23 +201,145 @@ def larger_hall_of_fame(
     *,
     rng: np.random.Generator,
     resamples: int = RESAMPLES,
+    level: float = 0.95,
 ) -> dict[str, Any]:
     """The claim from each seed's hall-of-fame sizes per run: (baseline runs, challenger runs)."""
-    samples = [(np.asarray(b, dtype=float), np.asarray(c, dtype=float)) for b, c in sizes]
-    estimates, replicates = _within(samples, _ratio, rng, resamples)
-    ci95 = _ci(_pooled(replicates, rng))
-    per_seed = [
-        {"ratio": float(estimates[s]), "ci95": _ci(replicates[s])} for s in range(len(samples))
-    ]
-    for seed in per_seed:
-        seed["holds"] = verdict(seed["ci95"], 1.0) == "holds"
+    estimates, variances = np.empty(len(sizes)), np.empty(len(sizes))
+    per_seed = []
+    for s, (b, c) in enumerate(sizes):
+        b, c = np.asarray(b, dtype=float), np.asarray(c, dtype=float)
+        tb, tc = _counts(rng, len(b), resamples) @ b, _counts(rng, len(c), resamples) @ c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = np.where(tb > 0, tc / np.where(tb > 0, tb, 1), np.nan)
+        estimates[s] = ratios[0]
+        variances[s] = _variance(ratios[1:], (len(b) + len(c)) / 2)
+        ci = percentile_ci(ratios[1:])
+        per_seed.append(
+            {"ratio": float(ratios[0]), "ci95": ci, "holds": verdict(ci, 1.0) == "holds"}
+        )
+    ci95 = pooled_ci(estimates, variances, level=level)
     return {
         "ratio_mean": float(estimates.mean()),
         "ci95": ci95,
         "holds_in": sum(s["holds"] for s in per_seed),
         "of": len(per_seed),
         "verdict": verdict(ci95, 1.0),
+        "_se": pooled_se(estimates, variances),
         "per_seed": per_seed,
+    }
+
+
+def _variance(replicates: np.ndarray, n_runs: float) -> float:
+    """A seed's variance from its resampled runs, corrected for resampling few of them
+    (a bootstrap of n units underestimates the variance by (n - 1) / n)."""
+    var = float(np.nanvar(replicates, ddof=1))
+    return var * n_runs / (n_runs - 1) if n_runs > 1 else var
+
+
+def validation_claims(
+    data: Sequence[tuple[sel.Runs, sel.Runs] | None],
+    *,
+    rng: np.random.Generator,
+    rules: Sequence[str] = ("paper",),
+    top: int = 0,
+    margin: float = DEFAULT_MARGIN,
+    margin_abs: float | None = None,
+    resamples: int = RESAMPLES,
+    level: float = 0.95,
+) -> dict[str, Any]:
+    """The non-inferiority claim under each rule from each seed's runs (baseline,
+    challenger; None for a seed without validation): the first rule is the headline.
+    The margin (the same for every rule) is `margin_abs` if given, else `margin` times the
+    baseline's pooled median under the headline rule."""
+    present = [i for i, d in enumerate(data) if d is not None]
+    stats = [_statistics(*data[i], rules, top, rng, resamples) for i in present]
+    headline = rules[0]
+    base_pool = [_baseline_values(data[i][0], headline, top) for i in present]
+    pooled_median = float(np.median(np.concatenate(base_pool))) if present else math.nan
+    absolute = margin_abs if margin_abs is not None else margin * pooled_median
+    by_rule: dict[str, dict[str, Any]] = {}
+    per_seed: list[dict[str, Any] | None] = [None] * len(data)
+    for rule in rules:
+        effects = np.array([st[rule]["effect"][0] for st in stats])
+        a12s = np.array([st[rule]["a12"][0] for st in stats])
+        ok = np.isfinite(effects)
+        units = [(data[i][0].n_runs + data[i][1].n_runs) / 2 for i in present]
+        seed_cis = [
+            percentile_ci(st[rule]["effect"][1:]) if e else None
+            for st, e in zip(stats, ok, strict=True)
+        ]
+        a12_cis = [
+            percentile_ci(st[rule]["a12"][1:]) if e else None
+            for st, e in zip(stats, ok, strict=True)
+        ]
+        effect_var = np.array(
+            [_variance(st[rule]["effect"][1:], u) for st, u in zip(stats, units, strict=True)]
+        )[ok]
+        a12_var = np.array(
+            [_variance(st[rule]["a12"][1:], u) for st, u in zip(stats, units, strict=True)]
+        )[ok]
+        if ok.any():
+            ci95 = pooled_ci(effects[ok], effect_var, level=level)
+            a12_ci = pooled_ci(a12s[ok], a12_var, level=level)
+        else:
+            ci95 = a12_ci = None
+        holds = [ci is not None and verdict(ci, -absolute) == "holds" for ci in seed_cis]
+        by_rule[rule] = {
+            "effect": float(effects[ok].mean()) if ok.any() else None,
+            "ci95": ci95,
+            "verdict": "inconclusive" if ci95 is None else verdict(ci95, -absolute),
+            "holds_in": sum(holds),
+            "of": int(ok.sum()),
+            "a12": {"estimate": float(a12s[ok].mean()) if ok.any() else None, "ci95": a12_ci},
+            "power": power(effects[ok], -absolute),
+            "_se": pooled_se(effects[ok], effect_var) if ok.any() else None,
+        }
+        for k, i in enumerate(present):
+            if not ok[k]:
+                continue
+            item = per_seed[i] if per_seed[i] is not None else {"by_selection": {}}
+            item["by_selection"][sel.rule_name(rule)] = {
+                "effect": float(effects[k]),
+                "ci95": seed_cis[k],
+                "holds": holds[k],
+                "a12": float(a12s[k]),
+                "a12_ci95": a12_cis[k],
+            }
+            per_seed[i] = item
+    head = by_rule[headline]
+    for item in per_seed:
+        if item is not None and sel.rule_name(headline) in item["by_selection"]:
+            first = item["by_selection"][sel.rule_name(headline)]
+            item.update({k: first[k] for k in ("effect", "ci95", "holds", "a12", "a12_ci95")})
+    return {
+        "effect": head["effect"],
+        "ci95": head["ci95"],
+        "margin": None if not present else absolute,
+        "holds_in": head["holds_in"],
+        "of": head["of"],
+        "verdict": head["verdict"],
+        "selection": sel.rule_name(headline),
+        "a12": head["a12"],
+        "power": head["power"],
+        "baseline_median": pooled_median if present else None,
+        "by_rule": by_rule,
+        "per_seed": per_seed,
+    }
+
+
+def margins(
+    claim: dict[str, Any], relative: Sequence[float] = SENSITIVITY_MARGINS
+) -> dict[str, Any]:
+    """The headline verdict at other relative margins, and the smallest relative margin at
+    which no-loss would hold (None when the baseline's median is not positive)."""
+    median, ci = claim["baseline_median"], claim["ci95"]
+    if ci is None or median is None or not median > 0:
+        return {"margin_sensitivity": None, "margin_to_hold": None}
+    return {
+        "margin_sensitivity": {
+            f"{m:g}": {"margin": m * median, "verdict": verdict(ci, -m * median)} for m in relative
+        },
+        "margin_to_hold": max(0.0, -ci[0] / median),
     }
 
 
@@ -136,45 +350,25 @@ def no_validation_loss(
     margin: float = DEFAULT_MARGIN,
     resamples: int = RESAMPLES,
 ) -> dict[str, Any]:
-    """The non-inferiority claim from each seed's validation fitness: (baseline, challenger).
-    `margin` is a fraction of the baseline's pooled median; the result holds it absolute.
-    Seeds without validated entries on either side are left out (`of` counts the rest;
-    their `per_seed` item is None)."""
-    present = [i for i, (b, c) in enumerate(values) if len(b) and len(c)]
-    samples = [
-        (np.asarray(values[i][0], dtype=float), np.asarray(values[i][1], dtype=float))
-        for i in present
+    """The non-inferiority claim from values without run structure (each value its own
+    unit): (baseline, challenger) per seed. `margin` is a fraction of the baseline's pooled
+    median; the result holds it absolute. Seeds without values on either side are left out
+    (`of` counts the rest; their `per_seed` item is None)."""
+    data = [
+        (sel.Runs.of_values(b), sel.Runs.of_values(c)) if len(b) and len(c) else None
+        for b, c in values
     ]
-    if not samples:
-        return {
-            "effect": None,
-            "ci95": None,
-            "margin": None,
-            "holds_in": 0,
-            "of": 0,
-            "verdict": "inconclusive",
-            "per_seed": [None] * len(values),
-        }
-    absolute = margin * float(np.median(np.concatenate([b for b, _ in samples])))
-    estimates, replicates = _within(samples, _median_difference, rng, resamples)
-    ci95 = _ci(_pooled(replicates, rng))
-    per_seed: list[dict[str, Any] | None] = [None] * len(values)
-    for s, i in enumerate(present):
-        seed_ci = _ci(replicates[s])
-        per_seed[i] = {
-            "effect": float(estimates[s]),
-            "ci95": seed_ci,
-            "holds": verdict(seed_ci, -absolute) == "holds",
-        }
-    return {
-        "effect": float(estimates.mean()),
-        "ci95": ci95,
-        "margin": absolute,
-        "holds_in": sum(1 for s in per_seed if s and s["holds"]),
-        "of": len(samples),
-        "verdict": verdict(ci95, -absolute),
-        "per_seed": per_seed,
-    }
+    claim = validation_claims(data, rng=rng, rules=("all",), margin=margin, resamples=resamples)
+    keys = ("effect", "ci95", "margin", "holds_in", "of", "verdict")
+    per_seed = [
+        None if s is None else {"effect": s["effect"], "ci95": s["ci95"], "holds": s["holds"]}
+        for s in claim["per_seed"]
+    ]
+    return {**{k: claim[k] for k in keys}, "per_seed": per_seed}
+
+
+def seed_runs(summary: dict[str, Any], label: str) -> sel.Runs:
+    return sel.Runs.from_summary(summary["runs"][label])
 
 
 def judge(
@@ -184,24 +378,49 @@ def judge(
     *,
     rng: np.random.Generator,
     margin: float = DEFAULT_MARGIN,
+    margin_abs: float | None = None,
+    rules: Sequence[str] = ("paper",),
+    level: float = 0.95,
 ) -> dict[str, dict[str, Any]]:
     """Both claims from the per-seed summaries of `embevo.experiment.sweep.summarise`."""
-    return {
-        "larger_hall_of_fame": larger_hall_of_fame(
-            [
-                (s["hall_of_fame_per_run"][baseline], s["hall_of_fame_per_run"][challenger])
-                for s in summaries
-            ],
-            rng=rng,
-        ),
-        "no_validation_loss": no_validation_loss(
-            [(s["validation"][baseline], s["validation"][challenger]) for s in summaries],
-            rng=rng,
-            margin=margin,
-        ),
-    }
+    hall = larger_hall_of_fame(
+        [
+            (s["hall_of_fame_per_run"][baseline], s["hall_of_fame_per_run"][challenger])
+            for s in summaries
+        ],
+        rng=rng,
+        level=level,
+    )
+    hall["power"] = power(np.array([s["ratio"] for s in hall["per_seed"]]), 1.0)
+    data = []
+    for s in summaries:
+        b, c = seed_runs(s, baseline), seed_runs(s, challenger)
+        data.append(
+            None if not (np.isfinite(b.value).any() and np.isfinite(c.value).any()) else (b, c)
+        )
+    top = summaries[0]["validation_top"] if summaries else 0
+    loss = validation_claims(
+        data, rng=rng, rules=rules, top=top, margin=margin, margin_abs=margin_abs, level=level
+    )
+    return {"larger_hall_of_fame": hall, "no_validation_loss": loss}
 
 
 def public(claims: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """The claims without their per-seed parts: the keys `report.json` promises."""
-    return {name: {k: v for k, v in c.items() if k != "per_seed"} for name, c in claims.items()}
+    """The claims without their per-seed and working parts: the keys `report.json`
+    promises (`no_validation_loss` gains `by_selection`, `margin_sensitivity` and
+    `margin_to_hold` when judged by `judge`)."""
+    out = {}
+    for name, claim in claims.items():
+        item = {
+            k: v
+            for k, v in claim.items()
+            if k not in ("per_seed", "by_rule", "baseline_median") and not k.startswith("_")
+        }
+        if "by_rule" in claim:
+            item["by_selection"] = {
+                sel.rule_name(rule): {k: v for k, v in c.items() if not k.startswith("_")}
+                for rule, c in claim["by_rule"].items()
+            }
+            item.update(margins(claim))
+        out[name] = item
+    return out

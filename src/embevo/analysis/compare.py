@@ -26,7 +26,7 @@ def build_comparison(store: Store) -> dict[str, Any]:
     config = store.config()
     labels = list(config.algorithms)
     tail = max(1, config["slots"] // 10)
-    from embevo.experiment.validate import current_validation
+    from embevo.experiment.validate import current_validation, protocol
 
     values = {label: current_validation(store, label) for label in labels}
     algorithms = {}
@@ -66,7 +66,7 @@ def build_comparison(store: Store) -> dict[str, Any]:
         for label in labels[1:]
         if values[label] and values[first]
     }
-    report["protocol"] = config.to_dict()
+    report["protocol"] = protocol(store)
     return report
 
 

@@ -31,7 +31,11 @@ def _quartiles(values: list[float]) -> dict[str, Any]:
 
 
 def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str, Any]:
+    """One experiment's numbers: the validation quartiles are of the paper's selection (the
+    best `top` of the current validation)."""
     from scipy.stats import mannwhitneyu
+
+    from embevo.experiment.validate import current_validation, protocol
 
     config = store.config()
     algorithms: dict[str, Any] = {}
@@ -39,7 +43,7 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
     for label in config.algorithms:
         found = longest_reign_run(store, label)
         longest = None if found is None else found[0]
-        values[label] = [v for _, v in store.validation(label)]
+        values[label] = current_validation(store, label)
         algorithms[label] = {
             "hall_of_fame_size": store.hall_of_fame_size(label),
             "validation": _quartiles(values[label]),
@@ -66,7 +70,7 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
         else:
             report["mann_whitney_p"] = None
     report["wall_seconds"] = wall_seconds
-    report["protocol"] = config.to_dict()
+    report["protocol"] = protocol(store)
     return report
 
 
@@ -131,7 +135,9 @@ def _seed_table(report: dict[str, Any]) -> list[str]:
         lines.append(
             f"| re-evaluations in it | {_fmt(lo.get('reevaluations'))} | {_fmt(lr.get('reevaluations'))} | 64 | at most 7 |"
         )
-        lines.append(f"| Mann-Whitney p (validation) | | {_p(report.get('mann_whitney_p'))} | | |")
+        lines.append(
+            f"| Mann-Whitney p, entry-level (descriptive) | | {_p(report.get('mann_whitney_p'))} | | |"
+        )
         lines += ["", "### What this seed shows", ""]
         lines += _findings(report)
     return lines
@@ -148,17 +154,17 @@ def _findings(report: dict[str, Any]) -> list[str]:
         )
     mo, mr = online["validation"]["median"], restart["validation"]["median"]
     pval = report.get("mann_whitney_p")
-    if mo is not None and mr is not None and pval is not None:
-        if pval < 0.05:
-            better = "restart" if mr > mo else "online"
-            out.append(
-                f"- The validation fitness differs significantly (p = {pval:.3g}): {better} is better "
-                f"(medians restart {mr:.2f}, online {mo:.2f})."
+    if mo is not None and mr is not None:
+        out.append(
+            f"- Median validation fitness of the best entries: restart {mr:.2f}, online {mo:.2f}."
+            + (
+                f" The entry-level Mann-Whitney p ({pval:.3g}) is descriptive only: it treats "
+                "the entries as independent, but one run's entries descend from each other, so "
+                "it overstates the evidence; the claims are judged on resampled runs."
+                if pval is not None
+                else ""
             )
-        else:
-            out.append(
-                f"- No significant difference in validation fitness (p = {pval:.3g}; medians restart {mr:.2f}, online {mo:.2f}); the paper reported no loss."
-            )
+        )
     lo, lr = online["longest_reign"], restart["longest_reign"]
     if lo and lr:
         out.append(
@@ -195,6 +201,7 @@ def build_seeds_report(
     """`report.json` of `embevo reproduce --seeds N`: the first seed's keys at the top (as
     a single-seed report), then every seed's, and the claims across them."""
     from embevo.analysis import claims as claim_rules
+    from embevo.analysis.selection import RULE_TEXT
 
     per_seed = []
     for k, summary in enumerate(summaries):
@@ -220,12 +227,20 @@ def build_seeds_report(
             "ci95": claim_rules.CI_METHOD,
             "effect": claim_rules.EFFECT_METHOD,
             "rules": claim_rules.RULES,
+            "selection": RULE_TEXT,
+            "power": claim_rules.POWER_METHOD,
         },
     }
 
 
 def _ci(ci: list[float] | None, digits: int = 2) -> str:
     return "-" if ci is None else f"[{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+
+
+def _a12(a12: dict[str, Any] | None) -> str:
+    if not a12 or a12.get("estimate") is None:
+        return "-"
+    return f"{a12['estimate']:.2f} {_ci(a12['ci95'])}"
 
 
 def _verdicts(report: dict[str, Any]) -> list[str]:
@@ -236,9 +251,71 @@ def _verdicts(report: dict[str, Any]) -> list[str]:
         f"| larger_hall_of_fame | {PAPER_CLAIMS['larger_hall_of_fame']} | mean ratio restart/online "
         f"{_fmt(hall['ratio_mean'])} {_ci(hall['ci95'])} | {hall['holds_in']} of {hall['of']} seeds | **{hall['verdict']}** |",
         f"| no_validation_loss | {PAPER_CLAIMS['no_validation_loss']} | effect restart - online "
-        f"{_fmt(loss['effect'])} {_ci(loss['ci95'])}, margin {_fmt(loss['margin'])} | "
+        f"{_fmt(loss['effect'])} {_ci(loss['ci95'])}, margin {_fmt(loss['margin'])}; "
+        f"A12 {_a12(loss.get('a12'))} | "
         f"{loss['holds_in']} of {loss['of']} seeds | **{loss['verdict']}** |",
     ]
+
+
+def selection_table(loss: dict[str, Any]) -> list[str]:
+    """no_validation_loss under each selection rule, and whether its verdict depends on it."""
+    rules = loss.get("by_selection") or {}
+    if not rules:
+        return []
+    lines = [
+        "| selection | effect restart - online [95% CI] | A12 [95% CI] | holds in | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    for name, c in rules.items():
+        lines.append(
+            f"| `{name}` | {_fmt(c['effect'])} {_ci(c['ci95'])} | {_a12(c.get('a12'))} | "
+            f"{c['holds_in']} of {c['of']} seeds | {c['verdict']} |"
+        )
+    verdicts = {c["verdict"] for c in rules.values()}
+    head = loss.get("selection", next(iter(rules)))
+    if len(rules) == 1:
+        sentence = "Only one selection rule was judged."
+    elif len(verdicts) == 1:
+        sentence = (
+            f"The verdict does not depend on the selection rule: {verdicts.pop()} under every one."
+        )
+    else:
+        others = ", ".join(f"`{n}` {c['verdict']}" for n, c in rules.items() if n != head)
+        sentence = (
+            f"The verdict depends on the selection rule: `{head}` (the headline) gives "
+            f"{rules[head]['verdict']}, {others}."
+        )
+    return lines + ["", sentence]
+
+
+def margin_lines(loss: dict[str, Any]) -> list[str]:
+    """The headline verdict at other margins, and the margin at which it would hold."""
+    out = []
+    sens = loss.get("margin_sensitivity")
+    if sens:
+        shown = ", ".join(
+            f"{float(k):.0%} ({v['margin']:.2f}): {v['verdict']}" for k, v in sens.items()
+        )
+        out.append(f"- The margin as a sensitivity (share of online's median): {shown}.")
+    if loss.get("margin_to_hold") is not None:
+        out.append(
+            f"- No-loss would hold at a margin above {loss['margin_to_hold']:.1%} of online's "
+            "median (the smallest relative margin the CI clears)."
+        )
+    return out
+
+
+def power_line(name: str, claim: dict[str, Any], what: str) -> str:
+    p = claim.get("power") or {}
+    if p.get("between_seed_sd") is None:
+        return f"- Power ({name}): needs two seeds or more."
+    needed = p["seeds_needed"]
+    about = "-" if needed is None else f"about {needed}"
+    return (
+        f"- Power ({name}): from the between-seed spread (sd {p['between_seed_sd']:.2f} of the "
+        f"seeds' {what}, {p['distance']:.2f} from its threshold), {about} seeds would decide "
+        "it at this margin (80% power)."
+    )
 
 
 _AGREEMENT = {
@@ -261,8 +338,8 @@ def agreement_sentence(report: dict[str, Any]) -> str:
 def _per_seed_table(report: dict[str, Any]) -> list[str]:
     lines = [
         "| seed | hall of fame online | restart | ratio [95% CI] | validation online: median (q1-q3) | restart | "
-        "effect [95% CI] | Mann-Whitney p | longest reign online / restart (slots) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "effect [95% CI] | A12 [95% CI] | Mann-Whitney p (entry-level, descriptive) | longest reign online / restart (slots) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
 
     def quart(v: dict[str, Any]) -> str:
@@ -274,17 +351,36 @@ def _per_seed_table(report: dict[str, Any]) -> list[str]:
         reigns = " / ".join(
             _fmt((a["longest_reign"] or {}).get("slots")) for a in (online, restart)
         )
+        a12 = {"estimate": loss.get("a12"), "ci95": loss.get("a12_ci95")}
         lines.append(
             f"| {s['seed']} | {online['hall_of_fame_size']} | {restart['hall_of_fame_size']} | "
             f"{_fmt(hall['ratio'])} {_ci(hall['ci95'])} | {quart(online['validation'])} | "
             f"{quart(restart['validation'])} | {_fmt(loss.get('effect'))} {_ci(loss.get('ci95'))} | "
-            f"{_p(s.get('mann_whitney_p'))} | {reigns} |"
+            f"{_a12(a12)} | {_p(s.get('mann_whitney_p'))} | {reigns} |"
         )
     return lines
 
 
+def _sequential_lines(report: dict[str, Any]) -> list[str]:
+    seq = report.get("sequential")
+    if not seq:
+        return []
+    looks = "; ".join(
+        f"{look['seeds']} seeds at {look['level']:.4%}: "
+        + ", ".join(f"{k} {v}" for k, v in look["verdicts"].items())
+        for look in seq["looks"]
+    )
+    return [
+        "",
+        f"Seeds chosen by the data (`--seeds auto`, batches of {seq['batch']}, at most "
+        f"{seq['max_seeds']}): {seq['seeds_used']} seeds used; stopped because {seq['stopped']}. "
+        f"{seq['method']} Looks: {looks}. The verdicts above are the last look's.",
+    ]
+
+
 def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
-    """`report.md`: the verdicts beside the paper's, the per-seed table, the first seed."""
+    """`report.md`: the verdicts beside the paper's, the rules and margins, the per-seed
+    table, the first seed."""
     seeds = report["seeds"]
     lines = ["# Reproduction of (1+1)-restart-online (Montanier & Bredeche, 2009)", ""]
     if report.get("partial"):
@@ -303,7 +399,10 @@ def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     lines[-1] += f" Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
     lines += ["", f"## Verdicts across {plural(len(seeds), 'seed')}", ""] + _verdicts(report)
     lines += ["", agreement_sentence(report)]
+    lines += _sequential_lines(report)
     methods = report["methods"]
+    claims = report["claims"]
+    loss = claims["no_validation_loss"]
     lines += [
         "",
         f"- larger_hall_of_fame {methods['rules']['larger_hall_of_fame']}",
@@ -311,7 +410,19 @@ def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
         f"{report['protocol_margin_text']}.",
         f"- {methods['effect']}",
         f"- {methods['ci95']} A seed counts in 'holds in' when its own CI passes the same rule.",
+        power_line("larger_hall_of_fame", claims["larger_hall_of_fame"], "ratios"),
+        power_line("no_validation_loss", loss, "effects"),
+        *margin_lines(loss),
     ]
+    table = selection_table(loss)
+    if table:
+        rules = methods.get("selection", {})
+        lines += ["", "## no_validation_loss under each selection rule", ""] + table
+        lines += [""] + [f"- `{n}`: {rules.get(n, '')}." for n in loss["by_selection"]]
+        lines.append(
+            "- Every rule is judged against the same margin, on the same resampled runs; "
+            "the headline is the first rule."
+        )
     lines += ["", "## Per seed", ""] + _per_seed_table(report)
     lines += ["", f"## The first seed ({seeds[0]})"] + _seed_table(report)
     lines += ["", "## Figures", ""]
@@ -320,16 +431,52 @@ def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
     return "\n".join(lines)
 
 
-def write_seeds_report(
-    folder: Path, report: dict[str, Any], figures: list[Path], *, margin_fraction: float
-) -> None:
-    text = (
-        f"{margin_fraction:.0%} of online's pooled median validation fitness "
-        f"(`--margin {margin_fraction:g}`)"
+def margin_text(plan: dict[str, Any]) -> str:
+    """The margin of a plan in words."""
+    if plan.get("margin_abs") is not None:
+        return f"{plan['margin_abs']:g} fitness units (`--margin-abs {plan['margin_abs']:g}`)"
+    return (
+        f"{plan['margin']:.0%} of online's pooled median validation fitness "
+        f"(`--margin {plan['margin']:g}`)"
     )
+
+
+def write_seeds_report(
+    folder: Path, report: dict[str, Any], figures: list[Path], *, plan: dict[str, Any]
+) -> None:
     (folder / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (folder / "report.md").write_text(
-        seeds_markdown({**report, "protocol_margin_text": text}, figures)
+        seeds_markdown({**report, "protocol_margin_text": margin_text(plan)}, figures)
+    )
+
+
+def plan_rules(plan: dict[str, Any], cell: int = 0) -> list[str]:
+    """The selection rules a plan judges: its own, else its cell's config's."""
+    from embevo.analysis.selection import parse_selection
+
+    text = plan.get("selection") or plan["cells"][cell]["config"]["validation"].get(
+        "selection", "paper"
+    )
+    return parse_selection(text)
+
+
+def judge_plan(
+    plan: dict[str, Any], summaries: list[dict[str, Any]], *, cell: int = 0, level: float = 0.95
+) -> dict[str, dict[str, Any]]:
+    """The claims of a plan's cell over these seeds, with the plan's rules and margin."""
+    from embevo.analysis.claims import bootstrap_rng, judge
+    from embevo.experiment.sweep import compared_labels
+
+    baseline, challenger = plan.get("compared") or compared_labels(plan["cells"][cell]["config"])
+    return judge(
+        summaries,
+        baseline,
+        challenger,
+        rng=bootstrap_rng(plan["seeds"][0], cell=cell),
+        margin=plan["margin"],
+        margin_abs=plan.get("margin_abs"),
+        rules=plan_rules(plan, cell),
+        level=level,
     )
 
 
@@ -340,22 +487,24 @@ def write_reproduce_report(
     *,
     wall_seconds: float | None = None,
     started: float | None = None,
+    sequential: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Judge the claims over the finished seeds of a reproduce folder, draw the figures
     (the first seed's and the two across seeds) and write `report.json` and `report.md`."""
     from embevo.analysis import claim_figures
-    from embevo.analysis.claims import bootstrap_rng, judge
     from embevo.analysis.plots import all_figures
 
     if not summaries:
         from embevo.errors import EmbevoError
 
         raise EmbevoError(f"{folder}: no seed has finished yet (go on with --resume {folder})")
-    claims = judge(
-        summaries, "online", "restart", rng=bootstrap_rng(plan["seeds"][0]), margin=plan["margin"]
-    )
+    claims = judge_plan(plan, summaries)
+    if sequential is not None:
+        apply_level(claims, sequential["looks"][-1]["level"])
     partial = len(summaries) < len(plan["seeds"])
     report = build_seeds_report(summaries, claims, wall_seconds=wall_seconds, partial=partial)
+    if sequential is not None:
+        report["sequential"] = sequential
     seeds = report["seeds"]
     figures = [
         claim_figures.ratio_figure(
@@ -371,7 +520,30 @@ def write_reproduce_report(
         import time
 
         report["wall_seconds"] = time.perf_counter() - started
-    write_seeds_report(
-        folder, report, [f for f in figures if f is not None], margin_fraction=plan["margin"]
-    )
+    write_seeds_report(folder, report, [f for f in figures if f is not None], plan=plan)
     return report
+
+
+def apply_level(claims: dict[str, dict[str, Any]], level: float) -> None:
+    """The verdicts of `claims` at a sequential look's confidence level (the same pooled
+    estimate and standard error, a wider interval): `ci95` stays the 95% interval, the
+    verdict and `ci_level` are the look's."""
+    from embevo.analysis.claims import quantile, verdict
+
+    hall = claims["larger_hall_of_fame"]
+    loss = claims["no_validation_loss"]
+    targets = [(hall, hall, 1.0)]
+    if loss["margin"] is not None:
+        targets += [(c, c, -loss["margin"]) for c in loss["by_rule"].values()]
+    for claim, source, threshold in targets:
+        mean = source.get("ratio_mean", source.get("effect"))
+        if mean is None or source.get("_se") is None:
+            continue
+        se, df = source["_se"]
+        half = quantile(level, df) * se
+        ci = [mean - half, mean + half]
+        claim["ci_level"] = {"level": level, "ci": ci}
+        claim["verdict"] = verdict(ci, threshold)
+    head = next(iter(loss["by_rule"].values()))
+    if "ci_level" in head:
+        loss["verdict"], loss["ci_level"] = head["verdict"], head["ci_level"]

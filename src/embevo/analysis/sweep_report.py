@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from embevo.analysis import claims as claim_rules
-from embevo.analysis.report import _ci, _fmt
+from embevo.analysis.report import _a12, _ci, _fmt, judge_plan, margin_lines
 from embevo.text import plural
 
 
@@ -26,13 +26,7 @@ def build_sweep(folder: Path, plan: dict[str, Any]) -> dict[str, Any]:
         sizes.append(sum(s.get("disk_bytes") or 0 for s in summaries))
         if len(summaries) < len(plan["seeds"]):
             continue
-        claims = claim_rules.judge(
-            summaries,
-            baseline,
-            challenger,
-            rng=claim_rules.bootstrap_rng(plan["seeds"][0], cell=index),
-            margin=plan["margin"],
-        )
+        claims = judge_plan(plan, summaries, cell=index)
         cell = plan["cells"][index]
         cells.append(
             {
@@ -47,6 +41,7 @@ def build_sweep(folder: Path, plan: dict[str, Any]) -> dict[str, Any]:
         "seeds": plan["seeds"],
         "compared": {"baseline": baseline, "challenger": challenger},
         "margin_fraction": plan["margin"],
+        "margin_abs": plan.get("margin_abs"),
         "partial": len(cells) < len(plan["cells"]),
         "cells": cells,
         "cost": {
@@ -101,6 +96,7 @@ def sweep_markdown(sweep: dict[str, Any], plan: dict[str, Any], figures: list[Pa
             f" | {_fmt(loss['effect'])} {_ci(loss['ci95'])} | {_fmt(loss['margin'])} | {loss['holds_in']}/{loss['of']}"
             f" | {loss['verdict']} |"
         )
+    lines += _by_selection(sweep, keys)
     cost = sweep["cost"]
     if cost["seconds_per_cell_median"] is not None:
         lines += [
@@ -128,3 +124,39 @@ def write_sweep_report(folder: Path, plan: dict[str, Any]) -> dict[str, Any]:
     figures = sweep_figures(sweep, folder) if sweep["cells"] else []
     (folder / "report.md").write_text(sweep_markdown(sweep, plan, figures))
     return sweep
+
+
+def _by_selection(sweep: dict[str, Any], keys: list[str]) -> list[str]:
+    """Each cell's no_validation_loss under every selection rule (effect, A12, verdict),
+    and its headline verdict at the other margins."""
+    cells = [c for c in sweep["cells"] if c["claims"]["no_validation_loss"].get("by_selection")]
+    if not cells:
+        return []
+    rules = list(cells[0]["claims"]["no_validation_loss"]["by_selection"])
+    lines = [
+        "",
+        "## no_validation_loss under each selection rule",
+        "",
+        "| " + " | ".join(keys) + " | " + " | ".join(f"`{r}`" for r in rules) + " |",
+        "|" + "---|" * (len(keys) + len(rules)),
+    ]
+    for cell in cells:
+        loss = cell["claims"]["no_validation_loss"]
+        shown = [
+            f"{_fmt(c['effect'])} {_ci(c['ci95'])}, A12 {_a12(c.get('a12'))}: {c['verdict']}"
+            for c in (loss["by_selection"][r] for r in rules)
+        ]
+        lines.append(
+            "| "
+            + " | ".join(str(cell["params"][k]) for k in keys)
+            + " | "
+            + " | ".join(shown)
+            + " |"
+        )
+    lines += ["", "Margins, cell by cell (the headline rule):", ""]
+    for cell in cells:
+        params = ", ".join(f"{k}={cell['params'][k]}" for k in keys)
+        lines += [f"- {params}:"] + [
+            "  " + line for line in margin_lines(cell["claims"]["no_validation_loss"])
+        ]
+    return lines

@@ -286,6 +286,7 @@ def _print_sweep(folder: Path, sweep: dict) -> None:
 
 QUICK_SEEDS = 3
 DEFAULT_SEEDS = 10
+MAX_AUTO_SEEDS = 60
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -297,39 +298,114 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     if args.resume:
-        if args.out or args.quick or args.seeds is not None or args.margin is not None:
+        given = (args.out, args.quick, args.seeds, args.margin, args.margin_abs, args.selection)
+        if any(g is not None and g is not False for g in given) or args.max_seeds is not None:
             raise EmbevoError(
-                "--resume takes the protocol from the folder's plan; give no --out, --quick, --seeds or --margin"
+                "--resume takes the protocol from the folder's plan; give no --out, --quick, "
+                "--seeds, --max-seeds, --margin, --margin-abs or --selection"
             )
         folder = Path(_usable(args.resume, "--resume"))
         plan = sets.load_plan(folder, "reproduce")
     else:
+        if args.margin is not None and args.margin_abs is not None:
+            raise EmbevoError(
+                "give --margin (a fraction) or --margin-abs (fitness units), not both"
+            )
+        if args.max_seeds is not None and args.seeds != "auto":
+            raise EmbevoError("--max-seeds goes with --seeds auto")
+        validation = {"selection": args.selection} if args.selection else {}
         if args.quick:
-            config = paper_config(name="paper-quick", runs=3, slots=60, validation={"top": 50})
+            config = paper_config(
+                name="paper-quick", runs=3, slots=60, validation={"top": 50, **validation}
+            )
         else:
-            config = paper_config()
-        n = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick else DEFAULT_SEEDS)
+            config = paper_config(validation=validation) if validation else paper_config()
+        auto = args.seeds == "auto"
+        default = QUICK_SEEDS if args.quick else DEFAULT_SEEDS
+        n = default if args.seeds is None or auto else args.seeds
+        cap = args.max_seeds if args.max_seeds is not None else MAX_AUTO_SEEDS
         folder = Path(args.out) if args.out else _default_folder(config["name"])
         check_out_path(folder)
         plan = {
             "kind": "reproduce",
-            "seeds": sets.seed_list(config["seed"], n),
+            "seeds": sets.seed_list(config["seed"], min(n, cap) if auto else n),
             "margin": DEFAULT_MARGIN if args.margin is None else args.margin,
+            "margin_abs": args.margin_abs,
             "grid": {},
             "cells": [{"params": {}, "folder": "", "config": config.to_dict()}],
         }
+        if auto:
+            plan["auto"] = {"batch": min(n, cap), "max_seeds": cap}
         sets.write_plan(folder, plan)
     if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
         import threading
 
         threading.Thread(target=_load_report_modules, daemon=True).start()
-    sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
-    summaries = dict(sets.finished_summaries(folder, plan))
-    report = write_reproduce_report(folder, plan, summaries[0], started=start)
+    sequential = None
+    while True:
+        sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+        summaries = dict(sets.finished_summaries(folder, plan))[0]
+        if "auto" not in plan:
+            break
+        sequential, more = _next_look(plan, summaries, time.perf_counter() - start)
+        if not more:
+            break
+        plan["seeds"] = sets.seed_list(plan["seeds"][0], more)
+        sets.write_json(folder / sets.PLAN, plan)
+        _say(args, f"undecided at {len(summaries)} seeds: going on to {more}")
+    report = write_reproduce_report(folder, plan, summaries, started=start, sequential=sequential)
     if not args.quiet:
         _print_verdicts(folder, report)
+        if sequential is not None:
+            print(
+                f"  seeds auto: {sequential['seeds_used']} seeds, stopped because "
+                f"{sequential['stopped']}; {sequential['seconds']:.0f} s"
+            )
         print(f"  wall time {report['wall_seconds']:.1f} s")
     return 0
+
+
+def _next_look(plan: dict, summaries: list, seconds: float) -> tuple[dict, int]:
+    """The sequential design of `--seeds auto` at its latest look: (what report.json records
+    in `sequential`, how many seeds to run next; 0 to stop). Every look judges the two
+    claims at its alpha-spending level; it stops when neither is inconclusive or at the cap."""
+    from embevo.analysis.claims import spending_levels
+    from embevo.analysis.report import apply_level, judge_plan
+
+    auto = plan["auto"]
+    batch, cap = auto["batch"], auto["max_seeds"]
+    looks_at = list(range(batch, len(summaries) + 1, batch))
+    if looks_at[-1] != len(summaries):
+        looks_at.append(len(summaries))
+    levels = spending_levels(looks_at, cap)
+    looks = []
+    for n, level in zip(looks_at, levels, strict=True):
+        claims = judge_plan(plan, summaries[:n])
+        apply_level(claims, level)
+        looks.append(
+            {"seeds": n, "level": level, "verdicts": {k: c["verdict"] for k, c in claims.items()}}
+        )
+    decided = all(v != "inconclusive" for v in looks[-1]["verdicts"].values())
+    at_cap = len(summaries) >= cap
+    stopped = (
+        "every verdict is decided" if decided else (f"the cap of {cap} seeds" if at_cap else "")
+    )
+    record = {
+        "batch": batch,
+        "max_seeds": cap,
+        "seeds_used": len(summaries),
+        "stopped": stopped or "not yet",
+        "looks": looks,
+        "seconds": seconds,
+        "method": (
+            "Each look judges both claims at its own confidence level, O'Brien-Fleming-type "
+            "alpha spending (Lan-DeMets) over the looks up to the cap: the levels' alphas add "
+            "up to at most 5%, so the chance of any wrong verdict over the looks stays at most "
+            "5% per claim."
+        ),
+    }
+    more = 0 if stopped else min(len(summaries) + batch, cap)
+    return record, more
 
 
 def _load_report_modules() -> None:
@@ -348,6 +424,57 @@ def _fraction(text: str) -> float:
     if not 0 <= value < 1:
         raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1), got {value}")
     return value
+
+
+def _seeds(text: str) -> int | str:
+    """An argparse type: a count of seeds >= 1, or `auto`."""
+    return "auto" if text.strip() == "auto" else _count(1)(text)
+
+
+def _selection(text: str) -> str:
+    """An argparse type: RULE[,RULE...] (embevo.analysis.selection)."""
+    from embevo.analysis.selection import parse_selection
+
+    try:
+        return ",".join(parse_selection(text, where="--selection"))
+    except EmbevoError as error:
+        raise argparse.ArgumentTypeError(str(error).removeprefix("--selection: ")) from None
+
+
+def _number(text: str) -> float:
+    """An argparse type: a finite number >= 0."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def _add_claim_options(p: argparse.ArgumentParser, baseline: str) -> None:
+    """--margin, --margin-abs and --selection of reproduce and sweep."""
+    p.add_argument(
+        "--margin",
+        type=_fraction,
+        help="non-inferiority margin of no_validation_loss, a fraction of "
+        f"{baseline} pooled median validation fitness (default 0.1)",
+    )
+    p.add_argument(
+        "--margin-abs",
+        type=_number,
+        metavar="UNITS",
+        help="the non-inferiority margin in fitness units instead of --margin",
+    )
+    p.add_argument(
+        "--selection",
+        type=_selection,
+        metavar="RULE[,RULE...]",
+        help="the selection rules of no_validation_loss, the first the headline: paper, "
+        "fraction[:F], all, final, best-per-run (default all five, paper first)",
+    )
 
 
 def default_jobs() -> int:
@@ -426,15 +553,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--seeds",
-        type=_count(1),
-        help=f"root seeds to run: 2009, 2010, ... (default {DEFAULT_SEEDS}, with --quick {QUICK_SEEDS})",
+        type=_seeds,
+        help=f"root seeds to run: 2009, 2010, ... (default {DEFAULT_SEEDS}, with --quick "
+        f"{QUICK_SEEDS}); `auto`: batches of that many until every verdict is decided",
     )
     p.add_argument(
-        "--margin",
-        type=_fraction,
-        help="non-inferiority margin of no_validation_loss, a fraction of online's pooled "
-        "median validation fitness (default 0.1)",
+        "--max-seeds",
+        type=_count(1),
+        help=f"with --seeds auto, the most seeds to run (default {MAX_AUTO_SEEDS})",
     )
+    _add_claim_options(p, "online's")
     p.add_argument(
         "--resume", metavar="DIR", help="finish the unfinished reproduce in DIR, then report"
     )

@@ -7,10 +7,10 @@ import tomllib
 from pathlib import Path
 
 from embevo.cli.experiment_commands import (
+    _add_claim_options,
     _add_execution,
     _count,
     _default_folder,
-    _fraction,
     _print_sweep,
     _usable,
 )
@@ -33,10 +33,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             or args.set
             or args.seeds is not None
             or args.margin is not None
+            or args.margin_abs is not None
+            or args.selection
             or args.out
         ):
             raise EmbevoError(
-                "--resume takes the sweep from the folder's plan; give no CONFIG, --grid, --set, --seeds, --margin or --out"
+                "--resume takes the sweep from the folder's plan; give no CONFIG, --grid, --set, --seeds, --margin, --margin-abs, --selection or --out"
             )
         folder = Path(_usable(args.resume, "--resume"))
         plan = sets.load_plan(folder, "sweep")
@@ -44,6 +46,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to sweep, or --resume DIR")
         grid = sets.parse_grid(args.grid)
+        if args.margin is not None and args.margin_abs is not None:
+            raise EmbevoError(
+                "give --margin (a fraction) or --margin-abs (fitness units), not both"
+            )
+        if args.selection:
+            args.set = [*args.set, f"validation.selection={args.selection}"]
         base = load_config(args.config, args.set)  # the errors `embevo run` gives
         raw = tomllib.loads(Path(args.config).read_text())
         folder = Path(args.out) if args.out else _default_folder(f"sweep-{base['name']}")
@@ -55,6 +63,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "source": str(args.config),
             "seeds": sets.seed_list(base["seed"], n),
             "margin": DEFAULT_MARGIN if args.margin is None else args.margin,
+            "margin_abs": args.margin_abs,
             "grid": {key: [parse_value(t) for t in texts] for key, texts in grid.items()},
             "compared": list(sets.compared_labels(base.to_dict())),
             "cells": cells,
@@ -91,11 +100,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key"
     )
-    p.add_argument(
-        "--margin",
-        type=_fraction,
-        help="non-inferiority margin, a fraction of the baseline's pooled median (default 0.1)",
-    )
+    _add_claim_options(p, "the baseline's")
     p.add_argument("--out", help="the sweep's folder (default runs/sweep-<name>-<timestamp>)")
     p.add_argument("--resume", metavar="DIR", help="finish the unfinished sweep in DIR")
     _add_execution(p, all_cores=True)

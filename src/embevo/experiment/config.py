@@ -232,6 +232,16 @@ VALIDATION = [
         minimum=1,
         maximum=MAX_VALIDATION_STEPS,
     ),
+    Key(
+        "selection",
+        (str, list),
+        "paper,fraction,all,final,best-per-run",
+        "The selection rules `embevo reproduce` and `embevo sweep` judge no_validation_loss"
+        " under, the first the headline: `paper` (the best `top`), `fraction` (the same share"
+        " of each hall of fame, 30%, or `fraction:F`), `all`, `final` (each run's final"
+        " champion), `best-per-run`; comma-separated. They validate every entry these rules"
+        " need (`fraction` and `all`: every entry).",
+    ),
 ]
 
 ALGORITHM_KEYS = [
@@ -457,6 +467,18 @@ def _section(where: str, raw: dict[str, Any], keys: list[Key], section: str = ""
     return out
 
 
+def _selection(where: str, value: Any) -> str:
+    """`validation.selection` checked, as its canonical comma-separated text."""
+    from embevo.analysis.selection import parse_selection
+
+    if isinstance(value, list) and not all(isinstance(v, str) for v in value):
+        raise EmbevoError(
+            f"{where}: key 'validation.selection' must be a string or a list of strings,"
+            f" got {_show(value)}"
+        )
+    return ",".join(parse_selection(value, where=f"{where}: key 'validation.selection'"))
+
+
 def _plain(name: str) -> str:
     """A key name from a file, safe to print: cut short, control characters escaped."""
     text = name if len(name) <= 60 else name[:60] + "..."
@@ -600,6 +622,7 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     if not isinstance(validation, dict):
         raise EmbevoError(f"{where}: [validation] must be a table")
     data["validation"] = _section(where, validation, VALIDATION, "validation.")
+    data["validation"]["selection"] = _selection(where, data["validation"]["selection"])
     algorithms = raw.get("algorithms")
     if not isinstance(algorithms, dict) or not algorithms:
         raise EmbevoError(f"{where}: needs at least one [algorithms.<label>] table with a 'type'")

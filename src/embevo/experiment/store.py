@@ -420,17 +420,55 @@ class Store:
             (algorithm,),
         ).fetchone()[0]
 
-    def save_validation(self, rows: list[tuple[int, str, float]]) -> None:
+    def hall_of_fame_ids_per_run(self, algorithm: str, *, top: int | None = None) -> list[int]:
+        """The entry ids of each run's own best `top` (None or 0: all), run by run."""
+        limit = -1 if not top else int(top)
+        return [
+            row[0]
+            for row in self.db.execute(
+                "SELECT entry_id FROM (SELECT h.entry_id, h.run_id, ROW_NUMBER() OVER"
+                " (PARTITION BY h.run_id ORDER BY h.score DESC, h.adopted_at) AS rank"
+                " FROM hall_of_fame h JOIN runs r USING (run_id) WHERE r.algorithm = ?)"
+                " WHERE ? < 0 OR rank <= ? ORDER BY run_id, rank",
+                (algorithm, limit, limit),
+            )
+        ]
+
+    def final_champion_ids(self, algorithm: str) -> list[int]:
+        """The entry id of each run's final champion (its reign ended with the run)."""
+        return [
+            row[0]
+            for row in self.db.execute(
+                "SELECT h.entry_id FROM hall_of_fame h JOIN runs r USING (run_id)"
+                " WHERE r.algorithm = ? AND h.ended_by = 'end' ORDER BY h.run_id",
+                (algorithm,),
+            )
+        ]
+
+    def replace_validation(self, rows: list[tuple[int, str, float]], meta: dict[str, Any]) -> None:
+        """A new validation in place of every earlier one, with its meta, in one transaction."""
         with self.db:
-            self.db.executemany("INSERT OR REPLACE INTO validation VALUES (?,?,?)", rows)
+            self.db.execute("DELETE FROM validation")
+            self.db.executemany("INSERT INTO validation VALUES (?,?,?)", rows)
+            self.db.execute(
+                "INSERT OR REPLACE INTO meta VALUES (?, ?)", ("validation", json.dumps(meta))
+            )
 
     def validation(self, algorithm: str) -> list[tuple[int, float]]:
-        """(entry_id, mean validation fitness over the poses) for each validated entry of `algorithm`."""
-        return self.db.execute(
+        """(entry_id, mean validation fitness over the poses) for each entry of `algorithm`
+        the current validation covers. A database from before validations replaced each
+        other may hold rows of an earlier, larger `--top`: only the best `top` of the last
+        validation are read from it."""
+        rows = self.db.execute(
             "SELECT v.entry_id, AVG(v.fitness) FROM validation v JOIN hall_of_fame h USING (entry_id)"
             " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY v.entry_id ORDER BY AVG(v.fitness) DESC",
             (algorithm,),
         ).fetchall()
+        meta = self.get_meta("validation")
+        if isinstance(meta, dict) and "covers" not in meta and meta.get("top"):
+            covered = set(self.hall_of_fame_ids(algorithm, top=meta["top"]))
+            rows = [row for row in rows if row[0] in covered]
+        return rows
 
     def table_batches(
         self, name: str, size: int

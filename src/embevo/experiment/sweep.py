@@ -180,10 +180,15 @@ def tasks_of(folder: Path, plan: dict[str, Any]) -> list[Task]:
 
 
 def summarise(store: Any) -> dict[str, Any]:
-    """What the claims and the tables need of one finished, validated experiment."""
+    """What the claims and the tables need of one finished, validated experiment: its
+    report, each run's hall-of-fame size, the paper's selection of validation values, and
+    each run's hall of fame with its current validation (`runs`: the claims resample runs)."""
     from embevo.analysis.report import build_report
+    from embevo.analysis.selection import run_data
+    from embevo.experiment.validate import current_validation
 
     config = store.config()
+    meta = store.get_meta("validation") or {}
     sizes: dict[str, dict[int, int]] = {}
     for run in store.runs():
         sizes.setdefault(run["algorithm"], {})[run["run_id"]] = 0
@@ -196,9 +201,10 @@ def summarise(store: Any) -> dict[str, Any]:
         "hall_of_fame_per_run": {
             label: list(sizes.get(label, {}).values()) for label in config.algorithms
         },
-        "validation": {
-            label: [v for _, v in store.validation(label)] for label in config.algorithms
-        },
+        "validation": {label: current_validation(store, label) for label in config.algorithms},
+        "validation_top": meta.get("top", config["validation"]["top"]),
+        "validation_meta": meta,
+        "runs": {label: run_data(store, label) for label in config.algorithms},
     }
 
 
@@ -234,7 +240,7 @@ def run_task(
     start = time.perf_counter()
     with _open(folder, validate(task.config, where=str(folder))) as store:
         execute(store, jobs=jobs, backend=backend, progress=progress)
-        validate_experiment(store)
+        validate_experiment(store, rules=True)
         summary = summarise(store)
     summary["wall_seconds"] = time.perf_counter() - start
     summary["disk_bytes"] = (folder / DB_NAME).stat().st_size
@@ -251,11 +257,39 @@ def finished_summaries(
     for index in range(len(plan["cells"])):
         summaries = []
         for task in tasks[index * len(plan["seeds"]) : (index + 1) * len(plan["seeds"])]:
-            path = Path(task.folder) / SUMMARY
-            if path.exists():
-                summaries.append(json.loads(path.read_text()))
+            summary = current_summary(Path(task.folder))
+            if summary is not None:
+                summaries.append(summary)
         if summaries:
             yield index, summaries
+
+
+def current_summary(folder: Path) -> dict[str, Any] | None:
+    """A finished experiment's summary (None if it has none), made again from its database
+    when that was validated since (`embevo validate` on the seed's folder) or when it
+    predates the per-run data; a validation that does not cover what the selection rules
+    need is redone first (keeping its `top`)."""
+    from embevo.experiment.store import Store
+    from embevo.experiment.validate import validate_experiment
+
+    path = folder / SUMMARY
+    if not path.exists():
+        return None
+    summary = json.loads(path.read_text())
+    if not (folder / DB_NAME).exists():
+        return summary
+    with Store(folder) as store:
+        meta = store.get_meta("validation")
+        if "runs" in summary and summary.get("validation_meta") == meta:
+            return summary
+        if not isinstance(meta, dict) or meta.get("covers") != "rules":
+            top = meta.get("top") if isinstance(meta, dict) else None
+            validate_experiment(store, top=top, rules=True)
+        fresh = summarise(store)
+    fresh["wall_seconds"] = summary.get("wall_seconds")
+    fresh["disk_bytes"] = summary.get("disk_bytes")
+    write_json(path, fresh)
+    return fresh
 
 
 def slots_done(task: Task) -> int:

@@ -8,6 +8,7 @@ fitness. All entries x poses are stepped together as one batch of independent ro
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -54,9 +55,18 @@ def validation_fitness(
 
 
 def validate_experiment(
-    store: Store, *, top: int | None = None, progress: Callable[[str], None] | None = None
+    store: Store,
+    *,
+    top: int | None = None,
+    progress: Callable[[str], None] | None = None,
+    rules: bool = False,
 ) -> dict[str, int]:
-    """Validate the best `top` entries of each algorithm (config's `validation.top` if None; 0: all)."""
+    """Validate the best `top` entries of each algorithm (config's `validation.top` if None;
+    0: all); with `rules`, also every entry the config's selection rules need, within
+    resampled runs too (`embevo.analysis.selection.needs`). The new rows replace every
+    earlier validation, in one transaction with its description (meta `validation`), so
+    that readers only ever see the current one. Returns the entries validated per algorithm."""
+    from embevo.analysis import selection
     from embevo.experiment.runner import arena_and_robot
     from embevo.experiment.runner import brain as runner_brain
 
@@ -64,9 +74,10 @@ def validate_experiment(
     arena, robot = arena_and_robot(config["arena"], config["robot"])
     top = config["validation"]["top"] if top is None else top
     steps = config["validation"]["steps"]
-    counts = {}
+    rule_list = selection.parse_selection(config["validation"]["selection"]) if rules else []
+    counts, rows = {}, []
     for label in config.algorithms:
-        entries = store.hall_of_fame(label, top=top)
+        entries = _entries_to_validate(store, label, top, selection.needs(rule_list))
         counts[label] = len(entries)
         if not entries:
             continue
@@ -88,22 +99,42 @@ def validate_experiment(
             noise_seeds=seeds,
             brain=runner_brain(config),
         )
-        rows = [
+        rows += [
             (e["entry_id"], name, float(fitness[i, j]))
             for i, e in enumerate(entries)
             for j, name in enumerate(arena.pose_names)
         ]
-        store.save_validation(rows)
-    store.set_meta(
-        "validation",
+    covers = "rules" if rule_list else "top"
+    store.replace_validation(
+        rows,
         {
             "top": top,
             "steps": steps,
             "counts": counts,
-            "hall_of_fame": hall_of_fame_fingerprint(store, top),
+            "covers": covers,
+            "selection": rule_list,
+            "hall_of_fame": hall_of_fame_fingerprint(store, 0 if rule_list else top),
         },
     )
     return counts
+
+
+def _entries_to_validate(
+    store: Store, label: str, top: int, need: dict[str, bool]
+) -> list[dict[str, Any]]:
+    """The best `top` entries, and those the rules need: every entry, or each run's best
+    `top` and its final champion; in the hall of fame's order."""
+    if need["all"]:
+        return store.hall_of_fame(label)
+    entries = store.hall_of_fame(label, top=top)
+    if not (need["per_run_top"] or need["final"]):
+        return entries
+    wanted = {e["entry_id"] for e in entries}
+    if need["per_run_top"]:
+        wanted |= set(store.hall_of_fame_ids_per_run(label, top=top))
+    if need["final"]:
+        wanted |= set(store.final_champion_ids(label))
+    return [e for e in store.hall_of_fame(label) if e["entry_id"] in wanted]
 
 
 def validated_ids(store: Store, label: str, top: int) -> list[int]:
@@ -129,13 +160,25 @@ def validation_is_current(store: Store) -> bool:
     meta = store.get_meta("validation")
     if not isinstance(meta, dict) or "hall_of_fame" not in meta:
         return False
-    return meta["hall_of_fame"] == hall_of_fame_fingerprint(store, meta["top"])
+    top = 0 if meta.get("covers") == "rules" else meta["top"]
+    return meta["hall_of_fame"] == hall_of_fame_fingerprint(store, top)
 
 
 def current_validation(store: Store, label: str) -> list[float]:
-    """Validation fitness of the entries the last validation covered, best first: never of
-    entries an earlier, larger `--top` validated."""
+    """Validation fitness of the best `top` entries the last validation was asked for (the
+    paper's selection), best first: never of entries an earlier `--top` validated, nor of
+    the others a validation for the selection rules covers."""
     meta = store.get_meta("validation")
     top = meta.get("top", 0) if isinstance(meta, dict) else 0
     covered = set(validated_ids(store, label, top))
     return [v for entry_id, v in store.validation(label) if entry_id in covered]
+
+
+def protocol(store: Store) -> dict[str, Any]:
+    """The experiment's config as a dict, `validation.top` the one the current validation
+    was asked for (a later `embevo validate --top K` changes what was validated)."""
+    out = store.config().to_dict()
+    meta = store.get_meta("validation")
+    if isinstance(meta, dict) and "top" in meta:
+        out["validation"] = {**out["validation"], "top": meta["top"]}
+    return out

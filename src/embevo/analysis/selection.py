@@ -1,0 +1,216 @@
+"""Which validated entries a claim compares: the selection rules, and their statistics on
+resampled runs.
+
+The paper validates the best 628 entries of each hall of fame (`paper`). The other rules
+ask whether the verdict depends on that choice: `fraction` (the same share of each hall,
+`fraction:F`, default 30%), `all` (every entry), `final` (each run's final champion, the
+controller a robot is left with) and `best-per-run` (each run's best-scored entry).
+
+A seed's data is, per algorithm, its runs: each run's hall-of-fame scores best first and
+the validation fitness of the entries validated (None for the others). A resample of the
+runs is a count per run (how many times it was drawn); the hall of fame of the resampled
+runs holds each entry that many times. Every statistic below takes a block of such counts
+at once (one row per resample) and redoes the whole selection on it, so a resample only
+re-selects among the stored validation values.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from embevo.errors import EmbevoError
+
+RULES = ("paper", "fraction", "all", "final", "best-per-run")
+DEFAULT_SELECTION = "paper,fraction,all,final,best-per-run"
+DEFAULT_FRACTION = 0.30
+RULE_TEXT = {
+    "paper": "the best K entries of each hall of fame by score (the paper's rule, K = validation.top)",
+    "fraction": "the same share of each hall of fame, best by score",
+    "all": "every hall-of-fame entry",
+    "final": "each run's final champion",
+    "best-per-run": "each run's best-scored entry",
+}
+
+
+def parse_selection(text: Any, where: str = "validation.selection") -> list[str]:
+    """The rules of `RULE[,RULE...]` (a string, or a list of rule strings), checked: each
+    one of RULES, `fraction` optionally as `fraction:F` with 0 < F <= 1, none twice."""
+    items = text if isinstance(text, list) else str(text).split(",")
+    rules: list[str] = []
+    for item in items:
+        rule = str(item).strip()
+        name, sep, value = rule.partition(":")
+        if name not in RULES or (sep and name != "fraction"):
+            raise EmbevoError(
+                f"{where}: unknown selection rule {rule!r} (expected a comma-separated list of "
+                f"{', '.join(RULES)}; fraction may be fraction:F, e.g. fraction:0.2)"
+            )
+        if sep:
+            try:
+                share = float(value)
+            except ValueError:
+                share = math.nan
+            if not 0 < share <= 1:
+                raise EmbevoError(
+                    f"{where}: {rule!r}: expected fraction:F with 0 < F <= 1, e.g. fraction:0.2"
+                )
+            rule = f"fraction:{share:g}"
+        if rule in rules:
+            raise EmbevoError(f"{where}: selection rule {rule!r} is given twice")
+        rules.append(rule)
+    if not rules:
+        raise EmbevoError(f"{where}: give at least one selection rule, e.g. paper")
+    return rules
+
+
+def rule_name(rule: str) -> str:
+    """`fraction:0.2` -> `fraction`: the key of `report.json`'s `by_selection`."""
+    return rule.partition(":")[0]
+
+
+def rule_fraction(rule: str) -> float:
+    _, sep, value = rule.partition(":")
+    return float(value) if sep else DEFAULT_FRACTION
+
+
+def needs(rules: Sequence[str]) -> dict[str, bool]:
+    """What a validation must cover for these rules, also within resampled runs: `all`
+    every entry (fraction, all); `per_run_top` each run's best K (paper: a resample's best K
+    come from its runs' own best K; best-per-run); `final` each run's final champion."""
+    names = {rule_name(r) for r in rules}
+    return {
+        "all": bool(names & {"fraction", "all"}),
+        "per_run_top": bool(names & {"paper", "best-per-run"}),
+        "final": "final" in names,
+    }
+
+
+@dataclass(frozen=True)
+class Runs:
+    """One algorithm's runs in one seed, as the rules need them (see the module's doc)."""
+
+    run_of: np.ndarray  # (E,) the run (0..R-1) of each entry, entries in the store's order
+    value: np.ndarray  # (E,) validation fitness, NaN where not validated
+    final: np.ndarray  # (R,) validation fitness of each run's final champion (NaN: none)
+    best: np.ndarray  # (R,) validation fitness of each run's best-scored entry (NaN: none)
+    n_runs: int
+
+    @classmethod
+    def from_summary(cls, runs: Sequence[dict[str, Any]]) -> Runs:
+        """From `summary.json`'s per-run lists (`scores`, `values`, `final`)."""
+        scores, run_of, values = [], [], []
+        final = np.full(len(runs), np.nan)
+        best = np.full(len(runs), np.nan)
+        for r, run in enumerate(runs):
+            vals = [np.nan if v is None else float(v) for v in run["values"]]
+            scores += run["scores"]
+            values += vals
+            run_of += [r] * len(vals)
+            if run.get("final") is not None:
+                final[r] = vals[run["final"]]
+            if vals:
+                best[r] = vals[0]
+        # The store's order: score best first, then the run, then the reign (kept by a stable sort).
+        order = np.argsort(-np.asarray(scores, dtype=float), kind="stable")
+        return cls(
+            run_of=np.asarray(run_of, dtype=np.intp)[order],
+            value=np.asarray(values, dtype=float)[order],
+            final=final,
+            best=best,
+            n_runs=len(runs),
+        )
+
+    @classmethod
+    def of_values(cls, values: Sequence[float]) -> Runs:
+        """Values with no run structure: each its own unit (a run of one entry)."""
+        v = np.asarray(values, dtype=float)
+        return cls(run_of=np.arange(len(v)), value=v, final=v.copy(), best=v.copy(), n_runs=len(v))
+
+
+def selected(runs: Runs, rule: str, counts: np.ndarray, top: int) -> tuple[np.ndarray, np.ndarray]:
+    """(values best first by value order, weights (B, M)): the validated entries the rule
+    selects in each resample (`counts` (B, R): how often each run was drawn)."""
+    name = rule_name(rule)
+    if name in ("final", "best-per-run"):
+        per_run = runs.final if name == "final" else runs.best
+        keep = np.isfinite(per_run)
+        values, weights = per_run[keep], counts[:, keep]
+    else:
+        w = counts[:, runs.run_of]
+        total = w.sum(axis=1)
+        if name == "paper":
+            cutoff = np.minimum(total, top) if top else total
+        elif name == "fraction":
+            cutoff = np.maximum(np.ceil(rule_fraction(rule) * total - 1e-9), 1)
+        else:
+            cutoff = total
+        before = np.cumsum(w, axis=1) - w
+        taken = np.clip(cutoff[:, None] - before, 0, w)
+        keep = np.isfinite(runs.value)
+        values, weights = runs.value[keep], taken[:, keep]
+    order = np.argsort(values, kind="stable")
+    return values[order], weights[:, order]
+
+
+def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Per row, the median of `values` (sorted) each repeated its weight's times: exactly
+    `np.median` of that sample (NaN for an empty one)."""
+    n = weights.sum(axis=1)
+    cum = np.cumsum(weights, axis=1)
+    out = np.full(len(weights), np.nan)
+    ok = n > 0
+    if not values.size or not ok.any():
+        return out
+    lo = np.argmax(cum > ((n - 1) // 2)[:, None], axis=1)
+    hi = np.argmax(cum > (n // 2)[:, None], axis=1)
+    out[ok] = ((values[lo] + values[hi]) / 2)[ok]
+    return out
+
+
+def weighted_a12(
+    base: tuple[np.ndarray, np.ndarray], chal: tuple[np.ndarray, np.ndarray]
+) -> np.ndarray:
+    """Per row, Vargha-Delaney A12 of the challenger against the baseline: the chance that
+    a challenger value beats a baseline one, ties counting half (NaN if either is empty)."""
+    vb, wb = base
+    vc, wc = chal
+    nb, nc = wb.sum(axis=1), wc.sum(axis=1)
+    out = np.full(len(wb), np.nan)
+    ok = (nb > 0) & (nc > 0)
+    if not ok.any():
+        return out
+    cum = np.concatenate([np.zeros((len(wb), 1)), np.cumsum(wb, axis=1)], axis=1)
+    below = cum[:, np.searchsorted(vb, vc, side="left")]
+    up_to = cum[:, np.searchsorted(vb, vc, side="right")]
+    wins = (wc * (below + up_to) / 2).sum(axis=1)
+    out[ok] = (wins / (nb * nc))[ok]
+    return out
+
+
+def run_data(store: Any, label: str) -> list[dict[str, Any]]:
+    """`summary.json`'s per-run lists of one algorithm: for each run (by run id) its
+    hall-of-fame scores best first, the current validation fitness of each entry (None
+    where not validated) and the index of its final champion (None if not kept)."""
+    validated = dict(store.validation(label))
+    runs: dict[int, dict[str, Any]] = {
+        r["run_id"]: {"scores": [], "values": [], "final": None}
+        for r in store.runs()
+        if r["algorithm"] == label
+    }
+    rows = store.db.execute(
+        "SELECT h.entry_id, h.run_id, h.score, h.ended_by FROM hall_of_fame h JOIN runs r"
+        " USING (run_id) WHERE r.algorithm = ? ORDER BY h.run_id, h.score DESC, h.adopted_at",
+        (label,),
+    ).fetchall()
+    for entry_id, run_id, score, ended_by in rows:
+        run = runs[run_id]
+        if ended_by == "end":
+            run["final"] = len(run["scores"])
+        run["scores"].append(float(score))
+        run["values"].append(validated.get(entry_id))
+    return list(runs.values())
