@@ -97,13 +97,16 @@ def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0")
 
 
 def validation_density_figure(store: Store, labels: list[str], path: Path) -> Path | None:
+    """Fig. 6 of the current validation's best `top` entries (the paper's selection)."""
     from scipy.stats import gaussian_kde
+
+    from embevo.experiment.validate import current_validation
 
     palette = colours(labels)
     fig, ax = plt.subplots(figsize=(7, 4))
     drawn = False
     for label in labels:
-        values = np.array([v for _, v in store.validation(label)])
+        values = np.array(current_validation(store, label))
         if len(values) < 2:
             continue
         drawn = True
@@ -237,7 +240,10 @@ def all_figures(
 ) -> list[Path]:
     """Every figure the database allows; `on_skip(figure, why)` hears of each one left out
     (validation figures before a validation, dynamics of mEDEA, which has no champion)."""
-    from embevo.experiment.runner import arena_and_robot, brain
+    from embevo.experiment.provenance import experiment_arena
+    from embevo.experiment.runner import brain
+    from embevo.experiment.validate import current_validation_rows
+    from embevo.sim import get_robot
 
     def skip(name: str, why: str) -> None:
         if on_skip is not None:
@@ -265,8 +271,8 @@ def all_figures(
         skip("validation-density.png", "not validated yet (embevo validate DIR)")
     best = []
     for label in labels:
-        validated = dict(store.validation(label))
-        # validation takes the best K entries: the validated ones lead the hall of fame
+        validated = dict(current_validation_rows(store, label))
+        # the paper's selection: the validated best K entries lead the hall of fame
         for entry in store.hall_of_fame(label, top=len(validated)) if validated else []:
             if entry["entry_id"] in validated:
                 best.append((validated[entry["entry_id"]], label, entry))
@@ -276,7 +282,7 @@ def all_figures(
             "trajectories-best1.png, trajectories-best2.png",
             "not validated yet (embevo validate DIR)",
         )
-    arena, robot = arena_and_robot(config["arena"], config["robot"])
+    arena, robot = experiment_arena(store), get_robot(config["robot"])
     for rank, (value, label, entry) in enumerate(best[:2], start=1):
         title = f"best controller #{rank} ({label}, validation {value:.1f})"
         made.append(

@@ -755,7 +755,10 @@ def _build_database(
     db = sqlite3.connect(path)
     try:
         create_schema(db, wal=False)  # WAL only once renamed: its side files follow the name
-        register_runs(db, {"config": config.to_dict(), "embevo_version": version}, plans)
+        from embevo.experiment.provenance import META_KEY, record
+
+        meta = {"config": config.to_dict(), "embevo_version": version, META_KEY: record(config)}
+        register_runs(db, meta, plans)
     finally:
         db.close()
     fd = os.open(path, os.O_RDONLY)

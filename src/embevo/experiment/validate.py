@@ -67,11 +67,12 @@ def validate_experiment(
     earlier validation, in one transaction with its description (meta `validation`), so
     that readers only ever see the current one. Returns the entries validated per algorithm."""
     from embevo.analysis import selection
-    from embevo.experiment.runner import arena_and_robot
+    from embevo.experiment.provenance import experiment_arena
     from embevo.experiment.runner import brain as runner_brain
+    from embevo.sim import get_robot
 
     config = store.config()
-    arena, robot = arena_and_robot(config["arena"], config["robot"])
+    arena, robot = experiment_arena(store, notice=_notice), get_robot(config["robot"])
     top = config["validation"]["top"] if top is None else top
     steps = config["validation"]["steps"]
     rule_list = selection.parse_selection(config["validation"]["selection"]) if rules else []
@@ -117,6 +118,12 @@ def validate_experiment(
         },
     )
     return counts
+
+
+def _notice(text: str) -> None:
+    import sys
+
+    print(f"embevo: {text}", file=sys.stderr)
 
 
 def _entries_to_validate(
@@ -168,10 +175,15 @@ def current_validation(store: Store, label: str) -> list[float]:
     """Validation fitness of the best `top` entries the last validation was asked for (the
     paper's selection), best first: never of entries an earlier `--top` validated, nor of
     the others a validation for the selection rules covers."""
+    return [v for _, v in current_validation_rows(store, label)]
+
+
+def current_validation_rows(store: Store, label: str) -> list[tuple[int, float]]:
+    """(entry id, validation fitness) of `current_validation`'s entries."""
     meta = store.get_meta("validation")
     top = meta.get("top", 0) if isinstance(meta, dict) else 0
     covered = set(validated_ids(store, label, top))
-    return [v for entry_id, v in store.validation(label) if entry_id in covered]
+    return [(entry_id, v) for entry_id, v in store.validation(label) if entry_id in covered]
 
 
 def protocol(store: Store) -> dict[str, Any]:

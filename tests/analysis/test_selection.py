@@ -1,0 +1,135 @@
+"""The selection rules and the run-level statistics, on constructed cases with known answers."""
+
+import numpy as np
+import pytest
+
+from embevo.analysis import selection as sel
+from embevo.analysis.claims import (
+    bootstrap_rng,
+    margins,
+    spending_levels,
+    validation_claims,
+)
+from embevo.errors import EmbevoError
+
+
+def test_the_weighted_median_is_numpys_median_of_the_repeated_sample():
+    rng = np.random.default_rng(0)
+    values = np.sort(rng.normal(size=40))
+    weights = rng.integers(0, 4, size=(50, 40))
+    weights[0] = 0  # an empty sample: NaN
+    got = sel.weighted_median(values, weights)
+    assert np.isnan(got[0])
+    for row in range(1, 50):
+        assert got[row] == np.median(np.repeat(values, weights[row]))
+
+
+def test_a12_is_the_share_of_pairs_the_challenger_wins_ties_half():
+    base = np.array([1.0, 2.0, 3.0])
+    chal = np.array([2.0, 4.0])
+    wb, wc = np.array([[1, 1, 1], [2, 0, 1]]), np.array([[1, 1], [1, 0]])
+    got = sel.weighted_a12((base, wb), (chal, wc))
+    # row 0: 2 beats 1, ties 2, loses to 3 (1.5 of 3); 4 beats all three: 4.5 / 6
+    # row 1: base 1, 1, 3; 2 beats both 1s and loses to 3: 2 / 3
+    assert got == pytest.approx([4.5 / 6, 2 / 3])
+
+
+def _runs(scores_values, finals=None):
+    """Runs from per-run lists of (score, value) pairs, best score first."""
+    runs = []
+    for r, pairs in enumerate(scores_values):
+        runs.append(
+            {
+                "scores": [s for s, _ in pairs],
+                "values": [v for _, v in pairs],
+                "final": None if finals is None else finals[r],
+            }
+        )
+    return sel.Runs.from_summary(runs)
+
+
+def test_the_rules_select_what_they_say_and_a_resample_redoes_the_selection():
+    runs = _runs(
+        [[(9, 90.0), (5, 50.0), (1, 10.0)], [(8, 80.0), (7, 70.0), (2, None)]], finals=[2, 0]
+    )
+    one = np.ones((1, 2), dtype=np.int64)
+
+    def median(rule, counts=one, top=3):
+        return sel.weighted_median(*sel.selected(runs, rule, counts, top))[0]
+
+    assert median("paper") == 80.0  # scores 9, 8, 7: values 90, 80, 70
+    assert median("all") == 70.0  # 10, 50, 70, 80, 90 (the unvalidated one left out)
+    assert median("fraction:0.5") == 80.0  # the best 3 of 6
+    assert median("final") == 45.0  # 10 and 80
+    assert median("best-per-run") == 85.0  # 90 and 80
+    twice_first = np.array([[2, 0]])  # the first run drawn twice: its entries count twice
+    assert median("paper", twice_first) == 90.0  # 90, 90, 50
+    assert median("best-per-run", twice_first) == 90.0
+
+
+def test_selection_rules_are_checked():
+    assert sel.parse_selection("paper, fraction:0.25,final") == ["paper", "fraction:0.25", "final"]
+    for bad, message in [
+        ("paper,nope", "unknown selection rule 'nope'"),
+        ("fraction:0", "0 < F <= 1"),
+        ("paper,paper", "given twice"),
+        ("final:2", "unknown selection rule"),
+    ]:
+        with pytest.raises(EmbevoError, match=message):
+            sel.parse_selection(bad)
+
+
+def _clustered(rng, rho, effect, seeds=1, runs=14, entries=45):
+    """Validation values of `runs` runs per algorithm, `entries` each, with within-run
+    correlation `rho` (unit variance); the challenger shifted by `effect`."""
+    data = []
+    for _ in range(seeds):
+        pair = []
+        for shift in (0.0, effect):
+            values = (
+                rng.normal(0, np.sqrt(rho), (runs, 1))
+                + rng.normal(0, np.sqrt(1 - rho), (runs, entries))
+                + shift
+            )
+            pair.append(
+                _runs([[(float(-k), float(v)) for k, v in enumerate(row)] for row in values])
+            )
+        data.append(tuple(pair))
+    return data
+
+
+def test_a_seeds_interval_widens_as_the_within_run_correlation_grows():
+    widths = []
+    for rho in (0.0, 0.2, 0.5):
+        data = _clustered(np.random.default_rng(3), rho, 0.0, seeds=4)
+        claim = validation_claims(data, rng=bootstrap_rng(1), rules=("all",), resamples=400)
+        widths.append(np.mean([s["ci95"][1] - s["ci95"][0] for s in claim["per_seed"]]))
+    assert widths[0] < widths[1] < widths[2]
+    assert widths[2] > 2 * widths[0]  # sqrt(1 + 44 rho) grows about 4x from 0 to 0.5
+
+
+def test_margin_to_hold_is_where_the_ci_clears_minus_the_margin():
+    claim = {"baseline_median": 20.0, "ci95": [-3.0, 1.0]}
+    out = margins(claim)
+    assert out["margin_to_hold"] == pytest.approx(0.15)
+    assert out["margin_sensitivity"]["0.1"]["verdict"] == "inconclusive"
+    assert out["margin_sensitivity"]["0.2"] == {"margin": 4.0, "verdict": "holds"}
+    assert margins({"baseline_median": 20.0, "ci95": [0.5, 1.0]})["margin_to_hold"] == 0.0
+
+
+def test_alpha_spending_spends_at_most_alpha_and_least_at_the_first_look():
+    levels = spending_levels([10, 20, 30, 40, 50, 60], 60)
+    alphas = [1 - level for level in levels]
+    assert sum(alphas) == pytest.approx(0.05, abs=1e-9)
+    assert alphas == sorted(alphas) and alphas[0] < 1e-4
+    assert spending_levels([60], 60) == pytest.approx([0.95])
+
+
+def test_the_headline_is_the_first_rule_and_every_rule_has_the_same_margin():
+    data = _clustered(np.random.default_rng(4), 0.2, -0.1, seeds=3)
+    claim = validation_claims(
+        data, rng=bootstrap_rng(2), rules=("all", "best-per-run"), margin_abs=0.5, resamples=200
+    )
+    assert claim["selection"] == "all" and claim["margin"] == 0.5
+    assert claim["effect"] == claim["by_rule"]["all"]["effect"]
+    assert list(claim["per_seed"][0]["by_selection"]) == ["all", "best-per-run"]
