@@ -39,7 +39,8 @@ EFFECT_NAME = "difference of medians"
 CI_METHOD = (
     "A seed's 95% CI resamples its runs (per algorithm, with replacement; "
     f"{RESAMPLES} resamples, seeded) and recomputes the whole statistic from them: the hall of "
-    "fame of those runs, the selection, the medians, the ratio (a percentile interval). The "
+    "fame of those runs, the selection, the medians, the ratio (a percentile interval, "
+    "expanded for resampling few runs and for a t tail). The "
     "pooled 95% CI is a t interval (n - 1 degrees of freedom) around the mean of the seeds' "
     "estimates: the seeds are the replicates; their variance is the spread between them, "
     "never less than the mean variance their own resampled runs give."
@@ -213,7 +214,7 @@ def larger_hall_of_fame(
             ratios = np.where(tb > 0, tc / np.where(tb > 0, tb, 1), np.nan)
         estimates[s] = ratios[0]
         variances[s] = _variance(ratios[1:], (len(b) + len(c)) / 2)
-        ci = percentile_ci(ratios[1:])
+        ci = seed_ci(float(ratios[0]), ratios[1:], len(b), len(c))
         per_seed.append(
             {"ratio": float(ratios[0]), "ci95": ci, "holds": verdict(ci, 1.0) == "holds"}
         )
@@ -227,6 +228,21 @@ def larger_hall_of_fame(
         "_se": pooled_se(estimates, variances),
         "per_seed": per_seed,
     }
+
+
+def seed_ci(estimate: float, replicates: np.ndarray, n_base: int, n_chal: int) -> list[float]:
+    """A seed's 95% CI from its resampled runs: the percentile interval, expanded about the
+    estimate for resampling few runs (by sqrt(n / (n - 1)), n the mean runs per algorithm)
+    and for a t rather than a normal tail (t with n_base + n_chal - 2 degrees of freedom):
+    a plain percentile interval of 14 runs covers about 91% of the time."""
+    low, high = percentile_ci(replicates)
+    n = (n_base + n_chal) / 2
+    if n <= 1 or not math.isfinite(estimate):
+        return [low, high]
+    grow = (
+        math.sqrt(n / (n - 1)) * quantile(0.95, max(n_base + n_chal - 2, 1)) / quantile(0.95, None)
+    )
+    return [estimate - grow * (estimate - low), estimate + grow * (high - estimate)]
 
 
 def _variance(replicates: np.ndarray, n_runs: float) -> float:
@@ -264,13 +280,14 @@ def validation_claims(
         a12s = np.array([st[rule]["a12"][0] for st in stats])
         ok = np.isfinite(effects)
         units = [(data[i][0].n_runs + data[i][1].n_runs) / 2 for i in present]
+        sizes = [(data[i][0].n_runs, data[i][1].n_runs) for i in present]
         seed_cis = [
-            percentile_ci(st[rule]["effect"][1:]) if e else None
-            for st, e in zip(stats, ok, strict=True)
+            seed_ci(st[rule]["effect"][0], st[rule]["effect"][1:], *n) if e else None
+            for st, e, n in zip(stats, ok, sizes, strict=True)
         ]
         a12_cis = [
-            percentile_ci(st[rule]["a12"][1:]) if e else None
-            for st, e in zip(stats, ok, strict=True)
+            seed_ci(st[rule]["a12"][0], st[rule]["a12"][1:], *n) if e else None
+            for st, e, n in zip(stats, ok, sizes, strict=True)
         ]
         effect_var = np.array(
             [_variance(st[rule]["effect"][1:], u) for st, u in zip(stats, units, strict=True)]
