@@ -8,7 +8,10 @@ the pooled one (across seeds), (a) on synthetic clustered data with a known effe
 (b) `embevo reproduce --seeds 30` (run here into --dir unless it holds one already); the
     30-seed pooled effect of each rule stands for the truth. Pooled coverage: the share
     of 10-of-30 draws whose pooled CI holds it; per-seed: the share of the 30 seeds whose
-    own CI holds it. The truth is estimated from the same seeds, so (b) is only a check.
+    own CI holds it. The truth is estimated from the same seeds, so (b) is only a check:
+    drawn without replacement, 10 of 30 seeds vary about the 30-seed mean less than 10 new
+    seeds would (by the finite-population factor 20/29 in variance), and a right 95%
+    interval covers about 98%; drawn with replacement they vary as 10 new seeds would.
 Goal (issue 23): 0.94 to 0.96. Numbers only: no scientific outcome is asserted.
 Usage: python benchmarks/coverage.py [--quick] [--only synthetic|real] [--dir DIR]
 """
@@ -20,10 +23,14 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# This file's name is that of the `coverage` package numba looks for: take its folder off
+# the import path, so that numba finds the package (or none), never this script.
+sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from embevo.analysis import selection as sel
-from embevo.analysis.claims import (
+import numpy as np  # noqa: E402
+
+from embevo.analysis import selection as sel  # noqa: E402
+from embevo.analysis.claims import (  # noqa: E402  # noqa: E402
     _statistics,
     _variance,
     bootstrap_rng,
@@ -100,14 +107,16 @@ def real(folder: Path, draws: int, resamples: int) -> None:
         var = np.array([n[1] for n in numbers])
         truth = est.mean()
         per_seed = np.mean([n[2][0] <= truth <= n[2][1] for n in numbers])
-        hits = 0
-        for _ in range(draws):
-            pick = rng.choice(len(est), 10, replace=False)
-            low, high = pooled_ci(est[pick], var[pick])
-            hits += low <= truth <= high
+        hits = {False: 0, True: 0}
+        for replace in hits:
+            for _ in range(draws):
+                pick = rng.choice(len(est), 10, replace=replace)
+                low, high = pooled_ci(est[pick], var[pick])
+                hits[replace] += low <= truth <= high
         print(
             f"(b) maze, {len(est)} seeds, rule {rule}: 30-seed effect {truth:.2f}; per-seed "
-            f"coverage {per_seed:.3f}; pooled coverage {hits / draws:.3f} ({draws} draws of 10); "
+            f"coverage {per_seed:.3f}; pooled coverage {hits[False] / draws:.3f} drawing 10 of "
+            f"30 without replacement, {hits[True] / draws:.3f} with ({draws} draws each); "
             f"between-seed sd {est.std(ddof=1):.2f}, mean within-seed sd "
             f"{np.sqrt(var.mean()):.2f}"
         )

@@ -15,7 +15,7 @@ within a seed (independent given the seed), entries within a run (correlated: on
 entries descend from each other). So a seed's own CI resamples its runs (per algorithm),
 and recomputes the whole statistic from them: the hall of fame of the resampled runs, the
 selection, the medians. The pooled CI is a t interval of the mean of the seeds'
-estimates (`pooled_se` says why its variance is what it is). The random stream is
+estimates (`pooled_half` says why its width is what it is). The random stream is
 passed in.
 """
 
@@ -94,28 +94,33 @@ def percentile_ci(values: np.ndarray, level: float = 0.95) -> list[float]:
     return [float(low), float(high)]
 
 
-def pooled_se(estimates: np.ndarray, variances: np.ndarray) -> tuple[float, int | None]:
-    """(standard error of the mean of the seeds' estimates, its degrees of freedom; None:
-    normal). The variance of one seed's estimate is the larger of the spread between the
-    seeds (n - 1 degrees of freedom) and the mean of the seeds' own variances from their
-    resampled runs: a random-effects model (DerSimonian-Laird, equal weights, tau^2 >= 0).
-    Resampling the runs within a seed underestimates the spread for the selection rules
-    that rank entries across runs (`paper`, `fraction`), so the spread between seeds
-    decides whenever it is the larger; the floor keeps a few seeds that agree by chance
-    from giving too narrow an interval. One seed: its own variance, a normal interval."""
+def pooled_se(estimates: np.ndarray, variances: np.ndarray) -> tuple[float | None, float, int]:
+    """The two standard errors of the mean of the seeds' estimates: from the spread between
+    the seeds (None for one seed; n - 1 degrees of freedom, returned third) and from the
+    seeds' own variances (their resampled runs; many degrees of freedom)."""
     n = len(estimates)
-    within = float(np.mean(variances))
+    within = math.sqrt(float(np.mean(variances)) / n)
     if n < 2:
-        return math.sqrt(within), None
-    between = float(np.var(estimates, ddof=1))
-    return math.sqrt(max(between, within) / n), n - 1
+        return None, within, 0
+    return math.sqrt(float(np.var(estimates, ddof=1)) / n), within, n - 1
+
+
+def pooled_half(spread: tuple[float | None, float, int], level: float = 0.95) -> float:
+    """The half-width of the pooled interval: the wider of the t interval of the seeds'
+    spread and the normal interval of their own variances. The seeds are the replicates,
+    so their spread decides; but resampling runs within a seed is the lower bound: a few
+    seeds that agree by chance must not give a narrower interval than one seed's runs
+    allow. (Resampling runs underestimates the spread for the rules that rank entries
+    across runs, `paper` and `fraction`, so it cannot stand alone.)"""
+    between, within, df = spread
+    half = quantile(level, None) * within
+    return half if between is None else max(half, quantile(level, df) * between)
 
 
 def pooled_ci(estimates: np.ndarray, variances: np.ndarray, *, level: float = 0.95) -> list[float]:
-    """The t interval of the mean of the seeds' estimates with `pooled_se`'s error."""
+    """The pooled interval of the mean of the seeds' estimates (`pooled_half`)."""
     mean = float(estimates.mean())
-    se, df = pooled_se(estimates, variances)
-    half = quantile(level, df) * se
+    half = pooled_half(pooled_se(estimates, variances), level)
     return [mean - half, mean + half]
 
 

@@ -528,7 +528,7 @@ def apply_level(claims: dict[str, dict[str, Any]], level: float) -> None:
     """The verdicts of `claims` at a sequential look's confidence level (the same pooled
     estimate and standard error, a wider interval): `ci95` stays the 95% interval, the
     verdict and `ci_level` are the look's."""
-    from embevo.analysis.claims import quantile, verdict
+    from embevo.analysis.claims import pooled_half, verdict
 
     hall = claims["larger_hall_of_fame"]
     loss = claims["no_validation_loss"]
@@ -539,8 +539,7 @@ def apply_level(claims: dict[str, dict[str, Any]], level: float) -> None:
         mean = source.get("ratio_mean", source.get("effect"))
         if mean is None or source.get("_se") is None:
             continue
-        se, df = source["_se"]
-        half = quantile(level, df) * se
+        half = pooled_half(source["_se"], level)
         ci = [mean - half, mean + half]
         claim["ci_level"] = {"level": level, "ci": ci}
         claim["verdict"] = verdict(ci, threshold)
