@@ -5,25 +5,13 @@ import json
 import os
 from importlib import resources
 
+from test_report_partial import SMALL
+
 from embevo.cli.main import main
 from embevo.experiment.config import validate
 from embevo.experiment.runner import execute, new_experiment
 from embevo.experiment.store import Store
 from embevo.experiment.sweep import summarise
-
-SMALL = {
-    "name": "small",
-    "seed": 5,
-    "runs": 2,
-    "slots": 24,
-    "recovery_steps": 5,
-    "evaluation_steps": 5,
-    "validation": {"top": 6, "steps": 10},
-    "algorithms": {
-        "online": {"type": "online"},
-        "restart": {"type": "restart", "restart_after": 2},
-    },
-}
 
 
 def test_a_later_smaller_validation_replaces_a_larger_one_for_every_reader(tmp_path):

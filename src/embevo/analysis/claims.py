@@ -188,8 +188,10 @@ def _statistics(
         for rule in rules:
             b = sel.selected(base, rule, cb[lo:hi], top)
             c = sel.selected(chal, rule, cc[lo:hi], top)
-            out[rule]["effect"][lo:hi] = sel.weighted_median(*c) - sel.weighted_median(*b)
-            out[rule]["a12"][lo:hi] = sel.weighted_a12(b, c)
+            b_cum = np.cumsum(b[1], axis=1, dtype=np.int32)
+            median_b = sel.weighted_median(*b, cum=b_cum)
+            out[rule]["effect"][lo:hi] = sel.weighted_median(*c) - median_b
+            out[rule]["a12"][lo:hi] = sel.weighted_a12(b, c, base_cum=b_cum)
     return out
 
 

@@ -133,61 +133,78 @@ class Runs:
 
 
 def selected(runs: Runs, rule: str, counts: np.ndarray, top: int) -> tuple[np.ndarray, np.ndarray]:
-    """(values best first by value order, weights (B, M)): the validated entries the rule
+    """(values in value order, weights (B, M) int32): the validated entries the rule
     selects in each resample (`counts` (B, R): how often each run was drawn)."""
     name = rule_name(rule)
+    counts = counts.astype(np.int32, copy=False)
     if name in ("final", "best-per-run"):
         per_run = runs.final if name == "final" else runs.best
-        keep = np.isfinite(per_run)
-        values, weights = per_run[keep], counts[:, keep]
+        keep = np.flatnonzero(np.isfinite(per_run))
+        keep = keep[np.argsort(per_run[keep], kind="stable")]
+        return per_run[keep], counts[:, keep]
+    keep = np.flatnonzero(np.isfinite(runs.value))
+    keep = keep[np.argsort(runs.value[keep], kind="stable")]
+    w = counts[:, runs.run_of]
+    if name == "all":
+        return runs.value[keep], w[:, keep]
+    total = w.sum(axis=1, dtype=np.int64)
+    if name == "paper":
+        cutoff = np.minimum(total, top) if top else total
     else:
-        w = counts[:, runs.run_of]
-        total = w.sum(axis=1)
-        if name == "paper":
-            cutoff = np.minimum(total, top) if top else total
-        elif name == "fraction":
-            cutoff = np.maximum(np.ceil(rule_fraction(rule) * total - 1e-9), 1)
-        else:
-            cutoff = total
-        before = np.cumsum(w, axis=1) - w
-        taken = np.clip(cutoff[:, None] - before, 0, w)
-        keep = np.isfinite(runs.value)
-        values, weights = runs.value[keep], taken[:, keep]
-    order = np.argsort(values, kind="stable")
-    return values[order], weights[:, order]
+        cutoff = np.maximum(np.ceil(rule_fraction(rule) * total - 1e-9), 1).astype(np.int64)
+    # the weight an entry keeps: what the cutoff leaves after the better-scored ones
+    before = np.cumsum(w, axis=1, dtype=np.int32)
+    np.subtract(cutoff[:, None].astype(np.int32), before, out=before)
+    before += w  # cutoff - (weight before this entry)
+    np.clip(before, 0, w, out=before)
+    return runs.value[keep], before[:, keep]
 
 
-def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+def weighted_median(
+    values: np.ndarray, weights: np.ndarray, cum: np.ndarray | None = None
+) -> np.ndarray:
     """Per row, the median of `values` (sorted) each repeated its weight's times: exactly
-    `np.median` of that sample (NaN for an empty one)."""
-    n = weights.sum(axis=1)
-    cum = np.cumsum(weights, axis=1)
+    `np.median` of that sample (NaN for an empty one). `cum`: the weights' cumulative sum
+    along the row, if already made."""
+    if cum is None:
+        cum = np.cumsum(weights, axis=1, dtype=np.int32)
     out = np.full(len(weights), np.nan)
-    ok = n > 0
-    if not values.size or not ok.any():
+    if not values.size:
         return out
-    lo = np.argmax(cum > ((n - 1) // 2)[:, None], axis=1)
-    hi = np.argmax(cum > (n // 2)[:, None], axis=1)
+    n = cum[:, -1]
+    ok = n > 0
+    if not ok.any():
+        return out
+    lo = (cum <= ((n - 1) // 2)[:, None]).sum(axis=1)
+    hi = (cum <= (n // 2)[:, None]).sum(axis=1)
+    lo, hi = np.minimum(lo, len(values) - 1), np.minimum(hi, len(values) - 1)
     out[ok] = ((values[lo] + values[hi]) / 2)[ok]
     return out
 
 
 def weighted_a12(
-    base: tuple[np.ndarray, np.ndarray], chal: tuple[np.ndarray, np.ndarray]
+    base: tuple[np.ndarray, np.ndarray],
+    chal: tuple[np.ndarray, np.ndarray],
+    base_cum: np.ndarray | None = None,
 ) -> np.ndarray:
     """Per row, Vargha-Delaney A12 of the challenger against the baseline: the chance that
-    a challenger value beats a baseline one, ties counting half (NaN if either is empty)."""
+    a challenger value beats a baseline one, ties counting half (NaN if either is empty).
+    `base_cum`: the baseline weights' cumulative sum along the row, if already made."""
     vb, wb = base
     vc, wc = chal
-    nb, nc = wb.sum(axis=1), wc.sum(axis=1)
+    if base_cum is None:
+        base_cum = np.cumsum(wb, axis=1, dtype=np.int32)
     out = np.full(len(wb), np.nan)
+    if not vb.size or not vc.size:
+        return out
+    nb, nc = base_cum[:, -1].astype(float), wc.sum(axis=1, dtype=np.int64).astype(float)
     ok = (nb > 0) & (nc > 0)
     if not ok.any():
         return out
-    cum = np.concatenate([np.zeros((len(wb), 1)), np.cumsum(wb, axis=1)], axis=1)
-    below = cum[:, np.searchsorted(vb, vc, side="left")]
-    up_to = cum[:, np.searchsorted(vb, vc, side="right")]
-    wins = (wc * (below + up_to) / 2).sum(axis=1)
+    cum = np.concatenate([np.zeros((len(wb), 1), dtype=np.int32), base_cum], axis=1)
+    ties_half = cum[:, np.searchsorted(vb, vc, side="left")]
+    ties_half += cum[:, np.searchsorted(vb, vc, side="right")]
+    wins = np.einsum("ij,ij->i", wc, ties_half, dtype=np.float64) / 2
     out[ok] = (wins / (nb * nc))[ok]
     return out
 
