@@ -6,6 +6,7 @@ import pytest
 
 from embevo.analysis.claims import spending_levels
 from embevo.cli.main import main
+from embevo.experiment.store import Store
 
 
 @pytest.mark.parametrize(
@@ -48,3 +49,27 @@ def test_seeds_auto_adds_batches_until_decided_or_the_cap(tmp_path):
     loss = report["claims"]["no_validation_loss"]
     assert loss["margin"] == 0.5 and list(loss["by_selection"]) == ["paper", "final"]
     assert "Seeds chosen by the data" in (out / "report.md").read_text()
+
+
+def test_a_folder_from_before_the_selection_rules_reports_as_a_new_one(tmp_path):
+    out = tmp_path / "r"
+    assert main(["reproduce", "--quick", "--seeds", "2", "--out", str(out), "--quiet"]) == 0
+    fresh = json.loads((out / "report.json").read_text())
+    # as an older embevo left it: summaries without runs, a validation of the best 50 only
+    # (its meta without `covers`), a plan whose config has no validation.selection
+    plan = json.loads((out / "plan.json").read_text())
+    del plan["cells"][0]["config"]["validation"]["selection"]
+    (out / "plan.json").write_text(json.dumps(plan))
+    for seed in (2009, 2010):
+        folder = out / f"seed-{seed}"
+        summary = json.loads((folder / "summary.json").read_text())
+        del summary["runs"]
+        (folder / "summary.json").write_text(json.dumps(summary))
+        assert main(["validate", str(folder), "--top", "50", "--quiet"]) == 0
+        with Store(folder) as store:
+            meta = store.get_meta("validation")
+            del meta["covers"]
+            store.set_meta("validation", meta)
+    assert main(["report", str(out), "--quiet"]) == 0
+    again = json.loads((out / "report.json").read_text())
+    assert again["claims"] == fresh["claims"] and again["per_seed"] == fresh["per_seed"]

@@ -453,11 +453,10 @@ def write_seeds_report(
 def plan_rules(plan: dict[str, Any], cell: int = 0) -> list[str]:
     """The selection rules a plan judges: its own, else its cell's config's."""
     from embevo.analysis.selection import parse_selection
+    from embevo.experiment.config import validate
 
-    text = plan.get("selection") or plan["cells"][cell]["config"]["validation"].get(
-        "selection", "paper"
-    )
-    return parse_selection(text)
+    config = validate(plan["cells"][cell]["config"], where="plan.json")  # fills the defaults
+    return parse_selection(plan.get("selection") or config["validation"]["selection"])
 
 
 def judge_plan(
