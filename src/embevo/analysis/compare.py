@@ -118,7 +118,14 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
             f"| {label} | {a['type']} | {a['hall_of_fame_size']} | {_fmt(v['median'])} | {_fmt(v['q1'])} | "
             f"{_fmt(v['q3'])} | {v['n']} | {_fmt(a['final_mean_champion_fitness'])} | {_p(pvals.get(label))} |"
         )
-    lines += ["", f"Kruskal-Wallis p across all: {_p(report['kruskal_p'])}.", ""]
+    lines += [
+        "",
+        f"Kruskal-Wallis p across all: {_p(report['kruskal_p'])}. These p-values are entry-level"
+        " and descriptive: they treat the validated entries as independent, but one run's"
+        " entries descend from each other; `embevo reproduce` judges the claims on resampled"
+        " runs across seeds.",
+        "",
+    ]
     if p["robots"] > 1:
         for label, a in report["algorithms"].items():
             share = a["final_active_share"]

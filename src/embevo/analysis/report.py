@@ -313,8 +313,8 @@ def power_line(name: str, claim: dict[str, Any], what: str) -> str:
     about = "-" if needed is None else f"about {needed}"
     return (
         f"- Power ({name}): from the between-seed spread (sd {p['between_seed_sd']:.2f} of the "
-        f"seeds' {what}, {p['distance']:.2f} from its threshold), {about} seeds would decide "
-        "it at this margin (80% power)."
+        f"seeds' {what}; the estimate is {p['distance']:.2f} from its threshold), {about} seeds "
+        f"would decide it{' at this margin' if name == 'no_validation_loss' else ''} (80% power)."
     )
 
 
