@@ -49,6 +49,9 @@ def test_seeds_auto_adds_batches_until_decided_or_the_cap(tmp_path):
     loss = report["claims"]["no_validation_loss"]
     assert loss["margin"] == 0.5 and list(loss["by_selection"]) == ["paper", "final"]
     assert "Seeds chosen by the data" in (out / "report.md").read_text()
+    assert main(["report", str(out), "--quiet"]) == 0  # `embevo report` keeps the looks
+    again = json.loads((out / "report.json").read_text())
+    assert again["sequential"] == seq and again["claims"] == report["claims"]
 
 
 def test_a_folder_from_before_the_selection_rules_reports_as_a_new_one(tmp_path):

@@ -251,8 +251,15 @@ def _report_set(args: argparse.Namespace) -> int:
 
     old = folder / "report.json"
     wall = json.loads(old.read_text()).get("wall_seconds") if old.exists() else None
-    summaries = dict(sets.finished_summaries(folder, plan))
-    report = write_reproduce_report(folder, plan, summaries.get(0, []), wall_seconds=wall)
+    summaries = dict(sets.finished_summaries(folder, plan)).get(0, [])
+    sequential = None
+    if "auto" in plan and summaries:  # the looks again, from the seeds that have finished
+        previous = json.loads(old.read_text()).get("sequential") if old.exists() else None
+        seconds = (previous or {}).get("seconds", wall or 0.0)
+        sequential = _next_look(plan, summaries, seconds)[0]
+    report = write_reproduce_report(
+        folder, plan, summaries, wall_seconds=wall, sequential=sequential
+    )
     if not args.quiet:
         _print_verdicts(folder, report)
     return 0
