@@ -31,13 +31,13 @@ def overlays(tmp_path_factory):
 
 
 class BoardAlgorithm:
-    """The board's algorithm (its resident modules a.py and k.py, and INIT's overlays
+    """The board's algorithm (its resident modules ask.py and tell.py, and INIT's overlays
     seed.py, lists.py and make.py) driven in a namespace of its own, as main.py makes it,
     with the core's names."""
 
     def __init__(self, *, seed, restart_after, hall_of_fame_size, p_reevaluate):
         self.ns = ns = {}
-        for name in ("names.py", "m.py", "a.py", "k.py"):
+        for name in ("names.py", "base.py", "ask.py", "tell.py"):
             self.run(name)
         restart = "-" if restart_after is None else restart_after
         ns.update(n_in=8, journaled=0, restart_after=restart_after)

@@ -31,26 +31,28 @@ from embevo.errors import EmbevoError
 BOARD = Path(__file__).resolve().parent / "board"  # the board program's modules
 ENTRY = "main.py"  # the script in the hex: it imports the resident module
 INSTALLER = "install.py"  # typed at a first boot's REPL (INSTALL): at the region's end
-# The files of the board's filesystem: the resident module, then the overlays.
-MODULES = (
-    "m.py",
-    "a.py",
-    "k.py",
-    "step.py",
-    "j.py",
-    "w.py",
-    "loop.py",
-    "boot.py",
-    "init.py",
-    "seed.py",
-    "lists.py",
-    "make.py",
-    "resume.py",
-    "replay.py",
-)
+# The files of the board's filesystem, each with its name there (a letter: a short name
+# costs the board's heap less): the resident modules, then the overlays.
+MODULES = {
+    "base.py": "m",
+    "ask.py": "a",
+    "tell.py": "k",
+    "step.py": "s",
+    "journal.py": "j",
+    "messages.py": "w",
+    "loop.py": "l",
+    "boot.py": "b",
+    "init.py": "i",
+    "seed.py": "t",
+    "lists.py": "o",
+    "make.py": "p",
+    "resume.py": "r",
+    "replay.py": "u",
+}
+NAMES_LETTER = "n"  # names.py's (NAMES)
 # The modules of functions (their functions' own names are not the board's globals); the
 # rest are overlays, plain statements.
-FUNCTIONS = MODULES[:7]
+FUNCTIONS = tuple(MODULES)[:7]
 HEX_NAME = "embevo-microbit.hex"
 UFLASH_VERSION = "1.3.0"  # 2.x hexes (universal V1 + V2) do not boot in QEMU's micro:bit
 # The runtime's script region: "MP", the script's length (2 bytes, little-endian), the
@@ -262,15 +264,8 @@ def board_globals(modules: dict[str, str]) -> set[str]:
 
 
 def file_names() -> dict[str, str]:
-    """A short name for each file of the board's filesystem (`names`: a short name costs
-    the board's heap less): the first letter of its name, or the next free one."""
-    short: dict[str, str] = {}
-    for name in (NAMES, *MODULES):
-        letter = name[0]
-        while letter in short.values():
-            letter = chr(ord(letter) + 1) if letter != "z" else "A"
-        short[name] = letter
-    return short
+    """The name in the board's filesystem of each of its files (`MODULES`, and names.py)."""
+    return {NAMES: NAMES_LETTER, **MODULES}
 
 
 def board_files(*, minified: bool = True) -> dict[str, str]:

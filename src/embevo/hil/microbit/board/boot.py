@@ -1,7 +1,7 @@
 # ruff: noqa: UP031, F821
 # The rare lines on the micro:bit board (an overlay, run in the board's namespace at
-# boot, by main.py, after the algorithm's modules): main (w.py) keeps such a line (INIT,
-# CLOSE, ...) in the file hil_in and resets the board, so that the overlays that answer
+# boot, by main.py, after the algorithm's modules): main (messages.py) keeps such a line
+# (INIT, CLOSE, ...) in the file hil_in and resets the board, so that the overlays that answer
 # it compile on a heap that holds only the algorithm's code (and a run's lists go below
 # the rest of the board's code). This answers the line, or has init.py take an INIT.
 try:

@@ -1,6 +1,6 @@
 # ruff: noqa: F821
 # INIT on the micro:bit board (an overlay, run after boot.py in the board's namespace: see
-# m.py): the run's settings from the line's fields; seed.py then seeds the generator,
+# base.py): the run's settings from the line's fields; seed.py then seeds the generator,
 # lists.py makes the run's lists,
 # make.py makes the algorithm, resume.py and replay.py resume it (each a small overlay of
 # its own: the smaller the source, the less heap its compile takes), and main says READY.

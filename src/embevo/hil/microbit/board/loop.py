@@ -1,5 +1,5 @@
 # ruff: noqa: UP031, F821
-# FINISH on the micro:bit board (resident, in the board's namespace: see m.py).
+# FINISH on the micro:bit board (resident, in the board's namespace: see base.py).
 
 
 def finish():
@@ -13,7 +13,7 @@ def finish():
         x = None
         if g:
             put("HOF %s %d %d %s" % (hx(g[0]), g[1], g[2], g[3]))
-            x = open("hil_h%d" % g[4], "rb")  # its genome (k.py)
+            x = open("hil_h%d" % g[4], "rb")  # its genome (tell.py)
         else:
             put("FINAL %d %s %d" % (slots, hx(champion_fitness), low))
         for j in range(len(champion)):

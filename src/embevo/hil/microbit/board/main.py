@@ -10,14 +10,14 @@ from microbit import uart  # (under CPython, the stand-in gives os.size)
 
 for g in (
     "names.py",
-    "w.py",
+    "messages.py",
     "step.py",
-    "k.py",
-    "m.py",
-    "a.py",
+    "tell.py",
+    "base.py",
+    "ask.py",
     "boot.py",
     "loop.py",
-    "j.py",
+    "journal.py",
 ):
     import gc  # (again each time: names.py sets them to None)
     import os

@@ -1,6 +1,6 @@
 # ruff: noqa: F821
 # A new algorithm on the micro:bit board (an overlay, run after lists.py in the board's
-# namespace: see m.py), as embevo.core.online.RestartOnline(n_genes=..., seed=...,
+# namespace: see base.py), as embevo.core.online.RestartOnline(n_genes=..., seed=...,
 # hall_of_fame_size=..., restart_after=...) (OnePlusOneOnline for restart_after None) with
 # the core's defaults for the rest, and its first champion drawn (in the lists of
 # lists.py).

@@ -1,6 +1,6 @@
 # ruff: noqa: UP031, F821
 # INIT on the micro:bit board, after resume.py (an overlay, run in the board's namespace:
-# see m.py): the journal's fitnesses replayed from `opened` (see resume.py); main says
+# see base.py): the journal's fitnesses replayed from `opened` (see resume.py); main says
 # READY.
 try:
     while slots < journaled:

@@ -1,6 +1,6 @@
 # ruff: noqa: UP031, F821
 # INIT on the micro:bit board, after make.py (an overlay, run in the board's namespace: see
-# m.py): to resume at slot S, replay.py replays the first S fitnesses of the journal
+# base.py): to resume at slot S, replay.py replays the first S fitnesses of the journal
 # (step.py) through ask and tell, which gives the same state as the uninterrupted run
 # because the algorithm is deterministic. Each of the two journal files is tried in turn,
 # on a new algorithm; this opens the next one (`opened`) and checks its first line.

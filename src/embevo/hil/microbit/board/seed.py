@@ -1,6 +1,6 @@
 # ruff: noqa: F821
 # The generator seeded as embevo.core.rng.Rng(seed) on the micro:bit board (an overlay,
-# run after init.py in the board's namespace: see m.py): every 32-bit word of the seed
+# run after init.py in the board's namespace: see base.py): every 32-bit word of the seed
 # folded into a splitmix32 state, then four splitmix32 outputs are xoshiro128**'s state.
 
 

@@ -1,6 +1,6 @@
 # ruff: noqa: UP031, F821
 # The control step of the micro:bit board, with the end of a slot (resident, in the
-# board's namespace: see m.py).
+# board's namespace: see base.py).
 
 
 def step(f):

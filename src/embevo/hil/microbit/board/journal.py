@@ -1,5 +1,5 @@
 # ruff: noqa: F821
-# The journal of the micro:bit board (resident, in the board's namespace: see m.py).
+# The journal of the micro:bit board (resident, in the board's namespace: see base.py).
 
 
 def journal(f):

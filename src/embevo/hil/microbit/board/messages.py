@@ -1,5 +1,5 @@
 # ruff: noqa: UP031, F821
-# The message loop of the micro:bit board (resident, in the board's namespace: see m.py):
+# The message loop of the micro:bit board (resident, in the board's namespace: see base.py):
 # a run's STEP and FINISH, HELLO and a line that fails its check are answered by
 # resident code, the rare lines after a reset (init.py), so that nothing is compiled
 # after the boot.

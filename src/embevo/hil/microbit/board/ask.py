@@ -1,5 +1,5 @@
 # ruff: noqa: F821
-# The algorithm on the micro:bit board (resident, in the board's namespace: see m.py), as
+# The algorithm on the micro:bit board (resident, in the board's namespace: see base.py), as
 # embevo.core.online's OnePlusOneOnline and RestartOnline with the core's defaults where
 # the board takes none (gene range -4 to 4, sigma_init 1, sigma_min 0.01, sigma_max 4,
 # reevaluation "overwrite", bounds "bounce", restart_sigma "init": constants where they

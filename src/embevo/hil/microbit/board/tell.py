@@ -1,6 +1,6 @@
 # ruff: noqa: F821
 # The algorithm's tell and hall of fame on the micro:bit board (resident, in the board's
-# namespace: see m.py and a.py).
+# namespace: see base.py and ask.py).
 
 
 def keep(why):

@@ -2,10 +2,10 @@
 # embevo on a BBC micro:bit v1 (MicroPython 1.9.2, about 9.5 KB of heap): the board side
 # of the micro:bit's compact HIL protocol (mb2, docs/hil-protocol.md). main.py runs the
 # board's modules in its own namespace, where all the state lives (no classes, no objects
-# of the board's own). Resident, compiled once at boot: w.py (the message loop), step.py
-# (the control step, the end of a slot), k.py (tell, the hall of fame), m.py (this: the
-# line format, the core's random generator), a.py (ask), loop.py (FINISH) and j.py (the
-# journal). So a run's slots compile nothing: the heap a run needs is made at INIT and
+# of the board's own). Resident, compiled once at boot: messages.py (the message loop),
+# step.py (the control step, the end of a slot), tell.py (tell, the hall of fame), base.py
+# (this: the line format, the core's random generator), ask.py (ask), loop.py (FINISH) and
+# journal.py (the journal). So a run's slots compile nothing: the heap a run needs is made at INIT and
 # stays the same to its end (no compile to fragment it). The rare lines (INIT, CLOSE, ...)
 # reset the board and are answered at boot by overlays (boot.py, then for INIT init.py,
 # seed.py, lists.py, make.py, resume.py, replay.py: files of plain statements, compiled
