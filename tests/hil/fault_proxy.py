@@ -54,7 +54,7 @@ def lie(line):
     elif fault == "lie-out":
         parts[3] = HUGE
     elif fault == "lie-hof":
-        parts[1] = NAN
+        parts[3] = NAN
     elif fault == "lie-final":
         parts = parts[:-1]
     return reframe(parts)

@@ -110,8 +110,9 @@ def real_board_lines(rng: random.Random) -> list[bytes]:
         P.encode("READY", 0, 0),
         P.encode("OUT", rng.randrange(5), 0, rng.uniform(-1, 1), rng.uniform(-1, 1)),
         P.encode("END", 2, 0, "initial", "initial", 1.5, 1.0, 0, 1.5),
-        P.encode("HOF", 1.5, 1, 0, "end", *genome),
-        P.encode("FINAL", 3, 1.5, *genome),
+        P.encode("HOF", 0, 1, 1.5, 1, 0, "end", *genome),
+        P.encode("FINAL", 3, 1, 1.5, *genome),
+        P.encode("NORUN"),
         P.encode("CLOSED"),
         P.encode("NAK", "corrupted", "line"),
         P.encode("ERR", "ValueError:", "x"),
@@ -181,8 +182,8 @@ def host_script(rng: random.Random) -> list[bytes]:
         lines.append(P.encode("END", step, slot, "initial", "initial", 1.0, 1.0, 0, 1.0))
     lines.append(P.encode("OUT", step, SETTINGS.slots, 0.5, 0.5))
     lines += [
-        P.encode("HOF", 1.0, 1, 0, "end", *[0.5] * 18),
-        P.encode("FINAL", 3, 1.0, *[0.5] * 18),
+        P.encode("HOF", 0, 1, 1.0, 1, 0, "end", *[0.5] * 18),
+        P.encode("FINAL", 3, 1, 1.0, *[0.5] * 18),
     ]
     for _ in range(rng.randrange(1, 4)):  # the fuzz: replace, insert, garble or lie
         pos = rng.randrange(len(lines))

@@ -49,8 +49,9 @@ VALID = [
     P.encode("READY", 3, 40, 0.5, -0.5),
     P.encode("END", 39, 2, "challenger", "rejected", 1.5, 2.0, 0, 3.25),
     P.encode("OUT", 40, 3, 0.1, 0.2),
-    P.encode("HOF", 12.5, 4, 17, "restart", *[0.1 * k for k in range(18)]),
-    P.encode("FINAL", 100, 2.5, *[0.1 * k for k in range(18)]),
+    P.encode("HOF", 0, 1, 12.5, 4, 17, "restart", *[0.1 * k for k in range(18)]),
+    P.encode("FINAL", 100, 1, 2.5, *[0.1 * k for k in range(18)]),
+    P.encode("NORUN"),
     P.encode("NAK", "corrupted", "line"),
     P.encode("ERR", "MemoryError:"),
 ]

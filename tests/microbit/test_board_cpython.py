@@ -1,5 +1,5 @@
 """The micro:bit board program on CPython (with the stand-in `microbit` module): a HIL run
-over the micro:bit protocol (mb2), the program as minified into the hex, and the faults of a generic board."""
+over the micro:bit protocol (mb3), the program as minified into the hex, and the faults of a generic board."""
 
 import pytest
 from mb_helpers import board_folder, run_board

@@ -1,4 +1,4 @@
-"""The micro:bit protocol's lines (mb2) and their translation to and from the host's."""
+"""The micro:bit protocol's lines (mb3) and their translation to and from the host's."""
 
 import pytest
 
@@ -49,7 +49,7 @@ def test_the_link_translates_a_micro_bit_and_passes_a_generic_board():
     link = CompactLink(generic)
     assert P.parse_line(link.readline(1.0)).fields == ("2", "embevo")
     assert not link.compact
-    board = Lines([frame("HELLO mb2 embevo 4000"), b"\x00\r\n", frame("OUT 0 0 3f800000 00000000")])
+    board = Lines([frame("HELLO mb3 embevo 4000"), b"\x00\r\n", frame("OUT 0 0 3f800000 00000000")])
     link = CompactLink(board)
     assert P.parse_line(link.readline(1.0)).type == "HELLO" and link.compact
     out = P.parse_line(link.readline(1.0))  # the stray byte of a boot is skipped
@@ -62,7 +62,7 @@ def test_the_link_translates_a_micro_bit_and_passes_a_generic_board():
 
 def test_a_corrupted_micro_bit_line_is_a_corrupted_line_for_the_host():
     line = frame("OUT 0 0 3f800000 00000000")
-    board = Lines([frame("HELLO mb2 embevo 4000"), line[:5] + b"X" + line[6:]])
+    board = Lines([frame("HELLO mb3 embevo 4000"), line[:5] + b"X" + line[6:]])
     link = CompactLink(board)
     link.readline(1.0)
     with pytest.raises(P.CorruptedLine):
@@ -70,17 +70,17 @@ def test_a_corrupted_micro_bit_line_is_a_corrupted_line_for_the_host():
 
 
 def test_a_parameter_the_board_does_not_take_is_refused():
-    link = CompactLink(Lines([frame("HELLO mb2 embevo 4000")]))
+    link = CompactLink(Lines([frame("HELLO mb3 embevo 4000")]))
     link.readline(1.0)
     with pytest.raises(P.ProtocolError, match="takes no sigma_min"):
         link.write(P.frame("INIT 3 8 2 restart 0 0 seed=1 sigma_min=f" + P.encode_float(0.5)))
     link.write(P.frame("INIT 3 8 2 restart 0 0 n_genes=18 seed=7 hall_of_fame_size=4"))
-    assert link.inner.sent[-1].startswith(b"INIT mb2 8 2 r 0 0 7 4 60 60 7*")
+    assert link.inner.sent[-1].startswith(b"INIT mb3 8 2 r 0 0 7 4 60 60 7*")
 
 
 @pytest.mark.parametrize("hall", ["", " hall_of_fame_size=9"])
 def test_a_hall_of_fame_the_board_cannot_hold_is_refused(hall):
-    link = CompactLink(Lines([frame("HELLO mb2 embevo 4000")]))
+    link = CompactLink(Lines([frame("HELLO mb3 embevo 4000")]))
     link.readline(1.0)
     with pytest.raises(P.ProtocolError, match="hall of fame of 1 to 8 entries"):
         link.write(P.frame("INIT 3 8 2 restart 0 0 seed=1" + hall))
@@ -125,7 +125,7 @@ BOOT_WITHOUT_FILES = [
 
 
 def test_a_board_without_its_files_gets_the_install_line_at_its_repl(quick):
-    board = Repl(BOOT_WITHOUT_FILES, after=[b"\x00\r\n", frame("HELLO mb2 embevo 3120")])
+    board = Repl(BOOT_WITHOUT_FILES, after=[b"\x00\r\n", frame("HELLO mb3 embevo 3120")])
     link = CompactLink(board)
     lines = []
     while not link.compact:
@@ -140,7 +140,7 @@ def test_a_board_without_its_files_gets_the_install_line_at_its_repl(quick):
 
 def test_the_repl_lines_after_an_install_do_not_make_a_second_one(quick):
     stale = [b">>> HELLO 3 host*c4c9d\r\n", b">>> " + INSTALL.encode() + b"\r\n"]
-    board = Repl(BOOT_WITHOUT_FILES + stale, after=[frame("HELLO mb2 embevo 3120")])
+    board = Repl(BOOT_WITHOUT_FILES + stale, after=[frame("HELLO mb3 embevo 3120")])
     link = CompactLink(board)
     while not link.compact:
         link.readline(1.0)
@@ -149,7 +149,7 @@ def test_the_repl_lines_after_an_install_do_not_make_a_second_one(quick):
 
 def test_a_board_that_says_hello_while_the_link_waits_gets_nothing_typed(quick):
     # its program runs: a Ctrl-C would stop it
-    board = Repl([b">>> HELLO 3 host*c4c9daca\r\n", frame("HELLO mb2 embevo 3120")])
+    board = Repl([b">>> HELLO 3 host*c4c9daca\r\n", frame("HELLO mb3 embevo 3120")])
     link = CompactLink(board)
     assert P.parse_line(link.readline(1.0)).type == "HELLO" and link.compact
     assert board.sent == [] and link.installs == 0
@@ -165,7 +165,7 @@ def test_a_board_that_stays_without_files_is_installed_at_most_twice(quick):
     assert board.sent.count(b"\x03") == 2
 
 
-def test_a_hello_to_a_board_not_yet_speaking_mb2_ends_with_a_carriage_return():
+def test_a_hello_to_a_board_not_yet_speaking_mb3_ends_with_a_carriage_return():
     # a board at its REPL runs (and echoes) a line only at a "\r"; the board's program
     # and a generic board strip it
     board = Lines([])
@@ -177,7 +177,7 @@ def test_the_repl_echo_of_the_hosts_hello_is_no_hello_of_the_board(quick):
     # a board that reached its REPL before the host opened the line: its prompt is lost,
     # its echo of the host's HELLO is a valid HELLO line
     hello = P.frame("HELLO 3 host")
-    board = Repl([hello.rstrip(b"\n") + b"\r\n"], after=[frame("HELLO mb2 embevo 3120")])
+    board = Repl([hello.rstrip(b"\n") + b"\r\n"], after=[frame("HELLO mb3 embevo 3120")])
     link = CompactLink(board)
     link.write(hello)
     assert P.parse_line(link.readline(1.0)).fields[1] == "embevo" and link.compact
@@ -193,7 +193,7 @@ def test_an_echo_of_the_hosts_hello_after_the_installs_is_an_empty_line(quick):
 
 
 def test_a_board_whose_flash_is_full_says_so_in_words():
-    board = Lines([frame("HELLO mb2 embevo 4000"), frame("ERR OSError(28,)")])
+    board = Lines([frame("HELLO mb3 embevo 4000"), frame("ERR OSError(28,)")])
     link = CompactLink(board)
     link.readline(1.0)
     said = P.parse_line(link.readline(1.0))

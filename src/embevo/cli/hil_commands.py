@@ -257,8 +257,8 @@ def _transport(args: argparse.Namespace) -> Any:
     from embevo.hil.host import SerialTransport, SpawnTransport, TcpTransport
     from embevo.hil.microbit.link import CompactLink
 
-    # CompactLink passes a generic board's lines through, and speaks the compact mb2 to a
-    # micro:bit (it says HELLO mb2).
+    # CompactLink passes a generic board's lines through, and speaks the compact mb3 to a
+    # micro:bit (it says HELLO mb3).
     if args.port:
         return CompactLink(SerialTransport(args.port, args.baud))
     if args.tcp:

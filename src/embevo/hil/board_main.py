@@ -3,14 +3,18 @@
 # embevo hardware-in-the-loop: the board side (shipped as main.py by `embevo firmware`).
 #
 # Runs the on-board core (embevo.core) under MicroPython (or CPython) and speaks the line
-# protocol of docs/hil-protocol.md on stdin/stdout (the USB serial line of a board):
-# lines "<payload>*<crc32 hex>\n", floats as 16 hex digits of a little-endian double.
+# protocol of docs/hil-protocol.md (version 4) on stdin/stdout (the USB serial line of a
+# board): lines "<payload>*<crc32 hex>\n", floats as 16 hex digits of a little-endian double.
+# INIT names the run: the algorithm and its parameters, the sensor count, the controller
+# (perceptron, mlp, elman and its hidden layers), so that any robot's run fits.
 # After every slot the board appends the slot's fitness to its journal (embevo.core.journal:
 # one line of 26 bytes per slot). After a reset the board says HELLO again. An INIT that
 # names a slot count S > 0 then rebuilds the algorithm by replaying the journal's first S
 # fitnesses through ask/tell, exact because the core is deterministic. That way no state
-# dict and no checkpoint module ever sit in the board's heap. FINISH keeps the journal;
-# CLOSE, which the host sends once it has accepted everything FINISH sent, deletes it.
+# dict and no checkpoint module ever sit in the board's heap. FINISH keeps the journal and
+# may be asked again (the same HOF lines, numbered, and FINAL with their count); CLOSE,
+# which the host sends once it has accepted everything FINISH sent, deletes it. A STEP or
+# FINISH without a run (the board has reset) gets NORUN: the host then INITs again.
 # Input is read as bytes, at most 400 a line (protocol.HOST_MAX_LINE): any bytes get a NAK
 # or an ERR, never kill the board (a longer line is read to its end in pieces and refused).
 # Plain MicroPython: no typing, no dataclasses, no f-strings.
@@ -21,10 +25,8 @@ import sys
 
 from embevo.core import journal
 from embevo.core.adapter import OnlineAdapter
-from embevo.core.controller import Perceptron
-from embevo.core.online import OnePlusOneOnline, RestartOnline
 
-JOURNAL = "hil_journal.txt"  # the protocol version, 3, is written out where it is used
+JOURNAL = "hil_journal.txt"  # the protocol version, 4, is written out where it is used
 
 
 def put(text, check=0):
@@ -63,26 +65,32 @@ class Board:
         self.kind = None  # the candidate kind of the running slot
         self.cache = []  # the answer lines to the last step (resent if it is asked again)
         self.readings = []
+        self.finished = False  # FINISH has closed the hall of fame (it may be asked again)
 
     def init(self, fields):
         # INIT <version> <n_in> <n_out> <algorithm> <slots> <step> <key>=<value>...
-        if len(fields) < 7 or fields[1] != "3":
-            send("ERR protocol version mismatch: this board speaks version 3")
+        if len(fields) < 7 or fields[1] != "4":
+            send("ERR protocol version mismatch: this board speaks version 4")
             return
         self.adapter = None
         self.cache = []
+        self.finished = False
         gc.collect()
         name = fields[4]
         if name == "online":
-            cls = OnePlusOneOnline
+            from embevo.core.online import OnePlusOneOnline as cls
         elif name == "restart":
-            cls = RestartOnline
+            from embevo.core.online import RestartOnline as cls
+        elif name == "mu-plus-one":
+            from embevo.core.population import MuPlusOneOnline as cls
         else:
             raise ValueError("unknown algorithm %r" % name)
         slots = int(fields[5])
         step = int(fields[6])
         algo_params = {}
         adapter_params = {}
+        kind = "perceptron"
+        hidden = None
         for k in range(7, len(fields)):
             key, _, text = fields[k].partition("=")
             # A value: "-" (None), "f" + a hex double, an int, or a word.
@@ -96,6 +104,10 @@ class Board:
                 value = text
             if key in ("recovery_steps", "evaluation_steps", "recovery"):
                 adapter_params[key] = value
+            elif key == "controller":
+                kind = value
+            elif key == "hidden":  # layer sizes joined by "_" (one layer: an int)
+                hidden = [int(h) for h in str(value).split("_")]
             else:
                 algo_params[key] = value
         header = " ".join(fields[1:5] + fields[7:])
@@ -111,9 +123,15 @@ class Board:
         gc.collect()  # the replay's garbage, before the run's lasting objects are made
         self.n_inputs = int(fields[2])
         self.readings = [0.0] * self.n_inputs
-        self.adapter = OnlineAdapter(
-            algorithm, Perceptron(self.n_inputs, int(fields[3])), **adapter_params
-        )
+        if kind == "perceptron":
+            from embevo.core.controller import Perceptron
+
+            controller = Perceptron(self.n_inputs, int(fields[3]))
+        else:
+            from embevo.core.networks import make_controller
+
+            controller = make_controller(kind, self.n_inputs, int(fields[3]), hidden)
+        self.adapter = OnlineAdapter(algorithm, controller, **adapter_params)
         self.header = header
         self.offset = step
         self.kind = None
@@ -122,8 +140,8 @@ class Board:
     def step(self, fields):
         # STEP <k> <r_1> ... <r_n> <v> <w>
         adapter = self.adapter
-        if adapter is None:
-            send("ERR STEP before INIT")
+        if adapter is None or self.finished:
+            send("NORUN")  # no run (a reset board): the host INITs again
             return
         k = int(fields[1])
         expected = self.offset + adapter.steps
@@ -164,25 +182,37 @@ class Board:
         send(out)
 
     def finish(self):
+        # The hall of fame as HOF <i> <n> ... lines, best first, then FINAL with their count,
+        # so that the host sees a line lost, repeated or out of order. Asked again (the host
+        # missed a line), the board sends the same lines again.
         adapter = self.adapter
         if adapter is None:
-            send("ERR FINISH before INIT")
+            send("NORUN")
             return
         algorithm = adapter.algorithm
-        algorithm.finish()
-        for entry in algorithm.hall_of_fame:  # best first, at most hall_of_fame_size
+        if not self.finished:
+            algorithm.finish()
+            self.finished = True
+        hall = algorithm.hall_of_fame  # best first, at most hall_of_fame_size
+        n = len(hall)
+        for i in range(n):
+            entry = hall[i]
             check = put(
-                "HOF %s %d %d %s"
-                % (hexd(entry.score), entry.evaluations, entry.adopted_at, entry.ended_by)
+                "HOF %d %d %s %d %d %s"
+                % (i, n, hexd(entry.score), entry.evaluations, entry.adopted_at, entry.ended_by)
             )
             for gene in entry.genome:
                 check = put(" " + hexd(gene), check)
             send("", check)
-        check = put("FINAL %d %s" % (algorithm.slots, hexd(algorithm.champion_fitness)))
-        for gene in algorithm._champion:  # the array itself: `champion` would copy it
+        hall = entry = None
+        champion = getattr(algorithm, "_champion", None)  # the array itself: no copy
+        if champion is None:
+            champion = algorithm.champion
+        check = put("FINAL %d %d %s" % (algorithm.slots, n, hexd(algorithm.champion_fitness)))
+        for gene in champion:
             check = put(" " + hexd(gene), check)
         send("", check)
-        self.adapter = None  # the journal stays until CLOSE: the host may refuse the answer
+        # The journal stays until CLOSE: the host may refuse the answer, or ask again.
 
 
 def answer(board, line):
@@ -209,14 +239,14 @@ def answer(board, line):
         journal.remove(JOURNAL)
         send("CLOSED")
     elif kind == "HELLO":  # the host asks who is there (it opened the line late)
-        send("HELLO 3 embevo")
+        send("HELLO 4 embevo")
     else:
         send("NAK unknown message")
 
 
 def main():
     board = Board()
-    send("HELLO 3 embevo")
+    send("HELLO 4 embevo")
     read = sys.stdin.buffer.readline
     line = None
     while True:

@@ -47,8 +47,8 @@ def limits_for(settings: Any) -> Limits:
     return Limits(
         slots=settings.slots,
         evaluation_steps=settings.evaluation_steps,
-        n_genes=int(params.get("n_genes", 18)),
-        n_outputs=2,
+        n_genes=int(params["n_genes"]),
+        n_outputs=settings.shape()[1],
         gene_min=float(params.get("gene_min", -4.0)),
         gene_max=float(params.get("gene_max", 4.0)),
         sigma_min=float(params.get("sigma_min", 0.01)),

@@ -47,7 +47,10 @@ from embevo.hil.protocol import (
 
 @dataclass
 class HilSettings:
-    """What a HIL run does. `params` are extra algorithm keywords (e.g. restart_after)."""
+    """What a HIL run does. `params` are extra algorithm keywords (e.g. restart_after).
+
+    The board learns the robot's sensor count and the genome length at INIT: any robot
+    preset, and the perceptron, the MLP or the Elman network (`controller`, `hidden`)."""
 
     algorithm: str = "restart"
     seed: int = 2009
@@ -61,9 +64,20 @@ class HilSettings:
     sensor_noise: float = 0.0
     motor_noise: float = 0.0
     params: dict[str, Any] = field(default_factory=dict)
+    controller: str = "perceptron"
+    hidden: list[int] | None = None
+
+    def shape(self) -> tuple[int, int, int]:
+        """(sensors, outputs, genes) of the robot and the controller."""
+        from embevo.sim import get_robot
+        from embevo.sim.controllers import controller_spec, spec_genes
+
+        robot = get_robot(self.robot)
+        spec = controller_spec(self.controller, robot.n_sensors, robot.n_outputs, self.hidden)
+        return robot.n_sensors, robot.n_outputs, spec_genes(spec)
 
     def algorithm_params(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"n_genes": 18, "seed": self.seed}
+        out: dict[str, Any] = {"n_genes": self.shape()[2], "seed": self.seed}
         if self.hall_of_fame_size is not None:
             out["hall_of_fame_size"] = self.hall_of_fame_size
         out.update(self.params)
@@ -72,11 +86,17 @@ class HilSettings:
     def init_fields(self, slots: int, step: int) -> list[str]:
         """INIT's fields: a new run (0 slots, step 0), or a resume after `slots` slots, from
         the `step` that closed the last of them."""
-        fields = [str(P.PROTOCOL_VERSION), "8", "2", self.algorithm, str(slots), str(step)]
+        sensors, outputs, _ = self.shape()
+        fields = [str(P.PROTOCOL_VERSION), str(sensors), str(outputs), self.algorithm]
+        fields += [str(slots), str(step)]
         for key, value in self.algorithm_params().items():
             fields.append(f"{key}={P.encode_param(value)}")
         fields.append(f"recovery_steps={self.recovery_steps}")
         fields.append(f"evaluation_steps={self.evaluation_steps}")
+        if self.controller != "perceptron":
+            fields.append(f"controller={self.controller}")
+            if self.hidden is not None:
+                fields.append("hidden=" + "_".join(str(h) for h in self.hidden))
         return fields
 
 
@@ -449,7 +469,12 @@ class HilHost:
             return lines[-4:]
 
     def init(self, slots: int, step: int) -> Message:
-        """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY."""
+        """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY.
+
+        INIT is sent again when its answer is lost or corrupted, when the board says NAK, and
+        when it says HELLO (it reset before it answered). A NORUN is the answer of a board
+        that has just reset to a line sent before the INIT: it is passed over, as is a
+        READY to another INIT (a repeated INIT is harmless: it starts the same run again)."""
         mode = "new" if slots == 0 else f"resume at slot {slots}"
         line = P.frame("INIT " + " ".join(self.settings.init_fields(slots, step)))
         if len(line) > P.HOST_MAX_LINE:
@@ -459,31 +484,51 @@ class HilHost:
         self.transport.write(line)
         deadline = time.monotonic() + self.hello_timeout
         tries = 0
+        hellos = 0
+        other = ""  # a READY to another INIT, for the error if no right one comes
+
+        def again(why: str) -> None:
+            nonlocal tries, deadline
+            tries += 1
+            if tries > self.retries:
+                raise ProtocolError(
+                    f"the board did not answer INIT {mode}: {why} ({tries} tries){other}"
+                )
+            self.warn(f"INIT {mode}: {why}; sending it again")
+            self.transport.write(line)
+            deadline = time.monotonic() + self.hello_timeout
+
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
-                raise BoardTimeout(
-                    f"the board did not answer INIT {mode} within {self.hello_timeout:g} s"
-                )
+                again(f"no answer within {self.hello_timeout:g} s")
+                continue
             try:
                 msg = self.receive(left)
             except CorruptedLine as error:
-                raise CorruptedLine(f"corrupted answer to INIT {mode}: {error}") from None
+                again(f"corrupted answer ({error})")
+                continue
+            except BoardTimeout:
+                continue  # (the deadline above)
             if msg.type == "READY":
-                if (msg.int(0), msg.int(1)) != (slots, step):
-                    raise ProtocolError(
-                        f"the board answered INIT {mode} with READY {msg.fields[0]}"
-                        f" {msg.fields[1]}, expected READY {slots} {step}"
-                    )
-                return msg
-            if msg.type == "ERR":
+                if (msg.int(0), msg.int(1)) == (slots, step):
+                    return msg
+                other = f"; it answered READY {msg.fields[0]} {msg.fields[1]}"
+            elif msg.type == "ERR":
                 raise BoardError(f"the board refused INIT {mode}: {' '.join(msg.fields)}")
             elif msg.type == "NAK":
-                tries += 1
-                if tries > self.retries:
-                    raise ProtocolError(f"the board keeps rejecting INIT {mode}")
+                again(f"the board could not read it ({' '.join(msg.fields)})")
+            elif msg.type == "HELLO" and msg.int(0) != P.PROTOCOL_VERSION:
+                raise ProtocolError("the reset board speaks another protocol version")
+            elif msg.type == "HELLO":
+                # The answer to one of our HELLOs, or the boot HELLO of a board that reset
+                # before it answered: INIT again (at most a few times more than `retries`).
+                hellos += 1
+                if hellos > self.retries + 3:
+                    raise ProtocolError(f"the board keeps saying HELLO instead of READY ({mode})")
                 self.transport.write(line)
-            # HELLO: the answer to one of our HELLOs, or the boot HELLO of a reset board
+                deadline = time.monotonic() + self.hello_timeout
+            # NORUN, OUT, END, HOF, FINAL, CLOSED: late answers to lines sent before the INIT
 
     # -- slots ------------------------------------------------------------------
 
@@ -585,15 +630,18 @@ class HilHost:
                     self.warn(f"step {step}: recovered after {attempts} retries")
                 values = [msg.float(k) for k in range(2, len(msg.fields))]
                 return checks.outputs(f"OUT of step {step}", self.limits, values)
-            elif msg.type == "HELLO":
+            elif msg.type in ("HELLO", "NORUN"):
                 self.resets += 1
+                said = "said HELLO" if msg.type == "HELLO" else "has no run"
                 self.warn(
-                    f"step {step}: the board has reset (it said HELLO instead of answering);"
+                    f"step {step}: the board has reset (it {said} instead of answering);"
                     f" resuming at slot {len(self.slots)}, the first one not logged"
                 )
-                if msg.int(0) != P.PROTOCOL_VERSION:
+                if msg.type == "HELLO" and msg.int(0) != P.PROTOCOL_VERSION:
                     raise ProtocolError("the reset board speaks another protocol version")
                 return self.init(*self._resume_point())
+            elif msg.type == "READY":
+                continue  # a repeated answer to an INIT
             elif msg.type == "NAK":
                 trouble_error = CorruptedLine("")
                 self.warn(
@@ -670,37 +718,74 @@ class HilHost:
 
     def finish(self) -> tuple[float | None, list[float], list[dict[str, Any]]]:
         """FINISH the run: the board's final champion and its hall of fame (HOF lines),
-        checked (`BoardLied` if they make no sense); the board keeps its journal."""
+        checked (`BoardLied` if they make no sense); the board keeps its journal.
+
+        Every HOF line says its index and how many there are, and FINAL says how many: a
+        line lost, repeated or out of order is seen, and FINISH is asked again (the board
+        sends the same lines again). A board that resets meanwhile is INITed again at the
+        run's last slot, and asked again."""
+        entries: dict[int, tuple[str, ...]] = {}
+        tries = 0
+
+        def again(why: str) -> None:
+            nonlocal tries
+            tries += 1
+            if tries > self.retries:
+                raise ProtocolError(f"FINISH: {why}; gave up after {self.retries} retries")
+            self.warn(f"FINISH: {why}; asking again")
+            self.send("FINISH")
+
         self.send("FINISH")
-        hall: list[dict[str, Any]] = []
-        naks = 0
         while True:
-            msg = self.receive(self.hello_timeout)
-            if msg.type == "NAK" and not hall and naks < self.retries:
-                naks += 1  # FINISH itself arrived corrupted
-                self.send("FINISH")
+            try:
+                msg = self.receive(self.hello_timeout)
+            except CorruptedLine as error:
+                self.warn(f"FINISH: corrupted line from the board ({error})")
+                continue  # FINAL tells what is missing
+            except BoardTimeout:
+                again(f"no FINAL within {self.hello_timeout:g} s")
                 continue
             if msg.type == "HOF":
-                hall.append(
-                    {
-                        "score": msg.float(0),
-                        "evaluations": msg.int(1),
-                        "adopted_at": msg.int(2),
-                        "ended_by": msg.fields[3],
-                        "genome": [msg.float(k) for k in range(4, len(msg.fields))],
-                    }
-                )
-                continue
-            if msg.type == "FINAL":
+                index = msg.int(0)
+                if entries.get(index, msg.fields) != msg.fields:
+                    self.warn(f"FINISH: two different HOF lines {index}; asking again")
+                    entries.clear()
+                entries[index] = msg.fields
+            elif msg.type == "FINAL":
+                count = msg.int(1)
+                have = sorted(k for k, f in entries.items() if k < count and int(f[1]) == count)
+                if have != list(range(count)) or len(entries) != count:
+                    missing = sorted(set(range(count)) - set(have))
+                    entries = {k: f for k, f in entries.items() if k in have}
+                    again(
+                        f"lines lost: FINAL counts {count} HOF lines, HOF line"
+                        f"{'s' if len(missing) != 1 else ''} {_spans(missing)} never arrived"
+                        if missing
+                        else f"HOF lines of another answer (FINAL counts {count})"
+                    )
+                    continue
+                hall = [_entry(entries[k]) for k in range(count)]
                 checks.hall_of_fame(self.limits, hall)
-                genes = [msg.float(k) for k in range(2, len(msg.fields))]
-                checks.final(self.limits, msg.int(0), msg.float(1), genes)
-                return msg.float(1), genes, hall  # type: ignore[return-value]
-            if msg.type == "ERR":
+                genes = [msg.float(k) for k in range(3, len(msg.fields))]
+                checks.final(self.limits, msg.int(0), msg.float(2), genes)
+                return msg.float(2), genes, hall  # type: ignore[return-value]
+            elif msg.type in ("HELLO", "NORUN"):
+                self.resets += 1
+                self.warn(
+                    f"FINISH: the board has reset; resuming at slot {len(self.slots)}, then"
+                    " asking again"
+                )
+                if msg.type == "HELLO" and msg.int(0) != P.PROTOCOL_VERSION:
+                    raise ProtocolError("the reset board speaks another protocol version")
+                entries.clear()
+                self.init(*self._resume_point())
+                tries -= 1  # (a reset is no lost line)
+                again("the board has reset")
+            elif msg.type == "NAK":
+                again(f"the board could not read FINISH ({' '.join(msg.fields)})")
+            elif msg.type == "ERR":
                 raise BoardError(f"FINISH: the board failed: {' '.join(msg.fields)}")
-            if msg.type in ("OUT", "END"):
-                continue  # late answers to retried steps
-            raise ProtocolError(f"FINISH: unexpected {msg.type} line from the board")
+            # OUT, END, READY, CLOSED: late answers to lines sent before
 
     def close_board(self) -> None:
         """CLOSE: the board may delete its journal (the run is kept). A board that does not
@@ -722,6 +807,28 @@ class HilHost:
         self.warn("the board did not confirm CLOSE: it may still hold the run's journal")
 
 
+def _entry(fields: tuple[str, ...]) -> dict[str, Any]:
+    """A hall-of-fame entry from a HOF line's fields."""
+    return {
+        "score": P.decode_float(fields[2]),
+        "evaluations": P.decode_int(fields[3]),
+        "adopted_at": P.decode_int(fields[4]),
+        "ended_by": fields[5],
+        "genome": [P.decode_float(g) for g in fields[6:]],
+    }
+
+
+def _spans(numbers: list[int]) -> str:
+    """1, 2, 3, 5 as '1-3, 5'."""
+    out: list[str] = []
+    for n in numbers:
+        if out and n == int(out[-1].split("-")[-1]) + 1:
+            out[-1] = f"{out[-1].split('-')[0]}-{n}"
+        else:
+            out.append(str(n))
+    return ", ".join(out)
+
+
 def _with_output(message: str, said: list[str]) -> str:
     """`message`, and the last lines the board printed that were not the protocol's."""
     said = [line[:200] for line in said if line]
@@ -736,14 +843,14 @@ def _plain(state: dict[str, np.ndarray]) -> dict[str, Any]:
 def run_in_process(settings: HilSettings) -> HilResult:
     """The same run as `HilHost(...).run()` with the adapter on this CPython."""
     from embevo.core.adapter import OnlineAdapter
-    from embevo.core.controller import Perceptron
-    from embevo.core.online import OnePlusOneOnline, RestartOnline
+    from embevo.core.networks import make_controller
+    from embevo.core.registry import ALGORITHMS
 
-    classes = {"online": OnePlusOneOnline, "restart": RestartOnline}
-    algorithm = classes[settings.algorithm](**settings.algorithm_params())
+    algorithm = ALGORITHMS[settings.algorithm](**settings.algorithm_params())
+    sensors, outputs, _ = settings.shape()
     adapter = OnlineAdapter(
         algorithm,
-        Perceptron(8, 2),
+        make_controller(settings.controller, sensors, outputs, settings.hidden),
         recovery_steps=settings.recovery_steps,
         evaluation_steps=settings.evaluation_steps,
     )

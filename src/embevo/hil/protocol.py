@@ -20,13 +20,24 @@ from dataclasses import dataclass
 
 from embevo.errors import EmbevoError
 
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 MAX_LINE = 1024
 # The longest line the board reads (it refuses longer ones): host lines are short.
 HOST_MAX_LINE = 400
 
 # Board -> host message types, with their field counts (None: variable, checked below).
-BOARD_TYPES = ("HELLO", "READY", "END", "OUT", "NAK", "ERR", "HOF", "FINAL", "CLOSED")
+BOARD_TYPES = (
+    "HELLO",
+    "READY",
+    "END",
+    "OUT",
+    "NAK",
+    "NORUN",
+    "ERR",
+    "HOF",
+    "FINAL",
+    "CLOSED",
+)
 # Host -> board message types.
 HOST_TYPES = ("INIT", "STEP", "FINISH", "CLOSE")
 
@@ -167,9 +178,10 @@ _MIN_FIELDS = {
     "END": 8,
     "OUT": 2,
     "NAK": 0,
+    "NORUN": 0,
     "ERR": 0,
-    "HOF": 5,
-    "FINAL": 2,
+    "HOF": 7,
+    "FINAL": 3,
     "CLOSED": 0,
 }
 
@@ -229,16 +241,21 @@ def _check_fields(msg: Message) -> None:
         for k in range(2, len(f)):
             if msg.float(k) is None:
                 raise CorruptedLine("OUT line with a missing output")
-    elif msg.type == "HOF":
-        msg.int(1), msg.int(2)
-        if msg.fields[3] not in ("replaced", "restart", "end"):
-            raise CorruptedLine(f"HOF line with an unknown end of reign {msg.fields[3]!r}")
-        for k in [0] + list(range(4, len(f))):
+    elif msg.type == "HOF":  # HOF <i> <n> <score> <evaluations> <adopted_at> <ended_by> <genes>
+        index, count = msg.int(0), msg.int(1)
+        if not 0 <= index < count:
+            raise CorruptedLine(f"HOF line {index} of {count}: no such line")
+        msg.int(3), msg.int(4)
+        if msg.fields[5] not in ("replaced", "restart", "end"):
+            raise CorruptedLine(f"HOF line with an unknown end of reign {msg.fields[5]!r}")
+        for k in [2] + list(range(6, len(f))):
             if msg.float(k) is None:
                 raise CorruptedLine("HOF line with a missing number")
-    elif msg.type == "FINAL":
+    elif msg.type == "FINAL":  # FINAL <slots> <HOF lines> <champion_fitness> <genes>
         msg.int(0)
-        for k in range(1, len(f)):
+        if msg.int(1) < 0:
+            raise CorruptedLine("FINAL line with a negative count of HOF lines")
+        for k in range(2, len(f)):
             msg.float(k)
 
 

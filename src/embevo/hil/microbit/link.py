@@ -1,10 +1,10 @@
-"""The micro:bit's compact HIL protocol (mb2) behind the host's protocol.
+"""The micro:bit's compact HIL protocol (mb3) behind the host's protocol.
 
-`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO mb2`` it passes
+`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO mb3`` it passes
 every line through unchanged, so a generic board works as before; from then on it
-translates: the host's INIT, STEP, FINISH, CLOSE and HELLO lines into mb2 lines of at
+translates: the host's INIT, STEP, FINISH, CLOSE and HELLO lines into mb3 lines of at
 most `MAX_TO_BOARD` bytes (the micro:bit's UART buffer), and the board's lines back into
-the host's protocol for `HilHost`. A line from the board that fails the mb2 check is
+the host's protocol for `HilHost`. A line from the board that fails the mb3 check is
 handed on as a line that fails the host's checksum, so the host names every
 fault as it does for a generic board. The board's free heap, which it reports in HELLO,
 READY, END and FINAL, is kept: `min_free_heap`.
@@ -28,10 +28,10 @@ from embevo.hil import protocol as P
 from embevo.hil.host import BoardTimeout, Transport
 from embevo.hil.microbit.firmware import INSTALL
 
-VERSION = "mb2"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
+VERSION = "mb3"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
 MAX_TO_BOARD = 63  # bytes, newline included
-SETTLE = 1.5  # seconds the first mb2 line waits (CompactLink.write)
+SETTLE = 1.5  # seconds the first mb3 line waits (CompactLink.write)
 KINDS = {"i": "initial", "e": "reevaluation", "c": "challenger"}
 EVENTS = {"i": "initial", "a": "adopted", "r": "rejected", "e": "reevaluated", "s": "restart"}
 ENDS = {"r": "replaced", "s": "restart", "n": "end"}
@@ -41,7 +41,6 @@ REPLIES = {
     ("NAK", "c"): "corrupted line",
     ("NAK", "s"): "expected step {}",
     ("NAK", "u"): "unknown message",
-    ("ERR", "i"): "no run: INIT first",
     ("ERR", "v"): f"protocol version mismatch: this board speaks {VERSION}",
     ("ERR", "r"): "cannot resume at slot {}: no journal of this run holds it",
 }
@@ -79,7 +78,9 @@ DEFAULTS = {
     "bounds": "bounce",
     "restart_sigma": "init",
     "recovery": "always",
+    "controller": "perceptron",
 }
+ALGORITHMS = ("online", "restart")  # the board's (INIT says o or r)
 
 
 def check(payload: bytes) -> str:
@@ -87,13 +88,13 @@ def check(payload: bytes) -> str:
 
 
 def frame(payload: str) -> bytes:
-    """One mb2 line."""
+    """One mb3 line."""
     data = payload.encode("ascii")
     return data + b"*" + check(data).encode("ascii") + b"\n"
 
 
 def parse(line: bytes) -> list[str] | None:
-    """The fields of a mb2 line, or None if it is not one (bad check or framing)."""
+    """The fields of a mb3 line, or None if it is not one (bad check or framing)."""
     data = line.replace(b"\x00", b"").rstrip(b"\r\n")
     star = data.rfind(b"*")
     if star < 0 or len(data) - star - 1 != 8 or any(b < 0x20 or b > 0x7E for b in data):
@@ -110,7 +111,7 @@ def fixed(x: float) -> str:
 
 
 def single(text: str) -> float | None:
-    """An mb2 float (8 hex digits of a single) as a double; "-" is None.
+    """An mb3 float (8 hex digits of a single) as a double; "-" is None.
 
     The micro:bit's floats are singles without their last 2 bits (30 bits: MicroPython
     keeps a float in a tagged word), so the double is the shortest decimal whose single,
@@ -135,7 +136,7 @@ def _double(text: str) -> str:
 
 
 class CompactLink(Transport):
-    """A transport that speaks mb2 to a micro:bit board (see the module docstring)."""
+    """A transport that speaks mb3 to a micro:bit board (see the module docstring)."""
 
     def __init__(self, inner: Transport) -> None:
         self.inner = inner
@@ -158,7 +159,7 @@ class CompactLink(Transport):
         if self.compact:
             data = self._to_board(data)
             if self.settle:
-                # The first mb2 line waits a moment: the board may still hold a HELLO of
+                # The first mb3 line waits a moment: the board may still hold a HELLO of
                 # the host's that came after its boot, and that HELLO and this line
                 # together could overflow its UART's 63 bytes.
                 time.sleep(self.settle)
@@ -187,9 +188,14 @@ class CompactLink(Transport):
         return line
 
     def _init(self, fields: list[str]) -> str:
-        # INIT 2 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
-        # INIT mb2 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+        # INIT 4 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
+        # INIT mb3 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
         n_in, n_out, algorithm, slots, step = fields[2:7]
+        if algorithm not in ALGORITHMS:
+            raise P.ProtocolError(
+                f"the micro:bit board runs {' and '.join(ALGORITHMS)}, not {algorithm}"
+                " (its heap holds no other algorithm)"
+            )
         params: dict[str, str] = {}
         for item in fields[7:]:
             key, _, value = item.partition("=")
@@ -325,13 +331,14 @@ class CompactLink(Transport):
             )
         if kind == "OUT":
             return " ".join(["OUT", f[1], f[2]] + [_double(t) for t in f[3:]])
-        if kind == "HOF":
-            return " ".join(
-                ["HOF", _double(f[1]), f[2], f[3], ENDS[f[4]]] + [_double(t) for t in f[5:]]
-            )
-        if kind == "FINAL":
-            self._heap(f[3])
-            return " ".join(["FINAL", f[1], _double(f[2])] + [_double(t) for t in f[4:]])
+        if kind == "HOF":  # HOF <i> <n> <score> <evaluations> <adopted_at> <end> <genes>
+            head = ["HOF", f[1], f[2], _double(f[3]), f[4], f[5], ENDS[f[6]]]
+            return " ".join(head + [_double(t) for t in f[7:]])
+        if kind == "FINAL":  # FINAL <slots> <n> <champion_fitness> <free> <genes>
+            self._heap(f[4])
+            return " ".join(["FINAL", f[1], f[2], _double(f[3])] + [_double(t) for t in f[5:]])
+        if f[:2] == ["ERR", "i"]:
+            return "NORUN"  # a STEP or FINISH reached a board without a run (it reset)
         if len(f) > 1 and (kind, f[1]) in REPLIES:
             return f"{kind} " + REPLIES[kind, f[1]].format(*f[2:3])
         if kind == "ERR" and len(f) > 1 and f[1].startswith("OSError(28"):
@@ -367,7 +374,7 @@ def _param(text: str) -> object:
 
 
 def _spoiled(line: bytes) -> bytes:
-    """`line` made sure to fail the host's checksum (a corrupted mb2 line)."""
+    """`line` made sure to fail the host's checksum (a corrupted mb3 line)."""
     data = line.rstrip(b"\r\n")
     star = data.rfind(b"*")
     payload = data[:star] if star >= 0 else data

@@ -1,6 +1,6 @@
 # ruff: noqa: UP031, F821, E741
 # embevo on a BBC micro:bit v1 (MicroPython 1.9.2, about 9.5 KB of heap): the board side
-# of the micro:bit's compact HIL protocol (mb2, docs/hil-protocol.md). main.py runs the
+# of the micro:bit's compact HIL protocol (mb3, docs/hil-protocol.md). main.py runs the
 # board's modules in its own namespace, where all the state lives (no classes, no objects
 # of the board's own). Resident, compiled once at boot: messages.py (the message loop),
 # step.py (the control step, the end of a slot), tell.py (tell, the hall of fame), base.py
@@ -25,7 +25,7 @@ import struct
 from microbit import uart
 
 low = 1 << 20  # the smallest free heap seen
-running = False  # is there a run (after INIT, until FINISH or CLOSE)?
+running = False  # is there a run (after INIT, until CLOSE)?
 # The overlays still to run (INIT's): each is compiled, executed in these globals and
 # dropped before the next, one at a time (no compiler nested in another on the
 # micro:bit's small stack).

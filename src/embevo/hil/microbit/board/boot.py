@@ -21,8 +21,6 @@ elif g == b"CLOSE":  # the host has kept the run: nothing to resume any more
         except OSError:
             pass
     send("CLOSED")
-elif g == b"STEP" or g == b"FINISH":
-    send("ERR i")  # the link says: no run: INIT first
 elif g != b"INIT":
     send("NAK u")  # the link says: unknown message
 else:

@@ -4,9 +4,9 @@
 # lists.py makes the run's lists,
 # make.py makes the algorithm, resume.py and replay.py resume it (each a small overlay of
 # its own: the smaller the source, the less heap its compile takes), and main says READY.
-# INIT mb2 <n_in> <n_out> <o|r> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+# INIT mb3 <n_in> <n_out> <o|r> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
 fields = fields.split(b" ")
-if len(fields) == 12 and fields[1] == b"mb2":
+if len(fields) == 12 and fields[1] == b"mb3":
     n_in = int(fields[2])
     journaled = int(fields[5])  # the slots the host has: the run resumes there
     expected = int(fields[6])  # the step number of the run's next step

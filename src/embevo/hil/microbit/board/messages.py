@@ -20,6 +20,8 @@ def main():
                 step(f)
             elif running and g == b"FINISH":
                 finish()
+            elif g == b"STEP" or g == b"FINISH":
+                send("ERR i")  # no run (the board has reset): the link says NORUN
             elif g == b"-":
                 send("NAK c")  # the link says: corrupted line
             elif g == b"HELLO" or g == b"READY":
@@ -27,7 +29,7 @@ def main():
                 # READY: main's first line after the INIT of the boot
                 heap()
                 if g == b"HELLO":
-                    send("HELLO mb2 embevo %d" % low)
+                    send("HELLO mb3 embevo %d" % low)
                 else:
                     send("READY %d %d %d" % (journaled, expected, low))
             elif g:  # (an empty line: nothing)
