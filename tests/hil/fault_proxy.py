@@ -15,6 +15,10 @@ Runs the board as a child process and passes lines both ways, except once, at ST
   lie-out       the board's OUT line for STEP says an output of 1e308 (well framed)
   lie-hof       the board's first HOF line says a NaN score (well framed; STEP unused)
   lie-final     the board's FINAL line lacks its last gene (well framed; STEP unused)
+
+In-process (the fault matrix, tests/hil/test_fault_matrix.py), `LineFault(start, fault, k)`
+is a transport to a board that faults the board's k-th line (from 1) as the host reads it:
+`LINE_FAULTS` (drop, duplicate, corrupt, reorder, reset).
 """
 
 import binascii
@@ -23,12 +27,65 @@ import sys
 import threading
 import time
 
-fault, at = sys.argv[1], int(sys.argv[2])
-argv = sys.argv[sys.argv.index("--") + 1 :]
-out = sys.stdout.buffer
-lock = threading.Lock()
-done = False  # the fault happened
-stalled = False
+LINE_FAULTS = ("drop", "duplicate", "corrupt", "reorder", "reset")
+
+
+class LineFault:
+    """A transport (`embevo.hil.host.Transport`'s methods) to the board that `start()`
+    starts (a transport too), whose k-th line (from 1), as the host reads it, is:
+
+    drop       lost
+    duplicate  read twice
+    corrupt    read with one byte changed (its checksum then fails)
+    reorder    read after the line that follows it (if another line comes within the
+               host's wait)
+    reset      read, and then the board is killed and started again in its folder: the
+               lines it had sent after it never arrive (a board that reset after its k-th
+               line). The board's journal (a file in its folder) stays.
+
+    `lines` counts the board's lines the host has read (the fault's line included once).
+    """
+
+    def __init__(self, start, fault, k):
+        if fault not in LINE_FAULTS + ("none",):
+            raise ValueError(f"unknown line fault {fault!r}")
+        self.start, self.fault, self.k = start, fault, k
+        self.board = start()
+        self.description = self.board.description
+        self.lines = 0
+        self.queue = []  # lines to hand on before reading the board again
+
+    def write(self, data):
+        self.board.write(data)
+
+    def readline(self, timeout):
+        if self.queue:
+            return self.queue.pop(0)
+        line = self.board.readline(timeout)
+        self.lines += 1
+        if self.lines != self.k or self.fault == "none":
+            return line
+        if self.fault == "drop":
+            return self.board.readline(timeout)  # (the next line, or the host's timeout)
+        if self.fault == "duplicate":
+            self.queue.append(line)
+        elif self.fault == "corrupt":
+            return flip(line)
+        elif self.fault == "reorder":
+            try:
+                after = self.board.readline(timeout)
+            except Exception:  # noqa: BLE001 (no line follows: the line comes late)
+                return line
+            self.queue.append(line)
+            return after
+        elif self.fault == "reset":
+            self.board.proc.kill()
+            self.board.close()
+            self.board = self.start()
+        return line
+
+    def close(self):
+        self.board.close()
 
 
 def step_of(line, kind):
@@ -107,35 +164,47 @@ def restart():
     child = start()
 
 
-child = start()
-for line in iter(sys.stdin.buffer.readline, b""):
-    step = step_of(line, b"STEP")
-    if not done and step == at:
-        if fault == "stall":
-            with lock:
-                stalled = done = True
-        elif fault == "corrupt-host":
-            done = True
-            line = flip(line)
-        elif fault == "kill":
-            done = True
-            with lock:
-                restart()
-            continue  # the line went to the dead board
-    if stalled:
-        continue
-    with lock:
-        target = child
+def main():
+    global child, done, stalled
+    child = start()
+    for line in iter(sys.stdin.buffer.readline, b""):
+        step = step_of(line, b"STEP")
+        if not done and step == at:
+            if fault == "stall":
+                with lock:
+                    stalled = done = True
+            elif fault == "corrupt-host":
+                done = True
+                line = flip(line)
+            elif fault == "kill":
+                done = True
+                with lock:
+                    restart()
+                continue  # the line went to the dead board
+        if stalled:
+            continue
+        with lock:
+            target = child
+        try:
+            target.stdin.write(line)
+            target.stdin.flush()
+        except OSError:
+            if target is child:
+                break
+            # else the line went to a board killed meanwhile
+    child.stdin.close()
     try:
-        target.stdin.write(line)
-        target.stdin.flush()
-    except OSError:
-        if target is child:
-            break
-        # else the line went to a board killed meanwhile
-child.stdin.close()
-try:
-    child.wait(timeout=5)
-except subprocess.TimeoutExpired:
-    child.kill()
-time.sleep(0.05)
+        child.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        child.kill()
+    time.sleep(0.05)
+
+
+if __name__ == "__main__":
+    fault, at = sys.argv[1], int(sys.argv[2])
+    argv = sys.argv[sys.argv.index("--") + 1 :]
+    out = sys.stdout.buffer
+    lock = threading.Lock()
+    done = False  # the fault happened
+    stalled = False
+    main()

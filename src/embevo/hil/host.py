@@ -440,8 +440,8 @@ class HilHost:
                         said,
                     )
                 )
-            try:
-                line = self.transport.readline(min(left, 1.0))
+            try:  # asked again every second (every quarter of a shorter wait)
+                line = self.transport.readline(min(left, 1.0, self.hello_timeout / 4))
             except BoardTimeout:
                 continue
             except BoardClosed as error:
