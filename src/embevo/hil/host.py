@@ -733,6 +733,7 @@ class HilHost:
             if tries > self.retries:
                 raise ProtocolError(f"FINISH: {why}; gave up after {self.retries} retries")
             self.warn(f"FINISH: {why}; asking again")
+            entries.clear()  # the board sends its whole answer again
             self.send("FINISH")
 
         self.send("FINISH")
@@ -756,7 +757,6 @@ class HilHost:
                 have = sorted(k for k, f in entries.items() if k < count and int(f[1]) == count)
                 if have != list(range(count)) or len(entries) != count:
                     missing = sorted(set(range(count)) - set(have))
-                    entries = {k: f for k, f in entries.items() if k in have}
                     again(
                         f"lines lost: FINAL counts {count} HOF lines, HOF line"
                         f"{'s' if len(missing) != 1 else ''} {_spans(missing)} never arrived"
@@ -766,6 +766,9 @@ class HilHost:
                     continue
                 hall = [_entry(entries[k]) for k in range(count)]
                 checks.hall_of_fame(self.limits, hall)
+                if not _best_first(hall):  # (a link that numbers the lines: see microbit)
+                    again("HOF lines out of order (or one repeated)")
+                    continue
                 genes = [msg.float(k) for k in range(3, len(msg.fields))]
                 checks.final(self.limits, msg.int(0), msg.float(2), genes)
                 return msg.float(2), genes, hall  # type: ignore[return-value]
@@ -816,6 +819,15 @@ def _entry(fields: tuple[str, ...]) -> dict[str, Any]:
         "ended_by": fields[5],
         "genome": [P.decode_float(g) for g in fields[6:]],
     }
+
+
+def _best_first(hall: list[dict[str, Any]]) -> bool:
+    """Whether the entries are in the order an honest board keeps them: the higher score
+    first, then the earlier reign (no two reigns begin at the same slot)."""
+    return all(
+        a["score"] > b["score"] or (a["score"] == b["score"] and a["adopted_at"] < b["adopted_at"])
+        for a, b in zip(hall, hall[1:], strict=False)
+    )
 
 
 def _spans(numbers: list[int]) -> str:

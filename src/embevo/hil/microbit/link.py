@@ -147,6 +147,8 @@ class CompactLink(Transport):
         self.installs = 0  # how many times the link has typed INSTALL
         self.armed = True  # may a REPL's line make it type INSTALL?
         self.hello = b""  # the host's last HELLO (a REPL echoes it)
+        self.hall: list[str] = []  # the HOF lines of an answer to FINISH, until its FINAL
+        self.queued: list[bytes] = []  # lines for the host, translated already
 
     # -- host to board -----------------------------------------------------------
 
@@ -281,6 +283,8 @@ class CompactLink(Transport):
     # -- board to host -----------------------------------------------------------
 
     def readline(self, timeout: float) -> bytes:
+        if self.queued:
+            return self.queued.pop(0)
         while True:
             line = self.inner.readline(timeout)
             if not self.compact and not _says_hello(line):
@@ -295,9 +299,25 @@ class CompactLink(Transport):
                     continue  # the micro:bit's stray byte at boot
                 return _spoiled(line)
             try:
+                if fields[0] == "HOF":  # held until FINAL, which says how many came
+                    self.hall.append(self._hof(fields))
+                    continue
+                if fields[0] == "FINAL":
+                    n = len(self.hall)
+                    self.queued = [P.frame(f"HOF {i} {n} {t}") for i, t in enumerate(self.hall)]
+                    self.queued.append(P.frame(self._to_host(fields)))
+                    self.hall = []
+                    return self.queued.pop(0)
+                self.hall = []  # any other line: an answer to FINISH cut short (a reset)
                 return P.frame(self._to_host(fields))
             except (ValueError, IndexError, KeyError):
                 return _spoiled(line)
+
+    def _hof(self, f: list[str]) -> str:
+        """A HOF line's fields after `HOF <i> <n>` (the link numbers them: the board's line
+        is HOF <score> <evaluations> <adopted_at> <end> <genes>)."""
+        head = [_double(f[1]), f[2], f[3], ENDS[f[4]]]
+        return " ".join(head + [_double(t) for t in f[5:]])
 
     def _heap(self, text: str) -> None:
         free = int(text)
@@ -331,9 +351,6 @@ class CompactLink(Transport):
             )
         if kind == "OUT":
             return " ".join(["OUT", f[1], f[2]] + [_double(t) for t in f[3:]])
-        if kind == "HOF":  # HOF <i> <n> <score> <evaluations> <adopted_at> <end> <genes>
-            head = ["HOF", f[1], f[2], _double(f[3]), f[4], f[5], ENDS[f[6]]]
-            return " ".join(head + [_double(t) for t in f[7:]])
         if kind == "FINAL":  # FINAL <slots> <n> <champion_fitness> <free> <genes>
             self._heap(f[4])
             return " ".join(["FINAL", f[1], f[2], _double(f[3])] + [_double(t) for t in f[5:]])

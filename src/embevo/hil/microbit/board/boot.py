@@ -21,6 +21,8 @@ elif g == b"CLOSE":  # the host has kept the run: nothing to resume any more
         except OSError:
             pass
     send("CLOSED")
+elif g == b"STEP" or g == b"FINISH":
+    send("ERR i")  # no run (the board has reset): the link says NORUN
 elif g != b"INIT":
     send("NAK u")  # the link says: unknown message
 else:

@@ -3,23 +3,20 @@
 
 
 def finish():
-    # the champion's reign ends, then the hall of fame (HOF <i> <n> ...: each line says
-    # its index and their count) and the final champion (FINAL says the count too), each
-    # line printed a gene at a time (a line of the hall holds 19 floats: it is never on
-    # the heap whole); asked again, the same lines (keep ends a reign once); the journal
-    # stays until CLOSE: the host may refuse the answer
+    # the champion's reign ends, then the hall of fame and the final champion (FINAL says
+    # how many HOF lines came before it), each line printed a gene at a time (a line of
+    # the hall holds 19 floats: it is never on the heap whole); asked again, the same
+    # lines (keep ends a reign once); the journal stays until CLOSE: the host may refuse
+    # the answer, or ask again
     keep("n")
     heap()
-    i = 0
-    n = len(hall)
     for g in hall + [None]:
         x = None
         if g:
-            put("HOF %d %d %s %d %d %s" % (i, n, hx(g[0]), g[1], g[2], g[3]))
+            put("HOF %s %d %d %s" % (hx(g[0]), g[1], g[2], g[3]))
             x = open("hil_h%d" % g[4], "rb")  # its genome (tell.py)
-            i += 1
         else:
-            put("FINAL %d %d %s %d" % (slots, n, hx(champion_fitness), low))
+            put("FINAL %d %d %s %d" % (slots, len(hall), hx(champion_fitness), low))
         for j in range(len(champion)):
             put(" " + hx(struct.unpack("<d", x.read(8))[0] if x else champion[j]))
         if x:

@@ -20,8 +20,6 @@ def main():
                 step(f)
             elif running and g == b"FINISH":
                 finish()
-            elif g == b"STEP" or g == b"FINISH":
-                send("ERR i")  # no run (the board has reset): the link says NORUN
             elif g == b"-":
                 send("NAK c")  # the link says: corrupted line
             elif g == b"HELLO" or g == b"READY":
