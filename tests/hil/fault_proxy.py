@@ -41,18 +41,22 @@ class LineFault:
                host's wait)
     reset      read, and then the board is killed and started again in its folder: the
                lines it had sent after it never arrive (a board that reset after its k-th
-               line). The board's journal (a file in its folder) stays.
+               line). The board's journal (a file in its folder) stays. `reset(board)`,
+               if given, resets it instead (an emulated board: QEMU's system_reset) and
+               returns the transport to go on with.
 
-    `lines` counts the board's lines the host has read (the fault's line included once).
+    `lines` counts the board's lines the host has read (the fault's line included once);
+    `seen` keeps them.
     """
 
-    def __init__(self, start, fault, k):
+    def __init__(self, start, fault, k, reset=None):
         if fault not in LINE_FAULTS + ("none",):
             raise ValueError(f"unknown line fault {fault!r}")
-        self.start, self.fault, self.k = start, fault, k
+        self.start, self.fault, self.k, self.reset = start, fault, k, reset
         self.board = start()
         self.description = self.board.description
         self.lines = 0
+        self.seen = []
         self.queue = []  # lines to hand on before reading the board again
 
     def write(self, data):
@@ -63,6 +67,7 @@ class LineFault:
             return self.queue.pop(0)
         line = self.board.readline(timeout)
         self.lines += 1
+        self.seen.append(line)
         if self.lines != self.k or self.fault == "none":
             return line
         if self.fault == "drop":
@@ -78,6 +83,8 @@ class LineFault:
                 return line
             self.queue.append(line)
             return after
+        elif self.fault == "reset" and self.reset is not None:
+            self.board = self.reset(self.board)
         elif self.fault == "reset":
             self.board.proc.kill()
             self.board.close()
