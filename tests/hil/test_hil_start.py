@@ -35,7 +35,7 @@ def test_an_unknown_pose_is_refused_before_anything_starts(tmp_path, capsys):
     never = f"{sys.executable} -c \"open('{tmp_path / 'started'}', 'w')\""
     assert main(["hil", "--spawn", never, "--start", "9", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "no pose '9' (expected one of 1, 2, 3, 4, 5, 6)" in err
+    assert "arena 'maze' has no pose '9' (it has 1, 2, 3, 4, 5, 6, or use 'random')" in err
     assert not out.exists() and not (tmp_path / "started").exists()
 
 

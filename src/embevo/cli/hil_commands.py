@@ -3,46 +3,61 @@
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import asdict
 from typing import Any
 
 from embevo.errors import EmbevoError
 
-# The options that shape a run, with their defaults (None in argparse, so that a value
-# given with --resume, which takes the run's own settings, is refused rather than ignored).
-RUN_DEFAULTS = {
-    "arena": "maze",
-    "robot": "paper-sim",
-    "start": "random",
-    "slots": 600,
-    "algorithm": "restart",
-    "seed": 2009,
-    "recovery_steps": 60,
-    "evaluation_steps": 60,
-    "hall_of_fame_size": 4,
-    "sensor_noise": 0.0,
-    "motor_noise": 0.0,
-}
+# The options that shape a run. Each overrides the config key of its name (--algorithm and
+# --hall-of-fame-size the algorithm's table); all are None in argparse, so that one given
+# with --resume, which takes the run's own settings, is refused rather than ignored.
+TOP_OPTIONS = (
+    "slots",
+    "seed",
+    "recovery_steps",
+    "evaluation_steps",
+    "arena",
+    "robot",
+    "start",
+    "sensor_noise",
+    "motor_noise",
+)
+RUN_OPTIONS = (*TOP_OPTIONS, "algorithm", "hall_of_fame_size")
+# The algorithms a board runs (and `embevo thymio` on this computer): the core's for one robot.
+BOARD_ALGORITHMS = ("restart", "online", "mu-plus-one")
+HALL_OF_FAME = 4  # the hall of fame of a run made without CONFIG (a board's heap keeps it)
 
 
-def add_run_options(
-    parser: argparse.ArgumentParser, defaults: dict[str, Any], *, board: str
-) -> Any:
-    """The algorithm's options, shared by `embevo hil` and `embevo thymio`: the same names,
-    each default said in its help. Returns the group, for the command's own options."""
-    run = parser.add_argument_group("the run (taken from DIR with --resume)")
-    run.add_argument("--slots", type=int, help=f"evaluation slots ({defaults['slots']})")
-    run.add_argument(
-        "--algorithm", choices=("restart", "online"), help=f"({defaults['algorithm']})"
+def add_run_options(parser: argparse.ArgumentParser, *, board: str) -> Any:
+    """CONFIG, --set and the run's options, shared by `embevo hil` and `embevo thymio`: the
+    same names, each default the config's. Returns the group, for the command's own options."""
+    from embevo.experiment.config import TOP_LEVEL
+
+    default = {k.name: k.default for k in TOP_LEVEL}
+    parser.add_argument(
+        "config",
+        nargs="?",
+        metavar="CONFIG.toml",
+        help="an experiment config, as `embevo run` takes it (docs/config.md): its one"
+        " algorithm (or --label's), its first run; the options below override its keys",
     )
-    run.add_argument("--seed", type=int, help=f"({defaults['seed']})")
-    run.add_argument("--recovery-steps", type=int, help=f"({defaults['recovery_steps']})")
-    run.add_argument("--evaluation-steps", type=int, help=f"({defaults['evaluation_steps']})")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, as with `embevo run` (e.g. --set slots=100)",
+    )
+    run = parser.add_argument_group("the run (over CONFIG's keys; taken from DIR with --resume)")
+    run.add_argument("--slots", type=int, help=f"evaluation slots ({default['slots']})")
+    run.add_argument("--algorithm", choices=BOARD_ALGORITHMS, help="the algorithm's type (restart)")
+    run.add_argument("--seed", type=int, help=f"the root seed ({default['seed']})")
+    run.add_argument("--recovery-steps", type=int, help=f"({default['recovery_steps']})")
+    run.add_argument("--evaluation-steps", type=int, help=f"({default['evaluation_steps']})")
     run.add_argument(
         "--hall-of-fame-size",
         type=int,
-        help=f"hall of fame {board} ({defaults['hall_of_fame_size']})",
+        help=f"hall of fame {board} ({HALL_OF_FAME} without CONFIG; CONFIG's otherwise)",
     )
     return run
 
@@ -52,17 +67,78 @@ def add_folder_options(parser: argparse.ArgumentParser, *, resume: str, label: s
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--out", metavar="DIR", help="results folder (its results database)")
     where.add_argument("--resume", metavar="DIR", help=resume)
-    parser.add_argument("--label", default=None, help=f"algorithm label in the database ({label})")
+    parser.add_argument(
+        "--label",
+        default=None,
+        help=f"the algorithm's label ({label}; with CONFIG: which of its algorithms)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def check_run_options(args: argparse.Namespace) -> None:
-    """The shared options' bounds (each a clear error naming the option)."""
-    for name in ("slots", "evaluation_steps", "hall_of_fame_size"):
-        if getattr(args, name) < 1:
-            raise EmbevoError(f"--{name.replace('_', '-')} must be >= 1")
-    if args.recovery_steps < 0:
-        raise EmbevoError("--recovery-steps must be >= 0")
+def refuse_with_resume(args: argparse.Namespace, options: tuple[str, ...]) -> None:
+    """--resume takes the run's settings from its folder: CONFIG, --set and the run's
+    options with it are refused, naming them."""
+    given = (["CONFIG"] if args.config else []) + (["--set"] if args.set else [])
+    given += ["--" + key.replace("_", "-") for key in options if getattr(args, key) is not None]
+    if given:
+        raise EmbevoError(
+            f"--resume takes the run's settings from its folder: drop {', '.join(given)}"
+        )
+
+
+def run_config(
+    args: argparse.Namespace, *, command: str, fixed: dict[str, Any] | None = None
+) -> tuple[Any, str]:
+    """The run's experiment config and its algorithm's label: CONFIG with --set (or, without
+    CONFIG, a config of one algorithm of `command`-ALGORITHM, `fixed` keys and --set), then
+    the run's options over its keys, checked by `embevo.experiment.config` (as `embevo run`
+    checks a config); then what a HIL run cannot do (several robots, a fitness of one's own,
+    an algorithm a board does not run) is refused. It holds the one run (runs = 1)."""
+    from embevo.experiment.config import apply_overrides, check_option, load_config, validate
+
+    for name in (*TOP_OPTIONS, "hall_of_fame_size"):  # each named as the option it is
+        if getattr(args, name, None) is not None:
+            check_option("--" + name.replace("_", "-"), name, getattr(args, name))
+    if args.config:
+        data = load_config(args.config, args.set).to_dict()
+        where = f"{args.config} (with the command line's options)"
+        labels = list(data["algorithms"])
+        label = args.label or (labels[0] if len(labels) == 1 else "")
+        if label not in data["algorithms"]:
+            pick = f"--label {label}: no such algorithm" if label else "pick one with --label"
+            raise EmbevoError(f"{args.config}: {pick} (its algorithms: {', '.join(labels)})")
+    else:
+        algorithm = args.algorithm or "restart"
+        label = args.label or f"{command}-{algorithm}"
+        table = {"type": algorithm, "hall_of_fame_size": HALL_OF_FAME}
+        raw = {"name": command, **(fixed or {}), "algorithms": {label: table}}
+        data, where = apply_overrides(raw, args.set), "the command line"
+    for name in TOP_OPTIONS:
+        if getattr(args, name, None) is not None:
+            data[name] = getattr(args, name)
+    table = data["algorithms"].get(label) if isinstance(data.get("algorithms"), dict) else None
+    if isinstance(table, dict):
+        if args.algorithm is not None:
+            table["type"] = args.algorithm
+        if args.hall_of_fame_size is not None:
+            table["hall_of_fame_size"] = args.hall_of_fame_size
+        data["algorithms"] = {label: table}
+    data["runs"] = 1
+    config = validate(data, where=where)
+    kind = config.algorithms[label]["type"]
+    if config["robots"] != 1:
+        raise EmbevoError(f"{where}: key 'robots' is {config['robots']}: a HIL run has one robot")
+    if config["fitness"] != "obstacle-avoidance":
+        raise EmbevoError(
+            f"{where}: key 'fitness' is {config['fitness']!r}: the board scores the paper's"
+            " fitness, 'obstacle-avoidance'"
+        )
+    if kind not in BOARD_ALGORITHMS:
+        raise EmbevoError(
+            f"{where}: [algorithms.{label}] type is {kind!r}: a board runs"
+            f" {', '.join(BOARD_ALGORITHMS)}"
+        )
+    return config, label
 
 
 def register(subparsers: Any) -> None:
@@ -73,6 +149,7 @@ def register(subparsers: Any) -> None:
             "Run the simulated robot against a board running `embevo firmware`'s main.py,"
             " over a serial port, a TCP socket or a child process's stdin/stdout, and log"
             " the slots to the results database of `embevo run` (docs/hil-protocol.md)."
+            " CONFIG is a config of `embevo run`: the same config gives the same run."
         ),
     )
     link = p.add_mutually_exclusive_group(required=True)
@@ -94,9 +171,9 @@ def register(subparsers: Any) -> None:
         help="the board --emulate emulates (microbit)",
     )
     p.add_argument("--baud", type=int, default=115200, help="serial baud rate (115200)")
-    run = add_run_options(p, RUN_DEFAULTS, board="kept on the board")
+    run = add_run_options(p, board="kept on the board")
     run.add_argument("--arena", help="arena name or file (maze)")
-    run.add_argument("--robot", help="robot preset (paper-sim)")
+    run.add_argument("--robot", help="robot preset (paper-sim; `embevo robots`)")
     run.add_argument("--start", help="'random' or an arena pose name (random)")
     run.add_argument("--sensor-noise", type=float, help="as in a config (0)")
     run.add_argument("--motor-noise", type=float, help="as in a config (0)")
@@ -157,27 +234,20 @@ def run_firmware(args: argparse.Namespace) -> int:
 def run_hil(args: argparse.Namespace) -> int:
     """The run; a new run's database is made at its first logged slot, so that a start that
     fails (no port, a refused connection, a board that dies at boot) leaves nothing."""
-    from embevo.hil.host import HilHost, HilResult, SlotReport, start_pose
+    from embevo.hil.host import HilHost, HilResult, HilSettings, SlotReport, start_pose
 
     if args.timeout <= 0 or args.retries < 0:
         raise EmbevoError("--timeout must be > 0 and --retries >= 0")
     resume: list[SlotReport] | None = None
-    given = [key for key in RUN_DEFAULTS if getattr(args, key) is not None]
     db: dict[str, Any] = {"store": None, "run_id": None}
     if args.resume:
-        if given:
-            options = ", ".join("--" + key.replace("_", "-") for key in given)
-            raise EmbevoError(f"--resume takes the run's settings from its folder: drop {options}")
+        refuse_with_resume(args, RUN_OPTIONS)
         db["store"], db["run_id"], settings, label, resume = _resumable_run(args)
         config = start = None
     else:
-        for key, value in RUN_DEFAULTS.items():
-            if getattr(args, key) is None:
-                setattr(args, key, value)
-        settings = _settings(args)
-        label = args.label or f"hil-{args.algorithm}"
+        config, label = run_config(args, command="hil")
+        settings = HilSettings.from_config(config, label)
         start = start_pose(settings)  # an unknown pose is refused before any connection
-        config = _config(settings, label)  # the limits of docs/config.md, --out or not
         config = config if args.out else None
         _check_out(args.out)
     from embevo.experiment.runner import Progress
@@ -229,28 +299,6 @@ def run_hil(args: argparse.Namespace) -> int:
     if store is not None:
         print(f"logged to {args.out or args.resume} as algorithm {label!r} (run id {run_id})")
     return 0
-
-
-def _settings(args: argparse.Namespace) -> Any:
-    from embevo.hil.host import HilSettings
-
-    check_run_options(args)
-    for name in ("sensor_noise", "motor_noise"):
-        if not (getattr(args, name) >= 0 and math.isfinite(getattr(args, name))):
-            raise EmbevoError(f"--{name.replace('_', '-')} must be a finite number >= 0")
-    return HilSettings(
-        algorithm=args.algorithm,
-        seed=args.seed,
-        slots=args.slots,
-        recovery_steps=args.recovery_steps,
-        evaluation_steps=args.evaluation_steps,
-        hall_of_fame_size=args.hall_of_fame_size,
-        arena=args.arena,
-        robot=args.robot,
-        start=args.start,
-        sensor_noise=args.sensor_noise,
-        motor_noise=args.motor_noise,
-    )
 
 
 def _transport(args: argparse.Namespace) -> Any:
@@ -345,32 +393,6 @@ def _check_out(out: str | None) -> None:
         raise EmbevoError(f"--out {out}: is a file, expected a folder")
 
 
-def _config(settings: Any, label: str) -> Any:
-    """The run as an experiment config (validated: nothing is written)."""
-    from embevo.experiment.config import validate
-
-    algorithm: dict[str, Any] = {"type": settings.algorithm}
-    algorithm["hall_of_fame_size"] = settings.hall_of_fame_size
-    config = validate(
-        {
-            "name": "hil",
-            "seed": settings.seed,
-            "arena": settings.arena,
-            "robot": settings.robot,
-            "runs": 1,
-            "slots": settings.slots,
-            "recovery_steps": settings.recovery_steps,
-            "evaluation_steps": settings.evaluation_steps,
-            "start": settings.start,
-            "sensor_noise": settings.sensor_noise,
-            "motor_noise": settings.motor_noise,
-            "algorithms": {label: algorithm},
-        },
-        where="the run's options",
-    )
-    return config
-
-
 def _open_store(
     args: argparse.Namespace, settings: Any, label: str, config: Any, start: Any
 ) -> tuple[Any, int]:
@@ -382,7 +404,7 @@ def _open_store(
         store.set_meta("config", config.to_dict())
     store.set_meta(f"hil:{label}", {"config": config.to_dict(), "link": _link(args)})
     index = sum(1 for r in store.runs() if r["algorithm"] == label)
-    run_id = store.add_run(label, index, settings.seed, start)
+    run_id = store.add_run(label, index, settings.algorithm_seed(), start)
     # Per run: two runs of one label in one folder may differ (--resume reads this).
     store.set_meta(f"hil-run:{run_id}", {"settings": asdict(settings)})
     return store, run_id

@@ -12,22 +12,17 @@ import signal
 import time
 from typing import Any
 
-from embevo.cli.hil_commands import add_folder_options, add_run_options, check_run_options
+from embevo.cli.hil_commands import add_folder_options, add_run_options
 from embevo.errors import EmbevoError
 
 UNKNOWN_START = (0.0, 0.0, 0.0)  # a real robot's start pose, which nobody measured
 
-# The options that shape a run (None in argparse, so that --resume can refuse them).
-RUN_DEFAULTS = {
-    "slots": 300,
-    "algorithm": "restart",
-    "seed": 2009,
-    "recovery_steps": 60,
-    "evaluation_steps": 60,
-    "hall_of_fame_size": 4,
-    "rate": 10.0,
-    "watchdog": 0.5,
-}
+# The options that shape a run besides the config's (None in argparse, so that --resume
+# can refuse them), with their defaults.
+RUN_DEFAULTS = {"rate": 10.0, "watchdog": 0.5}
+# The config's keys of a run on the Thymio: the options that set them.
+RUN_OPTIONS = ("slots", "seed", "recovery_steps", "evaluation_steps", "algorithm")
+RUN_OPTIONS += ("hall_of_fame_size",)
 
 
 def register(subparsers: Any) -> None:
@@ -37,14 +32,15 @@ def register(subparsers: Any) -> None:
         description=(
             "Run (1+1)-online or (1+1)-restart-online on this computer, driving a Thymio II"
             " over its Aseba protocol at a fixed control rate, and log the slots to a results"
-            " database as `embevo hil` does (docs/commands/thymio.md). The centre button"
-            " pauses and resumes the run."
+            " database as `embevo hil` does (docs/commands/thymio.md). CONFIG is a config of"
+            ' `embevo run` with robot = "thymio". The centre button pauses and resumes the'
+            " run."
         ),
     )
     link = p.add_mutually_exclusive_group(required=True)
     link.add_argument("--port", metavar="DEVICE", help="serial port of the Thymio (USB cable)")
     link.add_argument("--tcp", metavar="HOST:PORT", help="TCP address (Aseba Playground)")
-    run = add_run_options(p, RUN_DEFAULTS, board="kept in memory")
+    run = add_run_options(p, board="kept in memory")
     run.add_argument("--rate", type=float, help="control steps per second (10)")
     run.add_argument(
         "--watchdog", type=float, help="seconds without a command before the robot stops (0.5)"
@@ -104,28 +100,20 @@ def run_thymio(args: argparse.Namespace) -> int:
         return run_check(args)
     # `embevo hil`'s store functions read these.
     args.spawn, args.baud = None, 115200
-    given = [key for key in RUN_DEFAULTS if getattr(args, key) is not None]
     # The database: `embevo hil`'s, made at the first logged slot (a start that fails,
     # no robot on the port say, leaves nothing).
     db: dict[str, Any] = {"store": None, "run_id": None, "open": None}
     if args.resume:
-        if given:
-            options = ", ".join("--" + key.replace("_", "-") for key in given)
-            raise EmbevoError(f"--resume takes the run's settings from its folder: drop {options}")
+        hil.refuse_with_resume(args, RUN_OPTIONS + tuple(RUN_DEFAULTS))
         db["store"], db["run_id"], settings, label, resume = hil._resumable_run(args, thymio=True)
         extra = db["store"].get_meta(f"thymio-run:{db['run_id']}")
         rate, watchdog = extra["rate"], extra["watchdog"]
     else:
-        for key, value in RUN_DEFAULTS.items():
-            if getattr(args, key) is None:
-                setattr(args, key, value)
-        settings = _settings(args)
+        settings, config, label = _settings(args)
         rate, watchdog = args.rate, args.watchdog
-        label = args.label or f"thymio-{args.algorithm}"
         resume = None
         if args.out:
             hil._check_out(args.out)
-            config = hil._config(settings, label)
 
             def open_store() -> None:
                 db["store"], db["run_id"] = hil._open_store(
@@ -208,21 +196,22 @@ def _drive(
     return result, link
 
 
-def _settings(args: argparse.Namespace) -> Any:
+def _settings(args: argparse.Namespace) -> tuple[Any, Any, str]:
+    """The run's settings, its config and its algorithm's label (`hil_commands.run_config`:
+    a config of robot "thymio")."""
+    from embevo.cli import hil_commands as hil
     from embevo.hil.host import HilSettings
 
-    check_run_options(args)
-    for name in ("rate", "watchdog"):
+    for name, default in RUN_DEFAULTS.items():
         value = getattr(args, name)
+        if value is None:
+            setattr(args, name, value := default)
         if not (value > 0 and math.isfinite(value)):
             raise EmbevoError(f"--{name} must be a finite number > 0, got {value!r}")
-    return HilSettings(
-        algorithm=args.algorithm,
-        seed=args.seed,
-        slots=args.slots,
-        recovery_steps=args.recovery_steps,
-        evaluation_steps=args.evaluation_steps,
-        hall_of_fame_size=args.hall_of_fame_size,
-        robot="thymio",
-        params={"n_genes": 16},
-    )
+    config, label = hil.run_config(args, command="thymio", fixed={"robot": "thymio"})
+    if config["robot"] != "thymio":
+        raise EmbevoError(
+            f"{args.config}: key 'robot' is {config['robot']!r}: `embevo thymio` drives a"
+            ' Thymio II (robot = "thymio")'
+        )
+    return HilSettings.from_config(config, label), config, label

@@ -415,6 +415,16 @@ def _check(where: str, key: Key, value: Any, prefix: str = "") -> Any:
     return float(value) if key.kind == (int, float) else value
 
 
+def check_option(option: str, name: str, value: Any) -> Any:
+    """The value of a command-line option that sets top-level key or algorithm parameter
+    `name`, checked as that key (`embevo hil --slots 0`: "--slots must be >= 1, got 0")."""
+    key = {k.name: k for k in TOP_LEVEL}.get(name) or PARAMETERS[name]
+    try:
+        return _check(option, key, value)
+    except EmbevoError as error:
+        raise EmbevoError(str(error).replace(f"{option}: key '{name}'", option, 1)) from None
+
+
 def _show(value: Any) -> str:
     """`value` for an error message: its repr, cut short (a value may be a whole file)."""
     if isinstance(value, int) and abs(value) > 10**30:

@@ -342,24 +342,34 @@ def _start_poses(
     config: ExperimentConfig, arena: Any, robot: Any, label: str, index: int
 ) -> np.ndarray:
     """The start poses of run `index` of `label`: one per robot."""
-    rng = seeding.start_pose_rng(config["seed"], label, index)
-    if config["robots"] > 1:
+    return start_poses(
+        config["seed"], config["start"], config["robots"], arena, robot, label, index
+    )
+
+
+def start_poses(
+    root: int, start: str, robots: int, arena: Any, robot: Any, label: str, index: int
+) -> np.ndarray:
+    """The start poses of run `index` of `label` (root seed `root`, config key `start`,
+    `robots` robots): one per robot. `embevo hil` places its robot with it too."""
+    rng = seeding.start_pose_rng(root, label, index)
+    if robots > 1:
         from embevo.sim.radio import free_start_poses
 
-        if config["start"] != "random":
+        if start != "random":
             raise EmbevoError(
                 "config key 'start': several robots start at random free poses; use 'random'"
             )
-        return free_start_poses(arena, config["robots"], rng, robot.radius)
-    if config["start"] == "random":
+        return free_start_poses(arena, robots, rng, robot.radius)
+    if start == "random":
         pose = arena.random_free_pose(rng, robot.radius)
     else:
-        if config["start"] not in arena.pose_names:
+        if start not in arena.pose_names:
             raise EmbevoError(
-                f"config key 'start': arena '{arena.name}' has no pose {config['start']!r} "
+                f"config key 'start': arena '{arena.name}' has no pose {start!r} "
                 f"(it has {', '.join(arena.pose_names)}, or use 'random')"
             )
-        pose = arena.poses[arena.pose_names.index(config["start"])]
+        pose = arena.poses[arena.pose_names.index(start)]
     return np.array([[pose.x, pose.y, pose.heading]])
 
 

@@ -50,7 +50,11 @@ class HilSettings:
     """What a HIL run does. `params` are extra algorithm keywords (e.g. restart_after).
 
     The board learns the robot's sensor count and the genome length at INIT: any robot
-    preset, and the perceptron, the MLP or the Elman network (`controller`, `hidden`)."""
+    preset, and the perceptron, the MLP or the Elman network (`controller`, `hidden`).
+    `seed` is the experiment's root seed: the algorithm's seed, the start pose and the noise
+    come from its streams (`embevo.experiment.seeding`) for run `run_index` of algorithm
+    `label` (by default hil-ALGORITHM), as in `embevo run`. `from_config` makes the settings
+    of an experiment config's run."""
 
     algorithm: str = "restart"
     seed: int = 2009
@@ -66,6 +70,45 @@ class HilSettings:
     params: dict[str, Any] = field(default_factory=dict)
     controller: str = "perceptron"
     hidden: list[int] | None = None
+    label: str | None = None
+    run_index: int = 0
+
+    @classmethod
+    def from_config(cls, config: Any, label: str, run_index: int = 0) -> HilSettings:
+        """The settings of run `run_index` of algorithm `label` of a validated
+        `ExperimentConfig` (which `embevo.experiment.config` has checked)."""
+        from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS
+
+        spec = config.algorithms[label]
+        skip = (*EXPERIMENT_ALGORITHM_KEYS, "hall_of_fame_size")
+        return cls(
+            algorithm=spec["type"],
+            seed=config["seed"],
+            slots=config["slots"],
+            recovery_steps=config["recovery_steps"],
+            evaluation_steps=config["evaluation_steps"],
+            hall_of_fame_size=spec.get("hall_of_fame_size"),
+            arena=config["arena"],
+            robot=config["robot"],
+            start=config["start"],
+            sensor_noise=config["sensor_noise"],
+            motor_noise=config["motor_noise"],
+            params={k: v for k, v in spec.items() if k not in skip},
+            controller=config["controller"],
+            hidden=list(config["hidden"]) if config["controller"] != "perceptron" else None,
+            label=label,
+            run_index=run_index,
+        )
+
+    @property
+    def run_label(self) -> str:
+        """The algorithm's label, which keys the run's seed streams."""
+        return self.label or f"hil-{self.algorithm}"
+
+    def algorithm_seed(self) -> int:
+        from embevo.experiment.seeding import algorithm_seed
+
+        return algorithm_seed(self.seed, self.run_label, self.run_index)
 
     def shape(self) -> tuple[int, int, int]:
         """(sensors, outputs, genes) of the robot and the controller."""
@@ -77,7 +120,7 @@ class HilSettings:
         return robot.n_sensors, robot.n_outputs, spec_genes(spec)
 
     def algorithm_params(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"n_genes": self.shape()[2], "seed": self.seed}
+        out: dict[str, Any] = {"n_genes": self.shape()[2], "seed": self.algorithm_seed()}
         if self.hall_of_fame_size is not None:
             out["hall_of_fame_size"] = self.hall_of_fame_size
         out.update(self.params)
@@ -150,32 +193,33 @@ class HilResult:
 
 
 def start_pose(settings: HilSettings) -> tuple[float, float, float]:
-    """The simulated robot's start pose for `settings` (a clear error for an unknown pose)."""
-    from embevo.sim import get_robot, load_arena
+    """The simulated robot's start pose for `settings`, as `embevo run` places the run
+    (`runner.start_poses`; a clear error for an unknown pose)."""
+    from embevo.experiment.runner import arena_and_robot, start_poses
 
-    arena = load_arena(settings.arena)
-    if settings.start == "random":
-        robot = get_robot(settings.robot)
-        pose = arena.random_free_pose(np.random.default_rng(settings.seed), robot.radius)
-    else:
-        pose = arena.pose(settings.start)
+    arena, robot = arena_and_robot(settings.arena, settings.robot)
+    pose = start_poses(
+        settings.seed, settings.start, 1, arena, robot, settings.run_label, settings.run_index
+    )[0]
     return (float(pose[0]), float(pose[1]), float(pose[2]))
 
 
 def make_world(settings: HilSettings):
-    """The simulated robot's world and its start pose for `settings`."""
-    from embevo.sim import BatchWorld, get_robot, load_arena
+    """The simulated robot's world and its start pose for `settings`: its noise stream is
+    the run's, as in `embevo run`."""
+    from embevo.experiment.runner import arena_and_robot
+    from embevo.experiment.seeding import noise_sequence
+    from embevo.sim import BatchWorld
 
     start = start_pose(settings)
-    arena = load_arena(settings.arena)
-    robot = get_robot(settings.robot)
+    arena, robot = arena_and_robot(settings.arena, settings.robot)
     world = BatchWorld(
         arena,
         robot,
         1,
         sensor_noise=settings.sensor_noise,
         motor_noise=settings.motor_noise,
-        noise_seeds=[settings.seed],
+        noise_seeds=[noise_sequence(settings.seed, settings.run_label, settings.run_index)],
     )
     return world, start
 

@@ -24,7 +24,7 @@ from collections.abc import Callable
 from typing import Any
 
 from embevo.core.adapter import OnlineAdapter
-from embevo.core.controller import Perceptron
+from embevo.core.networks import make_controller
 from embevo.core.registry import ALGORITHMS
 from embevo.hil.host import HilResult, HilSettings, SlotReport
 from embevo.thymio.model import N_PROX, ThymioModel
@@ -73,7 +73,7 @@ class ThymioHost:
 
     def _adapter(self, resume: list[SlotReport]) -> OnlineAdapter:
         settings = self.settings
-        controller = Perceptron(N_PROX, 2)
+        controller = make_controller(settings.controller, N_PROX, 2, settings.hidden)
         if resume:
             state = (resume[-1].world or {}).get("thymio")
             if state is None:
