@@ -11,7 +11,10 @@ Run: .venv/bin/python benchmarks/hil_heap.py [--runs 3]
     and pass at a smaller one, which the bisection cannot see;
   * control steps per second through the --spawn link on the paper's 60 + 60 steps
     (median of --runs runs of 30 slots);
-  * the bundle's size with --mpy.
+  * the bundle's size with --mpy;
+  * with --shapes, the smallest heap of each controller (perceptron, MLP 8 -> [8] -> 2,
+    Elman 8 -> [6] -> 2) with (1+1)-restart-online and (mu+1)-online (mu 5), uninterrupted,
+    on the same 100 slots of 5 + 5 steps, and of the perceptron on each robot preset.
 """
 
 from __future__ import annotations
@@ -36,13 +39,15 @@ from embevo.hil.host import HilHost, SpawnTransport, run_in_process  # noqa: E40
 PROXY = ROOT / "tests" / "hil" / "fault_proxy.py"
 
 
-def board_passes(folder: Path, heap_kb: int, reference, kill_at: int | None) -> bool:
+def board_passes(
+    folder: Path, heap_kb: int, reference, kill_at: int | None, settings=SETTINGS
+) -> bool:
     argv = [str(MICROPYTHON), "-X", f"heapsize={heap_kb}k", "main.py"]
     if kill_at is not None:
         argv = [sys.executable, str(PROXY), "kill", str(kill_at), "--"] + argv
     transport = SpawnTransport(argv, cwd=str(folder))
     try:
-        result = HilHost(transport, SETTINGS, warn=lambda m: None, timeout=1.0).run()
+        result = HilHost(transport, settings, warn=lambda m: None, timeout=1.0).run()
     except Exception:
         return False
     finally:
@@ -66,6 +71,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--scan", type=int, nargs=2, metavar=("LOW", "HIGH"), default=None)
+    parser.add_argument("--shapes", action="store_true", help="each controller, algorithm, robot")
     args = parser.parse_args()
     reference = run_in_process(SETTINGS)
     with tempfile.TemporaryDirectory() as tmp:
@@ -88,6 +94,28 @@ def main() -> None:
                     f"scan, {'uninterrupted' if kill_at is None else f'killed at step {kill_at}'}: {' '.join(row)}"
                 )
         print(f"{steps_per_second(folder, args.runs):.0f} control steps/s (median of {args.runs})")
+        if args.shapes:
+            shapes(folder)
+
+
+def shapes(folder: Path) -> None:
+    """The smallest heap of each controller and algorithm, and of each robot preset."""
+    from embevo.sim.robot import PRESETS
+
+    variants = [
+        (f"{controller}, {algorithm}", {"controller": controller, "algorithm": algorithm})
+        for controller in ("perceptron", "mlp", "elman")
+        for algorithm in ("restart", "mu-plus-one")
+    ]
+    variants += [(f"perceptron, restart, {robot}", {"robot": robot}) for robot in PRESETS]
+    for title, change in variants:
+        settings = dataclasses.replace(SETTINGS, **change)
+        if settings.algorithm == "mu-plus-one":
+            settings = dataclasses.replace(settings, params={"mu": 5})
+        reference = run_in_process(settings)
+        passes = partial(board_passes, folder, reference=reference, kill_at=None, settings=settings)
+        genes = settings.shape()[2]
+        print(f"smallest board heap, {title} ({genes} genes): {smallest_heap(passes, 16, 256)} KB")
 
 
 if __name__ == "__main__":

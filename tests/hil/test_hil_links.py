@@ -35,9 +35,10 @@ def test_firmware_command_writes_the_bundle(tmp_path, capsys):
     assert main(["firmware", "--out", str(tmp_path / "fw"), "--mpy"]) == 0
     names = sorted(str(p.relative_to(tmp_path / "fw")) for p in (tmp_path / "fw").rglob("*.*"))
     assert {"main.py", "hil_board.mpy", "robot.py", "embevo/__init__.py"} <= set(names)
-    core = [n for n in names if n.startswith("embevo/core/") and n != "embevo/core/__init__.py"]
-    assert "embevo/core/adapter.mpy" in core and all(n.endswith(".mpy") for n in core)
-    assert (tmp_path / "fw" / "embevo" / "core" / "__init__.py").read_text() == PACKAGE_STUB
+    core = [n for n in names if n.startswith("embevo/core/")]
+    assert {"embevo/core/adapter.mpy", "embevo/core/__init__.mpy"} <= set(core)
+    assert all(n.endswith(".mpy") for n in core)  # the core's __init__ too: its lazy names
+    assert (tmp_path / "fw" / "embevo" / "__init__.py").read_text() == PACKAGE_STUB
     assert "bytes" in capsys.readouterr().out
     # written again as sources, no stale .mpy stays behind
     assert main(["firmware", "--out", str(tmp_path / "fw")]) == 0

@@ -4,9 +4,10 @@ Layout (copy it to the board's root, e.g. ``mpremote cp -r DIR/. :``)::
 
     main.py                 the board side of the HIL protocol on stdin/stdout (USB serial)
     robot.py                a template running the same adapter on a real robot, no host
-    embevo/__init__.py      one-line package stubs (see PACKAGE_STUB)
-    embevo/core/__init__.py
-    embevo/core/*.py        the on-board core (``*.mpy`` with --mpy, compiled by mpy-cross)
+    embevo/__init__.py      a one-line package stub (see PACKAGE_STUB)
+    embevo/core/*.py        the on-board core (``*.mpy`` with --mpy, compiled by mpy-cross),
+                            its __init__ included: ``from embevo.core import RestartOnline``
+                            works on the board as on CPython
 
 With --mpy the HIL board itself is precompiled too (``hil_board.mpy``) and ``main.py`` is a
 one-line ``import hil_board``: a board then never compiles anything, which spares the heap.
@@ -26,9 +27,10 @@ HERE = Path(__file__).resolve().parent
 PACKAGE = HERE.parent
 BOARD_MAIN = HERE / "board_main.py"
 ROBOT_TEMPLATE = HERE / "robot_template.py"
-# The packages' __init__ on a board: the real ones (the version, the lazy names of
-# `embevo.core`) cost a board 1.3 KB of heap for names it does not need.
-PACKAGE_STUB = "# embevo on a board: import from the modules (embevo.core.online, ...).\n"
+# The `embevo` package's __init__ on a board: the real one (the version, the CLI's names)
+# costs a board heap for names it does not need. `embevo.core`'s own __init__ (its lazy
+# names) is shipped as it is, so that the README's `from embevo.core import ...` runs there.
+PACKAGE_STUB = "# embevo on a board: the core is embevo.core.\n"
 
 
 def mpy_cross_path() -> Path:
@@ -50,8 +52,8 @@ def compile_mpy(source: Path, target: Path, mpy_cross: Path) -> None:
 
 
 def core_files() -> list[Path]:
-    """The core's modules (not the packages' __init__, which get PACKAGE_STUB)."""
-    return sorted(p for p in (PACKAGE / "core").glob("*.py") if p.name != "__init__.py")
+    """The core's modules, its __init__ included."""
+    return sorted((PACKAGE / "core").glob("*.py"))
 
 
 def write_bundle(out: str | Path, *, mpy: bool = False) -> list[Path]:
@@ -62,13 +64,11 @@ def write_bundle(out: str | Path, *, mpy: bool = False) -> list[Path]:
     (out / "embevo" / "core").mkdir(parents=True, exist_ok=True)
     mpy_cross = mpy_cross_path() if mpy else None
     written = []
-    for package in (out / "embevo", out / "embevo" / "core"):
-        stub = package / "__init__.py"
-        stub.write_text(PACKAGE_STUB)
-        for stale in (package / "__init__.mpy",):
-            if stale.exists():
-                stale.unlink()
-        written.append(stub)
+    stub = out / "embevo" / "__init__.py"
+    stub.write_text(PACKAGE_STUB)
+    if (out / "embevo" / "__init__.mpy").exists():
+        (out / "embevo" / "__init__.mpy").unlink()
+    written.append(stub)
     for source in core_files():
         target = out / source.relative_to(PACKAGE.parent)
         stale = target.with_suffix(".py" if mpy else ".mpy")

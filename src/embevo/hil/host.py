@@ -889,10 +889,19 @@ def _spans(numbers: list[int]) -> str:
     return ", ".join(out)
 
 
+# What a board that ran out of heap at boot (before its HELLO) is told to do.
+BOOT_MEMORY_HINT = (
+    "the board ran out of heap at boot: build its folder with `embevo firmware --mpy`"
+    " (precompiled, it needs less heap), or give it more heap (micropython -X heapsize=64k)"
+)
+
+
 def _with_output(message: str, said: list[str]) -> str:
-    """`message`, and the last lines the board printed that were not the protocol's."""
+    """`message`, and the last lines the board printed that were not the protocol's (and
+    what to do, if they say MemoryError)."""
     said = [line[:200] for line in said if line]
-    return message + ("; the board printed: " + " | ".join(said) if said else "")
+    hint = f" ({BOOT_MEMORY_HINT})" if any("MemoryError" in line for line in said) else ""
+    return message + ("; the board printed: " + " | ".join(said) if said else "") + hint
 
 
 def _plain(state: dict[str, np.ndarray]) -> dict[str, Any]:

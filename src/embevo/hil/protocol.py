@@ -21,7 +21,8 @@ from dataclasses import dataclass
 from embevo.errors import EmbevoError
 
 PROTOCOL_VERSION = 4
-MAX_LINE = 1024
+# A HOF line holds 17 bytes a gene: 64 KB hold 3,800 genes (an MLP 8 -> [32, 32] -> 2 has 1,420).
+MAX_LINE = 65536
 # The longest line the board reads (it refuses longer ones): host lines are short.
 HOST_MAX_LINE = 400
 
