@@ -15,9 +15,10 @@ MPY_CROSS = Path(sys.executable).parent / "mpy-cross"
 # it). The issue asks for 32 KB. Once booted, the board holds 25.8 KB (gc.mem_alloc()): the
 # core's code, main.py's, the journal's and the interpreter's own. A run adds the algorithm
 # and the adapter, 32 KB in all by the last slot. The smallest heap at which the run passes,
-# uninterrupted or resumed, is 36 KB (benchmarks/hil_heap.py, 1 KB steps). The tests run
-# with 4 KB more: fragmentation moves the minimum by a KB or two with small changes.
-BOARD_HEAP_KB = 40
+# uninterrupted or resumed, is 38 KB (benchmarks/hil_heap.py, 1 KB steps; 36 KB with
+# protocol v3 and without embevo.core's own __init__ in the bundle). The tests run with
+# 4 KB more: fragmentation moves the minimum by a KB or two with small changes.
+BOARD_HEAP_KB = 42
 
 # Short slots: a 100-slot run in about 1000 control steps.
 SETTINGS = HilSettings(slots=100, recovery_steps=5, evaluation_steps=5, hall_of_fame_size=4)

@@ -63,7 +63,7 @@ def test_a_noisy_robot_gives_the_noisy_in_process_run(py_board, reference):
 @pytest.mark.xfail(
     raises=(BoardError, BoardClosed),  # MemoryError on the board, at boot or later
     strict=True,
-    reason="the issue's 32 KB board heap: the board needs 36 KB on the 64-bit unix port (its"
+    reason="the issue's 32 KB board heap: the board needs 38 KB on the 64-bit unix port (its"
     " code alone is 25.8 KB once booted); strict, so that the day it fits this test says so",
 )
 def test_micropython_board_in_a_32_kb_heap(mpy_board, reference):
