@@ -12,7 +12,7 @@ from embevo.hil.host import HilHost, HilSettings, SpawnTransport, run_in_process
 
 # 3 slots of 1 + 1 steps, a hall of fame of 2: 17 lines from the board (its HELLO at boot
 # and its answer to the host's, READY, 7 OUT, 3 END, 2 HOF, FINAL, CLOSED).
-SHORT = HilSettings(slots=3, recovery_steps=1, evaluation_steps=1, hall_of_fame_size=2, seed=1)
+SHORT = HilSettings(slots=3, recovery_steps=1, evaluation_steps=1, hall_of_fame_size=2, seed=4)
 
 
 def summary(result):

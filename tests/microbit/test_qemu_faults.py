@@ -18,7 +18,7 @@ from embevo.hil.microbit.link import CompactLink, parse
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "hil"))
 from fault_proxy import LineFault  # noqa: E402
 
-SHORT = HilSettings(slots=4, recovery_steps=1, evaluation_steps=1, hall_of_fame_size=2, seed=1)
+SHORT = HilSettings(slots=4, recovery_steps=1, evaluation_steps=1, hall_of_fame_size=2, seed=8)
 # (fault, the line it hits: its mb3 type and which of that type, from 0)
 # The lines the link changes (HOF, FINAL) and resets; the rest of the matrix, lines that the
 # link passes through as the generic board's, is left to the generic board's test.
