@@ -74,8 +74,8 @@ def test_a_parameter_the_board_does_not_take_is_refused():
     link.readline(1.0)
     with pytest.raises(P.ProtocolError, match="takes no sigma_min"):
         link.write(P.frame("INIT 3 8 2 restart 0 0 seed=1 sigma_min=f" + P.encode_float(0.5)))
-    link.write(P.frame("INIT 3 8 2 restart 0 0 n_genes=18 seed=7 hall_of_fame_size=4"))
-    assert link.inner.sent[-1].startswith(b"INIT mb3 8 2 r 0 0 7 4 60 60 7*")
+    link.write(P.frame("INIT 3 8 2 restart 0 0 n_genes=18 seed=42 hall_of_fame_size=4"))
+    assert link.inner.sent[-1].startswith(b"INIT mb3 8 2 r 0 0 2a 4 60 60 7*")  # the seed in hex
 
 
 @pytest.mark.parametrize("hall", ["", " hall_of_fame_size=9"])
@@ -199,3 +199,16 @@ def test_a_board_whose_flash_is_full_says_so_in_words():
     said = P.parse_line(link.readline(1.0))
     assert said.type == "ERR" and "flash is full" in " ".join(said.fields)
     assert "run fewer slots" in " ".join(said.fields)
+
+
+def test_an_init_with_the_experiments_64_bit_seed_fits_the_micro_bits_uart():
+    # the seed in hex: a resume late in a long run of short slots still fits 63 bytes
+    link = CompactLink(Lines([frame("HELLO mb3 embevo 4000")]))
+    link.readline(1.0)
+    seed = 2**64 - 1
+    link.settle = 0.0
+    fields = f"INIT 4 8 2 restart 20000 40000 n_genes=18 seed={seed} hall_of_fame_size=8"
+    link.write(P.frame(fields + " recovery_steps=1 evaluation_steps=1"))
+    sent = link.inner.sent[-1]
+    assert sent.startswith(b"INIT mb3 8 2 r 20000 40000 ffffffffffffffff 8 1 1 7*")
+    assert len(sent) <= 63

@@ -269,7 +269,7 @@ def test_the_board_boots_into_the_runs_the_link_allows(hex_file, algorithm, hall
     with emulated(hex_file) as link:
         _until_hello(link)
         restart = "-" if algorithm == "o" else "7"
-        link.inner.write(frame(f"INIT mb3 8 2 {algorithm} 0 0 123456789 {hall} 2 2 {restart}"))
+        link.inner.write(frame(f"INIT mb3 8 2 {algorithm} 0 0 75bcd15 {hall} 2 2 {restart}"))
         lines = [parse(link.inner.readline(20.0)) for _ in range(2)]
         assert [f[:3] for f in lines if f] == [["READY", "0", "0"]], lines
         link.inner.write(frame("FINISH"))
@@ -305,7 +305,7 @@ def test_the_board_takes_the_cores_decisions_on_a_scripted_fitness(hex_file):
 
     with emulated(hex_file) as link:
         _until_hello(link)
-        assert ask(f"INIT mb3 8 2 r 0 0 {seed} 3 {rec} {ev} 3")[0] == "READY"
+        assert ask(f"INIT mb3 8 2 r 0 0 {seed:x} 3 {rec} {ev} 3")[0] == "READY"
         length = rec + ev
         genome = core.ask()
         for step in range(slots * length + 1):

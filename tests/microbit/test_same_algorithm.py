@@ -42,7 +42,7 @@ class BoardAlgorithm:
         restart = "-" if restart_after is None else restart_after
         ns.update(n_in=8, journaled=0, restart_after=restart_after)
         ns["hall_of_fame_size"] = hall_of_fame_size
-        ns["head"] = f"mb3 8 2 r {seed} {hall_of_fame_size or '-'} 2 2 {restart}\n".encode()
+        ns["head"] = f"mb3 8 2 r {seed:x} {hall_of_fame_size or '-'} 2 2 {restart}\n".encode()
         for name in ("seed.py", "lists.py", "make.py"):
             self.run(name)
         ns["p_reevaluate"] = p_reevaluate

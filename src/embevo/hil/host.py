@@ -515,10 +515,10 @@ class HilHost:
     def init(self, slots: int, step: int) -> Message:
         """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY.
 
-        INIT is sent again when its answer is lost or corrupted, when the board says NAK, when
-        it says HELLO (it reset before it answered) and NORUN (a board that has just reset
-        answers a line sent before the INIT); a READY to another INIT is passed over (a
-        repeated INIT is harmless: it starts the same run again)."""
+        INIT is sent again when its answer is lost or corrupted (a board that reset before it
+        answered: no READY within `hello_timeout`), when the board says NAK, and NORUN (a
+        board that has just reset answers a line sent before the INIT); a READY to another
+        INIT is passed over (a repeated INIT is harmless: it starts the same run again)."""
         mode = "new" if slots == 0 else f"resume at slot {slots}"
         line = P.frame("INIT " + " ".join(self.settings.init_fields(slots, step)))
         if len(line) > P.HOST_MAX_LINE:
@@ -528,7 +528,7 @@ class HilHost:
         self.transport.write(line)
         deadline = time.monotonic() + self.hello_timeout
         tries = 0
-        hellos = 0
+        norun = 0
         other = ""  # a READY to another INIT, for the error if no right one comes
 
         def again(why: str) -> None:
@@ -564,19 +564,20 @@ class HilHost:
                 again(f"the board could not read it ({' '.join(msg.fields)})")
             elif msg.type == "HELLO" and msg.int(0) != P.PROTOCOL_VERSION:
                 raise ProtocolError("the reset board speaks another protocol version")
-            elif msg.type in ("HELLO", "NORUN"):
-                # The answer to one of our HELLOs, or the boot HELLO of a board that reset
-                # before it answered; NORUN: the answer of a board that has just reset to a
-                # line sent before, which may have cost it the INIT too (a micro:bit resets
-                # for such a line): INIT again (at most a few times more than `retries`).
-                hellos += 1
-                if hellos > self.retries + 3:
-                    raise ProtocolError(
-                        f"the board keeps saying {msg.type} instead of READY to INIT {mode}"
-                    )
+            elif msg.type == "NORUN":
+                # The answer of a board that has just reset to a line sent before, which may
+                # have cost it the INIT too (a micro:bit resets for such a line): INIT again
+                # (at most a few times more than `retries`).
+                norun += 1
+                if norun > self.retries + 3:
+                    raise ProtocolError(f"the board keeps saying NORUN to INIT {mode}")
                 self.transport.write(line)
                 deadline = time.monotonic() + self.hello_timeout
-            # OUT, END, HOF, FINAL, CLOSED: late answers to lines sent before the INIT
+            # HELLO: the answer to one of our HELLOs, or the boot HELLO of a board that reset
+            # before it answered (then no READY comes, and INIT is sent again at the
+            # deadline: sent at once, it could make a micro:bit reset once more, for
+            # nothing, when the HELLO only answered ours); OUT, END, HOF, FINAL, CLOSED:
+            # late answers to lines sent before the INIT
 
     # -- slots ------------------------------------------------------------------
 

@@ -191,7 +191,7 @@ class CompactLink(Transport):
 
     def _init(self, fields: list[str]) -> str:
         # INIT 4 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
-        # INIT mb3 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+        # INIT mb3 <n_in> <n_out> <algorithm> <slots> <step> <seed in hex> <hof> <rec> <eval> <restart_after>
         n_in, n_out, algorithm, slots, step = fields[2:7]
         if algorithm not in ALGORITHMS:
             raise P.ProtocolError(
@@ -220,8 +220,9 @@ class CompactLink(Transport):
         if int(params.get("n_genes", (int(n_in) + 1) * int(n_out))) != (int(n_in) + 1) * int(n_out):
             raise P.ProtocolError("n_genes must be (n_in + 1) * n_out for the micro:bit board")
         restart = params.get("restart_after", "7") if algorithm == "restart" else "-"
+        seed = int(params.get("seed", "0"))  # in hex: the experiment's 64-bit seeds are long
         return (
-            f"INIT {VERSION} {n_in} {n_out} {algorithm[0]} {slots} {step} {params.get('seed', '0')}"
+            f"INIT {VERSION} {n_in} {n_out} {algorithm[0]} {slots} {step} {seed:x}"
             f" {params.get('hall_of_fame_size', '-')} {params.get('recovery_steps', '60')}"
             f" {params.get('evaluation_steps', '60')} {restart}"
         )

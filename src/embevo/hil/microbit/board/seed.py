@@ -25,5 +25,5 @@ def g(s, MASK=0xFFFFFFFF):
         rng[0] = 1
 
 
-g(int(head.split(b" ")[4]))  # the seed
+g(int(head.split(b" ")[4], 16))  # the seed (hex: a 64-bit seed in 16 digits)
 g = None
