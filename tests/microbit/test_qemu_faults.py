@@ -20,8 +20,9 @@ from fault_proxy import LineFault  # noqa: E402
 
 SHORT = HilSettings(slots=4, recovery_steps=1, evaluation_steps=1, hall_of_fame_size=2, seed=8)
 # (fault, the line it hits: its mb3 type and which of that type, from 0)
-# The lines the link changes (HOF, FINAL) and resets; the rest of the matrix, lines that the
-# link passes through as the generic board's, is left to the generic board's test.
+# The lines the link changes (HOF) and resets; the rest of the matrix, lines that the link
+# passes through as the generic board's, is left to the generic board's test (a lost or
+# corrupted FINAL costs the wait for it: 8 s here).
 SAMPLE = [
     ("reset", "READY", 0),  # the host's first STEP reaches a board without a run
     ("reset", "END", 1),
@@ -29,7 +30,6 @@ SAMPLE = [
     ("duplicate", "HOF", 0),
     ("reorder", "HOF", 0),
     ("reset", "HOF", 0),  # in the middle of the answer to FINISH
-    ("corrupt", "FINAL", 0),
 ]
 
 

@@ -27,6 +27,15 @@ def test_bad_options_are_one_clear_line(argv, message, tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+def test_a_config_of_another_robot_is_refused(tmp_path, capsys):
+    config = tmp_path / "exp.toml"
+    config.write_text("slots = 5\n[algorithms.a]\ntype = 'restart'\n")
+    assert main(["thymio", str(config), "--tcp", "h:1", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "key 'robot' is 'paper-sim': `embevo thymio` drives a Thymio II" in err
+    assert err.count("\n") == 1 and not (tmp_path / "x").exists()
+
+
 def test_resume_refuses_run_options_and_folders_without_a_thymio_run(tmp_path, capsys):
     assert main(["thymio", "--tcp", "h:1", "--resume", str(tmp_path), "--slots", "3"]) == 2
     assert "drop --slots" in capsys.readouterr().err
