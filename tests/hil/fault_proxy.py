@@ -46,13 +46,15 @@ class LineFault:
                returns the transport to go on with.
 
     `lines` counts the board's lines the host has read (the fault's line included once);
-    `seen` keeps them.
+    `seen` keeps them. `k` may also be a function of the lines so far, `seen`, which says
+    True at the line to fault (its position can vary with timing: a board's extra HELLO).
     """
 
     def __init__(self, start, fault, k, reset=None):
         if fault not in LINE_FAULTS + ("none",):
             raise ValueError(f"unknown line fault {fault!r}")
         self.start, self.fault, self.k, self.reset = start, fault, k, reset
+        self.done = False
         self.board = start()
         self.description = self.board.description
         self.lines = 0
@@ -68,8 +70,10 @@ class LineFault:
         line = self.board.readline(timeout)
         self.lines += 1
         self.seen.append(line)
-        if self.lines != self.k or self.fault == "none":
+        here = self.k(self.seen) if callable(self.k) else self.lines == self.k
+        if not here or self.done or self.fault == "none":
             return line
+        self.done = True
         if self.fault == "drop":
             return self.board.readline(timeout)  # (the next line, or the host's timeout)
         if self.fault == "duplicate":

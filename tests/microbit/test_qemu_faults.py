@@ -57,9 +57,9 @@ def test_a_sample_of_line_faults_on_the_emulated_micro_bit(hex_file, tmp_path): 
     spawn = SpawnTransport(qemu_command(hex_file, monitor=monitor))
 
     def reset(board):
-        _monitor(monitor, "system_reset")
         while not spawn.lines.empty():  # what the board sent after the line: lost
             spawn.lines.get_nowait()
+        _monitor(monitor, "system_reset")
         return board
 
     def run(fault, k):
@@ -71,13 +71,17 @@ def test_a_sample_of_line_faults_on_the_emulated_micro_bit(hex_file, tmp_path): 
 
     try:
         CompactLink(Kept(spawn)).readline(60.0)  # the first boot installs the board's files
-        clean, link = run("none", 0)
+        clean, _ = run("none", 0)
         assert len(clean.hall_of_fame) == 2
-        kinds = [(parse(line) or ["-"])[0] for line in link.seen]
         wrong = []
         for fault, kind, nth in SAMPLE:
-            k = [i for i, t in enumerate(kinds) if t == kind][nth] + 1
-            result, _ = run(fault, k)
+
+            def target(seen, kind=kind, nth=nth):  # the nth line of that kind, just read
+                kinds = [(parse(line) or ["-"])[0] for line in seen]
+                return kinds[-1] == kind and kinds.count(kind) == nth + 1
+
+            result, link = run(fault, target)
+            assert link.done, (fault, kind, nth)  # the faulted line came
             if summary(result) != summary(clean):
                 wrong.append((fault, kind, nth))
         assert wrong == []
