@@ -19,18 +19,34 @@ def summary(result):
     return (result.trace(), result.champion, result.champion_fitness, result.hall_of_fame)
 
 
-def faulted_run(folder, settings, fault, k, command):
+def faulted_run(folder, settings, fault, target, command):
     def start():
         return SpawnTransport(command, cwd=str(folder))
 
-    link = LineFault(start, fault, k)
+    link = LineFault(start, fault, target)
     try:
         host = HilHost(
             link, settings, timeout=0.3, retries=3, hello_timeout=1.0, warn=lambda m: None
         )
-        return host.run(), link.lines
+        return host.run(), link
     finally:
         link.close()
+
+
+def kind(line):
+    return line.split(b"*")[0].split(b" ")[0]
+
+
+def nth_of_its_kind(lines, k):
+    """The line at position `k` (from 1) of `lines` as (its type, which of that type): a
+    position that stays put when a slow boot adds a HELLO (an answer to the host's probe)."""
+    kinds = [kind(line) for line in lines[:k]]
+    return kinds[-1], kinds.count(kinds[-1])
+
+
+def at(wanted):
+    """LineFault's target: the line that is `wanted` (nth_of_its_kind), just read."""
+    return lambda seen: nth_of_its_kind(seen, len(seen)) == wanted
 
 
 @pytest.fixture(scope="module")
@@ -47,15 +63,17 @@ def test_every_line_faulted_at_every_position_ends_as_the_uninterrupted_run(
 ):
     folder, command = micropython_board
     expected = summary(run_in_process(SHORT))
-    clean, lines = faulted_run(folder, SHORT, "none", 0, command)
+    clean, link = faulted_run(folder, SHORT, "none", None, command)
     assert summary(clean) == expected
-    assert lines >= 16 and len(clean.hall_of_fame) == 2
+    lines = link.seen
+    assert len(lines) >= 16 and len(clean.hall_of_fame) == 2
     wrong = []
-    for k in range(1, lines + 1):
-        result, read = faulted_run(folder, SHORT, fault, k, command)
-        assert read >= k  # the faulted line came
+    for k in range(1, len(lines) + 1):
+        wanted = nth_of_its_kind(lines, k)
+        result, faulted = faulted_run(folder, SHORT, fault, at(wanted), command)
+        assert faulted.done, f"{wanted} never came"
         if summary(result) != expected:
-            wrong.append(k)
-        if fault == "reset" and 3 <= k < lines - 1:  # (after READY, before FINAL)
-            assert result.resets >= 1, f"reset after line {k} unseen"
-    assert wrong == [], f"{fault} at lines {wrong}: a result other than the uninterrupted run's"
+            wrong.append(wanted)
+        if fault == "reset" and wanted[0] in (b"READY", b"OUT", b"END", b"HOF"):
+            assert result.resets >= 1, f"a reset after {wanted} unseen"
+    assert wrong == [], f"{fault} at {wrong}: a result other than the uninterrupted run's"
