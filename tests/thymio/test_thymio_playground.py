@@ -82,6 +82,26 @@ def test_a_run_logs_slots_events_and_hall_of_fame_and_leaves_the_motors_at_zero(
     assert motors_stopped(address)
 
 
+def test_a_config_of_embevo_run_drives_the_thymio(playground, tmp_path, capsys):
+    # the config's label, seed stream and controller (an MLP on the 7 inputs)
+    from embevo.experiment.seeding import algorithm_seed
+
+    config = tmp_path / "thymio.toml"
+    config.write_text(
+        'robot = "thymio"\nseed = 11\nslots = 3\nrecovery_steps = 3\nevaluation_steps = 3\n'
+        'controller = "mlp"\nhidden = [3]\n[algorithms.mine]\ntype = "online"\n'
+    )
+    out = tmp_path / "config"
+    args = [str(config), "--tcp", playground.address(0), "--rate", "20", "--quiet"]
+    assert main(["thymio", *args, "--out", str(out)]) == 0
+    with Store(out) as store:
+        (run,) = store.runs()
+        assert run["algorithm"] == "mine" and run["finished"]
+        assert int(run["seed"]) == algorithm_seed(11, "mine", 0)
+        assert [r[1] for r in store.slot_rows(run["run_id"])] == [0, 1, 2]
+        assert all(len(e["genome"]) == 8 * 3 + 4 * 2 for e in store.hall_of_fame("mine"))
+
+
 def test_a_killed_host_stops_the_robot_and_resumes(playground, tmp_path, capsys):
     out = tmp_path / "killed"
     address = playground.address(1)
