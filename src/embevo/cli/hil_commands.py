@@ -265,17 +265,19 @@ def _transport(args: argparse.Namespace) -> Any:
         return CompactLink(TcpTransport(args.tcp))
     if getattr(args, "emulate", False):
         import shutil
-        import tempfile
+        from pathlib import Path
 
-        from embevo.hil.microbit.emulator import QEMU, qemu_command
-        from embevo.hil.microbit.firmware import write_hex
+        from embevo.hil.microbit.emulator import IMAGE_NAME, QEMU, EmulatedMicrobit
+        from embevo.hil.microbit.firmware import microbit_hex
 
         if args.board != "microbit":
             raise EmbevoError("--emulate emulates a micro:bit: add --board microbit")
         if shutil.which(QEMU) is None:
             raise EmbevoError(f"--emulate needs {QEMU} (apt-get install qemu-system-arm)")
-        hex_path = write_hex(tempfile.mkdtemp(prefix="embevo-microbit-"))
-        return CompactLink(SpawnTransport(qemu_command(hex_path)))
+        # the board's flash is kept in the run's folder, and restored from there
+        folder = args.out or args.resume
+        image = Path(folder) / IMAGE_NAME if folder else None
+        return CompactLink(EmulatedMicrobit(microbit_hex(), image=image, restore=bool(args.resume)))
     return CompactLink(SpawnTransport(args.spawn))
 
 

@@ -181,14 +181,14 @@ class Transport:
 class SpawnTransport(Transport):
     """A child process's stdin and stdout (e.g. the MicroPython unix port running main.py)."""
 
-    def __init__(self, command: str | list[str], cwd: str | None = None) -> None:
+    def __init__(self, command: str | list[str], cwd: str | None = None, **popen: Any) -> None:
         argv = shlex.split(command) if isinstance(command, str) else list(command)
         if not argv:
             raise P.ProtocolError("--spawn: empty command")
         self.description = f"board process {argv[0]!r}"
         try:
             self.proc = subprocess.Popen(
-                argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=cwd, bufsize=0
+                argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=cwd, bufsize=0, **popen
             )
         except OSError as error:
             raise P.ProtocolError(f"--spawn: cannot start {argv[0]!r}: {error}") from None

@@ -365,12 +365,17 @@ def _uflash():
     return uflash
 
 
+def microbit_hex() -> str:
+    """The hex's text (needs uflash 1.3.0)."""
+    return board_hex(_uflash())
+
+
 def write_hex(out: str | Path) -> Path:
     """Write `out`/embevo-microbit.hex; returns its path."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise EmbevoError(f"--out: {out} is a file, expected a folder")
-    text = board_hex(_uflash())
+    text = microbit_hex()
     out.mkdir(parents=True, exist_ok=True)
     target = out / HEX_NAME
     target.write_text(text)
