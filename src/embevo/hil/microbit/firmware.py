@@ -47,9 +47,24 @@ MODULES = {
     "lists.py": "o",
     "make.py": "p",
     "resume.py": "r",
+    "restore.py": "c",
+    "restore_genes.py": "d",
+    "restore_hall.py": "e",
+    "snapshot.py": "f",
+    "snapshot_hall.py": "g",
     "replay.py": "u",
 }
 NAMES_LETTER = "n"  # names.py's (NAMES)
+# The board's data files, as the modules spell them (the hall's genomes: "hil_h%d" % n),
+# and their names in the hex's modules: capital letters, distinct from the modules'.
+DATA_FILES = {
+    "hil_in": "I",
+    "hil_ja": "J",
+    "hil_jb": "K",
+    "hil_sa": "S",
+    "hil_sb": "T",
+    "hil_h%d": "H%d",
+}
 # The modules of functions (their functions' own names are not the board's globals); the
 # rest are overlays, plain statements.
 FUNCTIONS = tuple(MODULES)[:7]
@@ -268,6 +283,11 @@ def file_names() -> dict[str, str]:
     return {NAMES: NAMES_LETTER, **MODULES}
 
 
+def _renamed() -> dict[str, str]:
+    """The file names that the minified modules spell short (`file_names`, `DATA_FILES`)."""
+    return {**file_names(), **DATA_FILES}
+
+
 def board_files(*, minified: bool = True) -> dict[str, str]:
     """The files of the board's filesystem by name: its modules and names.py, minified
     (with short file names) as in the hex, or as written."""
@@ -276,7 +296,7 @@ def board_files(*, minified: bool = True) -> dict[str, str]:
         return {NAMES: names_module(sources), **sources}
     names = program_names()
     files = file_names()
-    sources = {name: minify(text, names=names, files=files) for name, text in sources.items()}
+    sources = {name: minify(text, names=names, files=_renamed()) for name, text in sources.items()}
     return {files[NAMES]: names_module(sources)} | {files[n]: t for n, t in sources.items()}
 
 
@@ -287,12 +307,12 @@ def program_names() -> dict[str, str]:
 
 def board_script() -> str:
     """The main.py that goes into the hex as its script."""
-    return minify((BOARD / ENTRY).read_text(), names=program_names(), files=file_names())
+    return minify((BOARD / ENTRY).read_text(), names=program_names(), files=_renamed())
 
 
 def installer() -> str:
     """install.py, minified, as at the end of the hex's script region."""
-    return minify((BOARD / INSTALLER).read_text(), names=program_names(), files=file_names())
+    return minify((BOARD / INSTALLER).read_text(), names=program_names(), files=_renamed())
 
 
 def script_region(script: bytes, files: dict[str, bytes], install: bytes) -> bytes:

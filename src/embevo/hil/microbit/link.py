@@ -62,6 +62,13 @@ MISSING = b"OSError: file not found"
 BANNER = b'Type "help()" for more information.'
 PROMPT = b">>> "
 MAX_INSTALLS = 2
+# Every SNAPSHOT_EVERY slots the link INITs the board again (a resume at the slot it is
+# at: `_snapshot`), which makes the board take a snapshot of its algorithm's state, so
+# that its journal (the fitnesses since the last snapshot) stays short: its flash work per
+# slot is bounded, and a run has no length limit (board/journal.py).
+SNAPSHOT_EVERY = 32
+SNAPSHOT_TIMEOUT = 10.0  # seconds for each answer while the board takes its snapshot
+SNAPSHOT_TRIES = 4
 SCROLL = 60.0  # seconds to wait for the REPL after the error
 QUIET = 0.3  # seconds without a line from the board: its REPL waits at its prompt
 BOOT = 30.0  # seconds to wait for the board's HELLO after INSTALL
@@ -146,6 +153,13 @@ class CompactLink(Transport):
         self.installs = 0  # how many times the link has typed INSTALL
         self.armed = True  # may a REPL's line make it type INSTALL?
         self.hello = b""  # the host's last HELLO (a REPL echoes it)
+        self.snapshot_every = SNAPSHOT_EVERY
+        self.snapshots = 0  # how many times the link has had the board take a snapshot
+        self._init_fields: list[str] = []  # the run's mb2 INIT line
+        self._snapshot_at = 0  # the slot count of the board's last INIT
+        self._end = (0, -1)  # (slot count, step) of the last END from the board
+        self._step_line = b""  # the last STEP line written, and its step
+        self._step = -1
 
     # -- host to board -----------------------------------------------------------
 
@@ -163,7 +177,53 @@ class CompactLink(Transport):
                 # together could overflow its UART's 63 bytes.
                 time.sleep(self.settle)
                 self.settle = 0.0
+            if data.startswith(b"STEP "):
+                step = int(data.split(b" ")[1])
+                slots, end_step = self._end
+                if (
+                    step == end_step + 1 == self._step + 1
+                    and slots - self._snapshot_at >= self.snapshot_every
+                ):
+                    self._snapshot()
+                self._step_line, self._step = data, step
         self.inner.write(data)
+
+    def _snapshot(self) -> None:
+        """The board INITed again at the slot and step of its last END (as the host resumes
+        a board that has reset: it takes a snapshot of its algorithm's state at INIT), and
+        the step of that END sent again, whose OUT it answers as before; then the host's
+        next STEP goes on. The host sees nothing of it but the time it takes."""
+        slots, step = self._end
+        fields = list(self._init_fields)
+        fields[5:7] = [str(slots), str(step)]
+        self._ask(frame(" ".join(fields)), ["READY", str(slots), str(step)])
+        self._ask(self._step_line, ["OUT", str(step)])
+        self._snapshot_at = slots
+        self.snapshots += 1
+
+    def _ask(self, line: bytes, expected: list[str]) -> None:
+        """`line` to the board until it answers a line that starts with `expected`."""
+        for _ in range(SNAPSHOT_TRIES):
+            self.inner.write(line)
+            deadline = time.monotonic() + SNAPSHOT_TIMEOUT
+            try:
+                while (left := deadline - time.monotonic()) > 0:
+                    fields = parse(self.inner.readline(left))
+                    if fields and fields[: len(expected)] == expected:
+                        if fields[0] == "READY":
+                            self._heap(fields[3])
+                        return
+                    if fields and fields[0] == "ERR":
+                        raise P.ProtocolError(
+                            f"the micro:bit refused its snapshot at slot {self._end[0]}:"
+                            f" {self._to_host(fields)}"
+                        )
+            except BoardTimeout:
+                pass
+        raise BoardTimeout(
+            f"the micro:bit did not answer {' '.join(expected[:1])} while taking its snapshot"
+            f" at slot {self._end[0]} ({SNAPSHOT_TRIES} tries of {SNAPSHOT_TIMEOUT:g} s)"
+        )
 
     def _to_board(self, data: bytes) -> bytes:
         payload = data.rstrip(b"\n")
@@ -175,6 +235,8 @@ class CompactLink(Transport):
             line = frame(f"STEP {fields[1]} {values}")
         elif kind == "INIT":
             line = frame(self._init(fields))
+            self._init_fields = line.decode("ascii").rsplit("*", 1)[0].split(" ")
+            self._snapshot_at = int(self._init_fields[5])
         elif kind == "HELLO":
             line = frame("HELLO")  # short: it may wait in the UART beside an INIT
         else:
@@ -288,6 +350,8 @@ class CompactLink(Transport):
                 if not line.strip(b"\x00\r\n"):
                     continue  # the micro:bit's stray byte at boot
                 return _spoiled(line)
+            if fields[0] == "END" and len(fields) > 2 and fields[1].isdigit():
+                self._end = (int(fields[2]) + 1, int(fields[1]))
             try:
                 return P.frame(self._to_host(fields))
             except (ValueError, IndexError, KeyError):

@@ -8,8 +8,8 @@
 # journal.py (the journal). So a run's slots compile nothing: the heap a run needs is made at INIT and
 # stays the same to its end (no compile to fragment it). The rare lines (INIT, CLOSE, ...)
 # reset the board and are answered at boot by overlays (boot.py, then for INIT init.py,
-# seed.py, lists.py, make.py, resume.py, replay.py: files of plain statements, compiled
-# one at a time, executed in these globals and dropped), on a heap that holds only the
+# seed.py, lists.py, make.py, resume.py, restore.py, replay.py: files of plain statements,
+# compiled one at a time, executed in these globals and dropped), on a heap that holds only the
 # algorithm's code yet.
 # `embevo firmware --board microbit` puts the files into the hex, minified, and install.py
 # copies them into the filesystem at the first boot (firmware.py); under CPython they run

@@ -15,7 +15,7 @@ g = fields.split(b" ")[0]
 if g == b"-":
     pass
 elif g == b"CLOSE":  # the host has kept the run: nothing to resume any more
-    for g in ("hil_ja", "hil_jb"):
+    for g in ("hil_ja", "hil_jb", "hil_sa", "hil_sb"):
         try:
             os.remove(g)
         except OSError:
@@ -26,7 +26,7 @@ elif g == b"STEP" or g == b"FINISH":
 elif g != b"INIT":
     send("NAK u")  # the link says: unknown message
 else:
-    todo.append("init.py")  # then seed.py, lists.py, make.py, resume.py and replay.py
+    todo.append("init.py")  # then seed.py, lists.py, make.py, resume.py (restore.py), replay.py
 g = None
 if not todo:
     fields = None

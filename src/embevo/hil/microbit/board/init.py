@@ -1,9 +1,9 @@
 # ruff: noqa: F821
 # INIT on the micro:bit board (an overlay, run after boot.py in the board's namespace: see
 # base.py): the run's settings from the line's fields; seed.py then seeds the generator,
-# lists.py makes the run's lists,
-# make.py makes the algorithm, resume.py and replay.py resume it (each a small overlay of
-# its own: the smaller the source, the less heap its compile takes), and main says READY.
+# lists.py makes the run's lists, make.py makes the algorithm, resume.py, restore.py and
+# replay.py resume it (each a small overlay of its own: the smaller the source, the less
+# heap its compile takes), and main says READY.
 # INIT mb2 <n_in> <n_out> <o|r> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
 fields = fields.split(b" ")
 if len(fields) == 12 and fields[1] == b"mb2":
@@ -18,7 +18,6 @@ if len(fields) == 12 and fields[1] == b"mb2":
     slot_step = -1  # steps commanded in the current slot (-1: no slot yet)
     fitness = 0.0
     cache = None
-    journal_name = "hil_jb"  # the journal file to replay first is the other one
     todo.extend(("seed.py", "lists.py", "make.py", "resume.py"))
 else:
     send("ERR v")  # the link says: protocol version mismatch

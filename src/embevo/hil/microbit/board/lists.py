@@ -8,7 +8,7 @@ gc.collect()
 readings = [0.0] * (n_in + 2)  # and the two speeds (step.py)
 champion = [0.0] * ((n_in + 1) * int(head.split(b" ")[2]))  # n_out outputs
 challenger = [0.0] * len(champion)
-reign = [0, 0, 0]
+reign = [0, 0, 0, hall_of_fame_size or 0]  # and the number of the spare genome file (tell.py)
 hall = []
 # the hall's entries, made now (with no bound, they are made as they come); an entry's
 # genome is in a file of its own, hil_h<n> for its number n (tell.py)

@@ -5,15 +5,13 @@
 # the core's defaults for the rest, and its first champion drawn (in the lists of
 # lists.py).
 if journaled == 0:  # a new run: no journal
-    for g in ("hil_ja", "hil_jb"):
+    for g in ("hil_ja", "hil_jb", "hil_sa", "hil_sb"):
         try:
             os.remove(g)
         except OSError:
             pass
 p_reevaluate = 0.2
 spare = None  # the second deviate of the last polar pair
-while hall:  # (a second try: the hall's entries are free again)
-    entries.append(hall.pop())
 reign[0] = reign[1] = reign[2] = 0  # no reign
 sigma = 1.0  # sigma_init
 reevaluations = 0

@@ -14,9 +14,14 @@ def keep(why):
     while j > 0 and not (h[j - 1][0] > u[0] or (h[j - 1][0] == u[0] and h[j - 1][2] <= u[2])):
         j -= 1
     if hall_of_fame_size is None or j < hall_of_fame_size:
-        # the entry: the last one's when the hall is full, else a free one
+        # the entry: the last one's when the hall is full, else a free one. The new entry
+        # takes the spare genome file (its number is reign[3]), and the last one's file is
+        # the spare from now on: it is written over at a later entry at the earliest, so
+        # that the journal (a slot ahead of the host at most) never finds the genome of an
+        # entry of the slot it resumes at written over (journal.py)
         if len(h) == hall_of_fame_size:
             v = h.pop()
+            v[4], u[3] = u[3], v[4]
         elif entries:
             v = entries.pop()
         else:
