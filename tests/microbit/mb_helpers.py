@@ -28,13 +28,15 @@ def board_folder(folder: Path, *, minified: bool) -> Path:
     return folder
 
 
-def run_board(folder: Path, settings=SETTINGS, fault=None, step=0, timeout=2.0):
+def run_board(folder: Path, settings=SETTINGS, fault=None, step=0, timeout=2.0, snapshots=None):
     """A HIL run against the board in `folder` on CPython (through the fault proxy if
-    `fault`); returns (result, warnings, link)."""
+    `fault`; `snapshots`: the link's snapshot period, in slots); returns (result,
+    warnings, link)."""
     argv = [sys.executable, str(folder / ENTRY)]
     if fault:
         argv = [sys.executable, str(PROXY), fault, str(step), "--", *argv]
     link = CompactLink(SpawnTransport(argv, cwd=str(folder)))
+    link.snapshot_every = snapshots or link.snapshot_every
     warnings: list[str] = []
     try:
         result = HilHost(link, settings, timeout=timeout, warn=warnings.append).run()
