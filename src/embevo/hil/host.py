@@ -47,7 +47,14 @@ from embevo.hil.protocol import (
 
 @dataclass
 class HilSettings:
-    """What a HIL run does. `params` are extra algorithm keywords (e.g. restart_after)."""
+    """What a HIL run does. `params` are extra algorithm keywords (e.g. restart_after).
+
+    The board learns the robot's sensor count and the genome length at INIT: any robot
+    preset, and the perceptron, the MLP or the Elman network (`controller`, `hidden`).
+    `seed` is the experiment's root seed: the algorithm's seed, the start pose and the noise
+    come from its streams (`embevo.experiment.seeding`) for run `run_index` of algorithm
+    `label` (by default hil-ALGORITHM), as in `embevo run`. `from_config` makes the settings
+    of an experiment config's run."""
 
     algorithm: str = "restart"
     seed: int = 2009
@@ -61,9 +68,59 @@ class HilSettings:
     sensor_noise: float = 0.0
     motor_noise: float = 0.0
     params: dict[str, Any] = field(default_factory=dict)
+    controller: str = "perceptron"
+    hidden: list[int] | None = None
+    label: str | None = None
+    run_index: int = 0
+
+    @classmethod
+    def from_config(cls, config: Any, label: str, run_index: int = 0) -> HilSettings:
+        """The settings of run `run_index` of algorithm `label` of a validated
+        `ExperimentConfig` (which `embevo.experiment.config` has checked)."""
+        from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS
+
+        spec = config.algorithms[label]
+        skip = (*EXPERIMENT_ALGORITHM_KEYS, "hall_of_fame_size")
+        return cls(
+            algorithm=spec["type"],
+            seed=config["seed"],
+            slots=config["slots"],
+            recovery_steps=config["recovery_steps"],
+            evaluation_steps=config["evaluation_steps"],
+            hall_of_fame_size=spec.get("hall_of_fame_size"),
+            arena=config["arena"],
+            robot=config["robot"],
+            start=config["start"],
+            sensor_noise=config["sensor_noise"],
+            motor_noise=config["motor_noise"],
+            params={k: v for k, v in spec.items() if k not in skip},
+            controller=config["controller"],
+            hidden=list(config["hidden"]) if config["controller"] != "perceptron" else None,
+            label=label,
+            run_index=run_index,
+        )
+
+    @property
+    def run_label(self) -> str:
+        """The algorithm's label, which keys the run's seed streams."""
+        return self.label or f"hil-{self.algorithm}"
+
+    def algorithm_seed(self) -> int:
+        from embevo.experiment.seeding import algorithm_seed
+
+        return algorithm_seed(self.seed, self.run_label, self.run_index)
+
+    def shape(self) -> tuple[int, int, int]:
+        """(sensors, outputs, genes) of the robot and the controller."""
+        from embevo.sim import get_robot
+        from embevo.sim.controllers import controller_spec, spec_genes
+
+        robot = get_robot(self.robot)
+        spec = controller_spec(self.controller, robot.n_sensors, robot.n_outputs, self.hidden)
+        return robot.n_sensors, robot.n_outputs, spec_genes(spec)
 
     def algorithm_params(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"n_genes": 18, "seed": self.seed}
+        out: dict[str, Any] = {"n_genes": self.shape()[2], "seed": self.algorithm_seed()}
         if self.hall_of_fame_size is not None:
             out["hall_of_fame_size"] = self.hall_of_fame_size
         out.update(self.params)
@@ -72,11 +129,17 @@ class HilSettings:
     def init_fields(self, slots: int, step: int) -> list[str]:
         """INIT's fields: a new run (0 slots, step 0), or a resume after `slots` slots, from
         the `step` that closed the last of them."""
-        fields = [str(P.PROTOCOL_VERSION), "8", "2", self.algorithm, str(slots), str(step)]
+        sensors, outputs, _ = self.shape()
+        fields = [str(P.PROTOCOL_VERSION), str(sensors), str(outputs), self.algorithm]
+        fields += [str(slots), str(step)]
         for key, value in self.algorithm_params().items():
             fields.append(f"{key}={P.encode_param(value)}")
         fields.append(f"recovery_steps={self.recovery_steps}")
         fields.append(f"evaluation_steps={self.evaluation_steps}")
+        if self.controller != "perceptron":
+            fields.append(f"controller={self.controller}")
+            if self.hidden is not None:
+                fields.append("hidden=" + "_".join(str(h) for h in self.hidden))
         return fields
 
 
@@ -130,32 +193,33 @@ class HilResult:
 
 
 def start_pose(settings: HilSettings) -> tuple[float, float, float]:
-    """The simulated robot's start pose for `settings` (a clear error for an unknown pose)."""
-    from embevo.sim import get_robot, load_arena
+    """The simulated robot's start pose for `settings`, as `embevo run` places the run
+    (`runner.start_poses`; a clear error for an unknown pose)."""
+    from embevo.experiment.runner import arena_and_robot, start_poses
 
-    arena = load_arena(settings.arena)
-    if settings.start == "random":
-        robot = get_robot(settings.robot)
-        pose = arena.random_free_pose(np.random.default_rng(settings.seed), robot.radius)
-    else:
-        pose = arena.pose(settings.start)
+    arena, robot = arena_and_robot(settings.arena, settings.robot)
+    pose = start_poses(
+        settings.seed, settings.start, 1, arena, robot, settings.run_label, settings.run_index
+    )[0]
     return (float(pose[0]), float(pose[1]), float(pose[2]))
 
 
 def make_world(settings: HilSettings):
-    """The simulated robot's world and its start pose for `settings`."""
-    from embevo.sim import BatchWorld, get_robot, load_arena
+    """The simulated robot's world and its start pose for `settings`: its noise stream is
+    the run's, as in `embevo run`."""
+    from embevo.experiment.runner import arena_and_robot
+    from embevo.experiment.seeding import noise_sequence
+    from embevo.sim import BatchWorld
 
     start = start_pose(settings)
-    arena = load_arena(settings.arena)
-    robot = get_robot(settings.robot)
+    arena, robot = arena_and_robot(settings.arena, settings.robot)
     world = BatchWorld(
         arena,
         robot,
         1,
         sensor_noise=settings.sensor_noise,
         motor_noise=settings.motor_noise,
-        noise_seeds=[settings.seed],
+        noise_seeds=[noise_sequence(settings.seed, settings.run_label, settings.run_index)],
     )
     return world, start
 
@@ -181,14 +245,14 @@ class Transport:
 class SpawnTransport(Transport):
     """A child process's stdin and stdout (e.g. the MicroPython unix port running main.py)."""
 
-    def __init__(self, command: str | list[str], cwd: str | None = None) -> None:
+    def __init__(self, command: str | list[str], cwd: str | None = None, **popen: Any) -> None:
         argv = shlex.split(command) if isinstance(command, str) else list(command)
         if not argv:
             raise P.ProtocolError("--spawn: empty command")
         self.description = f"board process {argv[0]!r}"
         try:
             self.proc = subprocess.Popen(
-                argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=cwd, bufsize=0
+                argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=cwd, bufsize=0, **popen
             )
         except OSError as error:
             raise P.ProtocolError(f"--spawn: cannot start {argv[0]!r}: {error}") from None
@@ -420,8 +484,8 @@ class HilHost:
                         said,
                     )
                 )
-            try:
-                line = self.transport.readline(min(left, 1.0))
+            try:  # asked again every second (every quarter of a shorter wait)
+                line = self.transport.readline(min(left, 1.0, self.hello_timeout / 4))
             except BoardTimeout:
                 continue
             except BoardClosed as error:
@@ -449,7 +513,12 @@ class HilHost:
             return lines[-4:]
 
     def init(self, slots: int, step: int) -> Message:
-        """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY."""
+        """INIT the board at `slots` slots (0: a new run) and `step`; returns its READY.
+
+        INIT is sent again when its answer is lost or corrupted (a board that reset before it
+        answered: no READY within `hello_timeout`), when the board says NAK, and NORUN (a
+        board that has just reset answers a line sent before the INIT); a READY to another
+        INIT is passed over (a repeated INIT is harmless: it starts the same run again)."""
         mode = "new" if slots == 0 else f"resume at slot {slots}"
         line = P.frame("INIT " + " ".join(self.settings.init_fields(slots, step)))
         if len(line) > P.HOST_MAX_LINE:
@@ -459,31 +528,56 @@ class HilHost:
         self.transport.write(line)
         deadline = time.monotonic() + self.hello_timeout
         tries = 0
+        norun = 0
+        other = ""  # a READY to another INIT, for the error if no right one comes
+
+        def again(why: str) -> None:
+            nonlocal tries, deadline
+            tries += 1
+            if tries > self.retries:
+                raise ProtocolError(
+                    f"the board did not answer INIT {mode}: {why} ({tries} tries){other}"
+                )
+            self.warn(f"INIT {mode}: {why}; sending it again")
+            self.transport.write(line)
+            deadline = time.monotonic() + self.hello_timeout
+
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
-                raise BoardTimeout(
-                    f"the board did not answer INIT {mode} within {self.hello_timeout:g} s"
-                )
+                again(f"no answer within {self.hello_timeout:g} s")
+                continue
             try:
                 msg = self.receive(left)
             except CorruptedLine as error:
-                raise CorruptedLine(f"corrupted answer to INIT {mode}: {error}") from None
+                again(f"corrupted answer ({error})")
+                continue
+            except BoardTimeout:
+                continue  # (the deadline above)
             if msg.type == "READY":
-                if (msg.int(0), msg.int(1)) != (slots, step):
-                    raise ProtocolError(
-                        f"the board answered INIT {mode} with READY {msg.fields[0]}"
-                        f" {msg.fields[1]}, expected READY {slots} {step}"
-                    )
-                return msg
-            if msg.type == "ERR":
+                if (msg.int(0), msg.int(1)) == (slots, step):
+                    return msg
+                other = f"; it answered READY {msg.fields[0]} {msg.fields[1]}"
+            elif msg.type == "ERR":
                 raise BoardError(f"the board refused INIT {mode}: {' '.join(msg.fields)}")
             elif msg.type == "NAK":
-                tries += 1
-                if tries > self.retries:
-                    raise ProtocolError(f"the board keeps rejecting INIT {mode}")
+                again(f"the board could not read it ({' '.join(msg.fields)})")
+            elif msg.type == "HELLO" and msg.int(0) != P.PROTOCOL_VERSION:
+                raise ProtocolError("the reset board speaks another protocol version")
+            elif msg.type == "NORUN":
+                # The answer of a board that has just reset to a line sent before, which may
+                # have cost it the INIT too (a micro:bit resets for such a line): INIT again
+                # (at most a few times more than `retries`).
+                norun += 1
+                if norun > self.retries + 3:
+                    raise ProtocolError(f"the board keeps saying NORUN to INIT {mode}")
                 self.transport.write(line)
-            # HELLO: the answer to one of our HELLOs, or the boot HELLO of a reset board
+                deadline = time.monotonic() + self.hello_timeout
+            # HELLO: the answer to one of our HELLOs, or the boot HELLO of a board that reset
+            # before it answered (then no READY comes, and INIT is sent again at the
+            # deadline: sent at once, it could make a micro:bit reset once more, for
+            # nothing, when the HELLO only answered ours); OUT, END, HOF, FINAL, CLOSED:
+            # late answers to lines sent before the INIT
 
     # -- slots ------------------------------------------------------------------
 
@@ -585,15 +679,18 @@ class HilHost:
                     self.warn(f"step {step}: recovered after {attempts} retries")
                 values = [msg.float(k) for k in range(2, len(msg.fields))]
                 return checks.outputs(f"OUT of step {step}", self.limits, values)
-            elif msg.type == "HELLO":
+            elif msg.type in ("HELLO", "NORUN"):
                 self.resets += 1
+                said = "said HELLO" if msg.type == "HELLO" else "has no run"
                 self.warn(
-                    f"step {step}: the board has reset (it said HELLO instead of answering);"
+                    f"step {step}: the board has reset (it {said} instead of answering);"
                     f" resuming at slot {len(self.slots)}, the first one not logged"
                 )
-                if msg.int(0) != P.PROTOCOL_VERSION:
+                if msg.type == "HELLO" and msg.int(0) != P.PROTOCOL_VERSION:
                     raise ProtocolError("the reset board speaks another protocol version")
                 return self.init(*self._resume_point())
+            elif msg.type == "READY":
+                continue  # a repeated answer to an INIT
             elif msg.type == "NAK":
                 trouble_error = CorruptedLine("")
                 self.warn(
@@ -670,37 +767,77 @@ class HilHost:
 
     def finish(self) -> tuple[float | None, list[float], list[dict[str, Any]]]:
         """FINISH the run: the board's final champion and its hall of fame (HOF lines),
-        checked (`BoardLied` if they make no sense); the board keeps its journal."""
+        checked (`BoardLied` if they make no sense); the board keeps its journal.
+
+        Every HOF line says its index and how many there are, and FINAL says how many: a
+        line lost, repeated or out of order is seen, and FINISH is asked again (the board
+        sends the same lines again). A board that resets meanwhile is INITed again at the
+        run's last slot, and asked again."""
+        entries: dict[int, tuple[str, ...]] = {}
+        tries = 0
+
+        def again(why: str) -> None:
+            nonlocal tries
+            tries += 1
+            if tries > self.retries:
+                raise ProtocolError(f"FINISH: {why}; gave up after {self.retries} retries")
+            self.warn(f"FINISH: {why}; asking again")
+            entries.clear()  # the board sends its whole answer again
+            self.send("FINISH")
+
         self.send("FINISH")
-        hall: list[dict[str, Any]] = []
-        naks = 0
         while True:
-            msg = self.receive(self.hello_timeout)
-            if msg.type == "NAK" and not hall and naks < self.retries:
-                naks += 1  # FINISH itself arrived corrupted
-                self.send("FINISH")
+            try:
+                msg = self.receive(self.hello_timeout)
+            except CorruptedLine as error:
+                self.warn(f"FINISH: corrupted line from the board ({error})")
+                continue  # FINAL tells what is missing
+            except BoardTimeout:
+                again(f"no FINAL within {self.hello_timeout:g} s")
                 continue
             if msg.type == "HOF":
-                hall.append(
-                    {
-                        "score": msg.float(0),
-                        "evaluations": msg.int(1),
-                        "adopted_at": msg.int(2),
-                        "ended_by": msg.fields[3],
-                        "genome": [msg.float(k) for k in range(4, len(msg.fields))],
-                    }
-                )
-                continue
-            if msg.type == "FINAL":
+                index = msg.int(0)
+                if entries.get(index, msg.fields) != msg.fields:
+                    self.warn(f"FINISH: two different HOF lines {index}; asking again")
+                    entries.clear()
+                entries[index] = msg.fields
+            elif msg.type == "FINAL":
+                count = msg.int(1)
+                have = sorted(k for k, f in entries.items() if k < count and int(f[1]) == count)
+                if have != list(range(count)) or len(entries) != count:
+                    missing = sorted(set(range(count)) - set(have))
+                    again(
+                        f"lines lost: FINAL counts {count} HOF lines, HOF line"
+                        f"{'s' if len(missing) != 1 else ''} {_spans(missing)} never arrived"
+                        if missing
+                        else f"HOF lines of another answer (FINAL counts {count})"
+                    )
+                    continue
+                hall = [_entry(entries[k]) for k in range(count)]
                 checks.hall_of_fame(self.limits, hall)
-                genes = [msg.float(k) for k in range(2, len(msg.fields))]
-                checks.final(self.limits, msg.int(0), msg.float(1), genes)
-                return msg.float(1), genes, hall  # type: ignore[return-value]
-            if msg.type == "ERR":
+                if not _best_first(hall):  # (a link that numbers the lines: see microbit)
+                    again("HOF lines out of order (or one repeated)")
+                    continue
+                genes = [msg.float(k) for k in range(3, len(msg.fields))]
+                checks.final(self.limits, msg.int(0), msg.float(2), genes)
+                return msg.float(2), genes, hall  # type: ignore[return-value]
+            elif msg.type in ("HELLO", "NORUN"):
+                self.resets += 1
+                self.warn(
+                    f"FINISH: the board has reset; resuming at slot {len(self.slots)}, then"
+                    " asking again"
+                )
+                if msg.type == "HELLO" and msg.int(0) != P.PROTOCOL_VERSION:
+                    raise ProtocolError("the reset board speaks another protocol version")
+                entries.clear()
+                self.init(*self._resume_point())
+                tries -= 1  # (a reset is no lost line)
+                again("the board has reset")
+            elif msg.type == "NAK":
+                again(f"the board could not read FINISH ({' '.join(msg.fields)})")
+            elif msg.type == "ERR":
                 raise BoardError(f"FINISH: the board failed: {' '.join(msg.fields)}")
-            if msg.type in ("OUT", "END"):
-                continue  # late answers to retried steps
-            raise ProtocolError(f"FINISH: unexpected {msg.type} line from the board")
+            # OUT, END, READY, CLOSED: late answers to lines sent before
 
     def close_board(self) -> None:
         """CLOSE: the board may delete its journal (the run is kept). A board that does not
@@ -722,10 +859,50 @@ class HilHost:
         self.warn("the board did not confirm CLOSE: it may still hold the run's journal")
 
 
+def _entry(fields: tuple[str, ...]) -> dict[str, Any]:
+    """A hall-of-fame entry from a HOF line's fields."""
+    return {
+        "score": P.decode_float(fields[2]),
+        "evaluations": P.decode_int(fields[3]),
+        "adopted_at": P.decode_int(fields[4]),
+        "ended_by": fields[5],
+        "genome": [P.decode_float(g) for g in fields[6:]],
+    }
+
+
+def _best_first(hall: list[dict[str, Any]]) -> bool:
+    """Whether the entries are in the order an honest board keeps them: the higher score
+    first, then the earlier reign (no two reigns begin at the same slot)."""
+    return all(
+        a["score"] > b["score"] or (a["score"] == b["score"] and a["adopted_at"] < b["adopted_at"])
+        for a, b in zip(hall, hall[1:], strict=False)
+    )
+
+
+def _spans(numbers: list[int]) -> str:
+    """1, 2, 3, 5 as '1-3, 5'."""
+    out: list[str] = []
+    for n in numbers:
+        if out and n == int(out[-1].split("-")[-1]) + 1:
+            out[-1] = f"{out[-1].split('-')[0]}-{n}"
+        else:
+            out.append(str(n))
+    return ", ".join(out)
+
+
+# What a board that ran out of heap at boot (before its HELLO) is told to do.
+BOOT_MEMORY_HINT = (
+    "the board ran out of heap at boot: build its folder with `embevo firmware --mpy`"
+    " (precompiled, it needs less heap), or give it more heap (micropython -X heapsize=64k)"
+)
+
+
 def _with_output(message: str, said: list[str]) -> str:
-    """`message`, and the last lines the board printed that were not the protocol's."""
+    """`message`, and the last lines the board printed that were not the protocol's (and
+    what to do, if they say MemoryError)."""
     said = [line[:200] for line in said if line]
-    return message + ("; the board printed: " + " | ".join(said) if said else "")
+    hint = f" ({BOOT_MEMORY_HINT})" if any("MemoryError" in line for line in said) else ""
+    return message + ("; the board printed: " + " | ".join(said) if said else "") + hint
 
 
 def _plain(state: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -736,14 +913,14 @@ def _plain(state: dict[str, np.ndarray]) -> dict[str, Any]:
 def run_in_process(settings: HilSettings) -> HilResult:
     """The same run as `HilHost(...).run()` with the adapter on this CPython."""
     from embevo.core.adapter import OnlineAdapter
-    from embevo.core.controller import Perceptron
-    from embevo.core.online import OnePlusOneOnline, RestartOnline
+    from embevo.core.networks import make_controller
+    from embevo.core.registry import ALGORITHMS
 
-    classes = {"online": OnePlusOneOnline, "restart": RestartOnline}
-    algorithm = classes[settings.algorithm](**settings.algorithm_params())
+    algorithm = ALGORITHMS[settings.algorithm](**settings.algorithm_params())
+    sensors, outputs, _ = settings.shape()
     adapter = OnlineAdapter(
         algorithm,
-        Perceptron(8, 2),
+        make_controller(settings.controller, sensors, outputs, settings.hidden),
         recovery_steps=settings.recovery_steps,
         evaluation_steps=settings.evaluation_steps,
     )

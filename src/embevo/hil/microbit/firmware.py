@@ -31,26 +31,43 @@ from embevo.errors import EmbevoError
 BOARD = Path(__file__).resolve().parent / "board"  # the board program's modules
 ENTRY = "main.py"  # the script in the hex: it imports the resident module
 INSTALLER = "install.py"  # typed at a first boot's REPL (INSTALL): at the region's end
-# The files of the board's filesystem: the resident module, then the overlays.
-MODULES = (
-    "m.py",
-    "a.py",
-    "k.py",
-    "step.py",
-    "j.py",
-    "w.py",
-    "loop.py",
-    "boot.py",
-    "init.py",
-    "seed.py",
-    "lists.py",
-    "make.py",
-    "resume.py",
-    "replay.py",
-)
+# The files of the board's filesystem, each with its name there (a letter: a short name
+# costs the board's heap less): the resident modules, then the overlays.
+MODULES = {
+    "base.py": "m",
+    "ask.py": "a",
+    "tell.py": "k",
+    "step.py": "s",
+    "journal.py": "j",
+    "messages.py": "w",
+    "loop.py": "l",
+    "boot.py": "b",
+    "init.py": "i",
+    "seed.py": "t",
+    "lists.py": "o",
+    "make.py": "p",
+    "resume.py": "r",
+    "restore.py": "c",
+    "restore_genes.py": "d",
+    "restore_hall.py": "e",
+    "snapshot.py": "f",
+    "snapshot_hall.py": "g",
+    "replay.py": "u",
+}
+NAMES_LETTER = "n"  # names.py's (NAMES)
+# The board's data files, as the modules spell them (the hall's genomes: "hil_h%d" % n),
+# and their names in the hex's modules: capital letters, distinct from the modules'.
+DATA_FILES = {
+    "hil_in": "I",
+    "hil_ja": "J",
+    "hil_jb": "K",
+    "hil_sa": "S",
+    "hil_sb": "T",
+    "hil_h%d": "H%d",
+}
 # The modules of functions (their functions' own names are not the board's globals); the
 # rest are overlays, plain statements.
-FUNCTIONS = MODULES[:7]
+FUNCTIONS = tuple(MODULES)[:7]
 HEX_NAME = "embevo-microbit.hex"
 UFLASH_VERSION = "1.3.0"  # 2.x hexes (universal V1 + V2) do not boot in QEMU's micro:bit
 # The runtime's script region: "MP", the script's length (2 bytes, little-endian), the
@@ -262,15 +279,13 @@ def board_globals(modules: dict[str, str]) -> set[str]:
 
 
 def file_names() -> dict[str, str]:
-    """A short name for each file of the board's filesystem (`names`: a short name costs
-    the board's heap less): the first letter of its name, or the next free one."""
-    short: dict[str, str] = {}
-    for name in (NAMES, *MODULES):
-        letter = name[0]
-        while letter in short.values():
-            letter = chr(ord(letter) + 1) if letter != "z" else "A"
-        short[name] = letter
-    return short
+    """The name in the board's filesystem of each of its files (`MODULES`, and names.py)."""
+    return {NAMES: NAMES_LETTER, **MODULES}
+
+
+def _renamed() -> dict[str, str]:
+    """The file names that the minified modules spell short (`file_names`, `DATA_FILES`)."""
+    return {**file_names(), **DATA_FILES}
 
 
 def board_files(*, minified: bool = True) -> dict[str, str]:
@@ -281,7 +296,7 @@ def board_files(*, minified: bool = True) -> dict[str, str]:
         return {NAMES: names_module(sources), **sources}
     names = program_names()
     files = file_names()
-    sources = {name: minify(text, names=names, files=files) for name, text in sources.items()}
+    sources = {name: minify(text, names=names, files=_renamed()) for name, text in sources.items()}
     return {files[NAMES]: names_module(sources)} | {files[n]: t for n, t in sources.items()}
 
 
@@ -292,12 +307,12 @@ def program_names() -> dict[str, str]:
 
 def board_script() -> str:
     """The main.py that goes into the hex as its script."""
-    return minify((BOARD / ENTRY).read_text(), names=program_names(), files=file_names())
+    return minify((BOARD / ENTRY).read_text(), names=program_names(), files=_renamed())
 
 
 def installer() -> str:
     """install.py, minified, as at the end of the hex's script region."""
-    return minify((BOARD / INSTALLER).read_text(), names=program_names(), files=file_names())
+    return minify((BOARD / INSTALLER).read_text(), names=program_names(), files=_renamed())
 
 
 def script_region(script: bytes, files: dict[str, bytes], install: bytes) -> bytes:
@@ -370,12 +385,17 @@ def _uflash():
     return uflash
 
 
+def microbit_hex() -> str:
+    """The hex's text (needs uflash 1.3.0)."""
+    return board_hex(_uflash())
+
+
 def write_hex(out: str | Path) -> Path:
     """Write `out`/embevo-microbit.hex; returns its path."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise EmbevoError(f"--out: {out} is a file, expected a folder")
-    text = board_hex(_uflash())
+    text = microbit_hex()
     out.mkdir(parents=True, exist_ok=True)
     target = out / HEX_NAME
     target.write_text(text)

@@ -1,10 +1,10 @@
-"""The micro:bit's compact HIL protocol (mb2) behind the host's protocol.
+"""The micro:bit's compact HIL protocol (mb3) behind the host's protocol.
 
-`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO mb2`` it passes
+`CompactLink(transport)` wraps any `Transport`. Until the board says ``HELLO mb3`` it passes
 every line through unchanged, so a generic board works as before; from then on it
-translates: the host's INIT, STEP, FINISH, CLOSE and HELLO lines into mb2 lines of at
+translates: the host's INIT, STEP, FINISH, CLOSE and HELLO lines into mb3 lines of at
 most `MAX_TO_BOARD` bytes (the micro:bit's UART buffer), and the board's lines back into
-the host's protocol for `HilHost`. A line from the board that fails the mb2 check is
+the host's protocol for `HilHost`. A line from the board that fails the mb3 check is
 handed on as a line that fails the host's checksum, so the host names every
 fault as it does for a generic board. The board's free heap, which it reports in HELLO,
 READY, END and FINAL, is kept: `min_free_heap`.
@@ -28,10 +28,10 @@ from embevo.hil import protocol as P
 from embevo.hil.host import BoardTimeout, Transport
 from embevo.hil.microbit.firmware import INSTALL
 
-VERSION = "mb2"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
+VERSION = "mb3"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
 MAX_TO_BOARD = 63  # bytes, newline included
-SETTLE = 1.5  # seconds the first mb2 line waits (CompactLink.write)
+SETTLE = 1.5  # seconds the first mb3 line waits (CompactLink.write)
 KINDS = {"i": "initial", "e": "reevaluation", "c": "challenger"}
 EVENTS = {"i": "initial", "a": "adopted", "r": "rejected", "e": "reevaluated", "s": "restart"}
 ENDS = {"r": "replaced", "s": "restart", "n": "end"}
@@ -41,7 +41,6 @@ REPLIES = {
     ("NAK", "c"): "corrupted line",
     ("NAK", "s"): "expected step {}",
     ("NAK", "u"): "unknown message",
-    ("ERR", "i"): "no run: INIT first",
     ("ERR", "v"): f"protocol version mismatch: this board speaks {VERSION}",
     ("ERR", "r"): "cannot resume at slot {}: no journal of this run holds it",
 }
@@ -62,6 +61,13 @@ MISSING = b"OSError: file not found"
 BANNER = b'Type "help()" for more information.'
 PROMPT = b">>> "
 MAX_INSTALLS = 2
+# Every SNAPSHOT_EVERY slots the link INITs the board again (a resume at the slot it is
+# at: `_snapshot`), which makes the board take a snapshot of its algorithm's state, so
+# that its journal (the fitnesses since the last snapshot) stays short: its flash work per
+# slot is bounded, and a run has no length limit (board/journal.py).
+SNAPSHOT_EVERY = 32
+SNAPSHOT_TIMEOUT = 10.0  # seconds for each answer while the board takes its snapshot
+SNAPSHOT_TRIES = 4
 SCROLL = 60.0  # seconds to wait for the REPL after the error
 QUIET = 0.3  # seconds without a line from the board: its REPL waits at its prompt
 BOOT = 30.0  # seconds to wait for the board's HELLO after INSTALL
@@ -79,7 +85,9 @@ DEFAULTS = {
     "bounds": "bounce",
     "restart_sigma": "init",
     "recovery": "always",
+    "controller": "perceptron",
 }
+ALGORITHMS = ("online", "restart")  # the board's (INIT says o or r)
 
 
 def check(payload: bytes) -> str:
@@ -87,13 +95,13 @@ def check(payload: bytes) -> str:
 
 
 def frame(payload: str) -> bytes:
-    """One mb2 line."""
+    """One mb3 line."""
     data = payload.encode("ascii")
     return data + b"*" + check(data).encode("ascii") + b"\n"
 
 
 def parse(line: bytes) -> list[str] | None:
-    """The fields of a mb2 line, or None if it is not one (bad check or framing)."""
+    """The fields of a mb3 line, or None if it is not one (bad check or framing)."""
     data = line.replace(b"\x00", b"").rstrip(b"\r\n")
     star = data.rfind(b"*")
     if star < 0 or len(data) - star - 1 != 8 or any(b < 0x20 or b > 0x7E for b in data):
@@ -110,7 +118,7 @@ def fixed(x: float) -> str:
 
 
 def single(text: str) -> float | None:
-    """An mb2 float (8 hex digits of a single) as a double; "-" is None.
+    """An mb3 float (8 hex digits of a single) as a double; "-" is None.
 
     The micro:bit's floats are singles without their last 2 bits (30 bits: MicroPython
     keeps a float in a tagged word), so the double is the shortest decimal whose single,
@@ -135,7 +143,7 @@ def _double(text: str) -> str:
 
 
 class CompactLink(Transport):
-    """A transport that speaks mb2 to a micro:bit board (see the module docstring)."""
+    """A transport that speaks mb3 to a micro:bit board (see the module docstring)."""
 
     def __init__(self, inner: Transport) -> None:
         self.inner = inner
@@ -146,6 +154,15 @@ class CompactLink(Transport):
         self.installs = 0  # how many times the link has typed INSTALL
         self.armed = True  # may a REPL's line make it type INSTALL?
         self.hello = b""  # the host's last HELLO (a REPL echoes it)
+        self.hall: list[str] = []  # the HOF lines of an answer to FINISH, until its FINAL
+        self.queued: list[bytes] = []  # lines for the host, translated already
+        self.snapshot_every = SNAPSHOT_EVERY
+        self.snapshots = 0  # how many times the link has had the board take a snapshot
+        self._init_fields: list[str] = []  # the run's mb3 INIT line
+        self._snapshot_at = 0  # the slot count of the board's last INIT
+        self._end = (0, -1)  # (slot count, step) of the last END from the board
+        self._step_line = b""  # the last STEP line written, and its step
+        self._step = -1
 
     # -- host to board -----------------------------------------------------------
 
@@ -158,12 +175,58 @@ class CompactLink(Transport):
         if self.compact:
             data = self._to_board(data)
             if self.settle:
-                # The first mb2 line waits a moment: the board may still hold a HELLO of
+                # The first mb3 line waits a moment: the board may still hold a HELLO of
                 # the host's that came after its boot, and that HELLO and this line
                 # together could overflow its UART's 63 bytes.
                 time.sleep(self.settle)
                 self.settle = 0.0
+            if data.startswith(b"STEP "):
+                step = int(data.split(b" ")[1])
+                slots, end_step = self._end
+                if (
+                    step == end_step + 1 == self._step + 1
+                    and slots - self._snapshot_at >= self.snapshot_every
+                ):
+                    self._snapshot()
+                self._step_line, self._step = data, step
         self.inner.write(data)
+
+    def _snapshot(self) -> None:
+        """The board INITed again at the slot and step of its last END (as the host resumes
+        a board that has reset: it takes a snapshot of its algorithm's state at INIT), and
+        the step of that END sent again, whose OUT it answers as before; then the host's
+        next STEP goes on. The host sees nothing of it but the time it takes."""
+        slots, step = self._end
+        fields = list(self._init_fields)
+        fields[5:7] = [str(slots), str(step)]
+        self._ask(frame(" ".join(fields)), ["READY", str(slots), str(step)])
+        self._ask(self._step_line, ["OUT", str(step)])
+        self._snapshot_at = slots
+        self.snapshots += 1
+
+    def _ask(self, line: bytes, expected: list[str]) -> None:
+        """`line` to the board until it answers a line that starts with `expected`."""
+        for _ in range(SNAPSHOT_TRIES):
+            self.inner.write(line)
+            deadline = time.monotonic() + SNAPSHOT_TIMEOUT
+            try:
+                while (left := deadline - time.monotonic()) > 0:
+                    fields = parse(self.inner.readline(left))
+                    if fields and fields[: len(expected)] == expected:
+                        if fields[0] == "READY":
+                            self._heap(fields[3])
+                        return
+                    if fields and fields[0] == "ERR":
+                        raise P.ProtocolError(
+                            f"the micro:bit refused its snapshot at slot {self._end[0]}:"
+                            f" {self._to_host(fields)}"
+                        )
+            except BoardTimeout:
+                pass
+        raise BoardTimeout(
+            f"the micro:bit did not answer {' '.join(expected[:1])} while taking its snapshot"
+            f" at slot {self._end[0]} ({SNAPSHOT_TRIES} tries of {SNAPSHOT_TIMEOUT:g} s)"
+        )
 
     def _to_board(self, data: bytes) -> bytes:
         payload = data.rstrip(b"\n")
@@ -175,6 +238,8 @@ class CompactLink(Transport):
             line = frame(f"STEP {fields[1]} {values}")
         elif kind == "INIT":
             line = frame(self._init(fields))
+            self._init_fields = line.decode("ascii").rsplit("*", 1)[0].split(" ")
+            self._snapshot_at = int(self._init_fields[5])
         elif kind == "HELLO":
             line = frame("HELLO")  # short: it may wait in the UART beside an INIT
         else:
@@ -187,9 +252,14 @@ class CompactLink(Transport):
         return line
 
     def _init(self, fields: list[str]) -> str:
-        # INIT 2 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
-        # INIT mb2 <n_in> <n_out> <algorithm> <slots> <step> <seed> <hof> <rec> <eval> <restart_after>
+        # INIT 4 <n_in> <n_out> <algorithm> <slots> <step> key=value... ->
+        # INIT mb3 <n_in> <n_out> <algorithm> <slots> <step> <seed in hex> <hof> <rec> <eval> <restart_after>
         n_in, n_out, algorithm, slots, step = fields[2:7]
+        if algorithm not in ALGORITHMS:
+            raise P.ProtocolError(
+                f"the micro:bit board runs {' and '.join(ALGORITHMS)}, not {algorithm}"
+                " (its heap holds no other algorithm)"
+            )
         params: dict[str, str] = {}
         for item in fields[7:]:
             key, _, value = item.partition("=")
@@ -212,8 +282,9 @@ class CompactLink(Transport):
         if int(params.get("n_genes", (int(n_in) + 1) * int(n_out))) != (int(n_in) + 1) * int(n_out):
             raise P.ProtocolError("n_genes must be (n_in + 1) * n_out for the micro:bit board")
         restart = params.get("restart_after", "7") if algorithm == "restart" else "-"
+        seed = int(params.get("seed", "0"))  # in hex: the experiment's 64-bit seeds are long
         return (
-            f"INIT {VERSION} {n_in} {n_out} {algorithm[0]} {slots} {step} {params.get('seed', '0')}"
+            f"INIT {VERSION} {n_in} {n_out} {algorithm[0]} {slots} {step} {seed:x}"
             f" {params.get('hall_of_fame_size', '-')} {params.get('recovery_steps', '60')}"
             f" {params.get('evaluation_steps', '60')} {restart}"
         )
@@ -275,6 +346,8 @@ class CompactLink(Transport):
     # -- board to host -----------------------------------------------------------
 
     def readline(self, timeout: float) -> bytes:
+        if self.queued:
+            return self.queued.pop(0)
         while True:
             line = self.inner.readline(timeout)
             if not self.compact and not _says_hello(line):
@@ -288,10 +361,28 @@ class CompactLink(Transport):
                 if not line.strip(b"\x00\r\n"):
                     continue  # the micro:bit's stray byte at boot
                 return _spoiled(line)
+            if fields[0] == "END" and len(fields) > 2 and fields[1].isdigit():
+                self._end = (int(fields[2]) + 1, int(fields[1]))
             try:
+                if fields[0] == "HOF":  # held until FINAL, which says how many came
+                    self.hall.append(self._hof(fields))
+                    continue
+                if fields[0] == "FINAL":
+                    n = len(self.hall)
+                    self.queued = [P.frame(f"HOF {i} {n} {t}") for i, t in enumerate(self.hall)]
+                    self.queued.append(P.frame(self._to_host(fields)))
+                    self.hall = []
+                    return self.queued.pop(0)
+                self.hall = []  # any other line: an answer to FINISH cut short (a reset)
                 return P.frame(self._to_host(fields))
             except (ValueError, IndexError, KeyError):
                 return _spoiled(line)
+
+    def _hof(self, f: list[str]) -> str:
+        """A HOF line's fields after `HOF <i> <n>` (the link numbers them: the board's line
+        is HOF <score> <evaluations> <adopted_at> <end> <genes>)."""
+        head = [_double(f[1]), f[2], f[3], ENDS[f[4]]]
+        return " ".join(head + [_double(t) for t in f[5:]])
 
     def _heap(self, text: str) -> None:
         free = int(text)
@@ -325,13 +416,11 @@ class CompactLink(Transport):
             )
         if kind == "OUT":
             return " ".join(["OUT", f[1], f[2]] + [_double(t) for t in f[3:]])
-        if kind == "HOF":
-            return " ".join(
-                ["HOF", _double(f[1]), f[2], f[3], ENDS[f[4]]] + [_double(t) for t in f[5:]]
-            )
-        if kind == "FINAL":
-            self._heap(f[3])
-            return " ".join(["FINAL", f[1], _double(f[2])] + [_double(t) for t in f[4:]])
+        if kind == "FINAL":  # FINAL <slots> <n> <champion_fitness> <free> <genes>
+            self._heap(f[4])
+            return " ".join(["FINAL", f[1], f[2], _double(f[3])] + [_double(t) for t in f[5:]])
+        if f[:2] == ["ERR", "i"]:
+            return "NORUN"  # a STEP or FINISH reached a board without a run (it reset)
         if len(f) > 1 and (kind, f[1]) in REPLIES:
             return f"{kind} " + REPLIES[kind, f[1]].format(*f[2:3])
         if kind == "ERR" and len(f) > 1 and f[1].startswith("OSError(28"):
@@ -367,7 +456,7 @@ def _param(text: str) -> object:
 
 
 def _spoiled(line: bytes) -> bytes:
-    """`line` made sure to fail the host's checksum (a corrupted mb2 line)."""
+    """`line` made sure to fail the host's checksum (a corrupted mb3 line)."""
     data = line.rstrip(b"\r\n")
     star = data.rfind(b"*")
     payload = data[:star] if star >= 0 else data

@@ -1,7 +1,7 @@
 # ruff: noqa: UP031, F821
 # The rare lines on the micro:bit board (an overlay, run in the board's namespace at
-# boot, by main.py, after the algorithm's modules): main (w.py) keeps such a line (INIT,
-# CLOSE, ...) in the file hil_in and resets the board, so that the overlays that answer
+# boot, by main.py, after the algorithm's modules): main (messages.py) keeps such a line
+# (INIT, CLOSE, ...) in the file hil_in and resets the board, so that the overlays that answer
 # it compile on a heap that holds only the algorithm's code (and a run's lists go below
 # the rest of the board's code). This answers the line, or has init.py take an INIT.
 try:
@@ -15,18 +15,18 @@ g = fields.split(b" ")[0]
 if g == b"-":
     pass
 elif g == b"CLOSE":  # the host has kept the run: nothing to resume any more
-    for g in ("hil_ja", "hil_jb"):
+    for g in ("hil_ja", "hil_jb", "hil_sa", "hil_sb"):
         try:
             os.remove(g)
         except OSError:
             pass
     send("CLOSED")
 elif g == b"STEP" or g == b"FINISH":
-    send("ERR i")  # the link says: no run: INIT first
+    send("ERR i")  # no run (the board has reset): the link says NORUN
 elif g != b"INIT":
     send("NAK u")  # the link says: unknown message
 else:
-    todo.append("init.py")  # then seed.py, lists.py, make.py, resume.py and replay.py
+    todo.append("init.py")  # then seed.py, lists.py, make.py, resume.py (restore.py), replay.py
 g = None
 if not todo:
     fields = None

@@ -1,15 +1,15 @@
 # ruff: noqa: UP031, F821, E741
 # embevo on a BBC micro:bit v1 (MicroPython 1.9.2, about 9.5 KB of heap): the board side
-# of the micro:bit's compact HIL protocol (mb2, docs/hil-protocol.md). main.py runs the
+# of the micro:bit's compact HIL protocol (mb3, docs/hil-protocol.md). main.py runs the
 # board's modules in its own namespace, where all the state lives (no classes, no objects
-# of the board's own). Resident, compiled once at boot: w.py (the message loop), step.py
-# (the control step, the end of a slot), k.py (tell, the hall of fame), m.py (this: the
-# line format, the core's random generator), a.py (ask), loop.py (FINISH) and j.py (the
-# journal). So a run's slots compile nothing: the heap a run needs is made at INIT and
+# of the board's own). Resident, compiled once at boot: messages.py (the message loop),
+# step.py (the control step, the end of a slot), tell.py (tell, the hall of fame), base.py
+# (this: the line format, the core's random generator), ask.py (ask), loop.py (FINISH) and
+# journal.py (the journal). So a run's slots compile nothing: the heap a run needs is made at INIT and
 # stays the same to its end (no compile to fragment it). The rare lines (INIT, CLOSE, ...)
 # reset the board and are answered at boot by overlays (boot.py, then for INIT init.py,
-# seed.py, lists.py, make.py, resume.py, replay.py: files of plain statements, compiled
-# one at a time, executed in these globals and dropped), on a heap that holds only the
+# seed.py, lists.py, make.py, resume.py, restore.py, replay.py: files of plain statements,
+# compiled one at a time, executed in these globals and dropped), on a heap that holds only the
 # algorithm's code yet.
 # `embevo firmware --board microbit` puts the files into the hex, minified, and install.py
 # copies them into the filesystem at the first boot (firmware.py); under CPython they run
@@ -25,7 +25,7 @@ import struct
 from microbit import uart
 
 low = 1 << 20  # the smallest free heap seen
-running = False  # is there a run (after INIT, until FINISH or CLOSE)?
+running = False  # is there a run (after INIT, until CLOSE)?
 # The overlays still to run (INIT's): each is compiled, executed in these globals and
 # dropped before the next, one at a time (no compiler nested in another on the
 # micro:bit's small stack).
