@@ -78,11 +78,11 @@ def test_a_parameter_the_board_does_not_take_is_refused():
     assert link.inner.sent[-1].startswith(b"INIT mb2 8 2 r 0 0 7 4 60 60 7*")
 
 
-@pytest.mark.parametrize("hall", ["", " hall_of_fame_size=9"])
+@pytest.mark.parametrize("hall", ["", " hall_of_fame_size=5"])
 def test_a_hall_of_fame_the_board_cannot_hold_is_refused(hall):
     link = CompactLink(Lines([frame("HELLO mb2 embevo 4000")]))
     link.readline(1.0)
-    with pytest.raises(P.ProtocolError, match="hall of fame of 1 to 8 entries"):
+    with pytest.raises(P.ProtocolError, match="hall of fame of 1 to 4 entries"):
         link.write(P.frame("INIT 3 8 2 restart 0 0 seed=1" + hall))
 
 
@@ -198,4 +198,4 @@ def test_a_board_whose_flash_is_full_says_so_in_words():
     link.readline(1.0)
     said = P.parse_line(link.readline(1.0))
     assert said.type == "ERR" and "flash is full" in " ".join(said.fields)
-    assert "run fewer slots" in " ".join(said.fields)
+    assert "flash it again" in " ".join(said.fields)

@@ -45,16 +45,18 @@ REPLIES = {
     ("ERR", "v"): f"protocol version mismatch: this board speaks {VERSION}",
     ("ERR", "r"): "cannot resume at slot {}: no journal of this run holds it",
 }
-# The board's error when its flash is full (errno 28, ENOSPC): its journal keeps every
-# slot's fitness, twice (measured on QEMU, hall of fame of 8 and of 1, 1 + 1 steps: the
-# slot's end at slot 1,191 and 1,364 found no room).
+# The board's error when its flash is full (errno 28, ENOSPC): its journal takes a few KB
+# of its filesystem (a log of at most SNAPSHOT_EVERY slots and two snapshots, each in two
+# files), so other files on the board took the room.
 FLASH_FULL = (
-    "its flash is full (OSError 28): the micro:bit's journal holds about 1,190 slots"
-    " (with a hall of fame of 8; 1,360 with 1): run fewer slots"
+    "its flash is full (OSError 28): the micro:bit's filesystem has no room for its"
+    " journal (a few KB); remove the other files on it, or flash it again"
 )
-# The largest hall of fame the board keeps: its entries are made at INIT (measured on QEMU:
-# 8 entries leave about 2 KB of heap free during a run, 10 do not boot).
-MAX_HALL = 8
+# The largest hall of fame the board keeps: its entries are made at INIT, where the board
+# also compiles the overlays that restore and take a snapshot (measured on QEMU: with 4,
+# 2,112 bytes of heap free during a run, and every INIT of a 1,300-slot run compiles;
+# with 6 to 8 an INIT after a snapshot runs out of heap, with 5 it is at the edge).
+MAX_HALL = 4
 # A board just flashed: its main.py stops at its first file, the firmware scrolls the error
 # on its display (some 20 s on its clock), then its REPL starts (the banner's last line, then
 # its prompt), which echoes what it is sent after the prompt.
