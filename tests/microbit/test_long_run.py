@@ -17,7 +17,7 @@ SLOTS = 1300
 RESET_AT = 20 * SNAPSHOT_EVERY + 9  # the step (and slot, at 1 step a slot) of the reset
 
 
-@pytest.mark.slow  # (about 20 s on an idle machine of 2 cores; a minute on a busy one)
+@pytest.mark.slow  # (46 s measured on a shared machine of 2 cores at a load of 5)
 @needs_qemu
 def test_a_run_past_the_old_flash_limit_with_a_reset_after_a_snapshot():
     settings = HilSettings(
