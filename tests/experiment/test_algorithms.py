@@ -126,9 +126,11 @@ BASE = {
 
 @pytest.fixture
 def user_module(tmp_path, monkeypatch):
-    """A module `user_algos` importable from the current folder (as the CLI finds it)."""
+    """A module `user_algos` in the current folder, named as a plugin folder (as
+    `--plugins .` or EMBEVO_PLUGINS does: the working folder is never searched unasked)."""
     (tmp_path / "user_algos.py").write_text(HILL)
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("EMBEVO_PLUGINS", str(tmp_path))
     yield "user_algos"
     sys.modules.pop("user_algos", None)
 

@@ -69,7 +69,9 @@ def test_shipped_paper_config_is_the_reproduce_protocol():
     assert load_config(ROOT / "examples" / "paper.toml").to_dict() == paper_config().to_dict()
 
 
-def test_every_shipped_example_is_valid():
+def test_every_shipped_example_is_valid(monkeypatch):
+    # run as their comments say: `--plugins examples` (distance.toml's fitness is there)
+    monkeypatch.setenv("EMBEVO_PLUGINS", str(ROOT / "examples"))
     paths = sorted((ROOT / "examples").glob("*.toml"))
     assert {p.name for p in paths} >= {"paper.toml", "islands.toml", "mu-plus-one.toml"}
     for path in paths:

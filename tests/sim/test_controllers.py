@@ -70,6 +70,7 @@ def wordy(readings, speeds, pose, start, step):
 def fitness_module(tmp_path, monkeypatch):
     (tmp_path / "my_fitnesses.py").write_text(FITNESSES)
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("EMBEVO_PLUGINS", str(tmp_path))  # never searched unasked
     yield "my_fitnesses"
     load_fitness.cache_clear()
 
@@ -189,6 +190,7 @@ def new_process(tmp_path):
     """Runs an Elman slot with a fitness in a new process: its fitness, numba's cache hits and
     misses for the slot driver; removes the cache files it made."""
     import json
+    import os
     import subprocess
     import sys
     from pathlib import Path
@@ -199,6 +201,7 @@ def new_process(tmp_path):
         done = subprocess.run(
             [sys.executable, "-c", PROCESS, fitness],
             cwd=tmp_path,
+            env={**os.environ, "EMBEVO_PLUGINS": str(tmp_path)},  # its module's folder
             capture_output=True,
             text=True,
             check=True,

@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 from embevo.analysis.reigns import longest_reign_run  # noqa: E402
 from embevo.analysis.series import dynamics_series, lineage_shares  # noqa: E402
+from embevo.errors import EmbevoError  # noqa: E402
 from embevo.experiment.store import Store  # noqa: E402
 
 COLOURS = {"online": "C0", "restart": "C3"}  # blue and red, as in the paper
@@ -279,15 +280,20 @@ def all_figures(
     arena, robot = arena_and_robot(config["arena"], config["robot"])
     for rank, (value, label, entry) in enumerate(best[:2], start=1):
         title = f"best controller #{rank} ({label}, validation {value:.1f})"
-        made.append(
-            trajectory_figure(
-                arena,
-                robot,
-                entry["genome"],
-                title,
-                folder / f"trajectories-best{rank}.png",
-                steps=config["validation"]["steps"],
-                brain=brain(config),
+        name = f"trajectories-best{rank}.png"
+        try:
+            made.append(
+                trajectory_figure(
+                    arena,
+                    robot,
+                    entry["genome"],
+                    title,
+                    folder / name,
+                    steps=config["validation"]["steps"],
+                    brain=brain(config),
+                )
             )
-        )
+        except EmbevoError as error:  # a fitness of the config's own, not allowed to run
+            skip(name, str(error))
+            break
     return [p for p in made if p is not None]

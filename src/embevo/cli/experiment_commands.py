@@ -35,13 +35,36 @@ def _count(minimum: int, maximum: int | None = None):
 
 
 def _usable(folder: str, option: str = "DIR") -> str:
-    """`folder` if the system can look it up, else a clear error (a name too long, ...)."""
+    """`folder` if the system can look it up, else a clear error (a name too long, ...).
+    A module of the experiment's found there is named in a refusal (`embevo.plugins`)."""
+    from embevo.plugins import look_near
+
     try:
         Path(folder).exists()
     except OSError as error:
         shown = folder if len(folder) <= 80 else folder[:60] + f"... ({len(folder)} characters)"
         raise EmbevoError(f"{option} {shown}: not a usable path ({error.strerror})") from None
+    look_near(folder)
     return folder
+
+
+def add_plugins(p: argparse.ArgumentParser) -> None:
+    """`--plugins DIR`: a folder the config's own code (module:Class, module:function) may
+    be imported from (docs/config.md, "Security")."""
+    p.add_argument(
+        "--plugins",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="import the config's own code (type = 'module:Class', fitness = 'module:function')"
+        " from DIR too, as EMBEVO_PLUGINS does; never from the working folder unless named",
+    )
+
+
+def allow_plugins(args: argparse.Namespace) -> None:
+    from embevo.plugins import allow
+
+    allow(getattr(args, "plugins", []))
 
 
 def _default_folder(name: str) -> Path:
@@ -118,6 +141,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.runner import new_experiment
     from embevo.experiment.store import Store
 
+    allow_plugins(args)
+
     if args.resume:
         if args.config or args.set:
             raise EmbevoError(
@@ -159,6 +184,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
     from embevo.experiment.validate import validate_experiment
 
+    allow_plugins(args)
+
     with Store(_usable(args.dir)) as store:
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
@@ -178,6 +205,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from embevo.analysis.plots import all_figures
     from embevo.experiment.store import Store
+
+    allow_plugins(args)
 
     with Store(_usable(args.dir)) as store:
         paths = all_figures(
@@ -207,6 +236,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
     from embevo.experiment.sweep import PLAN
     from embevo.experiment.validate import validate_experiment, validation_is_current
+
+    allow_plugins(args)
 
     if (Path(_usable(args.dir)) / PLAN).exists():
         return _report_set(args)
@@ -384,6 +415,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--resume", metavar="DIR", help="continue the unfinished runs of the experiment in DIR"
     )
     _add_execution(p)
+    add_plugins(p)
     p.set_defaults(func=cmd_run)
 
     p = subparsers.add_parser(
@@ -394,11 +426,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--top", type=_count(0), help="validate the best K entries of each algorithm (0: all)"
     )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    add_plugins(p)
     p.set_defaults(func=cmd_validate)
 
     p = subparsers.add_parser("plot", help="draw the paper's figures of an experiment")
     p.add_argument("dir")
     p.add_argument("--out", help="folder for the PNG files (default: the experiment's folder)")
+    add_plugins(p)
     p.set_defaults(func=cmd_plot)
 
     p = subparsers.add_parser("export", help="export an experiment's tables to CSV or Parquet")
@@ -415,6 +449,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("dir", help="an experiment, reproduce or sweep folder")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    add_plugins(p)
     p.set_defaults(func=cmd_report)
 
     p = subparsers.add_parser("reproduce", help="reproduce the paper end to end, with a report")

@@ -13,6 +13,8 @@ from embevo.cli.experiment_commands import (
     _fraction,
     _print_sweep,
     _usable,
+    add_plugins,
+    allow_plugins,
 )
 from embevo.errors import EmbevoError
 
@@ -26,6 +28,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config, parse_value
     from embevo.experiment.preflight import check_out_path
 
+    allow_plugins(args)
     if args.resume:
         if (
             args.config
@@ -99,4 +102,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="the sweep's folder (default runs/sweep-<name>-<timestamp>)")
     p.add_argument("--resume", metavar="DIR", help="finish the unfinished sweep in DIR")
     _add_execution(p, all_cores=True)
+    add_plugins(p)
     p.set_defaults(func=cmd_sweep)

@@ -26,12 +26,8 @@ as a class that is not deterministic for its seed would.
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import math
-import os
-import sys
-import traceback
 from typing import Any
 
 import numpy as np
@@ -39,6 +35,7 @@ import numpy as np
 from embevo.core.online import HallOfFameEntry
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
+from embevo.plugins import import_object, where_raised
 
 EVENTS = ("initial", "adopted", "rejected", "reevaluated", "restart")
 PEERS = {"cma-es": "embevo.peers.cma_es:CMAES", "nevergrad": "embevo.peers.nevergrad_opt:Nevergrad"}
@@ -51,44 +48,15 @@ def is_external(type_name: Any) -> bool:
     return isinstance(type_name, str) and (type_name in PEERS or ":" in type_name)
 
 
-def _where_raised(error: BaseException) -> str:
-    """` (file.py:line)` of the innermost frame of `error`, to point at the user's code."""
-    frames = traceback.extract_tb(error.__traceback__)
-    if not frames:
-        return ""
-    last = frames[-1]
-    return f" (at {os.path.basename(last.filename)}:{last.lineno})"
-
-
 def resolve(type_name: str) -> type:
     """The class a `type` names: a peer (whose package must be installed) or "module:Class"."""
     path = PEERS.get(type_name, type_name)
     module_name, _, attribute = path.partition(":")
-    if not module_name or not attribute:
-        raise EmbevoError(f"type {type_name!r}: expected 'module:Class', e.g. 'my_algo:Search'")
     if type_name in PEERS:
         from embevo.peers import require
 
         require("cma" if type_name == "cma-es" else "nevergrad", type_name)
-    if os.getcwd() not in sys.path:
-        sys.path.append(os.getcwd())  # a module beside the config, run from its folder
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as error:
-        if error.name is not None and module_name.startswith(error.name):
-            raise EmbevoError(
-                f"type {type_name!r}: no module named {module_name!r} (it must be importable:"
-                " installed, on PYTHONPATH or in the current folder)"
-            ) from None
-        raise EmbevoError(
-            f"type {type_name!r}: importing {module_name!r} failed: {error}{_where_raised(error)}"
-        ) from None
-    except Exception as error:  # the user's module itself is broken: say where
-        raise EmbevoError(
-            f"type {type_name!r}: importing {module_name!r} raised"
-            f" {type(error).__name__}: {error}{_where_raised(error)}"
-        ) from None
-    cls = getattr(module, attribute, None)
+    cls = import_object(path, f"type {type_name!r}", "'module:Class', e.g. 'my_algo:Search'")
     if cls is None:
         raise EmbevoError(f"type {type_name!r}: module {module_name!r} has no {attribute!r}")
     missing = [name for name in ("ask", "tell") if not callable(getattr(cls, name, None))]
@@ -117,14 +85,14 @@ def construct(
         keys = ", ".join(["n_genes", "seed", *params]) or "n_genes, seed"
         raise EmbevoError(
             f"type {type_name!r}: {cls.__name__}({keys}) refused its keys:"
-            f" {error}{_where_raised(error) if type_name not in PEERS else ''}"
+            f" {error}{where_raised(error) if type_name not in PEERS else ''}"
         ) from None
     except EmbevoError:
         raise
     except Exception as error:
         raise EmbevoError(
             f"type {type_name!r}: {cls.__name__}(...) raised"
-            f" {type(error).__name__}: {error}{_where_raised(error)}"
+            f" {type(error).__name__}: {error}{where_raised(error)}"
         ) from None
 
 
@@ -209,7 +177,7 @@ class External:
         except Exception as error:
             raise EmbevoError(
                 f"algorithm {self.type_name!r}: {name}() raised"
-                f" {type(error).__name__}: {error}{_where_raised(error)}"
+                f" {type(error).__name__}: {error}{where_raised(error)}"
             ) from None
 
     def ask(self) -> list[float]:

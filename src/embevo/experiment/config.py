@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import math
 import re
-import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -463,7 +462,7 @@ def _plain(name: str) -> str:
     return text.encode("unicode_escape").decode("ascii") if not text.isprintable() else text
 
 
-def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
+def _algorithm(where: str, label: str, raw: Any, load_code: bool = True) -> dict[str, Any]:
     problem = name_problem(label)
     if problem:
         raise EmbevoError(f"{where}: algorithm label '{_plain(label)}' {problem}")
@@ -473,7 +472,7 @@ def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
     if "type" not in raw:
         raise EmbevoError(f"{where}: [{prefix}] lacks 'type' (one of {sorted(ALGORITHMS)})")
     if is_external(raw["type"]):  # a peer optimizer or a user's "module:Class"
-        return _external_algorithm(where, prefix, raw)
+        return _external_algorithm(where, prefix, raw, load_code)
     kind = _check(where, ALGORITHM_KEYS[0], raw["type"], prefix + ".")
     cls = ALGORITHMS[kind]
     settings = _section(
@@ -508,9 +507,10 @@ def _algorithm(where: str, label: str, raw: Any) -> dict[str, Any]:
 # -- the controller and the fitness: `controller`, `hidden`, `fitness` ------------------------
 
 
-def _controller_and_fitness(where: str, raw: dict[str, Any]) -> dict[str, Any]:
+def _controller_and_fitness(where: str, raw: dict[str, Any], load_code: bool) -> dict[str, Any]:
     """The controller keys, checked; `hidden` filled in with its kind's default, and a user
-    fitness imported and compiled now, so that one numba refuses is reported before a run."""
+    fitness imported and compiled now (unless `load_code` is off), so that one numba
+    refuses is reported before a run."""
     from embevo.sim.controllers import DEFAULT_HIDDEN, controller_spec
 
     out = _section(where, {k: raw[k] for k in CONTROLLER_NAMES if k in raw}, CONTROLLER_KEYS)
@@ -520,7 +520,7 @@ def _controller_and_fitness(where: str, raw: dict[str, Any]) -> dict[str, Any]:
         controller_spec(out["controller"], 1, 1, out["hidden"])
     except EmbevoError as error:
         raise EmbevoError(f"{where}: key 'hidden': {error}") from None
-    if out["fitness"] != CONTROLLER_KEYS[2].default:
+    if out["fitness"] != CONTROLLER_KEYS[2].default and load_code:
         from embevo.sim.user_fitness import load_fitness
 
         try:
@@ -533,15 +533,19 @@ def _controller_and_fitness(where: str, raw: dict[str, Any]) -> dict[str, Any]:
 # -- algorithms outside the core: `type = "cma-es"`, `"nevergrad"` or `"module:Class"` ------
 
 
-def _external_algorithm(where: str, prefix: str, raw: dict[str, Any]) -> dict[str, Any]:
+def _external_algorithm(
+    where: str, prefix: str, raw: dict[str, Any], load_code: bool
+) -> dict[str, Any]:
     """A table whose `type` is a peer or an import path: the class must import and follow
     the protocol of `embevo.experiment.algorithms`; its keys are checked when it is built
-    (`check_external_algorithms`), once the genome length is known."""
+    (`check_external_algorithms`), once the genome length is known. With `load_code` off,
+    nothing is imported (`embevo.plugins`)."""
     from embevo.experiment.algorithms import resolve
 
     kind = raw["type"]
     try:
-        resolve(kind)
+        if load_code:
+            resolve(kind)
     except EmbevoError as error:
         raise EmbevoError(f"{where}: [{prefix}] {error}") from None
     settings = _section(
@@ -576,10 +580,14 @@ def check_external_algorithms(where: str, data: dict[str, Any]) -> None:
             raise EmbevoError(f"{where}: [algorithms.{label}] {error}") from None
 
 
-def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
+def validate(
+    raw: dict[str, Any], where: str = "config", *, load_code: bool = True
+) -> ExperimentConfig:
     """Check a raw config (as parsed from TOML) and fill in the defaults.
 
-    The one entry point for every config (files, --set, sweeps, the database's copy)."""
+    The one entry point for every config (files, --set, sweeps, the database's copy).
+    `load_code=False` checks everything but the code a config names (a user fitness or
+    algorithm class), which is then not imported: what reading results needs."""
     if not isinstance(raw, dict):
         raise EmbevoError(f"{where}: expected a table of config keys, got {_show(raw)}")
     _check_depth(where, raw)
@@ -595,7 +603,7 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
         if k not in ("algorithms", "validation") and k not in CONTROLLER_NAMES
     }
     data = _section(where, top, TOP_LEVEL)
-    data.update(_controller_and_fitness(where, raw))
+    data.update(_controller_and_fitness(where, raw, load_code))
     validation = raw.get("validation", {})
     if not isinstance(validation, dict):
         raise EmbevoError(f"{where}: [validation] must be a table")
@@ -604,7 +612,7 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
     if not isinstance(algorithms, dict) or not algorithms:
         raise EmbevoError(f"{where}: needs at least one [algorithms.<label>] table with a 'type'")
     data["algorithms"] = {
-        label: _algorithm(where, label, spec) for label, spec in algorithms.items()
+        label: _algorithm(where, label, spec, load_code) for label, spec in algorithms.items()
     }
     total = data["runs"] * data["robots"] * len(data["algorithms"])
     if total > MAX_RUNS:
@@ -613,7 +621,8 @@ def validate(raw: dict[str, Any], where: str = "config") -> ExperimentConfig:
             f" algorithms make {total:,} robot runs, more than the limit {MAX_RUNS:,}"
             " (keys 'runs', 'robots')"
         )
-    check_external_algorithms(where, data)
+    if load_code:
+        check_external_algorithms(where, data)
     for label, spec in data["algorithms"].items():
         if spec["type"] == "medea" and data["robots"] < 2:
             raise EmbevoError(
@@ -708,23 +717,10 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> Experim
     except ValueError as error:  # e.g. an integer of more digits than Python converts
         raise EmbevoError(f"{path}: not valid TOML: {error}") from None
     raw = apply_overrides(raw, overrides or [])
-    _search_beside(path, raw)
+    from embevo.plugins import look_near
+
+    look_near(path.resolve().parent)  # named in a refusal of a module found there
     return validate(raw, where=str(path))
-
-
-def _search_beside(path: Path, raw: dict[str, Any]) -> None:
-    """A config that names a module of its own (`fitness` or an algorithm `type` with a
-    colon) finds it beside the file too, as `python script.py` finds a module beside it."""
-    algorithms = raw.get("algorithms")
-    types = (
-        [t.get("type") for t in algorithms.values() if isinstance(t, dict)]
-        if isinstance(algorithms, dict)
-        else []
-    )
-    named = [v for v in [raw.get("fitness"), *types] if isinstance(v, str) and ":" in v]
-    folder = str(path.resolve().parent)
-    if named and folder not in sys.path:
-        sys.path.append(folder)
 
 
 def paper_config(**changes: Any) -> ExperimentConfig:
@@ -815,12 +811,44 @@ def schema_markdown() -> str:
             " (any name of `nevergrad.optimizers.registry`, e.g. `OnePlusOne`, `TBPSA`), `gene_min` ="
             " `-4.0`, `gene_max` = `4.0`; its budget is the run's `slots`.",
             '- `type = "module:Class"`: a class of your own, imported from an installed module, one'
-            " on `PYTHONPATH` or one in the current folder; every other key of the table goes to"
-            " its constructor. The protocol: docs/platform.md.",
+            " on `PYTHONPATH` or one in a folder named with `--plugins DIR` (below); every other"
+            " key of the table goes to its constructor. The protocol: docs/platform.md.",
+            "",
         ]
     )
+    lines.extend(SECURITY)
     lines.append("")
     return "\n".join(lines)
+
+
+# The rule of `embevo.plugins` and the other guards, as docs/config.md states them.
+SECURITY = [
+    "## Security",
+    "",
+    'A config may name code of its own: `type = "module:Class"` and `fitness = "module:function"`.',
+    "Importing a module runs it, so embevo imports such a module only where you chose it:",
+    "",
+    "- from an installed package or a folder on `PYTHONPATH`, or",
+    "- from a folder you name: `--plugins DIR` (repeatable; `run`, `sweep`, `validate`, `report`,",
+    "  `plot`) or the environment variable `EMBEVO_PLUGINS` (folders separated by `:`).",
+    "",
+    "Never from the working folder, the config's folder or a results folder unless you name",
+    "it (even when `python -m embevo` puts the working folder on Python's path). The worker",
+    "processes and the local Ray that a command starts follow the same rule.",
+    "",
+    "Commands that only read results import nothing: `export` and `plot` never run a config's",
+    "code (`plot` skips a trajectory figure that needs a fitness of the config's own), nor do",
+    "`validate` and `report` unless they must run the fitness to validate; `run --resume` and",
+    "`sweep --resume` must build the algorithms. A command that must run code it may not",
+    "import refuses in one line, naming the module, where it is and how to allow it:",
+    "`fitness 'pwn:score': module 'pwn' is in /home/me/downloads, a folder embevo imports code",
+    "from only when named (it runs the module): if you trust it, give --plugins",
+    "/home/me/downloads or set EMBEVO_PLUGINS=/home/me/downloads`.",
+    "",
+    "A results database (`results.sqlite`) that is a symbolic link is refused: an experiment's",
+    "database is a file of its own folder. A local Ray (`--backend ray`) listens on 127.0.0.1",
+    "only, without its dashboard.",
+]
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ moment leaves a readable database holding every completed transaction.
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -128,6 +129,11 @@ class Store:
         self._lock: FolderLock | None = None
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
+        if self.path.is_symlink():
+            raise EmbevoError(
+                f"{self.path}: is a symbolic link (to {os.readlink(self.path)}); an experiment's"
+                " database must be a file of its own folder"
+            )
         if not create and not self.path.is_file():
             raise EmbevoError(
                 f"{self.folder}: no experiment here (expected {DB_NAME}; run `embevo run` first)"
@@ -202,7 +208,9 @@ class Store:
             raise EmbevoError(
                 f"{self.path}: holds no experiment config (not made by `embevo run`?)"
             )
-        return validate(raw, where=f"{self.path} (its config)")
+        # Reading results runs no code: a module the config names is imported only where a
+        # command must run it (`embevo.plugins`).
+        return validate(raw, where=f"{self.path} (its config)", load_code=False)
 
     # -- runs and checkpoints -----------------------------------------------------
 

@@ -66,8 +66,8 @@ def seed_list(first: int, n: int) -> list[int]:
     return [first + k for k in range(n)]
 
 
-def with_seed(config: dict[str, Any], seed: int) -> ExperimentConfig:
-    return validate({**config, "seed": seed}, where="plan")
+def with_seed(config: dict[str, Any], seed: int, *, load_code: bool = True) -> ExperimentConfig:
+    return validate({**config, "seed": seed}, where="plan", load_code=load_code)
 
 
 def check_runs(config: ExperimentConfig, folder: Path) -> None:
@@ -172,7 +172,7 @@ def tasks_of(folder: Path, plan: dict[str, Any]) -> list[Task]:
             cell=index,
             seed=seed,
             folder=str(folder / cell["folder"] / f"seed-{seed}"),
-            config=with_seed(cell["config"], seed).to_dict(),
+            config=with_seed(cell["config"], seed, load_code=False).to_dict(),  # run_task checks
         )
         for index, cell in enumerate(plan["cells"])
         for seed in plan["seeds"]

@@ -23,11 +23,9 @@ one as it is. The slot drivers built around it are cached on disk too
 
 from __future__ import annotations
 
-import importlib
 import inspect
 import os
 import re
-import sys
 from collections.abc import Callable
 from functools import lru_cache
 from typing import Any
@@ -37,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from embevo.errors import EmbevoError
+from embevo.plugins import import_object
 from embevo.sim import kernels as K
 
 DEFAULT = "obstacle-avoidance"
@@ -81,26 +80,9 @@ def load_fitness(path: str) -> Callable[..., float]:
     if path == DEFAULT:
         return obstacle_avoidance
     module_name, _, name = path.partition(":")
-    if not module_name or not name:
-        raise EmbevoError(
-            f"fitness {path!r}: expected {DEFAULT!r} or 'module:function', e.g. 'my_task:score'"
-        )
-    if os.getcwd() not in sys.path:
-        sys.path.append(os.getcwd())
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as error:
-        if error.name is not None and module_name.startswith(error.name):
-            raise EmbevoError(
-                f"fitness {path!r}: no module named {module_name!r} (it must be importable:"
-                " installed, on PYTHONPATH or in the current folder)"
-            ) from None
-        raise EmbevoError(f"fitness {path!r}: importing {module_name!r} failed: {error}") from None
-    except Exception as error:
-        raise EmbevoError(
-            f"fitness {path!r}: importing {module_name!r} raised {type(error).__name__}: {error}"
-        ) from None
-    function: Any = getattr(module, name, None)
+    function: Any = import_object(
+        path, f"fitness {path!r}", f"{DEFAULT!r} or 'module:function', e.g. 'my_task:score'"
+    )
     if function is None or not callable(function):
         raise EmbevoError(f"fitness {path!r}: module {module_name!r} has no function {name!r}")
     dispatcher = function if isinstance(function, numba.core.registry.CPUDispatcher) else None
