@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import signal
 import statistics
 import sys
 import time
 from pathlib import Path
 
+from embevo.cli.stopping import resumable, stoppable
 from embevo.errors import EmbevoError
 from embevo.text import plural
 
@@ -90,38 +90,10 @@ def _execute(store, args: argparse.Namespace) -> None:
 
     progress = Progress(store.config()["name"], len(store.runs()), quiet=args.quiet)
     try:
-        with _interruptible(store.folder):
+        with stoppable("run", store.folder):
             execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
     finally:
         progress.close()
-
-
-class _Interrupted(KeyboardInterrupt):
-    """Ctrl-C or SIGTERM during a run: everything up to the last chunk is saved."""
-
-
-@contextlib.contextmanager
-def _interruptible(folder: Path):
-    """SIGTERM stops a run as Ctrl-C does (workers stopped, the database closed), and
-    either one says how to go on. Each also asks the runner to stop (`request_stop`), which
-    it checks between slots and pieces of a slot: an interrupt that some library caught
-    while it worked still stops the run."""
-    from embevo.experiment.runner import clear_stop, request_stop
-
-    def on_signal(signum, frame):
-        request_stop()
-        raise KeyboardInterrupt
-
-    clear_stop()
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        yield
-    except KeyboardInterrupt:
-        raise _Interrupted(f"interrupted; go on with embevo run --resume {folder}") from None
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-        clear_stop()
 
 
 @contextlib.contextmanager
@@ -149,6 +121,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 "--resume takes the config from the experiment's database; give no CONFIG or --set"
             )
         store = Store(_usable(args.resume, "--resume"), lock=True)
+        resumable("run", store.folder)
     else:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
@@ -156,27 +129,24 @@ def cmd_run(args: argparse.Namespace) -> int:
         folder = Path(args.out) if args.out else _default_folder(config["name"])
         check_out_path(folder)
         store = new_experiment(folder, config)
-    try:
-        with store, _readable(store):
-            _execute(store, args)
-            if not args.quiet:
-                from embevo.analysis.report import build_report
+        resumable("run", folder)  # an interrupt from now on says how to go on
+    with store, _readable(store):
+        _execute(store, args)
+        if not args.quiet:
+            from embevo.analysis.report import build_report
 
-                config = store.config()
-                robots = config["robots"]
+            config = store.config()
+            robots = config["robots"]
+            print(
+                f"{plural(config['runs'] * len(config.algorithms), 'run')} done "
+                f"({config['runs']} per algorithm"
+                f"{f', {robots} robots each' if robots > 1 else ''}): {store.folder}"
+            )
+            for label, algo in build_report(store)["algorithms"].items():
                 print(
-                    f"{plural(config['runs'] * len(config.algorithms), 'run')} done "
-                    f"({config['runs']} per algorithm"
-                    f"{f', {robots} robots each' if robots > 1 else ''}): {store.folder}"
+                    f"  {label}: hall of fame {algo['hall_of_fame_size']}, "
+                    f"longest reign {_reign_text(algo['longest_reign'])}"
                 )
-                for label, algo in build_report(store)["algorithms"].items():
-                    print(
-                        f"  {label}: hall of fame {algo['hall_of_fame_size']}, "
-                        f"longest reign {_reign_text(algo['longest_reign'])}"
-                    )
-    except _Interrupted as stop:
-        print(f"embevo run: {stop}", file=sys.stderr)
-        return 130
     return 0
 
 
@@ -354,9 +324,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         import threading
 
         threading.Thread(target=_load_report_modules, daemon=True).start()
-    sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
-    summaries = dict(sets.finished_summaries(folder, plan))
-    report = write_reproduce_report(folder, plan, summaries[0], started=start)
+    resumable("reproduce", folder)
+    with stoppable("reproduce", folder):
+        sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+        summaries = dict(sets.finished_summaries(folder, plan))
+        report = write_reproduce_report(folder, plan, summaries[0], started=start)
     if not args.quiet:
         _print_verdicts(folder, report)
         print(f"  wall time {report['wall_seconds']:.1f} s")

@@ -157,6 +157,8 @@ def run_firmware(args: argparse.Namespace) -> int:
 def run_hil(args: argparse.Namespace) -> int:
     """The run; a new run's database is made at its first logged slot, so that a start that
     fails (no port, a refused connection, a board that dies at boot) leaves nothing."""
+    from embevo.cli.stopping import resumable
+    from embevo.experiment.lifecycle import reap_with_us
     from embevo.hil.host import HilHost, HilResult, SlotReport, start_pose
 
     if args.timeout <= 0 or args.retries < 0:
@@ -188,6 +190,7 @@ def run_hil(args: argparse.Namespace) -> int:
         if args.out and db["store"] is None:
             db["store"], db["run_id"] = _open_store(args, settings, label, config, start)
         if db["store"] is not None:
+            resumable("hil", args.out or args.resume)  # an interrupt says how to go on
             run_id = db["run_id"]
             state = {"hil": True, "step": report.step, "world": report.world}
             db["store"].save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
@@ -197,6 +200,8 @@ def run_hil(args: argparse.Namespace) -> int:
         if db["store"] is not None:
             _finish_store(db["store"], db["run_id"], result)
 
+    if args.spawn:
+        reap_with_us()  # the board process ends with this one, however it ends
     try:
         transport = _transport(args)
         try:

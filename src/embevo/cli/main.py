@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
 from embevo import __version__
+from embevo.cli import stopping
 from embevo.errors import EmbevoError
 
 # Subcommand modules, in the order `embevo --help` lists them.
@@ -50,14 +52,21 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    stopping.forget()
+    previous = signal.signal(signal.SIGTERM, stopping.on_terminate)  # stops as Ctrl-C does
     try:
         return int(args.func(args) or 0)
     except EmbevoError as error:
         print(f"embevo {args.command}: error: {error}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"embevo {args.command}: interrupted", file=sys.stderr)
+    except stopping.Interrupted as stop:  # the folder and the command that goes on
+        print(f"embevo {args.command}: {stop}", file=sys.stderr)
         return 130
+    except KeyboardInterrupt:
+        print(f"embevo {args.command}: {stopping.said()}", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

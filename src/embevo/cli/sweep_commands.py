@@ -16,6 +16,7 @@ from embevo.cli.experiment_commands import (
     add_plugins,
     allow_plugins,
 )
+from embevo.cli.stopping import resumable, stoppable
 from embevo.errors import EmbevoError
 
 DEFAULT_SEEDS = 5
@@ -63,8 +64,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "cells": cells,
         }
         sets.write_plan(folder, plan)
-    sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
-    sweep = write_sweep_report(folder, plan)
+    resumable("sweep", folder)
+    with stoppable("sweep", folder):
+        sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+        sweep = write_sweep_report(folder, plan)
     if not args.quiet:
         _print_sweep(folder, sweep)
     return 0

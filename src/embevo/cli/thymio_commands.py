@@ -169,6 +169,7 @@ def _drive(
     resume: list[Any] | None,
 ) -> tuple[Any, Any]:
     """Open the link, run, close the link (motors 0) whatever happens."""
+    from embevo.cli.stopping import resumable
     from embevo.experiment.runner import Progress
     from embevo.thymio.link import ThymioLinkError
     from embevo.thymio.run import ThymioHost
@@ -180,6 +181,7 @@ def _drive(
             db["open"]()
         store, run_id = db["store"], db["run_id"]
         if store is not None:
+            resumable("thymio", args.out or args.resume)  # an interrupt says how to go on
             state = {"hil": True, "thymio": True, "step": report.step, "world": report.world}
             store.save_chunk(run_id, [report.row(run_id)], report.slot + 1, state, [], None)
         progress(report.slot + 1, settings.slots, int(report.slot + 1 == settings.slots))

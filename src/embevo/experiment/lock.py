@@ -13,9 +13,11 @@ from embevo.errors import EmbevoError
 
 
 class FolderLock:
-    """An exclusive lock on `folder`; refused at once with a clear message if held elsewhere."""
+    """An exclusive lock on `folder`; refused at once with a clear message if held elsewhere,
+    naming `resume`, the command that goes on once the other process ends (default
+    `embevo run --resume FOLDER`)."""
 
-    def __init__(self, folder: str | Path) -> None:
+    def __init__(self, folder: str | Path, resume: str | None = None) -> None:
         import fcntl
 
         self.folder = Path(folder)
@@ -28,7 +30,7 @@ class FolderLock:
             raise EmbevoError(
                 f"{self.folder}: another embevo process is writing this experiment "
                 "(its folder is locked); wait for it to end or stop it, then "
-                f"`embevo run --resume {self.folder}`"
+                f"`{resume or f'embevo run --resume {self.folder}'}`"
             ) from None
 
     def release(self) -> None:

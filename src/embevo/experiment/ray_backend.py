@@ -36,6 +36,9 @@ def start_ray(jobs: int) -> None:
     if joining:
         ray.init(address="auto", logging_level=logging.ERROR, log_to_driver=False)
         return
+    from embevo.experiment.lifecycle import reap_with_us
+
+    reap_with_us()  # the local Ray's processes end with this one, however it ends
     ray.init(
         num_cpus=jobs,
         include_dashboard=False,

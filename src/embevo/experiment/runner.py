@@ -18,7 +18,6 @@ case.
 from __future__ import annotations
 
 import os
-import signal
 import sys
 import threading
 import time
@@ -31,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from embevo.errors import EmbevoError
-from embevo.experiment import algorithms, seeding
+from embevo.experiment import algorithms, lifecycle, seeding
 from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig, validate
 from embevo.experiment.ray_backend import start_ray
 from embevo.experiment.store import ClosedEntry, Store
@@ -440,25 +439,11 @@ def _stream_here(
         yield from out
 
 
-def _die_with_parent(parent: int) -> None:
-    """Make this worker die with its parent, however the parent dies (kill -9 included)."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG (Linux)
-    except (OSError, AttributeError):
-        pass
-    if os.getppid() != parent:  # the parent died before the line above
-        os._exit(1)
-
-
 def _worker_main(
     config_data: dict[str, Any], groups: list[list[RunChunk]], queue: Any, parent: int
 ) -> None:
     """A worker process: its batches, stepped chunk by chunk, each chunk sent to the writer."""
-    _die_with_parent(parent)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
+    lifecycle.worker_init(parent)  # dies with the parent, which handles Ctrl-C and SIGTERM
     try:
         worker = Worker(config_data, groups)
         while (out := worker.step()) is not None:
@@ -513,10 +498,11 @@ def _stream_processes(
             else:
                 raise RuntimeError(f"a worker process failed:\n{payload}")
     finally:
-        for w in workers:
+        started = [w for w in workers if w.pid is not None]  # a stop may come while spawning
+        for w in started:
             if w.is_alive():
                 w.terminate()
-        for w in workers:
+        for w in started:
             w.join(timeout=5)
             if w.is_alive():
                 w.kill()
@@ -626,6 +612,7 @@ def execute(
             stream = _stream_here(config_data, groups)
         try:
             for results in stream:
+                lifecycle.check_parent()  # a worker of a sweep writes nothing once orphaned
                 store.save_progress(results)
                 if progress is not None:
                     done, finished = store.progress()

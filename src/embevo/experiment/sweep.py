@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from embevo.errors import EmbevoError
+from embevo.experiment import lifecycle
 from embevo.experiment.config import ExperimentConfig, apply_overrides, parse_value, validate
 from embevo.experiment.ray_backend import start_ray
 
@@ -234,10 +235,12 @@ def run_task(
     start = time.perf_counter()
     with _open(folder, validate(task.config, where=str(folder))) as store:
         execute(store, jobs=jobs, backend=backend, progress=progress)
+        lifecycle.check_parent()
         validate_experiment(store)
         summary = summarise(store)
     summary["wall_seconds"] = time.perf_counter() - start
     summary["disk_bytes"] = (folder / DB_NAME).stat().st_size
+    lifecycle.check_parent()  # an orphaned worker writes nothing
     write_json(folder / SUMMARY, summary)
     return summary
 
@@ -318,7 +321,13 @@ def _pool_tasks(
 ) -> Iterator[tuple[int, dict[str, Any]]]:
     import multiprocessing
 
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(
+        max_workers=jobs,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=lifecycle.worker_init,  # the workers die with this process
+        initargs=(os.getpid(),),
+    )
+    ended = False
     try:
         futures = {pool.submit(run_task, tasks[i]): i for i in todo}
         waiting = set(futures)
@@ -327,7 +336,11 @@ def _pool_tasks(
             for future in sorted(finished, key=futures.__getitem__):
                 yield futures[future], future.result()
             _watch(tasks, {futures[f] for f in waiting if f.running()}, progress)
+        ended = True
     finally:
+        if not ended:  # stopped (Ctrl-C, SIGTERM, an error): the running tasks are stopped
+            for process in list((pool._processes or {}).values()):
+                process.terminate()  # their last checkpoint is what a resume goes on from
         pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -401,7 +414,18 @@ def run_set(
     quiet: bool,
 ) -> None:
     """Run every experiment of the plan in `folder` to its summary, showing the progress
-    of cells (a cell ends with its last seed) and of slots."""
+    of cells (a cell ends with its last seed) and of slots. The set's folder is locked
+    meanwhile: a second `--resume` is refused, naming the command that goes on."""
+    from embevo.experiment.lock import FolderLock
+
+    lock = FolderLock(folder, resume=f"embevo {plan['kind']} --resume {folder}")
+    try:
+        _run_set(folder, plan, jobs=jobs, backend=backend, quiet=quiet)
+    finally:
+        lock.release()
+
+
+def _run_set(folder: Path, plan: dict[str, Any], *, jobs: int, backend: str, quiet: bool) -> None:
     tasks = tasks_of(folder, plan)
     by_seed = len(plan["cells"]) == 1  # reproduce: count the seeds instead of the one cell
     progress = SetProgress(

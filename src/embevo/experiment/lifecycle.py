@@ -1,0 +1,133 @@
+"""No process outlives its command, however the command ends (kill -9 included).
+
+- embevo's own workers (`run --jobs N`, the sweep's and reproduce's process pool) ask the
+  kernel to kill them when their parent dies (Linux `PR_SET_PDEATHSIG`), ignore Ctrl-C
+  (the parent stops them), and check before each write that their parent is still the one
+  that started them: none writes a result after the main process died.
+- Processes embevo does not start itself (a local Ray's servers, agents and workers; the
+  board process of `embevo hil --spawn`) are watched by a *reaper*: a small process that
+  holds the read end of a pipe whose write end only the command holds. When the command
+  ends, however it ends, the kernel closes that end; the reaper then kills every process
+  the command started, and the ones those started, which it has noted while the command
+  ran, and exits.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+PR_SET_PDEATHSIG = 1
+_parent: int | None = None  # in a worker: the pid of the process that started it
+_reaper: subprocess.Popen | None = None  # in a command: its reaper
+
+
+def die_with_parent(parent: int) -> None:
+    """Make this process die with `parent` (its parent), kill -9 of the parent included;
+    exit at once if the parent has already gone."""
+    global _parent
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: the parent check below still holds
+        pass
+    _parent = parent
+    check_parent()  # the parent died before the line above
+
+
+def worker_init(parent: int) -> None:
+    """The initializer of a worker process: it dies with its parent and leaves Ctrl-C and
+    SIGTERM to it (the parent stops its workers and says how to go on)."""
+    die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def check_parent() -> None:
+    """In a worker: exit at once, writing nothing more, if its parent has died."""
+    if _parent is not None and os.getppid() != _parent:
+        os._exit(1)
+
+
+# -- the reaper -------------------------------------------------------------------------------
+
+
+def reap_with_us() -> None:
+    """Start this command's reaper (once): whatever this process starts from now on, and
+    whatever those start, is killed when this process ends."""
+    global _reaper
+    if _reaper is not None or not Path("/proc/self/stat").exists():
+        return
+    _reaper = subprocess.Popen(
+        [sys.executable, "-m", "embevo.experiment.lifecycle", str(os.getpid())],
+        stdin=subprocess.PIPE,  # its write end is ours alone (close-on-exec)
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+
+def _table() -> dict[int, tuple[int, str]]:
+    """Every process: pid -> (parent pid, start time)."""
+    out = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            fields = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        out[int(entry)] = (int(fields[1]), fields[19])  # ppid, starttime
+    return out
+
+
+def _below(roots: set[int], table: dict[int, tuple[int, str]]) -> dict[int, str]:
+    """The descendants of `roots` (not the roots): pid -> start time."""
+    children: dict[int, list[int]] = {}
+    for pid, (ppid, _) in table.items():
+        children.setdefault(ppid, []).append(pid)
+    found: dict[int, str] = {}
+    stack = list(roots)
+    while stack:
+        for child in children.get(stack.pop(), []):
+            if child not in found:
+                found[child] = table[child][1]
+                stack.append(child)
+    return found
+
+
+def _reap(parent: int, every: float = 0.25) -> None:
+    """The reaper's loop: note the descendants of `parent` until stdin closes, then kill
+    those still alive (the same processes: same start time) and their descendants."""
+    import select
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the command's to handle
+    me = os.getpid()
+    known: dict[int, str] = {}
+    while True:
+        ready, _, _ = select.select([0], [], [], every)
+        known.update(_below({parent}, _table()))
+        known.pop(me, None)
+        if ready and not os.read(0, 4096):
+            break
+    for _ in range(3):  # again for any process one of them started meanwhile
+        table = _table()
+        alive = {pid for pid, start in known.items() if table.get(pid, (0, ""))[1] == start}
+        victims = (alive | set(_below(alive, table))) - {me}
+        if not victims:
+            return
+        known.update(_below(alive, table))
+        for pid in victims:
+            with contextlib.suppress(OSError):  # ended meanwhile
+                os.kill(pid, signal.SIGKILL)
+        time.sleep(0.05)
+
+
+if __name__ == "__main__":
+    _reap(int(sys.argv[1]))
