@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from test_integrity import alive, descendants, wait_for
 
 from embevo.cli.main import main
 
@@ -144,13 +145,16 @@ def test_a_killed_sweep_resumed_is_the_uninterrupted_sweep(config, tmp_path):
     command += ["--seeds", "2", "--out", str(killed), "--jobs", "2", "--quiet"]
     proc = subprocess.Popen(command, start_new_session=True)
     deadline = time.monotonic() + 120
+    below = set()
     while time.monotonic() < deadline and proc.poll() is None:  # kill once work is under way
+        below |= descendants(proc.pid)
         if len(list(killed.glob("cells/*/seed-*/summary.json"))) >= 2:
             break
         time.sleep(0.05)
     assert proc.poll() is None, "the sweep ended before it could be killed"
-    os.killpg(proc.pid, signal.SIGKILL)
+    os.kill(proc.pid, signal.SIGKILL)  # the main process only: its workers must die with it
     proc.wait()
+    wait_for(lambda: not any(alive(p) for p in below), timeout=2)
     assert not (killed / "sweep.json").exists()
     assert len(list(killed.glob("cells/*/seed-*/summary.json"))) < 8
     assert main(["sweep", "--resume", str(killed), "--quiet"]) == 0

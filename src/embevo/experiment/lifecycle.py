@@ -20,7 +20,9 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 PR_SET_PDEATHSIG = 1
 _parent: int | None = None  # in a worker: the pid of the process that started it
@@ -48,6 +50,50 @@ def worker_init(parent: int) -> None:
     die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+_STDLIB_START = "from multiprocessing.spawn import spawn_main; spawn_main("
+
+
+@contextlib.contextmanager
+def spawning() -> Iterator[None]:
+    """While this process spawns workers (multiprocessing's "spawn"): each child asks to
+    die with this process first thing, before it reads what this process sends it, so that
+    a kill -9 of this process while it spawns kills the child too, silently (instead of a
+    child left reading a closed pipe, which prints a traceback)."""
+    from multiprocessing import spawn
+
+    original = spawn.get_command_line
+    start = f"from embevo.experiment.lifecycle import spawn_main; spawn_main({os.getpid()}, "
+
+    def command_line(**kwds: Any) -> list[str]:
+        argv = original(**kwds)  # the interpreter's path may be bytes
+        return [a.replace(_STDLIB_START, start) if isinstance(a, str) else a for a in argv]
+
+    spawn.get_command_line = command_line
+    try:
+        yield
+    finally:
+        spawn.get_command_line = original
+
+
+def spawn_main(parent: int, **kwds: Any) -> None:
+    """A spawned child's first step (see `spawning`), then multiprocessing's own."""
+    die_with_parent(parent)
+    from multiprocessing import spawn
+
+    spawn.spawn_main(**kwds)
+
+
+def run_as_worker(parent: int, payload: bytes, *extra: Any) -> None:
+    """A worker process's entry: it dies with its parent before it imports anything heavy
+    (so that a kill -9 while it starts leaves nothing), then runs the pickled
+    `(function, args)` with `extra` (objects such as queues, passed by inheritance)."""
+    worker_init(parent)
+    import pickle
+
+    function, args = pickle.loads(payload)
+    function(*args, *extra)
 
 
 def check_parent() -> None:

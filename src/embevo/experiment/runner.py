@@ -18,6 +18,7 @@ case.
 from __future__ import annotations
 
 import os
+import pickle
 import sys
 import threading
 import time
@@ -439,11 +440,9 @@ def _stream_here(
         yield from out
 
 
-def _worker_main(
-    config_data: dict[str, Any], groups: list[list[RunChunk]], queue: Any, parent: int
-) -> None:
-    """A worker process: its batches, stepped chunk by chunk, each chunk sent to the writer."""
-    lifecycle.worker_init(parent)  # dies with the parent, which handles Ctrl-C and SIGTERM
+def _worker_main(config_data: dict[str, Any], groups: list[list[RunChunk]], queue: Any) -> None:
+    """A worker process (started by `lifecycle.run_as_worker`, so dying with its parent):
+    its batches, stepped chunk by chunk, each chunk sent to the writer."""
     try:
         worker = Worker(config_data, groups)
         while (out := worker.step()) is not None:
@@ -470,13 +469,16 @@ def _stream_processes(
     channel = context.Queue(maxsize=8 * len(shares))  # back-pressure: the writer sets the pace
     workers = [
         context.Process(
-            target=_worker_main, args=(config_data, share, channel, os.getpid()), daemon=True
+            target=lifecycle.run_as_worker,  # dies with us before its heavy imports
+            args=(os.getpid(), pickle.dumps((_worker_main, (config_data, share))), channel),
+            daemon=True,
         )
         for share in shares
     ]
     try:
-        for w in workers:
-            w.start()
+        with lifecycle.spawning():
+            for w in workers:
+                w.start()
         running = len(workers)
         while running:
             try:

@@ -329,7 +329,8 @@ def _pool_tasks(
     )
     ended = False
     try:
-        futures = {pool.submit(run_task, tasks[i]): i for i in todo}
+        with lifecycle.spawning():  # the pool starts its workers as tasks are submitted
+            futures = {pool.submit(run_task, tasks[i]): i for i in todo}
         waiting = set(futures)
         while waiting:
             finished, waiting = wait(waiting, timeout=0.5, return_when=FIRST_COMPLETED)
