@@ -189,7 +189,7 @@ def interrupt_inside_the_first_slot(busy: float, *args: str) -> tuple[subprocess
 
 @pytest.mark.slow
 def test_ctrl_c_inside_a_long_compiled_slot_stops_at_once(tmp_path):
-    """A slot of 10**12 steps runs in compiled pieces in this process (no worker): Ctrl-C
+    """A slot of 10**9 steps runs in compiled pieces in this process (no worker): Ctrl-C
     stops it between two pieces, and the experiment resumes (and stops again)."""
     warm = start(
         "run", str(write_config(tmp_path, slots=1)), "--out", str(tmp_path / "w"), "--quiet"
@@ -197,7 +197,7 @@ def test_ctrl_c_inside_a_long_compiled_slot_stops_at_once(tmp_path):
     _, status, usage = os.wait4(warm.pid, 0)  # the start-up and a slot, as the run below
     assert os.waitstatus_to_exitcode(status) == 0
     busy = usage.ru_utime + usage.ru_stime + 1.0
-    config = write_config(tmp_path, slots=2, evaluation=10**12)
+    config = write_config(tmp_path, slots=2, evaluation=10**9)
     folder = tmp_path / "x"
     proc, took, said = interrupt_inside_the_first_slot(
         busy, "run", str(config), "--out", str(folder), "--quiet"

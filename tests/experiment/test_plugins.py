@@ -95,7 +95,7 @@ def world(tmp_path, monkeypatch):
         (["report", "done"], 2),
         (["export", "done"], 0),  # reading results runs no code
         (["plot", "done"], 0),
-        (["validate", "made"], 0),  # nothing to validate: no fitness to run
+        (["validate", "made"], 2),  # its runs have not ended: nothing to validate yet
     ],
 )
 def test_a_module_in_the_working_or_results_folder_is_never_imported_unasked(
@@ -107,7 +107,7 @@ def test_a_module_in_the_working_or_results_folder_is_never_imported_unasked(
     assert not marker.exists()
     assert "pwn" not in sys.modules
     assert not (work / "new").exists()
-    if code:
+    if code and args != ["validate", "made"]:
         assert err.count("\n") == 1 and "module 'pwn'" in err
         assert "--plugins" in err and "EMBEVO_PLUGINS" in err
 

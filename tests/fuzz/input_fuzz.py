@@ -1,4 +1,5 @@
-"""Seeded fuzzing of embevo's inputs: configs, --set overrides, ASCII and TOML arenas.
+"""Seeded fuzzing of embevo's inputs: configs, --set overrides, ASCII and TOML arenas, and
+the plans of `embevo sweep` and `embevo reproduce` (--grid, --seeds, plan.json).
 
 Each `fuzz_*` function makes `n` inputs from a `random.Random`, feeds each to the real entry
 point (`load_config`, `load_arena`, and for what they accept the checks `embevo run` makes
@@ -502,6 +503,115 @@ def fuzz_cli(rng: random.Random, n: int, tally: Tally | None = None) -> Tally:
     return tally
 
 
+# -- plans: --grid, --seeds, plan.json ---------------------------------------------------------
+
+GRID_KEYS = ["sensor_noise", "motor_noise", "runs", "slots", "recovery_steps", "seed", "name",
+             "validation.top", "algorithms.a.restart_after", "algorithms.a.sigma_init", "arena",
+             "algorithms.b.mu", "checkpoint_every", "start", " ", "a..b"]  # fmt: skip
+SEEDS = ["1", "2", "3", "0", "-1", "1000", "1001", "10000", "x", "", "auto", "1.5", "9" * 60,
+         "2" * 5000, " 2", "1e3"]  # fmt: skip
+PLAN_CASE_LIMIT = 2.0  # seconds: a plan is checked in under a second on an idle machine
+
+
+def random_grid_item(rng: random.Random) -> str:
+    """A --grid item: mostly KEY=V1,V2,... with sensible or random values, some of them
+    grids of thousands of cells."""
+    key = rng.choice(GRID_KEYS) if rng.random() < 0.9 else rng.choice(WORDS)
+    roll = rng.random()
+    if roll < 0.5:
+        count = rng.choice([1, 2, 3, 5, 40, 1001, 3000])
+        values = [
+            f"{rng.random() * 0.5:.4f}" if rng.random() < 0.5 else str(k + 1) for k in range(count)
+        ]
+    elif roll < 0.8:
+        values = [toml_value(random_value(rng)) for _ in range(rng.randint(1, 4))]
+    else:
+        values = [rng.choice(WORDS) for _ in range(rng.randint(0, 3))]
+    item = f"{key}={','.join(values)}"
+    return item if rng.random() < 0.95 else rng.choice(["", "=", key, f"{key}=", "a=1,,2"])
+
+
+def _plan(rng: random.Random, root: Path, base: Path, k: int) -> str:
+    """A sweep or reproduce plan made as the commands make it, checked, written and read
+    back (nothing runs)."""
+    import tomllib
+
+    from embevo.experiment import sweep as sets
+    from embevo.experiment.config import load_config, paper_config
+
+    folder = root / f"plan{k}"
+    seeds = sets.seed_count(rng.choice(SEEDS))
+    if rng.random() < 0.3:
+        config = paper_config()
+        plan = {"kind": "reproduce", "seeds": sets.seed_list(config["seed"], seeds), "grid": {},
+                "cells": [{"params": {}, "folder": "", "config": config.to_dict()}]}  # fmt: skip
+    else:
+        grid = sets.parse_grid([random_grid_item(rng) for _ in range(rng.randint(1, 3))])
+        sets.check_experiments(math.prod(len(v) for v in grid.values()), seeds)
+        config = load_config(base)
+        raw = tomllib.loads(base.read_text())
+        cells = sets.sweep_cells(raw, str(base), [], grid, folder)
+        plan = {"kind": "sweep", "seeds": sets.seed_list(config["seed"], seeds), "grid": {},
+                "cells": cells}  # fmt: skip
+    sets.check_plan(folder, plan)
+    sets.write_plan(folder, plan)
+    return f"{len(sets.tasks_of(folder, sets.load_plan(folder, plan['kind'])))} tasks"
+
+
+def _damaged_plan(rng: random.Random, root: Path, good: bytes, k: int) -> str:
+    """A plan.json changed here and there: read back as `--resume` reads it."""
+    from embevo.experiment import sweep as sets
+
+    folder = root / f"damaged{k}"
+    folder.mkdir()
+    data = json.loads(good)
+    if rng.random() < 0.5:
+        target = data
+        path = [rng.choice(["kind", "seeds", "cells", "grid", "margin"])]
+        if path[0] == "cells" and rng.random() < 0.7:
+            target = data["cells"][0]
+            path = [rng.choice(["folder", "config", "params"])]
+            if path[0] == "config" and rng.random() < 0.7:
+                target = target["config"]
+                path = [rng.choice(list(target))]
+        target[path[0]] = random_value(rng)
+        text = json.dumps(data).encode()
+    else:
+        text = corrupt(rng, good)
+    (folder / "plan.json").write_bytes(text)
+    return f"{len(sets.tasks_of(folder, sets.load_plan(folder)))} tasks"
+
+
+def fuzz_plans(rng: random.Random, n: int, tally: Tally | None = None) -> Tally:
+    """`n` fuzzed plans: --grid and --seeds of sweeps and reproduces, and damaged plan.json
+    files; each case must end within PLAN_CASE_LIMIT (a 'slow plans' count otherwise)."""
+    from embevo.experiment import sweep as sets
+    from embevo.experiment.config import load_config
+
+    tally = tally or Tally()
+    with tempfile.TemporaryDirectory(prefix="fuzz-") as tmp:
+        root = Path(tmp)
+        base = root / "base.toml"
+        base.write_text(
+            'name = "fuzz"\nruns = 1\nslots = 2\narena = "open"\n[algorithms.a]\ntype = "restart"\n'
+            '[algorithms.b]\ntype = "mu-plus-one"\n'
+        )
+        grid = sets.parse_grid(["sensor_noise=0,0.1"])
+        config = load_config(base)
+        cells = sets.sweep_cells(config.to_dict(), "base", [], grid, root)
+        good = json.dumps({"kind": "sweep", "seeds": [1, 2], "grid": {}, "cells": cells}).encode()
+        for k in range(n):
+            damaged = rng.random() < 0.3
+            start = time.perf_counter()
+            if damaged:
+                tally.run("plan.json", lambda k=k: _damaged_plan(rng, root, good, k), k)
+            else:
+                tally.run("--grid/--seeds", lambda k=k: _plan(rng, root, base, k), k)
+            if time.perf_counter() - start > PLAN_CASE_LIMIT:
+                tally.counts["slow plans"] += 1
+    return tally
+
+
 def fuzz_all(seed: int, n: int, report: Callable[[str], None] | None = None) -> Tally:
     """`n` cases of each kind of file and `n` command lines, from one seed; `report` is told
     the counts so far after each kind."""
@@ -513,6 +623,7 @@ def fuzz_all(seed: int, n: int, report: Callable[[str], None] | None = None) -> 
         ("ASCII arenas", lambda: fuzz_arenas(rng, n, ".txt", tally)),
         ("TOML arenas", lambda: fuzz_arenas(rng, n, ".toml", tally)),
         ("command lines", lambda: fuzz_cli(rng, n, tally)),
+        ("plans", lambda: fuzz_plans(rng, n, tally)),
     ]
     for name, step in steps:
         before = Counter(tally.counts)

@@ -15,6 +15,7 @@ from input_fuzz import (
     fuzz_cli,
     fuzz_configs,
     fuzz_overrides,
+    fuzz_plans,
     random_config,
 )
 
@@ -61,6 +62,15 @@ def test_command_lines_fuzzed():
     tally = fuzz_cli(random.Random(16), 200)
     assert_clean(tally, 200)
     print("\ncommand lines:", dict(tally.counts))
+
+
+def test_plans_fuzzed():
+    """--grid and --seeds of sweeps and reproduces, and damaged plan.json files: each a
+    plan written and read back or a clean one-line refusal, each checked quickly."""
+    tally = fuzz_plans(random.Random(17), 300)
+    assert_clean(tally, 300)
+    assert tally.counts["slow plans"] == 0, tally.summary()
+    print("\nplans:", dict(tally.counts))
 
 
 def test_the_tally_catches_tracebacks_and_hangs(monkeypatch):

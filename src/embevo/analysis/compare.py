@@ -131,8 +131,15 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
                     "a larger radio_range or more robots keep a swarm alive.",
                     "",
                 ]
-    best = max(labels, key=lambda k: report["algorithms"][k]["validation"]["median"] or -np.inf)
-    lines.append(f"Highest validation median: **{best}**.")
+    medians = {k: report["algorithms"][k]["validation"]["median"] for k in labels}
+    if report.get("partial") or all(m is None for m in medians.values()):
+        lines.append(  # no winner named from what was not validated
+            "No highest validation median: "
+            + ("the runs have not all ended." if report.get("partial") else "nothing validated.")
+        )
+    else:
+        best = max(labels, key=lambda k: -np.inf if medians[k] is None else medians[k])
+        lines.append(f"Highest validation median: **{best}**.")
     lines += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figures] + [""]
     return "\n".join(lines)
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from embevo.cli.stopping import resumable, stoppable
 from embevo.errors import EmbevoError
+from embevo.experiment.limits import MAX_SEEDS, MAX_VALIDATION_TOP
 from embevo.text import plural
 
 MAX_JOBS = 1024  # worker processes: each holds its own compiled simulator (~200 MB)
@@ -76,6 +77,25 @@ def _say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+def _estimate(args: argparse.Namespace, seconds: float, what: str) -> None:
+    """Print a plan's compute estimate when it exceeds an hour (unless --quiet)."""
+    from embevo.experiment.preflight import estimate_note
+
+    note = estimate_note(seconds, args.jobs, what)
+    if note and not args.quiet:
+        print(f"embevo {args.command}: {note}", file=sys.stderr)
+
+
+def seeds_option(text: str) -> int | str:
+    """An argparse type for --seeds (`embevo.experiment.sweep.seed_count`)."""
+    from embevo.experiment.sweep import seed_count
+
+    try:
+        return seed_count(text)
+    except EmbevoError as error:
+        raise argparse.ArgumentTypeError(str(error).removeprefix("--seeds: ")) from None
+
+
 def _reign_text(reign: dict | None) -> str:
     if reign is None:
         return "none"
@@ -109,7 +129,7 @@ def _readable(store):
 
 def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config
-    from embevo.experiment.preflight import check_out_path
+    from embevo.experiment.preflight import check_out_path, compute_seconds
     from embevo.experiment.runner import new_experiment
     from embevo.experiment.store import Store
 
@@ -122,14 +142,20 @@ def cmd_run(args: argparse.Namespace) -> int:
             )
         store = Store(_usable(args.resume, "--resume"), lock=True)
         resumable("run", store.folder)
+        with _readable(store):
+            runs = store.runs()
+        if runs and all(run["finished"] for run in runs) and not args.quiet:
+            print(f"nothing to resume: all {plural(len(runs), 'run')} of {args.resume} had ended")
     else:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
         config = load_config(args.config, args.set)
         folder = Path(args.out) if args.out else _default_folder(config["name"])
         check_out_path(folder)
+        _estimate(args, compute_seconds(config), "this run")
+        # an interrupt says how to go on once the database exists (made whole or not at all)
+        resumable("run", folder, when=(folder / "results.sqlite").is_file)
         store = new_experiment(folder, config)
-        resumable("run", folder)  # an interrupt from now on says how to go on
     with store, _readable(store):
         _execute(store, args)
         if not args.quiet:
@@ -156,7 +182,15 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
     allow_plugins(args)
 
-    with Store(_usable(args.dir)) as store:
+    with Store(_usable(args.dir)) as store, _readable(store):
+        runs = store.runs()
+        ended = sum(1 for run in runs if run["finished"])
+        if ended < len(runs):  # the hall of fame is made when the last run ends
+            raise EmbevoError(
+                f"{args.dir}: nothing to validate yet: {ended} of {len(runs)} runs have ended,"
+                " and the hall of fame is made when the last one ends (go on with"
+                f" `embevo run --resume {args.dir}`)"
+            )
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
             # The median of the entries validated now (the best n), not of every entry
@@ -164,10 +198,16 @@ def cmd_validate(args: argparse.Namespace) -> int:
             now = set(store.hall_of_fame_ids(label, top=n)) if n else set()
             values = [v for entry_id, v in store.validation(label) if entry_id in now]
             median = f"{statistics.median(values):.2f}" if values else "-"
+            beyond = (
+                f" (--top {args.top:,} is more than its {plural(n, 'entry', 'entries')}: all"
+                " validated)"
+                if args.top and args.top > n
+                else ""
+            )
             if not args.quiet:
                 print(
                     f"{label}: {plural(n, 'entry', 'entries')} validated, "
-                    f"median validation fitness {median}"
+                    f"median validation fitness {median}{beyond}"
                 )
     return 0
 
@@ -259,18 +299,32 @@ def _report_set(args: argparse.Namespace) -> int:
     return 0
 
 
+# A verdict over fewer root seeds rests on too little: the claims' 95% percentile bootstrap
+# over seeds has few distinct resamples (10 for 3 seeds, 35 for 4, 126 for 5), and with 3
+# seeds or fewer its bounds are the seeds' own extreme values.
+MIN_VERDICT_SEEDS = 5
+
+
+def few_seeds(n: int) -> str:
+    """The mark of a verdict from fewer than MIN_VERDICT_SEEDS seeds ('' from enough)."""
+    if n >= MIN_VERDICT_SEEDS:
+        return ""
+    return f" (from {plural(n, 'seed')}: a verdict needs at least {MIN_VERDICT_SEEDS})"
+
+
 def _print_verdicts(folder: Path, report: dict) -> None:
     hall = report["claims"]["larger_hall_of_fame"]
     loss = report["claims"]["no_validation_loss"]
     partial = " (partial)" if report.get("partial") else ""
+    few = few_seeds(len(report["seeds"]))
     print(f"report: {folder / 'report.md'}{partial}, {plural(len(report['seeds']), 'seed')}")
     print(
-        f"  larger_hall_of_fame: {hall['verdict']}, mean ratio {hall['ratio_mean']:.2f} "
+        f"  larger_hall_of_fame: {hall['verdict']}{few}, mean ratio {hall['ratio_mean']:.2f} "
         f"[{hall['ci95'][0]:.2f}, {hall['ci95'][1]:.2f}], holds in {hall['holds_in']} of {hall['of']}"
     )
     if loss["effect"] is not None:
         print(
-            f"  no_validation_loss: {loss['verdict']}, effect {loss['effect']:.2f} "
+            f"  no_validation_loss: {loss['verdict']}{few}, effect {loss['effect']:.2f} "
             f"[{loss['ci95'][0]:.2f}, {loss['ci95'][1]:.2f}], margin {loss['margin']:.2f}, "
             f"holds in {loss['holds_in']} of {loss['of']}"
         )
@@ -281,7 +335,9 @@ def _print_sweep(folder: Path, sweep: dict) -> None:
     print(f"sweep: {folder / 'sweep.json'}, report {folder / 'report.md'}{partial}")
     for cell in sweep["cells"]:
         params = ", ".join(f"{k}={v}" for k, v in cell["params"].items())
-        verdicts = ", ".join(f"{name} {c['verdict']}" for name, c in cell["claims"].items())
+        verdicts = ", ".join(
+            f"{name} {c['verdict']}{few_seeds(c['of'])}" for name, c in cell["claims"].items()
+        )
         print(f"  {params}: {verdicts}")
 
 
@@ -304,6 +360,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             )
         folder = Path(_usable(args.resume, "--resume"))
         plan = sets.load_plan(folder, "reproduce")
+        _say_if_done(args, folder, plan)
     else:
         if args.quick:
             config = paper_config(name="paper-quick", runs=3, slots=60, validation={"top": 50})
@@ -319,6 +376,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             "grid": {},
             "cells": [{"params": {}, "folder": "", "config": config.to_dict()}],
         }
+        _estimate(args, sets.check_plan(folder, plan), "this reproduce")
         sets.write_plan(folder, plan)
     if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
         import threading
@@ -333,6 +391,16 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         _print_verdicts(folder, report)
         print(f"  wall time {report['wall_seconds']:.1f} s")
     return 0
+
+
+def _say_if_done(args: argparse.Namespace, folder: Path, plan: dict) -> None:
+    """--resume of a set whose every experiment has ended: say so (its report is rebuilt)."""
+    from embevo.experiment import sweep as sets
+
+    if not args.quiet and all(
+        (Path(t.folder) / sets.SUMMARY).exists() for t in sets.tasks_of(folder, plan)
+    ):
+        print(f"nothing to resume: every experiment of {folder} had ended; its report follows")
 
 
 def _load_report_modules() -> None:
@@ -395,7 +463,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("dir")
     p.add_argument(
-        "--top", type=_count(0), help="validate the best K entries of each algorithm (0: all)"
+        "--top",
+        type=_count(0, MAX_VALIDATION_TOP),
+        help=f"validate the best K entries of each algorithm (0: all; at most {MAX_VALIDATION_TOP:,})",
     )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     add_plugins(p)
@@ -433,8 +503,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--seeds",
-        type=_count(1),
-        help=f"root seeds to run: 2009, 2010, ... (default {DEFAULT_SEEDS}, with --quick {QUICK_SEEDS})",
+        type=seeds_option,
+        help=f"root seeds to run: 2009, 2010, ... (default {DEFAULT_SEEDS}, with --quick"
+        f" {QUICK_SEEDS}; at most {MAX_SEEDS:,})",
     )
     p.add_argument(
         "--margin",

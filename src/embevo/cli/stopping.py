@@ -23,13 +23,13 @@ def line(command: str, folder: str | Path | None) -> str:
     return f"interrupted; go on with embevo {command} --resume {folder}"
 
 
-_where: dict[str, str] = {}  # the line of the folder a resume would go on from, once known
+_where: dict[str, Any] = {}  # the folder a resume would go on from, once known
 
 
-def resumable(command: str, folder: str | Path) -> None:
-    """Note that `folder` now holds what `embevo COMMAND --resume FOLDER` goes on from: an
-    interrupt from now on says so (`embevo.cli.main`)."""
-    _where["line"] = line(command, folder)
+def resumable(command: str, folder: str | Path, when: Callable[[], bool] | None = None) -> None:
+    """Note that `folder` holds (or, once `when()` holds, will hold) what `embevo COMMAND
+    --resume FOLDER` goes on from: an interrupt from then on says so (`embevo.cli.main`)."""
+    _where.update(line=line(command, folder), when=when)
 
 
 def forget() -> None:
@@ -39,7 +39,10 @@ def forget() -> None:
 
 def said() -> str:
     """What an interrupted command says: the noted folder's line, else just "interrupted"."""
-    return _where.get("line", "interrupted")
+    when = _where.get("when")
+    if "line" not in _where or (when is not None and not when()):
+        return "interrupted"
+    return _where["line"]
 
 
 def on_terminate(signum: int, frame: Any) -> None:

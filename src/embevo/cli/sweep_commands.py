@@ -3,21 +3,25 @@
 from __future__ import annotations
 
 import argparse
+import math
 import tomllib
 from pathlib import Path
 
 from embevo.cli.experiment_commands import (
     _add_execution,
-    _count,
     _default_folder,
+    _estimate,
     _fraction,
     _print_sweep,
+    _say_if_done,
     _usable,
     add_plugins,
     allow_plugins,
+    seeds_option,
 )
 from embevo.cli.stopping import resumable, stoppable
 from embevo.errors import EmbevoError
+from embevo.experiment.limits import MAX_EXPERIMENTS, MAX_SEEDS
 
 DEFAULT_SEEDS = 5
 
@@ -44,6 +48,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             )
         folder = Path(_usable(args.resume, "--resume"))
         plan = sets.load_plan(folder, "sweep")
+        _say_if_done(args, folder, plan)
     else:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to sweep, or --resume DIR")
@@ -52,8 +57,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raw = tomllib.loads(Path(args.config).read_text())
         folder = Path(args.out) if args.out else _default_folder(f"sweep-{base['name']}")
         check_out_path(folder)
-        cells = sets.sweep_cells(raw, str(args.config), args.set, grid, folder)
         n = DEFAULT_SEEDS if args.seeds is None else args.seeds
+        sets.check_experiments(math.prod(len(v) for v in grid.values()), n)
+        cells = sets.sweep_cells(raw, str(args.config), args.set, grid, folder)
         plan = {
             "kind": "sweep",
             "source": str(args.config),
@@ -63,6 +69,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "compared": list(sets.compared_labels(base.to_dict())),
             "cells": cells,
         }
+        _estimate(args, sets.check_plan(folder, plan), "this sweep")
         sets.write_plan(folder, plan)
     resumable("sweep", folder)
     with stoppable("sweep", folder):
@@ -91,8 +98,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--seeds",
-        type=_count(1),
-        help=f"root seeds per cell: the config's seed and the next ones (default {DEFAULT_SEEDS})",
+        type=seeds_option,
+        help=f"root seeds per cell: the config's seed and the next ones (default {DEFAULT_SEEDS},"
+        f" at most {MAX_SEEDS:,}; cells x seeds at most {MAX_EXPERIMENTS:,})",
     )
     p.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key"

@@ -19,6 +19,7 @@ from typing import Any
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 from embevo.experiment.algorithms import is_external
+from embevo.experiment.limits import MAX_VALIDATION_TOP
 
 # Documented limits (docs/config.md): beyond them a run cannot fit in memory or time, or a
 # number overflows the compiled kernels' 64-bit integers.
@@ -26,11 +27,12 @@ MAX_SEED = 2**63 - 1  # TOML's integers are signed 64-bit
 MAX_RUNS = 100_000  # runs x robots x algorithms, the whole experiment
 MAX_ROBOTS = 10_000
 MAX_SLOTS = 10**9
-MAX_STEPS = 10**12  # recovery_steps, evaluation_steps: a slot's steps
+MAX_STEPS = 10**9  # recovery_steps, evaluation_steps: a slot's steps (10**9: minutes a slot)
 MAX_VALIDATION_STEPS = 10**6  # a validation trajectory is drawn, so it is held in memory
 MAX_HALL_OF_FAME = 100_000
 MAX_MU = 10_000
-MAX_COUNT = 10**9  # checkpoint_every, migration_every, restart_after, validation.top
+MAX_COUNT = 10**9  # checkpoint_every, migration_every, restart_after
+MAX_NOISE = 1.0  # sensor_noise, motor_noise: std. dev. on readings in [0, 1], speeds in [-1, 1]
 GENE_LIMIT = 1e300  # |gene_min|, |gene_max|, sigma: far from overflow when genes are reflected
 MAX_CONFIG_BYTES = 1_000_000
 MAX_DEPTH = 8  # tables within tables, and arrays: a config needs 3
@@ -150,15 +152,17 @@ TOP_LEVEL = [
         "sensor_noise",
         (int, float),
         0.0,
-        "Std. dev. of Gaussian noise on the normalised sensor readings.",
+        "Std. dev. of Gaussian noise on the normalised sensor readings (which are in [0, 1]).",
         minimum=0,
+        maximum=MAX_NOISE,
     ),
     Key(
         "motor_noise",
         (int, float),
         0.0,
-        "Std. dev. of Gaussian noise on the normalised motor outputs.",
+        "Std. dev. of Gaussian noise on the normalised motor outputs (which are in [-1, 1]).",
         minimum=0,
+        maximum=MAX_NOISE,
     ),
     Key(
         "robots",
@@ -221,7 +225,7 @@ VALIDATION = [
         628,
         "Validate the best K hall-of-fame entries of each algorithm by score (0: all).",
         minimum=0,
-        maximum=MAX_COUNT,
+        maximum=MAX_VALIDATION_TOP,
     ),
     Key(
         "steps",

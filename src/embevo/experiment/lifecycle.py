@@ -78,11 +78,16 @@ def spawning() -> Iterator[None]:
 
 
 def spawn_main(parent: int, **kwds: Any) -> None:
-    """A spawned child's first step (see `spawning`), then multiprocessing's own."""
+    """A spawned child's first step (see `spawning`), then multiprocessing's own. A parent
+    stopped while it sent the child its task (Ctrl-C or SIGTERM while spawning) leaves the
+    child a closed pipe: it exits quietly (the target's own errors are reported apart)."""
     die_with_parent(parent)
     from multiprocessing import spawn
 
-    spawn.spawn_main(**kwds)
+    try:
+        spawn.spawn_main(**kwds)
+    except EOFError:
+        os._exit(1)
 
 
 def run_as_worker(parent: int, payload: bytes, *extra: Any) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,11 @@ GRID_CELL_BYTES = 40
 RUN_BASE_BYTES = 20_000  # a run's algorithm, state and checkpoint, kept while it runs
 ARRAY_OVERHEAD = 64  # an array('d') object besides its doubles
 HELD_ROW_BYTES = 200  # a slot's row (a tuple of 8) held in memory until its chunk is saved
+# Time (docs/sim.md): a robot-step of the paper's robot in the maze takes about 200 ns on
+# one core, a slot's ask and tell some 20 us; a plan beyond an hour says how long it takes.
+STEP_SECONDS = 200e-9
+SLOT_SECONDS = 20e-6
+LONG_PLAN_SECONDS = 3600
 
 
 def physical_memory() -> int:
@@ -47,6 +53,7 @@ def free_disk(folder: Path) -> int:
         return 0
 
 
+@lru_cache(maxsize=16)
 def grid_bytes(arena: Any, robot: Any) -> int:
     """Peak memory of building the simulator's walls' grid for `arena`
     (BatchWorld._build_grid), from what the build handles (`embevo.sim.world.grid_pairs`).
@@ -74,6 +81,42 @@ def _size(n: float) -> str:
         if n >= scale:
             return f"{n / scale:,.1f} {unit}"
     return f"{n / 1e3:,.0f} KB"
+
+
+def disk_bytes(config: Any) -> int:
+    """The disk an experiment's slot rows take at least (its database holds more)."""
+    per_slot = SLOT_ROW_BYTES + (LINEAGE_ROW_BYTES if config["robots"] > 1 else 0)
+    return robot_runs(config) * config["slots"] * per_slot
+
+
+def robot_runs(config: Any) -> int:
+    return config["runs"] * config["robots"] * len(config.algorithms)
+
+
+def compute_seconds(config: Any) -> float:
+    """An estimate of the CPU time of an experiment's runs on one core (its validation
+    aside): every robot-slot's steps at STEP_SECONDS each, plus SLOT_SECONDS."""
+    steps = config["recovery_steps"] + config["evaluation_steps"]
+    return robot_runs(config) * config["slots"] * (steps * STEP_SECONDS + SLOT_SECONDS)
+
+
+def duration(seconds: float) -> str:
+    """`seconds` in words: '3.2 hours', '12 days'."""
+    for unit, scale in (("years", 365 * 86400), ("days", 86400), ("hours", 3600)):
+        if seconds >= scale:
+            return f"{seconds / scale:,.1f} {unit}"
+    return f"{seconds / 60:,.0f} minutes"
+
+
+def estimate_note(seconds: float, jobs: int, what: str) -> str | None:
+    """The line a plan of more than an hour prints (None for a shorter one)."""
+    if seconds / max(1, jobs) <= LONG_PLAN_SECONDS:
+        return None
+    return (
+        f"{what} is about {duration(seconds)} of computing on one core (estimated at"
+        f" {STEP_SECONDS * 1e9:.0f} ns per robot-step), about {duration(seconds / jobs)} with"
+        f" --jobs {jobs}"
+    )
 
 
 def check_resources(config: Any, folder: Path) -> None:
@@ -104,8 +147,7 @@ def check_resources(config: Any, folder: Path) -> None:
             f" runs would hold about {_size(runs + grid)} of memory, more than this machine's"
             f" {_size(memory)}"
         )
-    per_slot = SLOT_ROW_BYTES + (LINEAGE_ROW_BYTES if config["robots"] > 1 else 0)
-    disk = robots * len(config.algorithms) * config["slots"] * per_slot
+    disk = disk_bytes(config)
     free = free_disk(folder)
     if disk > free:
         raise EmbevoError(

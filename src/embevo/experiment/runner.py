@@ -310,14 +310,15 @@ def _split_swarms(config: ExperimentConfig, groups: list[list[RunChunk]]) -> lis
 # -- setting up and resuming ------------------------------------------------------------
 
 
-def plan_runs(config: ExperimentConfig) -> list[dict[str, Any]]:
+def plan_runs(config: ExperimentConfig, *, first_only: bool = False) -> list[dict[str, Any]]:
     """Every run with its seed, start pose and initial state; nothing is written, so that
-    a bad arena, start pose or placement is refused before any file exists."""
+    a bad arena, start pose or placement is refused before any file exists. `first_only`:
+    the first run of each algorithm (a quick check of a sweep's many cells)."""
     arena, robot = arena_and_robot(config["arena"], config["robot"])
     n = config["robots"]
     plans = []
     for label in config.algorithms:
-        for index in range(config["runs"]):
+        for index in range(1 if first_only else config["runs"]):
             poses = _start_poses(config, arena, robot, label, index)
             for k in range(n):
                 run_index = index * n + k  # each robot its own seeds
@@ -698,6 +699,7 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
         raise EmbevoError(
             f"{folder}: already holds an experiment (use `embevo run --resume {folder}`)"
         )
+    refuse_foreign(folder)
     check_resources(config, folder)  # memory and disk: refused before anything is written
     plans = plan_runs(config)
     made_folder = not folder.exists()
@@ -725,6 +727,27 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
         if made_folder and not any(folder.iterdir()):
             folder.rmdir()
         raise
+
+
+def refuse_foreign(folder: Path, option: str = "--out") -> None:
+    """Refuse a folder that holds other files and no experiment: a new experiment goes into
+    a new or empty folder (what a start killed in its creation window leaves counts as empty)."""
+    if not folder.is_dir():
+        return
+    other = [p.name for p in folder.iterdir() if not _leftover(p)]
+    if other:
+        shown = ", ".join(sorted(other)[:3]) + (", ..." if len(other) > 3 else "")
+        raise EmbevoError(
+            f"{option} {folder}: holds other files ({shown}) and no experiment; give a new or"
+            " empty folder"
+        )
+
+
+def _leftover(path: Path) -> bool:
+    """What a start killed while it created the experiment may leave."""
+    if path.name.startswith(_BUILDING) or path.name == "plan.json.tmp":
+        return True
+    return path.name == "results.sqlite" and path.is_file() and path.stat().st_size == 0
 
 
 def _holds_database(folder: Path) -> bool:

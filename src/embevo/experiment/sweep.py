@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import os
 import shutil
 import sqlite3
@@ -29,11 +30,13 @@ from typing import Any
 from embevo.errors import EmbevoError
 from embevo.experiment import lifecycle
 from embevo.experiment.config import ExperimentConfig, apply_overrides, parse_value, validate
+from embevo.experiment.limits import MAX_CELLS, MAX_EXPERIMENTS, MAX_SEEDS
 from embevo.experiment.ray_backend import start_ray
 
 PLAN = "plan.json"
 SUMMARY = "summary.json"
 DB_NAME = "results.sqlite"
+SEED_WORDS: tuple[str, ...] = ()  # words --seeds takes besides a number
 
 
 # -- the plan ------------------------------------------------------------------------
@@ -59,26 +62,74 @@ def parse_grid(items: list[str]) -> dict[str, list[str]]:
         grid[key] = texts
     if not grid:
         raise EmbevoError("give at least one --grid KEY=V1,V2,...")
+    cells = math.prod(len(texts) for texts in grid.values())
+    if cells > MAX_CELLS:
+        sizes = " x ".join(str(len(texts)) for texts in grid.values())
+        raise EmbevoError(
+            f"--grid: {sizes} values make {cells:,} cells, more than the limit {MAX_CELLS:,}"
+        )
     return grid
+
+
+def seed_count(text: str) -> int | str:
+    """`--seeds`: an integer from 1 to MAX_SEEDS (or a word of SEED_WORDS), else a clear
+    error; the one bound check of every command that takes it."""
+    if text in SEED_WORDS:
+        return text
+    words = "".join(f" or {w!r}" for w in SEED_WORDS)
+    shown = text if len(text) <= 40 else text[:30] + "..."
+    try:
+        n = int(text)
+    except ValueError:
+        raise EmbevoError(f"--seeds: expected an integer{words}, got {shown!r}") from None
+    if not 1 <= n <= MAX_SEEDS:
+        raise EmbevoError(
+            f"--seeds: expected an integer from 1 to {MAX_SEEDS:,}{words}, got {shown}"
+        )
+    return n
 
 
 def seed_list(first: int, n: int) -> list[int]:
     """The root seeds of a set: `first` (the config's seed), then the next ones."""
+    from embevo.experiment.config import MAX_SEED
+
+    if first + n - 1 > MAX_SEED:
+        raise EmbevoError(
+            f"--seeds {n}: the seeds from {first} would pass the largest seed, 2**63 - 1"
+        )
     return [first + k for k in range(n)]
 
 
-def with_seed(config: dict[str, Any], seed: int, *, load_code: bool = True) -> ExperimentConfig:
-    return validate({**config, "seed": seed}, where="plan", load_code=load_code)
+# Keys that change neither where the first run starts nor how its algorithms are built:
+# cells that differ only in them are placed once (`check_runs`).
+PLACEMENT_FREE = (
+    "name",
+    "runs",
+    "sensor_noise",
+    "motor_noise",
+    "radio_range",
+    "recovery_steps",
+    "evaluation_steps",
+    "checkpoint_every",
+    "fitness",
+    "validation",
+)
 
 
-def check_runs(config: ExperimentConfig, folder: Path) -> None:
+def check_runs(config: ExperimentConfig, folder: Path, placed: set[str] | None = None) -> None:
     """Refuse what `embevo run` refuses before it writes: runs that do not fit in memory or
-    on disk, and those it cannot place (arena, start pose)."""
+    on disk, and those it cannot place (arena, start pose), checked on the first run of
+    each algorithm (each experiment places all of its runs again when it starts). `placed`
+    remembers the cells already placed, so that a grid of noise levels is placed once."""
     from embevo.experiment.preflight import check_resources
     from embevo.experiment.runner import plan_runs
 
     check_resources(config, folder)
-    plan_runs(config)
+    key = json.dumps({k: v for k, v in config.data.items() if k not in PLACEMENT_FREE})
+    if placed is None or key not in placed:
+        plan_runs(config, first_only=True)
+        if placed is not None:
+            placed.add(key)
 
 
 def sweep_cells(
@@ -91,10 +142,11 @@ def sweep_cells(
     """Every cell of the full factorial grid with its checked config; the first bad cell
     raises the error `embevo run CONFIG --set KEY=VALUE --out FOLDER` gives for it."""
     cells = []
+    placed: set[str] = set()
     for index, combo in enumerate(itertools.product(*grid.values())):
         sets = [f"{key}={text}" for key, text in zip(grid, combo, strict=True)]
         config = validate(apply_overrides(raw, overrides + sets), where=where)
-        check_runs(config, folder)
+        check_runs(config, folder, placed)
         cells.append(
             {
                 "params": {k: parse_value(t) for k, t in zip(grid, combo, strict=True)},
@@ -103,6 +155,36 @@ def sweep_cells(
             }
         )
     return cells
+
+
+def check_experiments(n_cells: int, n_seeds: int) -> int:
+    """Refuse more than MAX_EXPERIMENTS experiments (cells x seeds); return how many."""
+    experiments = n_cells * n_seeds
+    if experiments > MAX_EXPERIMENTS:
+        raise EmbevoError(
+            f"--seeds {n_seeds:,} x {n_cells:,} cells make {experiments:,} experiments, more"
+            f" than the limit {MAX_EXPERIMENTS:,}"
+        )
+    return experiments
+
+
+def check_plan(folder: Path, plan: dict[str, Any]) -> float:
+    """Refuse a plan whose experiments (cells x seeds) are too many or whose slot rows
+    would not fit on the disk of `folder`, all together; return its compute estimate in
+    seconds on one core (`preflight.compute_seconds`)."""
+    from embevo.experiment.preflight import _size, compute_seconds, disk_bytes, free_disk
+
+    n_seeds = len(plan["seeds"])
+    experiments = check_experiments(len(plan["cells"]), n_seeds)
+    configs = [ExperimentConfig(cell["config"]) for cell in plan["cells"]]
+    disk = n_seeds * sum(disk_bytes(c) for c in configs)
+    free = free_disk(folder)
+    if disk > free:
+        raise EmbevoError(
+            f"{experiments:,} experiments need at least {_size(disk)} of disk for their slot"
+            f" rows, more than the {_size(free)} free at {folder}"
+        )
+    return n_seeds * sum(compute_seconds(c) for c in configs)
 
 
 def compared_labels(config: dict[str, Any]) -> tuple[str, str]:
@@ -120,8 +202,11 @@ def compared_labels(config: dict[str, Any]) -> tuple[str, str]:
 
 def write_plan(folder: Path, plan: dict[str, Any]) -> None:
     """Create the set's folder with its plan; refuse a folder that already holds one."""
+    from embevo.experiment.runner import refuse_foreign
+
     if (folder / PLAN).exists() or (folder / DB_NAME).exists():
         raise EmbevoError(f"{folder}: already holds an experiment (use --resume {folder})")
+    refuse_foreign(folder)
     folder.mkdir(parents=True, exist_ok=True)
     write_json(folder / PLAN, plan)
 
@@ -134,10 +219,23 @@ def load_plan(folder: Path, kind: str | None = None) -> dict[str, Any]:
         raise EmbevoError(
             f"{folder}: no {kind or 'sweep or reproduce'} here (expected {PLAN})"
         ) from None
-    except json.JSONDecodeError as error:
-        raise EmbevoError(f"{path}: not a readable plan ({error})") from None
+    except (ValueError, RecursionError) as error:  # not JSON, not UTF-8, nested too deep
+        raise EmbevoError(f"{path}: not a readable plan ({type(error).__name__})") from None
+    except OSError as error:
+        raise EmbevoError(f"{path}: cannot read the plan ({error.strerror})") from None
+    if not isinstance(plan, dict):
+        raise EmbevoError(f"{path}: not a readable plan (expected a table)")
     if kind is not None and plan.get("kind") != kind:
         raise EmbevoError(f"{folder}: holds a {plan.get('kind')}, not a {kind}")
+    seeds, cells = plan.get("seeds"), plan.get("cells")
+    if not (isinstance(seeds, list) and seeds and all(type(x) is int for x in seeds)):
+        raise EmbevoError(f"{path}: its 'seeds' must be a list of integers")
+    if not (isinstance(cells, list) and cells and all(isinstance(c, dict) for c in cells)):
+        raise EmbevoError(f"{path}: its 'cells' must be a list of tables")
+    for index, cell in enumerate(cells):  # once per cell: its seeds differ in the seed alone
+        if cell.get("folder") not in ("", f"cells/{index:04d}"):  # never a path elsewhere
+            raise EmbevoError(f"{path}: cell {index}'s folder must be 'cells/{index:04d}'")
+        validate(cell.get("config"), where=f"{path}: cell {index}", load_code=False)
     return plan
 
 
@@ -173,7 +271,7 @@ def tasks_of(folder: Path, plan: dict[str, Any]) -> list[Task]:
             cell=index,
             seed=seed,
             folder=str(folder / cell["folder"] / f"seed-{seed}"),
-            config=with_seed(cell["config"], seed, load_code=False).to_dict(),  # run_task checks
+            config={**cell["config"], "seed": seed},  # checked by run_task before it runs
         )
         for index, cell in enumerate(plan["cells"])
         for seed in plan["seeds"]
