@@ -87,6 +87,27 @@ def slots_logged(db_path):
         return 0
 
 
+def children(pid: int) -> set[int]:
+    """The live processes whose parent is `pid`, from /proc."""
+    found = set()
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit() and not zombie(int(entry.name)):
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.add(int(entry.name))
+    return found
+
+
+def zombie(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
 @pytest.mark.slow
 def test_hil_command_killed_and_resumed_gives_the_uninterrupted_run(
     py_board, reference, tmp_path, monkeypatch, capsys
@@ -105,8 +126,14 @@ def test_hil_command_killed_and_resumed_gives_the_uninterrupted_run(
         if slots_logged(out / "results.sqlite") >= 30:
             break
         time.sleep(0.02)
-    os.kill(proc.pid, signal.SIGKILL)
+    board = children(proc.pid)  # the board process (and the command's reaper)
+    assert board
+    os.kill(proc.pid, signal.SIGKILL)  # the command alone: its board process must end too
     proc.wait()
+    gone = time.time() + 2
+    while any(Path(f"/proc/{pid}").exists() and not zombie(pid) for pid in board):
+        assert time.time() < gone, "the board process outlived the killed command"
+        time.sleep(0.05)
     done = slots_logged(out / "results.sqlite")
     assert 0 < done < SETTINGS.slots, "the kill should land mid-run"
     assert main(["hil", *link, "--resume", str(out)]) == 0
