@@ -4,8 +4,9 @@ A config may name code of its own as "module:attribute" (an algorithm `type`, a
 `fitness`); importing a module runs it. So that opening someone else's config or results
 folder never runs code unasked, embevo imports such a module only
 
-- from the interpreter's path *without the working folder* (installed packages and
-  `PYTHONPATH`), or
+- from the interpreter's path *without the working folder* (installed packages,
+  `PYTHONPATH`, and the folder of a script run as `python my_script.py`, whose code the user
+  runs already), or
 - from the folders the user names: `--plugins DIR` (repeatable) or the environment
   variable `EMBEVO_PLUGINS` (folders separated by `os.pathsep`).
 
@@ -57,10 +58,21 @@ def _same(a: str, b: str) -> bool:
         return False
 
 
+def _script_folder() -> list[str]:
+    """The folder of the script Python runs (`python my_script.py`), whose code already runs
+    by the user's choice; none for embevo's own command and `python -c`."""
+    path = getattr(sys.modules.get("__main__"), "__file__", None)
+    if not path or Path(path).resolve().is_relative_to(Path(__file__).resolve().parent):
+        return []
+    return [os.path.dirname(os.path.abspath(path))]
+
+
 def _search_path() -> list[str]:
-    """sys.path without the working folder (unless it is named), then the named folders."""
+    """sys.path without the working folder (unless it is named, or a script run from it),
+    then the named folders."""
     allowed = allowed_folders()
     chosen = allowed + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    chosen += _script_folder()
     here = os.getcwd()
 
     def unasked(entry: str) -> bool:
