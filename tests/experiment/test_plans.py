@@ -165,3 +165,21 @@ def test_verdicts_from_too_few_seeds_are_marked(tmp_path, capsys):
     )
     assert "no_validation_loss: holds (from 2 seeds" in out
     assert few_seeds(MIN_VERDICT_SEEDS) == ""
+
+
+def test_a_second_resume_of_a_running_set_is_refused_naming_its_command(tmp_path, capsys):
+    from embevo.experiment import sweep as sets
+    from embevo.experiment.config import paper_config
+    from embevo.experiment.lock import FolderLock
+
+    folder = tmp_path / "paper"
+    config = paper_config(runs=1, slots=2)
+    cells = [{"params": {}, "folder": "", "config": config.to_dict()}]
+    sets.write_plan(folder, {"kind": "reproduce", "seeds": [2009], "grid": {}, "cells": cells})
+    held = FolderLock(folder)  # as a running `embevo reproduce` holds it
+    try:
+        assert main(["reproduce", "--resume", str(folder), "--quiet"]) == 2
+    finally:
+        held.release()
+    err = capsys.readouterr().err
+    assert f"then `embevo reproduce --resume {folder}`" in err and "embevo run" not in err
