@@ -52,6 +52,17 @@ def worker_init(parent: int) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
+TRACKER_QUIET = "ignore:resource_tracker:UserWarning"
+
+
+def quiet_tracker() -> None:
+    """Before multiprocessing's resource tracker starts: after a kill -9 of this process,
+    it frees the queues' semaphores (as it should) without a warning about them on the
+    terminal. It takes the interpreter's -W options from sys.warnoptions."""
+    if TRACKER_QUIET not in sys.warnoptions:
+        sys.warnoptions.append(TRACKER_QUIET)
+
+
 _STDLIB_START = "from multiprocessing.spawn import spawn_main; spawn_main("
 
 

@@ -466,6 +466,7 @@ def _stream_processes(
     import queue as queues
 
     context = multiprocessing.get_context("spawn")
+    lifecycle.quiet_tracker()
     shares = _shares(groups, jobs)
     channel = context.Queue(maxsize=8 * len(shares))  # back-pressure: the writer sets the pace
     workers = [

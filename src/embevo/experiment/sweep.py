@@ -419,6 +419,7 @@ def _pool_tasks(
 ) -> Iterator[tuple[int, dict[str, Any]]]:
     import multiprocessing
 
+    lifecycle.quiet_tracker()
     pool = ProcessPoolExecutor(
         max_workers=jobs,
         mp_context=multiprocessing.get_context("spawn"),
