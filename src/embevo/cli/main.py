@@ -47,13 +47,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    stopping.forget()
+    previous = signal.signal(signal.SIGTERM, stopping.on_terminate)  # as Ctrl-C, from the start
+    try:
+        return _command(argv)
+    except KeyboardInterrupt:  # before the command began (while the parser was built)
+        print("embevo: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _command(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    stopping.forget()
-    previous = signal.signal(signal.SIGTERM, stopping.on_terminate)  # stops as Ctrl-C does
     try:
         return int(args.func(args) or 0)
     except EmbevoError as error:
@@ -65,8 +75,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"embevo {args.command}: {stopping.said()}", file=sys.stderr)
         return 130
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":
