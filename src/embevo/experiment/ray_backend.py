@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 
 from embevo.errors import EmbevoError
 
 CLUSTER_MODE_VARIABLE = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+NO_SIGNAL_HANDLER_VARIABLE = "RAY_DISABLE_FAILURE_SIGNAL_HANDLER"
 
 
 def start_ray(jobs: int) -> None:
@@ -24,6 +26,9 @@ def start_ray(jobs: int) -> None:
     if not joining:
         # Read by Ray when it is imported, and inherited by the processes it starts.
         os.environ[CLUSTER_MODE_VARIABLE] = "0"
+        # Ray's C++ handler of SIGTERM (and other signals) logs a stack and aborts: without
+        # it, SIGTERM stops the command as Ctrl-C does and says how to go on.
+        os.environ[NO_SIGNAL_HANDLER_VARIABLE] = "1"
     imported_before = "ray" in sys.modules
     try:
         import ray
@@ -33,18 +38,24 @@ def start_ray(jobs: int) -> None:
         return
     if not joining and imported_before:
         _cluster_mode_off(ray)
+        constants = getattr(getattr(ray, "_private", None), "ray_constants", None)
+        if constants is not None and hasattr(constants, NO_SIGNAL_HANDLER_VARIABLE):
+            setattr(constants, NO_SIGNAL_HANDLER_VARIABLE, True)
     if joining:
         ray.init(address="auto", logging_level=logging.ERROR, log_to_driver=False)
         return
     from embevo.experiment.lifecycle import reap_with_us
 
     reap_with_us()  # the local Ray's processes end with this one, however it ends
+    ours = signal.getsignal(signal.SIGTERM)
     ray.init(
         num_cpus=jobs,
         include_dashboard=False,
         logging_level=logging.ERROR,
         log_to_driver=False,
     )
+    # ray.init puts a Python handler of its own on SIGTERM (it exits): ours again.
+    signal.signal(signal.SIGTERM, ours)
 
 
 def _cluster_mode_off(ray: object) -> None:
