@@ -8,8 +8,9 @@
   board process of `embevo hil --spawn`) are watched by a *reaper*: a small process that
   holds the read end of a pipe whose write end only the command holds. When the command
   ends, however it ends, the kernel closes that end; the reaper then kills every process
-  the command started, and the ones those started, which it has noted while the command
-  ran, and exits.
+  the command started, and the ones those started: those it has noted while the command
+  ran, and those whose environment carries the command's tag (`EMBEVO_REAPED_WITH`, which
+  every process the command starts inherits, even one adopted by another parent since).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from typing import Any
 PR_SET_PDEATHSIG = 1
 _parent: int | None = None  # in a worker: the pid of the process that started it
 _reaper: subprocess.Popen | None = None  # in a command: its reaper
+TAG = "EMBEVO_REAPED_WITH"  # in the environment of every process a reaped command starts
 
 
 def die_with_parent(parent: int) -> None:
@@ -127,8 +129,10 @@ def reap_with_us() -> None:
     global _reaper
     if _reaper is not None or not Path("/proc/self/stat").exists():
         return
+    tag = f"{os.getpid()}-{_table().get(os.getpid(), (0, '0'))[1]}"
+    os.environ[TAG] = tag  # inherited by whatever this process starts, and by theirs
     _reaper = subprocess.Popen(
-        [sys.executable, "-m", "embevo.experiment.lifecycle", str(os.getpid())],
+        [sys.executable, "-m", "embevo.experiment.lifecycle", str(os.getpid()), tag],
         stdin=subprocess.PIPE,  # its write end is ours alone (close-on-exec)
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -164,9 +168,24 @@ def _below(roots: set[int], table: dict[int, tuple[int, str]]) -> dict[int, str]
     return found
 
 
-def _reap(parent: int, every: float = 0.25) -> None:
+def _tagged(tag: str, pids: list[int]) -> set[int]:
+    """The processes among `pids` whose environment carries this command's tag (those it
+    started, and theirs, even when another parent has adopted them since)."""
+    marker = f"{TAG}={tag}".encode()
+    found = set()
+    for pid in pids:
+        try:
+            if marker in Path(f"/proc/{pid}/environ").read_bytes().split(b"\0"):
+                found.add(pid)
+        except OSError:  # ended, or another user's
+            continue
+    return found
+
+
+def _reap(parent: int, tag: str = "", every: float = 0.25) -> None:
     """The reaper's loop: note the descendants of `parent` until stdin closes, then kill
-    those still alive (the same processes: same start time) and their descendants."""
+    those still alive (the same processes: same start time), their descendants and every
+    process that carries the command's tag."""
     import select
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the command's to handle
@@ -181,7 +200,8 @@ def _reap(parent: int, every: float = 0.25) -> None:
     for _ in range(3):  # again for any process one of them started meanwhile
         table = _table()
         alive = {pid for pid, start in known.items() if table.get(pid, (0, ""))[1] == start}
-        victims = (alive | set(_below(alive, table))) - {me}
+        victims = alive | set(_below(alive, table))
+        victims = (victims | (_tagged(tag, list(table)) if tag else set())) - {me}
         if not victims:
             return
         known.update(_below(alive, table))
@@ -192,4 +212,4 @@ def _reap(parent: int, every: float = 0.25) -> None:
 
 
 if __name__ == "__main__":
-    _reap(int(sys.argv[1]))
+    _reap(int(sys.argv[1]), sys.argv[2] if len(sys.argv) > 2 else "")

@@ -47,15 +47,24 @@ def start_ray(jobs: int) -> None:
     from embevo.experiment.lifecycle import reap_with_us
 
     reap_with_us()  # the local Ray's processes end with this one, however it ends
+    # ray.init puts a Python handler of its own on SIGTERM (it exits at once, saying
+    # nothing): ours is kept meanwhile and put back after.
     ours = signal.getsignal(signal.SIGTERM)
-    ray.init(
-        num_cpus=jobs,
-        include_dashboard=False,
-        logging_level=logging.ERROR,
-        log_to_driver=False,
-    )
-    # ray.init puts a Python handler of its own on SIGTERM (it exits): ours again.
-    signal.signal(signal.SIGTERM, ours)
+    utils = getattr(getattr(ray, "_private", None), "utils", None)
+    theirs = getattr(utils, "set_sigterm_handler", None)
+    if theirs is not None:
+        utils.set_sigterm_handler = lambda handler: None
+    try:
+        ray.init(
+            num_cpus=jobs,
+            include_dashboard=False,
+            logging_level=logging.ERROR,
+            log_to_driver=False,
+        )
+    finally:
+        if theirs is not None:
+            utils.set_sigterm_handler = theirs
+        signal.signal(signal.SIGTERM, ours)
 
 
 def _cluster_mode_off(ray: object) -> None:
