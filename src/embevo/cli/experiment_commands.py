@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import signal
 import statistics
 import sys
 import time
 from pathlib import Path
 
+from embevo.cli.stopping import resumable, stoppable
 from embevo.errors import EmbevoError
+from embevo.experiment.limits import MAX_SEEDS, MAX_VALIDATION_TOP
 from embevo.text import plural
 
 MAX_JOBS = 1024  # worker processes: each holds its own compiled simulator (~200 MB)
@@ -35,13 +36,36 @@ def _count(minimum: int, maximum: int | None = None):
 
 
 def _usable(folder: str, option: str = "DIR") -> str:
-    """`folder` if the system can look it up, else a clear error (a name too long, ...)."""
+    """`folder` if the system can look it up, else a clear error (a name too long, ...).
+    A module of the experiment's found there is named in a refusal (`embevo.plugins`)."""
+    from embevo.plugins import look_near
+
     try:
         Path(folder).exists()
     except OSError as error:
         shown = folder if len(folder) <= 80 else folder[:60] + f"... ({len(folder)} characters)"
         raise EmbevoError(f"{option} {shown}: not a usable path ({error.strerror})") from None
+    look_near(folder)
     return folder
+
+
+def add_plugins(p: argparse.ArgumentParser) -> None:
+    """`--plugins DIR`: a folder the config's own code (module:Class, module:function) may
+    be imported from (docs/config.md, "Security")."""
+    p.add_argument(
+        "--plugins",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="import the config's own code (type = 'module:Class', fitness = 'module:function')"
+        " from DIR too, as EMBEVO_PLUGINS does; never from the working folder unless named",
+    )
+
+
+def allow_plugins(args: argparse.Namespace) -> None:
+    from embevo.plugins import allow
+
+    allow(getattr(args, "plugins", []))
 
 
 def _default_folder(name: str) -> Path:
@@ -51,6 +75,25 @@ def _default_folder(name: str) -> Path:
 def _say(args: argparse.Namespace, text: str) -> None:
     if not getattr(args, "quiet", False) and sys.stderr.isatty():
         print(text, file=sys.stderr)
+
+
+def _estimate(args: argparse.Namespace, seconds: float, what: str) -> None:
+    """Print a plan's compute estimate when it exceeds an hour (unless --quiet)."""
+    from embevo.experiment.preflight import estimate_note
+
+    note = estimate_note(seconds, args.jobs, what)
+    if note and not args.quiet:
+        print(f"embevo {args.command}: {note}", file=sys.stderr)
+
+
+def seeds_option(text: str) -> int | str:
+    """An argparse type for --seeds (`embevo.experiment.sweep.seed_count`)."""
+    from embevo.experiment.sweep import seed_count
+
+    try:
+        return seed_count(text)
+    except EmbevoError as error:
+        raise argparse.ArgumentTypeError(str(error).removeprefix("--seeds: ")) from None
 
 
 def _reign_text(reign: dict | None) -> str:
@@ -67,38 +110,10 @@ def _execute(store, args: argparse.Namespace) -> None:
 
     progress = Progress(store.config()["name"], len(store.runs()), quiet=args.quiet)
     try:
-        with _interruptible(store.folder):
+        with stoppable("run", store.folder):
             execute(store, jobs=args.jobs, backend=args.backend, progress=progress)
     finally:
         progress.close()
-
-
-class _Interrupted(KeyboardInterrupt):
-    """Ctrl-C or SIGTERM during a run: everything up to the last chunk is saved."""
-
-
-@contextlib.contextmanager
-def _interruptible(folder: Path):
-    """SIGTERM stops a run as Ctrl-C does (workers stopped, the database closed), and
-    either one says how to go on. Each also asks the runner to stop (`request_stop`), which
-    it checks between slots and pieces of a slot: an interrupt that some library caught
-    while it worked still stops the run."""
-    from embevo.experiment.runner import clear_stop, request_stop
-
-    def on_signal(signum, frame):
-        request_stop()
-        raise KeyboardInterrupt
-
-    clear_stop()
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        yield
-    except KeyboardInterrupt:
-        raise _Interrupted(f"interrupted; go on with embevo run --resume {folder}") from None
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-        clear_stop()
 
 
 @contextlib.contextmanager
@@ -114,9 +129,11 @@ def _readable(store):
 
 def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config
-    from embevo.experiment.preflight import check_out_path
+    from embevo.experiment.preflight import check_out_path, compute_seconds
     from embevo.experiment.runner import new_experiment
     from embevo.experiment.store import Store
+
+    allow_plugins(args)
 
     if args.resume:
         if args.config or args.set:
@@ -124,34 +141,38 @@ def cmd_run(args: argparse.Namespace) -> int:
                 "--resume takes the config from the experiment's database; give no CONFIG or --set"
             )
         store = Store(_usable(args.resume, "--resume"), lock=True)
+        resumable("run", store.folder)
+        with _readable(store):
+            runs = store.runs()
+        if runs and all(run["finished"] for run in runs) and not args.quiet:
+            print(f"nothing to resume: all {plural(len(runs), 'run')} of {args.resume} had ended")
     else:
         if not args.config:
             raise EmbevoError("give a CONFIG.toml to run, or --resume DIR")
         config = load_config(args.config, args.set)
         folder = Path(args.out) if args.out else _default_folder(config["name"])
         check_out_path(folder)
+        _estimate(args, compute_seconds(config), "this run")
+        # an interrupt says how to go on once the database exists (made whole or not at all)
+        resumable("run", folder, when=(folder / "results.sqlite").is_file)
         store = new_experiment(folder, config)
-    try:
-        with store, _readable(store):
-            _execute(store, args)
-            if not args.quiet:
-                from embevo.analysis.report import build_report
+    with store, _readable(store):
+        _execute(store, args)
+        if not args.quiet:
+            from embevo.analysis.report import build_report
 
-                config = store.config()
-                robots = config["robots"]
+            config = store.config()
+            robots = config["robots"]
+            print(
+                f"{plural(config['runs'] * len(config.algorithms), 'run')} done "
+                f"({config['runs']} per algorithm"
+                f"{f', {robots} robots each' if robots > 1 else ''}): {store.folder}"
+            )
+            for label, algo in build_report(store)["algorithms"].items():
                 print(
-                    f"{plural(config['runs'] * len(config.algorithms), 'run')} done "
-                    f"({config['runs']} per algorithm"
-                    f"{f', {robots} robots each' if robots > 1 else ''}): {store.folder}"
+                    f"  {label}: hall of fame {algo['hall_of_fame_size']}, "
+                    f"longest reign {_reign_text(algo['longest_reign'])}"
                 )
-                for label, algo in build_report(store)["algorithms"].items():
-                    print(
-                        f"  {label}: hall of fame {algo['hall_of_fame_size']}, "
-                        f"longest reign {_reign_text(algo['longest_reign'])}"
-                    )
-    except _Interrupted as stop:
-        print(f"embevo run: {stop}", file=sys.stderr)
-        return 130
     return 0
 
 
@@ -159,7 +180,17 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
     from embevo.experiment.validate import validate_experiment
 
-    with Store(_usable(args.dir)) as store:
+    allow_plugins(args)
+
+    with Store(_usable(args.dir)) as store, _readable(store):
+        runs = store.runs()
+        ended = sum(1 for run in runs if run["finished"])
+        if ended < len(runs):  # the hall of fame is made when the last run ends
+            raise EmbevoError(
+                f"{args.dir}: nothing to validate yet: {ended} of {len(runs)} runs have ended,"
+                " and the hall of fame is made when the last one ends (go on with"
+                f" `embevo run --resume {args.dir}`)"
+            )
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
             # The median of the entries validated now (the best n), not of every entry
@@ -167,10 +198,16 @@ def cmd_validate(args: argparse.Namespace) -> int:
             now = set(store.hall_of_fame_ids(label, top=n)) if n else set()
             values = [v for entry_id, v in store.validation(label) if entry_id in now]
             median = f"{statistics.median(values):.2f}" if values else "-"
+            beyond = (
+                f" (--top {args.top:,} is more than its {plural(n, 'entry', 'entries')}: all"
+                " validated)"
+                if args.top and args.top > n
+                else ""
+            )
             if not args.quiet:
                 print(
                     f"{label}: {plural(n, 'entry', 'entries')} validated, "
-                    f"median validation fitness {median}"
+                    f"median validation fitness {median}{beyond}"
                 )
     return 0
 
@@ -178,6 +215,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from embevo.analysis.plots import all_figures
     from embevo.experiment.store import Store
+
+    allow_plugins(args)
 
     with Store(_usable(args.dir)) as store:
         paths = all_figures(
@@ -214,6 +253,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from embevo.experiment.store import Store
     from embevo.experiment.sweep import PLAN
     from embevo.experiment.validate import validate_experiment, validation_is_current
+
+    allow_plugins(args)
 
     if (Path(_usable(args.dir)) / PLAN).exists():
         return _report_set(args)
@@ -272,18 +313,32 @@ def _report_set(args: argparse.Namespace) -> int:
     return 0
 
 
+# A verdict over fewer root seeds rests on too little: the claims' 95% percentile bootstrap
+# over seeds has few distinct resamples (10 for 3 seeds, 35 for 4, 126 for 5), and with 3
+# seeds or fewer its bounds are the seeds' own extreme values.
+MIN_VERDICT_SEEDS = 5
+
+
+def few_seeds(n: int) -> str:
+    """The mark of a verdict from fewer than MIN_VERDICT_SEEDS seeds ('' from enough)."""
+    if n >= MIN_VERDICT_SEEDS:
+        return ""
+    return f" (from {plural(n, 'seed')}: a verdict needs at least {MIN_VERDICT_SEEDS})"
+
+
 def _print_verdicts(folder: Path, report: dict) -> None:
     hall = report["claims"]["larger_hall_of_fame"]
     loss = report["claims"]["no_validation_loss"]
     partial = " (partial)" if report.get("partial") else ""
+    few = few_seeds(len(report["seeds"]))
     print(f"report: {folder / 'report.md'}{partial}, {plural(len(report['seeds']), 'seed')}")
     print(
-        f"  larger_hall_of_fame: {hall['verdict']}, mean ratio {hall['ratio_mean']:.2f} "
+        f"  larger_hall_of_fame: {hall['verdict']}{few}, mean ratio {hall['ratio_mean']:.2f} "
         f"[{hall['ci95'][0]:.2f}, {hall['ci95'][1]:.2f}], holds in {hall['holds_in']} of {hall['of']}"
     )
     if loss["effect"] is not None:
         print(
-            f"  no_validation_loss: {loss['verdict']}, effect {loss['effect']:.2f} "
+            f"  no_validation_loss: {loss['verdict']}{few}, effect {loss['effect']:.2f} "
             f"[{loss['ci95'][0]:.2f}, {loss['ci95'][1]:.2f}], margin {loss['margin']:.2f}, "
             f"holds in {loss['holds_in']} of {loss['of']}"
         )
@@ -294,7 +349,9 @@ def _print_sweep(folder: Path, sweep: dict) -> None:
     print(f"sweep: {folder / 'sweep.json'}, report {folder / 'report.md'}{partial}")
     for cell in sweep["cells"]:
         params = ", ".join(f"{k}={v}" for k, v in cell["params"].items())
-        verdicts = ", ".join(f"{name} {c['verdict']}" for name, c in cell["claims"].items())
+        verdicts = ", ".join(
+            f"{name} {c['verdict']}{few_seeds(c['of'])}" for name, c in cell["claims"].items()
+        )
         print(f"  {params}: {verdicts}")
 
 
@@ -320,6 +377,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             )
         folder = Path(_usable(args.resume, "--resume"))
         plan = sets.load_plan(folder, "reproduce")
+        _say_if_done(args, folder, plan)
     else:
         if args.margin is not None and args.margin_abs is not None:
             raise EmbevoError(
@@ -350,24 +408,29 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         }
         if auto:
             plan["auto"] = {"batch": min(n, cap), "max_seeds": cap}
+        _estimate(args, sets.check_plan(folder, plan), "this reproduce")
         sets.write_plan(folder, plan)
     if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
         import threading
 
         threading.Thread(target=_load_report_modules, daemon=True).start()
     sequential = None
-    while True:
-        sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
-        summaries = dict(sets.finished_summaries(folder, plan))[0]
-        if "auto" not in plan:
-            break
-        sequential, more = _next_look(plan, summaries, time.perf_counter() - start)
-        if not more:
-            break
-        plan["seeds"] = sets.seed_list(plan["seeds"][0], more)
-        sets.write_json(folder / sets.PLAN, plan)
-        _say(args, f"undecided at {len(summaries)} seeds: going on to {more}")
-    report = write_reproduce_report(folder, plan, summaries, started=start, sequential=sequential)
+    resumable("reproduce", folder)
+    with stoppable("reproduce", folder):
+        while True:
+            sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+            summaries = dict(sets.finished_summaries(folder, plan))[0]
+            if "auto" not in plan:
+                break
+            sequential, more = _next_look(plan, summaries, time.perf_counter() - start)
+            if not more:
+                break
+            plan["seeds"] = sets.seed_list(plan["seeds"][0], more)
+            sets.write_json(folder / sets.PLAN, plan)
+            _say(args, f"undecided at {len(summaries)} seeds: going on to {more}")
+        report = write_reproduce_report(
+            folder, plan, summaries, started=start, sequential=sequential
+        )
     if not args.quiet:
         _print_verdicts(folder, report)
         if sequential is not None:
@@ -422,6 +485,16 @@ def _next_look(plan: dict, summaries: list, seconds: float) -> tuple[dict, int]:
     return record, more
 
 
+def _say_if_done(args: argparse.Namespace, folder: Path, plan: dict) -> None:
+    """--resume of a set whose every experiment has ended: say so (its report is rebuilt)."""
+    from embevo.experiment import sweep as sets
+
+    if not args.quiet and all(
+        (Path(t.folder) / sets.SUMMARY).exists() for t in sets.tasks_of(folder, plan)
+    ):
+        print(f"nothing to resume: every experiment of {folder} had ended; its report follows")
+
+
 def _load_report_modules() -> None:
     import scipy.stats  # noqa: F401
 
@@ -441,8 +514,8 @@ def _fraction(text: str) -> float:
 
 
 def _seeds(text: str) -> int | str:
-    """An argparse type: a count of seeds >= 1, or `auto`."""
-    return "auto" if text.strip() == "auto" else _count(1)(text)
+    """An argparse type for reproduce's --seeds: a count (`seeds_option`'s bounds), or `auto`."""
+    return "auto" if text.strip() == "auto" else seeds_option(text)
 
 
 def _selection(text: str) -> str:
@@ -525,6 +598,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--resume", metavar="DIR", help="continue the unfinished runs of the experiment in DIR"
     )
     _add_execution(p)
+    add_plugins(p)
     p.set_defaults(func=cmd_run)
 
     p = subparsers.add_parser(
@@ -532,14 +606,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("dir")
     p.add_argument(
-        "--top", type=_count(0), help="validate the best K entries of each algorithm (0: all)"
+        "--top",
+        type=_count(0, MAX_VALIDATION_TOP),
+        help=f"validate the best K entries of each algorithm (0: all; at most {MAX_VALIDATION_TOP:,})",
     )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    add_plugins(p)
     p.set_defaults(func=cmd_validate)
 
     p = subparsers.add_parser("plot", help="draw the paper's figures of an experiment")
     p.add_argument("dir")
     p.add_argument("--out", help="folder for the PNG files (default: the experiment's folder)")
+    add_plugins(p)
     p.set_defaults(func=cmd_plot)
 
     p = subparsers.add_parser(
@@ -558,6 +636,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("dir", help="an experiment, reproduce or sweep folder")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    add_plugins(p)
     p.set_defaults(func=cmd_report)
 
     p = subparsers.add_parser("reproduce", help="reproduce the paper end to end, with a report")
@@ -571,11 +650,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--seeds",
         type=_seeds,
         help=f"root seeds to run: 2009, 2010, ... (default {DEFAULT_SEEDS}, with --quick "
-        f"{QUICK_SEEDS}); `auto`: batches of that many until every verdict is decided",
+        f"{QUICK_SEEDS}; at most {MAX_SEEDS:,}); `auto`: batches of that many until every verdict is "
+        "decided",
     )
     p.add_argument(
         "--max-seeds",
-        type=_count(1),
+        type=seeds_option,
         help=f"with --seeds auto, the most seeds to run (default {MAX_AUTO_SEEDS})",
     )
     _add_claim_options(p, "online's")

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
 from embevo import __version__
+from embevo.cli import stopping
 from embevo.errors import EmbevoError
 
 # Subcommand modules, in the order `embevo --help` lists them.
@@ -46,6 +48,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    stopping.forget()
+    previous = signal.signal(signal.SIGTERM, stopping.on_terminate)  # as Ctrl-C, from the start
+    try:
+        return _command(argv)
+    except KeyboardInterrupt:  # before the command began (while the parser was built)
+        print("embevo: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _command(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -56,8 +70,11 @@ def main(argv: list[str] | None = None) -> int:
     except EmbevoError as error:
         print(f"embevo {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except stopping.Interrupted as stop:  # the folder and the command that goes on
+        print(f"embevo {args.command}: {stop}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
-        print(f"embevo {args.command}: interrupted", file=sys.stderr)
+        print(f"embevo {args.command}: {stopping.said()}", file=sys.stderr)
         return 130
 
 

@@ -18,7 +18,7 @@ case.
 from __future__ import annotations
 
 import os
-import signal
+import pickle
 import sys
 import threading
 import time
@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from embevo.errors import EmbevoError
-from embevo.experiment import algorithms, seeding
+from embevo.experiment import algorithms, lifecycle, seeding
 from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig, validate
 from embevo.experiment.ray_backend import start_ray
 from embevo.experiment.store import ClosedEntry, Store
@@ -310,14 +310,15 @@ def _split_swarms(config: ExperimentConfig, groups: list[list[RunChunk]]) -> lis
 # -- setting up and resuming ------------------------------------------------------------
 
 
-def plan_runs(config: ExperimentConfig) -> list[dict[str, Any]]:
+def plan_runs(config: ExperimentConfig, *, first_only: bool = False) -> list[dict[str, Any]]:
     """Every run with its seed, start pose and initial state; nothing is written, so that
-    a bad arena, start pose or placement is refused before any file exists."""
+    a bad arena, start pose or placement is refused before any file exists. `first_only`:
+    the first run of each algorithm (a quick check of a sweep's many cells)."""
     arena, robot = arena_and_robot(config["arena"], config["robot"])
     n = config["robots"]
     plans = []
     for label in config.algorithms:
-        for index in range(config["runs"]):
+        for index in range(1 if first_only else config["runs"]):
             poses = _start_poses(config, arena, robot, label, index)
             for k in range(n):
                 run_index = index * n + k  # each robot its own seeds
@@ -450,25 +451,9 @@ def _stream_here(
         yield from out
 
 
-def _die_with_parent(parent: int) -> None:
-    """Make this worker die with its parent, however the parent dies (kill -9 included)."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG (Linux)
-    except (OSError, AttributeError):
-        pass
-    if os.getppid() != parent:  # the parent died before the line above
-        os._exit(1)
-
-
-def _worker_main(
-    config_data: dict[str, Any], groups: list[list[RunChunk]], queue: Any, parent: int
-) -> None:
-    """A worker process: its batches, stepped chunk by chunk, each chunk sent to the writer."""
-    _die_with_parent(parent)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
+def _worker_main(config_data: dict[str, Any], groups: list[list[RunChunk]], queue: Any) -> None:
+    """A worker process (started by `lifecycle.run_as_worker`, so dying with its parent):
+    its batches, stepped chunk by chunk, each chunk sent to the writer."""
     try:
         worker = Worker(config_data, groups)
         while (out := worker.step()) is not None:
@@ -491,17 +476,21 @@ def _stream_processes(
     import queue as queues
 
     context = multiprocessing.get_context("spawn")
+    lifecycle.quiet_tracker()
     shares = _shares(groups, jobs)
     channel = context.Queue(maxsize=8 * len(shares))  # back-pressure: the writer sets the pace
     workers = [
         context.Process(
-            target=_worker_main, args=(config_data, share, channel, os.getpid()), daemon=True
+            target=lifecycle.run_as_worker,  # dies with us before its heavy imports
+            args=(os.getpid(), pickle.dumps((_worker_main, (config_data, share))), channel),
+            daemon=True,
         )
         for share in shares
     ]
     try:
-        for w in workers:
-            w.start()
+        with lifecycle.spawning():
+            for w in workers:
+                w.start()
         running = len(workers)
         while running:
             try:
@@ -523,10 +512,11 @@ def _stream_processes(
             else:
                 raise RuntimeError(f"a worker process failed:\n{payload}")
     finally:
-        for w in workers:
+        started = [w for w in workers if w.pid is not None]  # a stop may come while spawning
+        for w in started:
             if w.is_alive():
                 w.terminate()
-        for w in workers:
+        for w in started:
             w.join(timeout=5)
             if w.is_alive():
                 w.kill()
@@ -636,6 +626,7 @@ def execute(
             stream = _stream_here(config_data, groups)
         try:
             for results in stream:
+                lifecycle.check_parent()  # a worker of a sweep writes nothing once orphaned
                 store.save_progress(results)
                 if progress is not None:
                     done, finished = store.progress()
@@ -719,6 +710,7 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
         raise EmbevoError(
             f"{folder}: already holds an experiment (use `embevo run --resume {folder}`)"
         )
+    refuse_foreign(folder)
     check_resources(config, folder)  # memory and disk: refused before anything is written
     plans = plan_runs(config)
     made_folder = not folder.exists()
@@ -746,6 +738,27 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
         if made_folder and not any(folder.iterdir()):
             folder.rmdir()
         raise
+
+
+def refuse_foreign(folder: Path, option: str = "--out") -> None:
+    """Refuse a folder that holds other files and no experiment: a new experiment goes into
+    a new or empty folder (what a start killed in its creation window leaves counts as empty)."""
+    if not folder.is_dir():
+        return
+    other = [p.name for p in folder.iterdir() if not _leftover(p)]
+    if other:
+        shown = ", ".join(sorted(other)[:3]) + (", ..." if len(other) > 3 else "")
+        raise EmbevoError(
+            f"{option} {folder}: holds other files ({shown}) and no experiment; give a new or"
+            " empty folder"
+        )
+
+
+def _leftover(path: Path) -> bool:
+    """What a start killed while it created the experiment may leave."""
+    if path.name.startswith(_BUILDING) or path.name == "plan.json.tmp":
+        return True
+    return path.name == "results.sqlite" and path.is_file() and path.stat().st_size == 0
 
 
 def _holds_database(folder: Path) -> bool:
