@@ -153,9 +153,9 @@ def test_no_process_is_left_when_a_run_with_two_jobs_is_stopped(tmp_path, how):
     wait_for(lambda: slots_done(folder) > 0)
     below = descendants(proc.pid)
     assert len(below) >= 2  # the two workers (and multiprocessing's resource tracker)
-    proc.send_signal(how)
+    proc.send_signal(how)  # the main process only
     proc.wait(timeout=20)
-    wait_for(lambda: not any(alive(p) for p in below), timeout=20)
+    wait_for(lambda: not any(alive(p) for p in below), timeout=2)  # its workers die with it
     if how == signal.SIGTERM:
         assert proc.returncode == 130
         assert f"interrupted; go on with embevo run --resume {folder}" in proc.stderr.read()
