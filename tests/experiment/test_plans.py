@@ -9,7 +9,12 @@ import time
 
 import pytest
 
-from embevo.cli.experiment_commands import MIN_VERDICT_SEEDS, _print_verdicts, few_seeds
+from embevo.cli.experiment_commands import (
+    MIN_VERDICT_SEEDS,
+    _print_sweep,
+    _print_verdicts,
+    few_seeds,
+)
 from embevo.cli.main import main
 from embevo.experiment import preflight
 from embevo.experiment.config import load_config
@@ -165,6 +170,11 @@ def test_verdicts_from_too_few_seeds_are_marked(tmp_path, capsys):
     )
     assert "no_validation_loss: holds (from 2 seeds" in out
     assert few_seeds(MIN_VERDICT_SEEDS) == ""
+    cell = {"params": {"slots": 3}, "seeds": [1, 2, 3], "claims": {"larger_hall_of_fame": claim}}
+    _print_sweep(tmp_path, {"seeds": [1, 2, 3], "cells": [cell]})
+    assert "slots=3: larger_hall_of_fame refuted (from 3 seeds: a verdict needs" in (
+        capsys.readouterr().out
+    )
 
 
 def test_a_second_resume_of_a_running_set_is_refused_naming_its_command(tmp_path, capsys):

@@ -335,9 +335,8 @@ def _print_sweep(folder: Path, sweep: dict) -> None:
     print(f"sweep: {folder / 'sweep.json'}, report {folder / 'report.md'}{partial}")
     for cell in sweep["cells"]:
         params = ", ".join(f"{k}={v}" for k, v in cell["params"].items())
-        verdicts = ", ".join(
-            f"{name} {c['verdict']}{few_seeds(c['of'])}" for name, c in cell["claims"].items()
-        )
+        few = few_seeds(len(cell.get("seeds") or sweep["seeds"]))  # a cell judged on all seeds
+        verdicts = ", ".join(f"{name} {c['verdict']}{few}" for name, c in cell["claims"].items())
         print(f"  {params}: {verdicts}")
 
 
