@@ -25,6 +25,7 @@ COMMAND_MODULES = [
     "embevo.cli.thymio_commands",
     "embevo.cli.looking_commands",
     "embevo.cli.watch_commands",
+    "embevo.cli.compare_commands",
 ]
 
 
