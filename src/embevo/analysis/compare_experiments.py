@@ -20,6 +20,7 @@ import numpy as np
 
 from embevo.analysis import claims as cl
 from embevo.analysis import selection as sel
+from embevo.analysis.report import _fmt, _quartiles
 from embevo.errors import EmbevoError
 
 RULE = "paper"
@@ -156,15 +157,8 @@ def compare(groups: list[Group], *, seed: int = 0) -> dict[str, Any]:
     }
 
 
-def _quartiles(values: list[float]) -> dict[str, Any]:
-    if not len(values):
-        return {"n": 0, "median": None, "q1": None, "q3": None}
-    q1, median, q3 = np.percentile(values, [25, 50, 75])
-    return {"n": len(values), "median": float(median), "q1": float(q1), "q3": float(q3)}
-
-
 def _num(x: Any, digits: int = 2) -> str:
-    return "-" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{digits}f}"
+    return "-" if x is None or not np.isfinite(x) else _fmt(float(x), digits)
 
 
 def _ci(ci: list[float] | None) -> str:
