@@ -67,7 +67,64 @@ def build_comparison(store: Store) -> dict[str, Any]:
         if values[label] and values[first]
     }
     report["protocol"] = protocol(store)
+    report["named_validations"] = named_summary(store, labels)
     return report
+
+
+def named_summary(store: Store, labels: list[str]) -> dict[str, Any]:
+    """Each named validation (`embevo validate --arena/--robot/--poses`): its description,
+    whether it is of the hall of fame held now, and each algorithm's quartiles."""
+    from embevo.experiment.validate import (
+        hall_of_fame_fingerprint,
+        named_validation,
+        named_validations,
+    )
+
+    out = {}
+    for name, meta in named_validations(store).items():
+        values = {label: [v for _, v in named_validation(store, name, label)] for label in labels}
+        out[name] = {
+            **{k: meta.get(k) for k in ("arena", "robot", "poses", "pose_count", "top", "steps")},
+            "current": meta.get("hall_of_fame") == hall_of_fame_fingerprint(store, meta["top"]),
+            "algorithms": {label: _quartiles(values[label]) for label in labels},
+        }
+    return out
+
+
+def named_markdown(report: dict[str, Any]) -> list[str]:
+    """The paper's validation and the named ones side by side: median [q1, q3] (n)."""
+    named = report.get("named_validations") or {}
+    if not named:
+        return []
+    p = report["protocol"]
+    heads = [f"paper: `{p['arena']}`, `{p['robot']}`, reference poses"] + [
+        f"{name}: `{v['arena']}`, `{v['robot']}`, "
+        + (f"{v['pose_count']} random poses" if v["poses"] != "reference" else "reference poses")
+        for name, v in named.items()
+    ]
+    lines = [
+        "## Validations elsewhere",
+        "",
+        "The same entries (the best validation.top of each hall of fame) validated in each "
+        "place: median validation fitness [q1, q3] (entries).",
+        "",
+        "| algorithm | " + " | ".join(heads) + " |",
+        "|---|" + "---|" * len(heads),
+    ]
+
+    def cell(q: dict[str, Any]) -> str:
+        return f"{_fmt(q['median'])} [{_fmt(q['q1'])}, {_fmt(q['q3'])}] ({q['n']})"
+
+    for label, a in report["algorithms"].items():
+        cells = [cell(a["validation"])] + [cell(v["algorithms"][label]) for v in named.values()]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    stale = [name for name, v in named.items() if not v["current"]]
+    if stale:
+        lines += [
+            "",
+            f"Of an earlier hall of fame (validate them again): {', '.join(stale)}.",
+        ]
+    return lines
 
 
 def _extinct_swarms(store: Store, label: str) -> int:
@@ -140,6 +197,7 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
                 ]
     best = max(labels, key=lambda k: report["algorithms"][k]["validation"]["median"] or -np.inf)
     lines.append(f"Highest validation median: **{best}**.")
+    lines += [""] + named_markdown(report) if report.get("named_validations") else []
     lines += ["", "## Figures", ""] + [f"![{f.stem}]({f.name})" for f in figures] + [""]
     return "\n".join(lines)
 

@@ -156,9 +156,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from embevo.cli import elsewhere
     from embevo.experiment.store import Store
     from embevo.experiment.validate import validate_experiment
 
+    if elsewhere.wanted(args):  # a named validation, beside the paper's
+        return elsewhere.cmd_validate_elsewhere(args)
     with Store(_usable(args.dir)) as store:
         counts = validate_experiment(store, top=args.top, progress=lambda t: _say(args, t))
         for label, n in counts.items():
@@ -535,6 +538,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--top", type=_count(0), help="validate the best K entries of each algorithm (0: all)"
     )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    from embevo.cli.elsewhere import add_arguments
+
+    add_arguments(p)
     p.set_defaults(func=cmd_validate)
 
     p = subparsers.add_parser("plot", help="draw the paper's figures of an experiment")

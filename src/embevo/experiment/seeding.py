@@ -15,6 +15,7 @@ ALGORITHM_STREAM = 0
 START_POSE_STREAM = 1
 NOISE_STREAM = 2
 VALIDATION_STREAM = 3
+VALIDATION_POSE_STREAM = 4  # the free start poses of a named validation (random:K)
 
 
 def _label_key(label: str) -> int:

@@ -7,11 +7,13 @@ fitness. All entries x poses are stepped together as one batch of independent ro
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from embevo.errors import EmbevoError
 from embevo.experiment import seeding
 from embevo.experiment.store import Store
 
@@ -68,7 +70,6 @@ def validate_experiment(
     that readers only ever see the current one. Returns the entries validated per algorithm."""
     from embevo.analysis import selection
     from embevo.experiment.provenance import experiment_arena
-    from embevo.experiment.runner import brain as runner_brain
     from embevo.sim import get_robot
 
     config = store.config()
@@ -84,27 +85,7 @@ def validate_experiment(
             continue
         if progress:
             progress(f"validating {len(entries)} entries of {label} from {len(arena.poses)} poses")
-        genomes = np.array([e["genome"] for e in entries], dtype=np.float64)
-        seeds = [
-            seeding.run_sequence(config["seed"], seeding.VALIDATION_STREAM, label, e["entry_id"], p)
-            for e in entries
-            for p in range(len(arena.poses))
-        ]
-        fitness = validation_fitness(
-            arena,
-            robot,
-            genomes,
-            steps=steps,
-            sensor_noise=config["sensor_noise"],
-            motor_noise=config["motor_noise"],
-            noise_seeds=seeds,
-            brain=runner_brain(config),
-        )
-        rows += [
-            (e["entry_id"], name, float(fitness[i, j]))
-            for i, e in enumerate(entries)
-            for j, name in enumerate(arena.pose_names)
-        ]
+        rows += _rows(config, arena, robot, label, entries, steps)
     covers = "rules" if rule_list else "top"
     store.replace_validation(
         rows,
@@ -118,6 +99,36 @@ def validate_experiment(
         },
     )
     return counts
+
+
+def _rows(
+    config: Any, arena: Any, robot: Any, label: str, entries: list[dict[str, Any]], steps: int
+) -> list[tuple[int, str, float]]:
+    """(entry id, pose name, summed fitness) of each entry from each of the arena's poses,
+    with the validation's noise stream of each (entry, pose index)."""
+    from embevo.experiment.runner import brain as runner_brain
+
+    genomes = np.array([e["genome"] for e in entries], dtype=np.float64)
+    seeds = [
+        seeding.run_sequence(config["seed"], seeding.VALIDATION_STREAM, label, e["entry_id"], p)
+        for e in entries
+        for p in range(len(arena.poses))
+    ]
+    fitness = validation_fitness(
+        arena,
+        robot,
+        genomes,
+        steps=steps,
+        sensor_noise=config["sensor_noise"],
+        motor_noise=config["motor_noise"],
+        noise_seeds=seeds,
+        brain=runner_brain(config),
+    )
+    return [
+        (e["entry_id"], name, float(fitness[i, j]))
+        for i, e in enumerate(entries)
+        for j, name in enumerate(arena.pose_names)
+    ]
 
 
 def _notice(text: str) -> None:
@@ -194,3 +205,140 @@ def protocol(store: Store) -> dict[str, Any]:
     if isinstance(meta, dict) and "top" in meta:
         out["validation"] = {**out["validation"], "top": meta["top"]}
     return out
+
+
+# -- named validations: elsewhere (another arena, robot or start poses) --------------------
+
+NAMED_TABLE = "named_validation"
+_NAMED_SCHEMA = (
+    f"CREATE TABLE IF NOT EXISTS {NAMED_TABLE} (name TEXT NOT NULL, entry_id INTEGER NOT NULL"
+    " REFERENCES hall_of_fame, pose TEXT NOT NULL, fitness REAL NOT NULL,"
+    " PRIMARY KEY (name, entry_id, pose))"
+)
+_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.+")
+
+
+def parse_poses(text: str | None) -> int | None:
+    """`random:K` -> K (None: the arena's reference poses); anything else a clear error."""
+    if text is None or text == "reference":
+        return None
+    kind, _, count = text.partition(":")
+    if kind == "random" and count.isdigit() and 1 <= int(count) <= 10_000:
+        return int(count)
+    raise EmbevoError(f"--poses {text}: expected random:K (K from 1 to 10000) or reference")
+
+
+def random_poses(root: int, arena: Any, count: int, radius: float) -> Any:
+    """`count` free start poses of `arena`, drawn from the experiment's seed streams (keyed by
+    the arena's name and the count): the same experiment, arena and K give the same poses."""
+    from dataclasses import replace
+
+    from embevo.sim.arena import Pose
+    from embevo.sim.radio import free_start_poses
+
+    rng = np.random.default_rng(
+        seeding.run_sequence(root, seeding.VALIDATION_POSE_STREAM, arena.name, count)
+    )
+    where = free_start_poses(arena, count, rng, radius)
+    poses = [Pose(float(x), float(y), float(h)) for x, y, h in where]
+    return replace(arena, poses=poses, pose_names=[f"random-{k}" for k in range(count)])
+
+
+def validate_elsewhere(
+    store: Store,
+    *,
+    arena_name: str | None = None,
+    robot_name: str | None = None,
+    poses: str | None = None,
+    name: str | None = None,
+    top: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[str, dict[str, int]]:
+    """A named validation of the paper's entries (the best `top` of each hall of fame) in
+    another arena (a shipped name or a file; default the experiment's stored copy), with
+    another robot preset, or from `random:K` free poses. It is kept beside the paper's
+    validation, which it never changes; validating again under the same name replaces it.
+    Returns its name and the entries validated per algorithm."""
+    from embevo.experiment.provenance import experiment_arena
+    from embevo.sim import get_robot, load_arena
+
+    config = store.config()
+    arena = load_arena(arena_name) if arena_name else experiment_arena(store, notice=_notice)
+    robot = get_robot(robot_name or config["robot"])
+    count = parse_poses(poses)
+    if robot_name and robot_name != config["robot"]:
+        from embevo.experiment.algorithms import genome_length
+
+        want, have = genome_length({**config.data, "robot": robot_name}), genome_length(config.data)
+        if want != have:
+            raise EmbevoError(
+                f"--robot {robot_name}: its controller has {want} weights, the evolved genomes "
+                f"{have} (robot {config['robot']!r} has other sensors)"
+            )
+    if count is not None:
+        arena = random_poses(config["seed"], arena, count, robot.radius)
+    name = name or "-".join(
+        [arena.name if arena_name else config["arena"]]
+        + ([robot.name] if robot_name else [])
+        + ([f"random{count}"] if count is not None else [])
+    )
+    if not name or not set(name) <= _NAME_CHARS or len(name) > 64:
+        raise EmbevoError(
+            f"--name {name!r}: expected up to 64 letters, digits or - _ . + (no spaces)"
+        )
+    meta = store.get_meta("validation")
+    top = (meta.get("top") if isinstance(meta, dict) else None) if top is None else top
+    top = config["validation"]["top"] if top is None else top
+    steps = config["validation"]["steps"]
+    counts, rows = {}, []
+    for label in config.algorithms:
+        entries = store.hall_of_fame(label, top=top)
+        counts[label] = len(entries)
+        if entries and progress:
+            progress(f"validating {len(entries)} entries of {label} from {len(arena.poses)} poses")
+        if entries:
+            rows += _rows(config, arena, robot, label, entries, steps)
+    description = {
+        "arena": arena.name,
+        "arena_given": arena_name,
+        "robot": robot_name or config["robot"],
+        "poses": poses or "reference",
+        "pose_count": len(arena.poses),
+        "top": top,
+        "steps": steps,
+        "counts": counts,
+        "hall_of_fame": hall_of_fame_fingerprint(store, top),
+    }
+    with store.db:
+        store.db.execute(_NAMED_SCHEMA)  # an older database gains the table here
+        store.db.execute(f"DELETE FROM {NAMED_TABLE} WHERE name = ?", (name,))
+        store.db.executemany(
+            f"INSERT INTO {NAMED_TABLE} VALUES (?,?,?,?)", [(name, *row) for row in rows]
+        )
+        store.db.execute(
+            "INSERT OR REPLACE INTO meta VALUES (?, ?)",
+            (f"validation:{name}", json.dumps(description)),
+        )
+    return name, counts
+
+
+def named_validations(store: Store) -> dict[str, dict[str, Any]]:
+    """Each named validation's description, by name ({} for a database from before them)."""
+    rows = store.db.execute(
+        "SELECT key, value FROM meta WHERE key LIKE 'validation:%' ORDER BY key"
+    ).fetchall()
+    return {key.partition(":")[2]: json.loads(value) for key, value in rows}
+
+
+def named_validation(store: Store, name: str, label: str) -> list[tuple[int, float]]:
+    """(entry id, mean fitness over the poses) of `label`'s entries in the named
+    validation, best first (empty when the database has none)."""
+    tables = {r[0] for r in store.db.execute("SELECT name FROM sqlite_master")}
+    if NAMED_TABLE not in tables:
+        return []
+    return store.db.execute(
+        f"SELECT v.entry_id, AVG(v.fitness) FROM {NAMED_TABLE} v JOIN hall_of_fame h"
+        " USING (entry_id) JOIN runs r USING (run_id) WHERE v.name = ? AND r.algorithm = ?"
+        " GROUP BY v.entry_id ORDER BY AVG(v.fitness) DESC",
+        (name, label),
+    ).fetchall()
