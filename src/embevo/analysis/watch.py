@@ -251,7 +251,23 @@ def _read(view: View, member: Member) -> None:
                 )
             )
             run.read_to = run.slots_done
+        if member.hil:  # runs join one at a time, each with its own length
+            _hil_plan(member, db)
     view.events.extend(event[1:] for event in sorted(new)[-EVENTS:])  # oldest first
+
+
+def _hil_plan(member: Member, db: sqlite3.Connection) -> None:
+    """A HIL folder's plan is its runs so far, each of the slots its settings asked for."""
+    import json
+
+    asked = {}
+    for key, value in db.execute("SELECT key, value FROM meta WHERE key LIKE 'hil-run:%'"):
+        try:
+            asked[int(key.partition(":")[2])] = int(json.loads(value)["settings"]["slots"])
+        except (ValueError, KeyError, TypeError):
+            continue
+    member.planned_runs = len(member.runs)
+    member.planned_slots = sum(asked.get(run_id, member.slots) for run_id in member.runs)
 
 
 def refresh(view: View) -> None:
