@@ -2,6 +2,7 @@
 
 import hashlib
 import io
+import os
 import subprocess
 import sys
 import time
@@ -132,3 +133,31 @@ def test_bad_interval_is_refused(value, capsys):
     with pytest.raises(SystemExit):
         main(["watch", "somewhere", "--interval", value])
     assert "expected a positive number of seconds" in capsys.readouterr().err
+
+
+def test_ctrl_c_ends_it_quietly(tmp_path):
+    import signal
+
+    from embevo.experiment.lock import FolderLock
+
+    folder = tmp_path / "held"
+    with new_experiment(folder, validate(SMALL)):
+        pass
+    lock = FolderLock(folder)  # a writer (this test) holds it: the view waits
+    try:
+        watcher = subprocess.Popen(
+            [sys.executable, "-m", "embevo.cli.main", "watch", str(folder), "--interval", "0.1"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "COLUMNS": "200"},
+        )
+        time.sleep(2.0)
+        assert watcher.poll() is None  # still watching a locked, unfinished run
+        watcher.send_signal(signal.SIGINT)
+        out, err = watcher.communicate(timeout=20)
+    finally:
+        lock.release()
+    assert watcher.returncode == 0 and err == ""
+    assert "running, 0 of 1,200 slots done" in out
+    assert out.rstrip().endswith("not finished (0 of 1,200 slots done)")
