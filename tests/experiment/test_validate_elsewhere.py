@@ -59,6 +59,7 @@ def test_the_default_place_under_a_name_is_the_papers_validation_and_leaves_it(f
         assert store.get_meta("validation") == meta
         described = named_validations(store)["again"]
     assert described["arena"] == "maze" and described["poses"] == "reference"
+    assert described["arena_file"] is None  # the experiment's stored copy
     assert described["top"] == 3 and described["counts"] == {"online": 3, "restart": 3}
 
 
@@ -72,6 +73,9 @@ def test_random_poses_are_reproducible_and_named_by_default(folder):
         ).fetchall()
         paper = current_validation(store, "restart")
     assert [p for (p,) in poses] == [f"random-{k}" for k in range(4)]
+    with Store(folder) as store:
+        source = named_validations(store)["open-random4"]["arena_file"]
+    assert source["path"] is None and len(source["sha256"]) == 64  # a shipped arena
     assert main([*argv, "--name", "twice"]) == 0
     with Store(folder) as store:
         assert named_validation(store, "twice", "restart") == first  # same seed, same poses
@@ -109,3 +113,16 @@ def test_bad_options_are_one_line_errors(folder, args, message, capsys):
     assert main(["validate", str(folder), *args]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
+
+
+def test_an_arena_file_is_recorded_by_path_and_digest(folder, tmp_path):
+    from importlib import resources
+
+    copy = tmp_path / "my-maze.toml"
+    copy.write_text((resources.files("embevo.sim") / "arenas" / "maze.toml").read_text())
+    assert main(["validate", str(folder), "--arena", str(copy), "--name", "file", "--quiet"]) == 0
+    with Store(folder) as store:
+        source = named_validations(store)["file"]["arena_file"]
+        same = named_validation(store, "file", "online")  # the maze itself: the paper's values
+        assert same == store.validation("online")
+    assert source["path"] == str(copy.resolve()) and len(source["sha256"]) == 64

@@ -301,6 +301,7 @@ def validate_elsewhere(
     description = {
         "arena": arena.name,
         "arena_given": arena_name,
+        "arena_file": _arena_file(arena_name),
         "robot": robot_name or config["robot"],
         "poses": poses or "reference",
         "pose_count": len(arena.poses),
@@ -320,6 +321,19 @@ def validate_elsewhere(
             (f"validation:{name}", json.dumps(description)),
         )
     return name, counts
+
+
+def _arena_file(name: str | None) -> dict[str, Any] | None:
+    """Which arena a named validation ran in: its file's path and digest (None for the
+    experiment's stored copy; the path None for a shipped arena)."""
+    import hashlib
+
+    from embevo.experiment.provenance import _arena_source
+
+    if name is None:
+        return None
+    path, content, _ = _arena_source(name)
+    return {"path": path, "sha256": hashlib.sha256(content.encode("utf-8")).hexdigest()}
 
 
 def named_validations(store: Store) -> dict[str, dict[str, Any]]:
