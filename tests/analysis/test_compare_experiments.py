@@ -108,3 +108,27 @@ def test_one_algorithm_alone_is_nothing_to_compare(tmp_path, capsys):
         execute(store)
     assert main(["compare", str(tmp_path / "one"), "--out", str(tmp_path / "c")]) == 2
     assert "nothing to compare" in capsys.readouterr().err
+
+
+def test_a_sweeps_cells_are_rows_and_its_seeds_the_replicates(folders, tmp_path):
+    config = tmp_path / "tiny.toml"
+    config.write_text(
+        'name = "tiny"\nseed = 3\narena = "field"\nruns = 3\nslots = 40\nrecovery_steps = 2\n'
+        "evaluation_steps = 5\n[validation]\ntop = 2\nsteps = 5\n"
+        '[algorithms.online]\ntype = "online"\n[algorithms.restart]\ntype = "restart"\n'
+    )
+    sweep = tmp_path / "sweep"
+    argv = ["sweep", str(config), "--grid", "slots=30,40", "--seeds", "2", "--out", str(sweep)]
+    assert main(argv) == 0
+    rows = ce.compare(ce.gather([folders[0], sweep], ["a", "grid"]))["groups"]
+    names = [(r["experiment"], r["algorithm"], r["seeds"], r["runs"]) for r in rows[2:]]
+    assert names == [
+        ("grid [slots=30]", "online", 2, 6),
+        ("grid [slots=30]", "restart", 2, 6),
+        ("grid [slots=40]", "online", 2, 6),
+        ("grid [slots=40]", "restart", 2, 6),
+    ]
+    for row in rows[2:]:  # seed 3 is a's too: compared on it, paired
+        against = row["against_first"]
+        assert against["same_seeds"] and against["seeds_paired"] == 1
+        assert row["validated"] == 2 * 2  # the best 2 of each seed's hall of fame

@@ -161,3 +161,42 @@ def test_ctrl_c_ends_it_quietly(tmp_path):
     assert watcher.returncode == 0 and err == ""
     assert "running, 0 of 1,200 slots done" in out
     assert out.rstrip().endswith("not finished (0 of 1,200 slots done)")
+
+
+TINY = """name = "tiny"
+seed = 3
+arena = "field"
+runs = 1
+slots = 10
+recovery_steps = 2
+evaluation_steps = 5
+[validation]
+top = 1
+steps = 5
+[algorithms.online]
+type = "online"
+[algorithms.restart]
+type = "restart"
+"""
+
+
+def test_a_sweep_shows_each_experiment_and_counts_those_not_started(tmp_path, monkeypatch):
+    import shutil
+
+    config, folder = tmp_path / "tiny.toml", tmp_path / "sweep"
+    config.write_text(TINY)
+    argv = ["sweep", str(config), "--grid", "slots=10,20", "--seeds", "2", "--out", str(folder)]
+    assert main(argv) == 0
+    console, out = _console()
+    view = live.watch(folder, console=console)
+    assert view.finished and view.frames == 1 and view.done == view.planned == 2 * 2 * 30
+    text = out.getvalue()
+    for cell in ("slots=10 seed 3", "slots=10 seed 4", "slots=20 seed 3", "slots=20 seed 4"):
+        assert f"│ {cell} │ online" in text and f"│ {cell} │ restart" in text
+    shutil.rmtree(folder / "cells" / "0001" / "seed-4")  # as if not started yet
+    monkeypatch.setattr(live, "GRACE", 0.0)
+    console, out = _console()
+    view = live.watch(folder, console=console, interval=0.05)
+    assert not view.finished and view.planned == 120 and view.done == 80
+    assert "not running, 80 of 120 slots done (67%)" in out.getvalue()
+    assert "│ slots=20 seed 4 │ -" in out.getvalue() and "not started" in out.getvalue()
