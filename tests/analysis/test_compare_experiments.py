@@ -118,7 +118,18 @@ def test_a_sweeps_cells_are_rows_and_its_seeds_the_replicates(folders, tmp_path)
         '[algorithms.online]\ntype = "online"\n[algorithms.restart]\ntype = "restart"\n'
     )
     sweep = tmp_path / "sweep"
-    argv = ["sweep", str(config), "--grid", "slots=30,40", "--seeds", "2", "--out", str(sweep)]
+    argv = [
+        "sweep",
+        str(config),
+        "--grid",
+        "slots=30,40",
+        "--seeds",
+        "2",
+        "--out",
+        str(sweep),
+        "--jobs",
+        "1",
+    ]
     assert main(argv) == 0
     rows = ce.compare(ce.gather([folders[0], sweep], ["a", "grid"]))["groups"]
     names = [(r["experiment"], r["algorithm"], r["seeds"], r["runs"]) for r in rows[2:]]

@@ -185,7 +185,18 @@ def test_a_sweep_shows_each_experiment_and_counts_those_not_started(tmp_path, mo
 
     config, folder = tmp_path / "tiny.toml", tmp_path / "sweep"
     config.write_text(TINY)
-    argv = ["sweep", str(config), "--grid", "slots=10,20", "--seeds", "2", "--out", str(folder)]
+    argv = [
+        "sweep",
+        str(config),
+        "--grid",
+        "slots=10,20",
+        "--seeds",
+        "2",
+        "--out",
+        str(folder),
+        "--jobs",
+        "1",
+    ]
     assert main(argv) == 0
     console, out = _console()
     view = live.watch(folder, console=console)
