@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the algorithms of several experiments in one table and one figure",
         description="Compare the algorithms of several experiments (single experiments, "
         "reproduce or sweep folders) with the report's statistics: runs as the units, seeds "
-        "as replicates, 95%% CIs of each against the first. Writes compare.md, compare.json "
+        "as replicates, 95% CIs of each against the first. Writes compare.md, compare.json "
         "and compare.png.",
     )
     p.add_argument("dirs", nargs="+", metavar="DIR", help="experiment, reproduce or sweep folders")
