@@ -177,10 +177,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from embevo.cli import elsewhere
     from embevo.experiment.store import Store
     from embevo.experiment.validate import validate_experiment
 
     allow_plugins(args)
+    if elsewhere.wanted(args):  # a named validation, beside the paper's
+        return elsewhere.cmd_validate_elsewhere(args)
 
     with Store(_usable(args.dir)) as store, _readable(store):
         runs = store.runs()
@@ -611,6 +614,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     add_plugins(p)
+    from embevo.cli.elsewhere import add_arguments
+
+    add_arguments(p)
     p.set_defaults(func=cmd_validate)
 
     p = subparsers.add_parser("plot", help="draw the paper's figures of an experiment")
