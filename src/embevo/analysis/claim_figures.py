@@ -163,25 +163,40 @@ def _lines(
     return _save(fig, path)
 
 
-def _heatmap(
-    sweep: dict[str, Any], keys: list[str], claim: str, field: str, label: str, path: Path
-) -> Path:
+def heatmap_cells(
+    sweep: dict[str, Any], keys: list[str], claim: str, field: str
+) -> tuple[np.ma.MaskedArray, list[list[str]]]:
+    """A claim's field over a two-key grid, masked where the cell has no value or is
+    inconclusive (no result to paint), and each cell's text (value, CI, verdict)."""
     rows, cols = sweep["grid"][keys[0]], sweep["grid"][keys[1]]
     grid = np.full((len(rows), len(cols)), np.nan)
+    undecided = np.ones(grid.shape, dtype=bool)
     marks = [["" for _ in cols] for _ in rows]
     for cell in sweep["cells"]:
         i, j = rows.index(cell["params"][keys[0]]), cols.index(cell["params"][keys[1]])
         c = cell["claims"][claim]
         if c[field] is not None:
             grid[i, j] = c[field]
+            undecided[i, j] = c["verdict"] == "inconclusive"
             marks[i][j] = (
                 f"{c[field]:.2f}\n[{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}]\n{c['verdict']}"
             )
+    return np.ma.masked_where(undecided | ~np.isfinite(grid), grid), marks
+
+
+def _heatmap(
+    sweep: dict[str, Any], keys: list[str], claim: str, field: str, label: str, path: Path
+) -> Path:
+    rows, cols = sweep["grid"][keys[0]], sweep["grid"][keys[1]]
+    shown, marks = heatmap_cells(sweep, keys, claim, field)
+    grid = shown.filled(np.nan)
     fig, ax = plt.subplots(figsize=(max(5.5, 2.2 + 1.5 * len(cols)), 1.8 + 0.9 * len(rows)))
-    finite = grid[np.isfinite(grid)]
+    finite = shown.compressed()
     centre = 1.0 if claim == "larger_hall_of_fame" else 0.0
     span = float(np.max(np.abs(finite - centre))) if finite.size else 1.0
-    image = ax.imshow(grid, cmap="RdBu", vmin=centre - span, vmax=centre + span, aspect="auto")
+    # An inconclusive cell is no result: it is painted grey, off the colour scale.
+    cmap = plt.get_cmap("RdBu").with_extremes(bad="0.85")
+    image = ax.imshow(shown, cmap=cmap, vmin=centre - span, vmax=centre + span, aspect="auto")
     for i in range(len(rows)):
         for j in range(len(cols)):
             dark = np.isfinite(grid[i, j]) and abs(grid[i, j] - centre) > 0.6 * span
@@ -199,5 +214,6 @@ def _heatmap(
     ax.set_xlabel(keys[1])
     ax.set_ylabel(keys[0])
     ax.set_title(f"{claim}: {label}, 95% CI, verdict", fontsize=9)
-    fig.colorbar(image, ax=ax)
+    bar = fig.colorbar(image, ax=ax)
+    bar.set_label(f"{label}\n(decided cells; grey: inconclusive)", fontsize=8)
     return _save(fig, path)

@@ -138,6 +138,17 @@ def fitness_label(config: Any, what: str = "champion fitness") -> str:
     return f"{what}\n(sum over {steps:,} steps of {config['fitness']})"
 
 
+def validation_label(config: Any) -> str:
+    """The validation fitness's axis label: a mean over the poses of sums over their steps."""
+    steps = config["validation"]["steps"]
+    if config.data.get("fitness", "obstacle-avoidance") == "obstacle-avoidance":
+        return (
+            f"validation fitness (mean over the poses of the sum over {steps:,} steps,"
+            f" max {steps:,})"
+        )
+    return f"validation fitness (mean over the poses of the sum over {steps:,} steps)"
+
+
 def learning_curves_figure(
     config: Any,
     per_seed: dict[int, dict[str, Curves]],

@@ -125,7 +125,9 @@ def validation_density_figure(store: Store, labels: list[str], path: Path) -> Pa
     if not drawn:
         plt.close(fig)
         return None
-    ax.set_xlabel("validation fitness (mean over the reference poses)")
+    from embevo.analysis.learning_curves import validation_label
+
+    ax.set_xlabel(validation_label(store.config()))
     ax.set_ylabel("density")
     ax.legend()
     return _save(fig, path)
