@@ -27,6 +27,7 @@ import numpy as np
 from embevo.hil import protocol as P
 from embevo.hil.host import BoardTimeout, Transport
 from embevo.hil.microbit.firmware import INSTALL
+from embevo.parameters import CONTROLLER_KEYS, RECOVERY, TOP_LEVEL, defaults
 
 VERSION = "mb3"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
@@ -74,21 +75,16 @@ SCROLL = 60.0  # seconds to wait for the REPL after the error
 QUIET = 0.3  # seconds without a line from the board: its REPL waits at its prompt
 BOOT = 30.0  # seconds to wait for the board's HELLO after INSTALL
 TYPED, TYPING = 16, 0.02  # INSTALL goes to the REPL 16 bytes at a time, 20 ms apart
-# The INIT parameters the board takes, and the core's defaults of those it does not.
+# The INIT parameters the board takes, and the core's defaults (the parameter table's) of
+# those it does not: it runs them at these.
 TAKES = ("n_genes", "seed", "hall_of_fame_size", "restart_after")
+_CORE = defaults("restart")  # (1+1)-online's parameters and the restart's
 DEFAULTS = {
-    "gene_min": -4.0,
-    "gene_max": 4.0,
-    "sigma_init": 1.0,
-    "sigma_min": 0.01,
-    "sigma_max": 4.0,
-    "p_reevaluate": 0.2,
-    "reevaluation": "overwrite",
-    "bounds": "bounce",
-    "restart_sigma": "init",
-    "recovery": "always",
-    "controller": "perceptron",
+    **{name: value for name, value in _CORE.items() if name not in TAKES},
+    "recovery": RECOVERY.default,
+    "controller": CONTROLLER_KEYS[0].default,
 }
+_STEPS = {k.name: str(k.default) for k in TOP_LEVEL if k.name.endswith("_steps")}
 ALGORITHMS = ("online", "restart")  # the board's (INIT says o or r)
 
 
@@ -283,12 +279,17 @@ class CompactLink(Transport):
             )
         if int(params.get("n_genes", (int(n_in) + 1) * int(n_out))) != (int(n_in) + 1) * int(n_out):
             raise P.ProtocolError("n_genes must be (n_in + 1) * n_out for the micro:bit board")
-        restart = params.get("restart_after", "7") if algorithm == "restart" else "-"
-        seed = int(params.get("seed", "0"))  # in hex: the experiment's 64-bit seeds are long
+        restart = (
+            params.get("restart_after", str(_CORE["restart_after"]))
+            if algorithm == "restart"
+            else "-"
+        )
+        seed = int(params.get("seed", str(_CORE["seed"])))  # in hex: 64-bit seeds are long
         return (
             f"INIT {VERSION} {n_in} {n_out} {algorithm[0]} {slots} {step} {seed:x}"
-            f" {params.get('hall_of_fame_size', '-')} {params.get('recovery_steps', '60')}"
-            f" {params.get('evaluation_steps', '60')} {restart}"
+            f" {params.get('hall_of_fame_size', '-')}"
+            f" {params.get('recovery_steps', _STEPS['recovery_steps'])}"
+            f" {params.get('evaluation_steps', _STEPS['evaluation_steps'])} {restart}"
         )
 
     def _unless_not_installed(self, line: bytes) -> bytes:
