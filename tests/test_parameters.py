@@ -152,3 +152,30 @@ def test_compare_names_any_two_labels_and_keeps_the_defaults_without_the_paper_s
     assert validate(chosen.to_dict())["compare"] == chosen["compare"]  # the database's copy
     with pytest.raises(EmbevoError, match=r"'compare.challenger' .* got 'restart' \(its default\)"):
         validate({**two, "compare": {"baseline": "mine"}})
+
+
+def test_embevo_new_writes_the_table_s_defaults() -> None:
+    from embevo.experiment.templates import render, toml_value
+
+    text = render("quick")
+    for kind in ("online", "restart"):
+        block = text[text.index(f"[algorithms.{kind}]") :]
+        for name, key in P.algorithm_parameters(kind).items():
+            if name in P.SET_BY_EXPERIMENT or name == "restart_after":  # the paper's, written
+                continue
+            shown = "(unset)" if key.default is None else toml_value(key.default)
+            assert f"# {name} = {shown}\n" in block, name
+    paper = P.PARAMETERS["restart_after"].default  # the paper's protocol writes it out
+    assert f"restart_after = {paper}\n" in text[text.index("[algorithms.restart]") :]
+
+
+def test_the_hil_help_states_the_table_s_defaults(capsys: pytest.CaptureFixture[str]) -> None:
+    from embevo.cli.main import main
+
+    with pytest.raises(SystemExit):
+        main(["hil", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    top = {k.name: k.default for k in P.TOP_LEVEL}
+    for option, name in (("--slots", "slots"), ("--seed", "seed"), ("--arena", "arena")):
+        at = text.index(f"{option} {name.upper()} ")
+        assert f"({top[name]}" in text[at : at + 80], option

@@ -476,15 +476,15 @@ COMPARE = [
         "baseline",
         str,
         "online",
-        "The label of the algorithm the claims compare against (the paper's (1+1)-online).",
-        name_like=True,
+        "A label of [algorithms]: the algorithm the claims compare against (the paper's"
+        " (1+1)-online).",
     ),
     Key(
         "challenger",
         str,
         "restart",
-        "The label of the algorithm the claims are about (the paper's (1+1)-restart-online).",
-        name_like=True,
+        "A label of [algorithms]: the algorithm the claims are about (the paper's"
+        " (1+1)-restart-online).",
     ),
 ]
 

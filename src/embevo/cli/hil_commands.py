@@ -28,12 +28,17 @@ BOARD_ALGORITHMS = ("restart", "online", "mu-plus-one")
 HALL_OF_FAME = 4  # the hall of fame of a run made without CONFIG (a board's heap keeps it)
 
 
+def config_defaults() -> dict[str, Any]:
+    """The top-level config keys' defaults (the parameter table's), which the help states."""
+    from embevo.parameters import TOP_LEVEL
+
+    return {k.name: k.default for k in TOP_LEVEL}
+
+
 def add_run_options(parser: argparse.ArgumentParser, *, board: str) -> Any:
     """CONFIG, --set and the run's options, shared by `embevo hil` and `embevo thymio`: the
     same names, each default the config's. Returns the group, for the command's own options."""
-    from embevo.experiment.config import TOP_LEVEL
-
-    default = {k.name: k.default for k in TOP_LEVEL}
+    default = config_defaults()
     parser.add_argument(
         "config",
         nargs="?",
@@ -172,11 +177,16 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--baud", type=int, default=115200, help="serial baud rate (115200)")
     run = add_run_options(p, board="kept on the board")
-    run.add_argument("--arena", help="arena name or file (maze)")
-    run.add_argument("--robot", help="robot preset (paper-sim; `embevo robots`)")
-    run.add_argument("--start", help="'random' or an arena pose name (random)")
-    run.add_argument("--sensor-noise", type=float, help="as in a config (0)")
-    run.add_argument("--motor-noise", type=float, help="as in a config (0)")
+    default = config_defaults()
+    run.add_argument("--arena", help=f"arena name or file ({default['arena']})")
+    run.add_argument("--robot", help=f"robot preset ({default['robot']}; `embevo robots`)")
+    run.add_argument("--start", help=f"'random' or an arena pose name ({default['start']})")
+    run.add_argument(
+        "--sensor-noise", type=float, help=f"as in a config ({default['sensor_noise']:g})"
+    )
+    run.add_argument(
+        "--motor-noise", type=float, help=f"as in a config ({default['motor_noise']:g})"
+    )
     p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for an answer (2)")
     p.add_argument("--retries", type=int, default=3, help="asks again before giving up (3)")
     add_folder_options(

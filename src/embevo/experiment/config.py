@@ -451,10 +451,10 @@ def paper_config(**changes: Any) -> ExperimentConfig:
     """The paper's protocol (docs/algorithms.md, section 6): both algorithms, 14 runs x 600 slots."""
     raw: dict[str, Any] = {
         "name": "paper",
-        "seed": 2009,
+        "seed": 2009,  # the paper's year, the default root seed
         "algorithms": {
             "online": {"type": "online"},
-            "restart": {"type": "restart", "restart_after": 7},
+            "restart": {"type": "restart", "restart_after": PARAMETERS["restart_after"].default},
         },
     }
     raw.update(changes)

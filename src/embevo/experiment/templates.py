@@ -1,9 +1,10 @@
 """Configs to start from: `embevo new FILE.toml --from NAME` writes one, commented.
 
 Each template is a small set of values (the rest are the schema's defaults); the file is
-written from the schema of `embevo.experiment.config`, every key with its meaning as a
-comment, so it runs as written and says what each key does. An algorithm's parameters
-that the template leaves at their defaults are written commented out, with their default.
+written from the schema (the parameter table, `embevo.parameters`), every key with its
+meaning as a comment, so it runs as written and says what each key does. An algorithm's
+parameters that the template leaves at their defaults are written commented out, with their
+default (the table's).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from embevo.errors import EmbevoError
+from embevo.parameters import ALGORITHM_PARAMETERS, PARAMETERS, algorithm_parameters
 
 
 @dataclass(frozen=True)
@@ -24,9 +26,10 @@ class Template:
     values: dict[str, Any]  # config values besides the schema's defaults
 
 
+# The paper's restart_after is the default; it is written out, as the paper's protocol.
 _PAPER_ALGORITHMS = {
     "online": {"type": "online"},
-    "restart": {"type": "restart", "restart_after": 7},
+    "restart": {"type": "restart", "restart_after": PARAMETERS["restart_after"].default},
 }
 
 TEMPLATES: dict[str, Template] = {
@@ -139,7 +142,6 @@ def _key_lines(key: Any, value: Any, *, commented: bool = False) -> list[str]:
 
 def render(name: str) -> str:
     """The commented TOML text of template `name`."""
-    from embevo.core.registry import ALGORITHMS
     from embevo.experiment import config as schema
 
     if name not in TEMPLATES:
@@ -163,24 +165,26 @@ def render(name: str) -> str:
     lines += ["[validation]"]
     for key in schema.VALIDATION:
         lines += _key_lines(key, checked["validation"][key.name])
+    lines += ["", "[compare]"]
+    compared = checked["compare"]
+    paper = all(label in checked.algorithms for label in compared.values())
+    for key in schema.COMPARE:  # commented out where the labels are not the template's
+        lines += _key_lines(key, compared[key.name], commented=not paper)
     for label, spec in checked.algorithms.items():
         given = values["algorithms"][label]
         lines += ["", f"[algorithms.{label}]"]
         for key in schema.ALGORITHM_KEYS:
             if key.name == "type" or key.name in given:
                 lines += _key_lines(key, spec[key.name])
-        cls = ALGORITHMS.get(spec["type"])
-        if cls is None:
+        if spec["type"] not in ALGORITHM_PARAMETERS:  # a peer's or a user's class
             continue
-        defaults = cls().get_params()
-        for param in cls.param_names:
+        for param, key in algorithm_parameters(spec["type"]).items():
             if param in schema.SET_BY_EXPERIMENT:
                 continue
-            key = schema.PARAMETERS.get(param, schema.Key(param, object, None, "A parameter."))
             if param in given:
                 lines += _key_lines(key, given[param])
             else:
-                lines += _key_lines(key, defaults.get(param), commented=True)
+                lines += _key_lines(key, key.default, commented=True)
     return "\n".join(lines) + "\n"
 
 
