@@ -403,37 +403,10 @@ PARAMETERS = {
 }
 
 
-# Each core algorithm's parameters, in its constructor's order (`param_names`).
-_ONE_PLUS_ONE = (
-    "n_genes",
-    "seed",
-    "gene_min",
-    "gene_max",
-    "sigma_init",
-    "sigma_min",
-    "sigma_max",
-    "p_reevaluate",
-    "reevaluation",
-    "bounds",
-    "hall_of_fame_size",
-)
+# Each core algorithm's parameters, in its constructor's order: the names are the core's own
+# (`param_names`, which its `get_params()` needs on a board too); their keys are above.
 ALGORITHM_PARAMETERS: dict[str, tuple[str, ...]] = {
-    "online": _ONE_PLUS_ONE,
-    "restart": (*_ONE_PLUS_ONE, "restart_after", "restart_sigma"),
-    "mu-plus-one": (
-        "n_genes",
-        "seed",
-        "gene_min",
-        "gene_max",
-        "mu",
-        "rho",
-        "sigma_init",
-        "sigma_min",
-        "sigma_max",
-        "bounds",
-        "hall_of_fame_size",
-    ),
-    "medea": ("n_genes", "seed", "gene_min", "gene_max", "sigma", "bounds", "hall_of_fame_size"),
+    kind: cls.param_names for kind, cls in ALGORITHMS.items()
 }
 
 
@@ -576,38 +549,6 @@ def schema_markdown() -> str:
     lines.extend(SECURITY)
     lines.append("")
     return "\n".join(lines)
-
-
-# The rule of `embevo.plugins` and the other guards, as docs/config.md states them.
-SECURITY = [
-    "## Security",
-    "",
-    'A config may name code of its own: `type = "module:Class"` and `fitness = "module:function"`.',
-    "Importing a module runs it, so embevo imports such a module only where you chose it:",
-    "",
-    "- from an installed package or a folder on `PYTHONPATH`,",
-    "- from the folder of a script you run (`python my_script.py` calling",
-    '  `gymnasium.make("embevo/Maze-v0", fitness="my_task:score")`: its code runs already), or',
-    "- from a folder you name: `--plugins DIR` (repeatable; `run`, `sweep`, `validate`, `report`,",
-    "  `plot`) or the environment variable `EMBEVO_PLUGINS` (folders separated by `:`).",
-    "",
-    "Never from the working folder, the config's folder or a results folder unless you name",
-    "it (even when `python -m embevo` puts the working folder on Python's path). The worker",
-    "processes and the local Ray that a command starts follow the same rule.",
-    "",
-    "Commands that only read results import nothing: `export` and `plot` never run a config's",
-    "code (`plot` skips a trajectory figure that needs a fitness of the config's own), nor do",
-    "`validate` and `report` unless they must run the fitness to validate; `run --resume` and",
-    "`sweep --resume` must build the algorithms. A command that must run code it may not",
-    "import refuses in one line, naming the module, where it is and how to allow it:",
-    "`fitness 'pwn:score': module 'pwn' is in /home/me/downloads, a folder embevo imports code",
-    "from only when named (it runs the module): if you trust it, give --plugins",
-    "/home/me/downloads or set EMBEVO_PLUGINS=/home/me/downloads`.",
-    "",
-    "A results database (`results.sqlite`) that is a symbolic link is refused: an experiment's",
-    "database is a file of its own folder. A local Ray (`--backend ray`) listens on 127.0.0.1",
-    "only, without its dashboard.",
-]
 
 
 # The rule of `embevo.plugins` and the other guards, as docs/config.md states them.
