@@ -20,6 +20,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from embevo.hil.protocol import BoardLied, printable
+from embevo.parameters import PARAMETERS
+
+# The core's defaults (the parameter table's) of the parameters that bound a board's values.
+CORE_DEFAULTS = {
+    k: PARAMETERS[k].default for k in ("gene_min", "gene_max", "sigma_min", "sigma_max")
+}
 
 KINDS = ("initial", "challenger", "reevaluation")
 EVENTS = ("initial", "adopted", "rejected", "reevaluated", "restart")
@@ -43,16 +49,16 @@ class Limits:
 
 def limits_for(settings: Any) -> Limits:
     """The limits of a `HilSettings` run (its algorithm's parameters, or the core's defaults)."""
-    params = settings.algorithm_params()
+    params = {**CORE_DEFAULTS, **settings.algorithm_params()}
     return Limits(
         slots=settings.slots,
         evaluation_steps=settings.evaluation_steps,
         n_genes=int(params["n_genes"]),
         n_outputs=settings.shape()[1],
-        gene_min=float(params.get("gene_min", -4.0)),
-        gene_max=float(params.get("gene_max", 4.0)),
-        sigma_min=float(params.get("sigma_min", 0.01)),
-        sigma_max=float(params.get("sigma_max", 4.0)),
+        gene_min=float(params["gene_min"]),
+        gene_max=float(params["gene_max"]),
+        sigma_min=float(params["sigma_min"]),
+        sigma_max=float(params["sigma_max"]),
         hall_of_fame_size=settings.hall_of_fame_size,
     )
 
