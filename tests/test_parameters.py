@@ -111,8 +111,14 @@ def test_the_robot_template_s_parameters_are_the_table_s_defaults() -> None:
     from embevo.hil import robot_template
 
     table = P.defaults("restart")
+    top = {k.name: k.default for k in P.TOP_LEVEL}
     assert robot_template.PARAMS["restart_after"] == table["restart_after"]
     assert robot_template.PARAMS["n_genes"] == table["n_genes"]
+    assert robot_template.PARAMS["seed"] == top["seed"]
+    assert top["slots"] == robot_template.SLOTS
+    text = inspect.getsource(robot_template)
+    steps = f"recovery_steps={top['recovery_steps']}, evaluation_steps={top['evaluation_steps']}"
+    assert steps in text
 
 
 def test_the_api_docs_state_the_table_s_defaults() -> None:
@@ -179,3 +185,33 @@ def test_the_hil_help_states_the_table_s_defaults(capsys: pytest.CaptureFixture[
     for option, name in (("--slots", "slots"), ("--seed", "seed"), ("--arena", "arena")):
         at = text.index(f"{option} {name.upper()} ")
         assert f"({top[name]}" in text[at : at + 80], option
+
+
+def test_the_micro_bit_board_s_constants_are_the_table_s_defaults() -> None:
+    """The board's code (micro:bit, no table, no core) writes the defaults it runs as
+    literals where they are used: they must be the table's."""
+    from pathlib import Path
+
+    import embevo.hil.microbit as microbit
+
+    board = Path(microbit.__file__).parent / "board"
+    d = P.defaults("restart")
+    span = d["gene_max"] - d["gene_min"]
+    expected = {
+        "make.py": [
+            f"p_reevaluate = {d['p_reevaluate']!r}\n",
+            f"sigma = {d['sigma_init']!r}  # sigma_init\n",
+            f"champion[g] = {d['gene_min']!r} + {span!r} * rnd()",
+        ],
+        "tell.py": [
+            f"sigma = {d['sigma_min']!r}  # sigma_min\n",
+            f"min(2.0 * sigma, {d['sigma_max']!r})  # sigma_max\n",
+            f"champion[g] = {d['gene_min']!r} + {span!r} * rnd()",
+        ],
+        "ask.py": [f'x < {d["gene_min"]!r} or x > {d["gene_max"]!r}:  # bounds "bounce"'],
+    }
+    assert (d["restart_sigma"], d["reevaluation"], d["bounds"]) == ("init", "overwrite", "bounce")
+    for name, lines in expected.items():
+        text = (board / name).read_text()
+        missing = [line for line in lines if line not in text]
+        assert missing == [], f"board/{name} lacks {missing}"
