@@ -18,6 +18,7 @@ from typing import Any
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 from embevo.experiment.algorithms import is_external
+from embevo.experiment.config_page import schema_markdown as schema_markdown
 from embevo.parameters import ALGORITHM_KEYS as ALGORITHM_KEYS
 from embevo.parameters import COMPARE as COMPARE
 from embevo.parameters import CONTROLLER_KEYS as CONTROLLER_KEYS
@@ -36,7 +37,6 @@ from embevo.parameters import TOP_LEVEL as TOP_LEVEL
 from embevo.parameters import VALIDATION as VALIDATION
 from embevo.parameters import Key as Key
 from embevo.parameters import number as number
-from embevo.parameters import schema_markdown as schema_markdown
 
 
 @dataclass(frozen=True)
