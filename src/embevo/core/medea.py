@@ -45,6 +45,7 @@ class MEDEA:
     reevaluations = 0
 
     get_params = OnePlusOneOnline.get_params
+    take_closed = OnePlusOneOnline.take_closed
 
     def __init__(
         self,

@@ -304,6 +304,13 @@ class OnePlusOneOnline:
         """End the run: close the reigning hall-of-fame entry with "end"."""
         self._close("end")
 
+    def take_closed(self):
+        # Hand over the closed entries (best first) and forget them: the algorithm never
+        # reads them again, so the run goes on the same; the caller keeps them.
+        closed = self._hall
+        self._hall = []
+        return closed
+
     # -- the hall of fame ------------------------------------------------------------
 
     def _close(self, reason):

@@ -52,6 +52,7 @@ class MuPlusOneOnline:
     _proposal = None  # a genome offered by another robot: see `island.propose`
 
     get_params = OnePlusOneOnline.get_params
+    take_closed = OnePlusOneOnline.take_closed
 
     def __init__(
         self,

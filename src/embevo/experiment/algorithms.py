@@ -36,11 +36,21 @@ from typing import Any
 
 import numpy as np
 
+from embevo.contract import (
+    ENDED_END,
+    ENDED_REPLACED,
+    ENDED_RESTART,
+    EVENTS,
+    KIND_CHALLENGER,
+    KIND_INITIAL,
+    OPENS_REIGN,
+    REEVALUATES,
+    RESTART,
+)
 from embevo.core.online import HallOfFameEntry
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 
-EVENTS = ("initial", "adopted", "rejected", "reevaluated", "restart")
 PEERS = {"cma-es": "embevo.peers.cma_es:CMAES", "nevergrad": "embevo.peers.nevergrad_opt:Nevergrad"}
 NEEDS_BUDGET = ("nevergrad",)  # the peers whose `budget` is the run's slots
 STATE_NAME = "external"  # the `algorithm` of an External's state dict
@@ -188,7 +198,7 @@ class External:
         kind = getattr(self.inner, "candidate_kind", None)
         if isinstance(kind, str):
             return kind
-        return "initial" if self._champion is None else "challenger"
+        return KIND_INITIAL if self._champion is None else KIND_CHALLENGER
 
     @property
     def hall_of_fame(self) -> list[HallOfFameEntry]:
@@ -246,7 +256,7 @@ class External:
                 f"algorithm {self.type_name!r}: tell() returned {event!r}; expected one of"
                 f" {', '.join(EVENTS)}"
             )
-        if event in ("reevaluated", "restart") and self._reign is None:
+        if event in REEVALUATES and self._reign is None:
             raise EmbevoError(
                 f"algorithm {self.type_name!r}: tell() returned {event!r} at slot"
                 f" {len(self._told)} but no champion reigns (a reign starts with 'initial' or"
@@ -256,21 +266,21 @@ class External:
         self._told.append(fitness)
         genome = self._pending.tolist()
         self._pending = None
-        if event in ("initial", "adopted"):
-            self._close("replaced")
+        if event in OPENS_REIGN:
+            self._close(ENDED_REPLACED)
             self._champion = genome
             self._champion_fitness = fitness
             self._reign = HallOfFameEntry(genome, fitness, 1, slot, None)
             self._reevaluations = 0
-        elif event in ("reevaluated", "restart"):
+        elif event in REEVALUATES:
             reign = self._reign
             self._reign = HallOfFameEntry(
                 reign.genome, reign.score + fitness, reign.evaluations + 1, reign.adopted_at, None
             )
             self._champion_fitness = fitness
             self._reevaluations += 1
-            if event == "restart":
-                self._close("restart")
+            if event == RESTART:
+                self._close(ENDED_RESTART)
                 self._champion = None
                 self._champion_fitness = None
                 self._reevaluations = 0
@@ -278,7 +288,14 @@ class External:
 
     def finish(self) -> None:
         """End the run: close the reigning entry with "end"."""
-        self._close("end")
+        self._close(ENDED_END)
+
+    def take_closed(self) -> list[HallOfFameEntry]:
+        """Hand over, and forget, the entries closed since the last call, in the order they
+        closed (`embevo.contract.Algorithm.take_closed`)."""
+        closed = self._hall
+        self._hall = []
+        return closed
 
     def _close(self, reason: str) -> None:
         reign = self._reign

@@ -19,11 +19,19 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from embevo.contract import (
+    ENDED_END,
+    ENDED_REPLACED,
+    ENDED_RESTART,
+    EVENTS,
+    KIND_CHALLENGER,
+    KIND_INITIAL,
+    KIND_REEVALUATION,
+)
 from embevo.hil.protocol import BoardLied, printable
 
-KINDS = ("initial", "challenger", "reevaluation")
-EVENTS = ("initial", "adopted", "rejected", "reevaluated", "restart")
-ENDED_BY = ("replaced", "restart", "end")
+KINDS = (KIND_INITIAL, KIND_CHALLENGER, KIND_REEVALUATION)  # what a board's (1+1) asks
+ENDED_BY = (ENDED_REPLACED, ENDED_RESTART, ENDED_END)
 
 
 @dataclass(frozen=True)
