@@ -75,3 +75,26 @@ def test_a_bounded_hall_hands_over_its_kept_entries():
     taken = algo.take_closed()
     assert 0 < len(taken) <= 2
     assert [e.score for e in taken] == sorted((e.score for e in taken), reverse=True)
+
+
+@pytest.mark.parametrize("name", ["online", "restart", "external"])
+def test_the_analysis_reigns_are_the_algorithms_hall_of_fame(name):
+    from embevo.analysis.reigns import reigns
+
+    algo = _make(name)
+    rows = []
+    for slot in range(120):
+        kind = algo.candidate_kind
+        fitness = _toy_fitness(algo.ask(), slot)
+        rows.append((1, slot, kind, fitness, algo.tell(fitness)))
+    algo.finish()
+    hall = sorted(algo.hall_of_fame, key=lambda e: e.adopted_at)
+    found = reigns(rows)
+    assert len(found) == len(hall) > 3
+    assert [(r.start, r.reevaluations) for r in found] == [
+        (e.adopted_at, e.evaluations - 1) for e in hall
+    ]
+    # A reign ends where the next begins (after a restart too: a fresh champion follows).
+    assert [r.end for r in found] == [*(e.adopted_at for e in hall[1:]), 120]
+    if name == "restart":
+        assert contract.ENDED_RESTART in {e.ended_by for e in hall}

@@ -1,6 +1,7 @@
 """Champion reigns read back from a run's slot rows: who ruled, from when, how long.
 
-`reigns` walks a run's rows in Python (the definition, and what tests compare with);
+`reigns` walks a run's rows in Python with the core's own `next_reign` (the definition the
+algorithms use, and what tests compare with);
 `longest_reign_of_run` finds the same longest reign in SQL, reading no row into Python,
 so that a report on a run of a million slots takes a fraction of a second and a bounded
 amount of memory (SQLite's own page cache).
@@ -11,6 +12,9 @@ from __future__ import annotations
 import sqlite3
 from dataclasses import dataclass
 from typing import Any
+
+from embevo.contract import ENDED_RESTART, KIND_INACTIVE, KIND_LIFETIME
+from embevo.core.online import next_reign
 
 
 @dataclass(frozen=True)
@@ -26,26 +30,21 @@ class Reign:
 
 def reigns(slot_rows: list[tuple]) -> list[Reign]:
     """The reigns of one run, from its rows (run_id, slot, kind, fitness, event, ...)."""
-    if any(row[2] in ("lifetime", "inactive") for row in slot_rows):
+    if any(row[2] in (KIND_LIFETIME, KIND_INACTIVE) for row in slot_rows):
         # mEDEA: every genome runs for one lifetime (one slot), and none while inactive.
-        return [Reign(row[1], row[1] + 1, 0) for row in slot_rows if row[2] != "inactive"]
+        return [Reign(row[1], row[1] + 1, 0) for row in slot_rows if row[2] != KIND_INACTIVE]
     out: list[Reign] = []
-    start, reevaluations = None, 0
+    reign = None
     last_slot = -1
     for row in slot_rows:
-        slot, event = row[1], row[4]
+        slot, fitness, event = row[1], row[3], row[4]
         last_slot = slot
-        if event in ("initial", "adopted"):
-            if start is not None:
-                out.append(Reign(start, slot, reevaluations))
-            start, reevaluations = slot, 0
-        elif event in ("reevaluated", "restart"):
-            reevaluations += 1
-            if event == "restart":
-                out.append(Reign(start, slot + 1, reevaluations))
-                start, reevaluations = None, 0
-    if start is not None:
-        out.append(Reign(start, last_slot + 1, reevaluations))
+        reign, closed = next_reign(reign, event, None, fitness, slot)
+        if closed is not None:  # a replaced reign ends at this slot, a restarted one after it
+            end = slot + 1 if closed.ended_by == ENDED_RESTART else slot
+            out.append(Reign(closed.adopted_at, end, closed.evaluations - 1))
+    if reign is not None:
+        out.append(Reign(reign.adopted_at, last_slot + 1, reign.evaluations - 1))
     return out
 
 
@@ -55,8 +54,9 @@ def longest_reign(slot_rows: list[tuple]) -> Reign | None:
     return max(all_reigns, key=lambda r: (r.slots, -r.start)) if all_reigns else None
 
 
-# A reign starts at an 'initial' or 'adopted' row and ends at the next such row (that slot
-# is the next reign's), or just after a 'restart' row, or after the run's last slot.
+# `next_reign`'s definition, in SQL (tests hold the two equal): a reign starts at an
+# 'initial' or 'adopted' row and ends at the next such row (that slot is the next reign's),
+# or just after a 'restart' row, or after the run's last slot.
 _LONGEST = """
 WITH bounds AS (
     SELECT slot, event, LEAD(slot) OVER w AS next_slot, LEAD(event) OVER w AS next_event

@@ -12,7 +12,8 @@ checks that the other core modules share.
 # only when used, to spare a board's heap) let a run stop after any slot and go on exactly.
 #
 # The hall of fame lives here (a module of its own would cost a board its own module
-# overhead): every genome that reigned as champion, with its score, the sum of every
+# overhead); its entry and `next_reign`, the reign that makes one (shared with External and
+# the analysis), are in `rng` for a board's heap (see there): every genome that reigned as champion, with its score, the sum of every
 # fitness it obtained while champion, kept best first; when the hall is bounded to K
 # entries only the best K stay, so that memory does not grow with the number of slots.
 #
@@ -29,16 +30,8 @@ checks that the other core modules share.
 # reuses those of the entries it drops.
 
 from array import array
-from collections import namedtuple
 
-from embevo.core.rng import Rng, reflect
-
-# One reign in the hall of fame: `genome` (an array('d'): treat it as read-only), `score`
-# (the sum of its fitnesses as champion), `evaluations` (how many), `adopted_at` (the slot
-# of its first evaluation) and `ended_by` ("replaced", "restart", "end", or None while it
-# reigns). A named tuple rather than a class: it costs a board about 64 bytes instead of
-# 150, and an entry never changes.
-HallOfFameEntry = namedtuple("HallOfFameEntry", "genome score evaluations adopted_at ended_by")
+from embevo.core.rng import HallOfFameEntry, Rng, next_reign, reflect
 
 
 def check_number(name, value, low=None, high=None):
@@ -269,40 +262,43 @@ class OnePlusOneOnline:
         self._slots += 1
 
         if kind == "reevaluation":
-            reign = self._reign
-            # Entries are immutable: the reigning one is replaced by its update.
-            reign = HallOfFameEntry(
-                reign.genome, reign.score + fitness, reign.evaluations + 1, reign.adopted_at, None
-            )
-            self._reign = reign
-            if self.reevaluation == "overwrite":
+            self._reevaluations += 1
+            event = "reevaluated"
+            if self.restart_after is not None and self._reevaluations >= self.restart_after:
+                event = "restart"
+            self._reign, closed = next_reign(self._reign, event, None, fitness, slot)
+            if closed is not None:
+                self._keep(closed)
+                self._restart()
+            elif self.reevaluation == "overwrite":
                 self._champion_fitness = fitness
             else:
-                self._champion_fitness = reign.score / reign.evaluations
-            self._reevaluations += 1
-            if self.restart_after is not None and self._reevaluations >= self.restart_after:
-                self._restart()
-                return "restart"
-            return "reevaluated"
+                self._champion_fitness = self._reign.score / self._reign.evaluations
+            return event
+        event = "initial"  # a fresh champion's first evaluation
         if kind == "challenger" or kind == "migrant":
             # A migrant says nothing about this robot's mutation step: sigma stays.
             if not fitness > self._champion_fitness:
                 if kind == "challenger":
                     self._sigma = min(2.0 * self._sigma, self.sigma_max)
                 return "rejected"
-            self._close("replaced")
+            event = "adopted"
+        self._reign, closed = next_reign(self._reign, event, candidate, fitness, slot)
+        if closed is not None:
+            self._keep(closed)  # (it copies the old champion's genome before the swap)
+        if event == "adopted":
             self._champion, self._challenger = candidate, self._champion
             if kind == "challenger":
                 self._sigma = self.sigma_min
             self._reevaluations = 0
-        # A new reign: a fresh champion's first evaluation or an adopted challenger.
         self._champion_fitness = fitness
-        self._reign = HallOfFameEntry(candidate, fitness, 1, slot, None)
-        return "initial" if kind == "initial" else "adopted"
+        return event
 
     def finish(self):
         """End the run: close the reigning hall-of-fame entry with "end"."""
-        self._close("end")
+        self._reign, closed = next_reign(self._reign, "end", None, 0.0, self._slots)
+        if closed is not None:
+            self._keep(closed)
 
     def take_closed(self):
         # Hand over the closed entries (best first) and forget them: the algorithm never
@@ -312,17 +308,6 @@ class OnePlusOneOnline:
         return closed
 
     # -- the hall of fame ------------------------------------------------------------
-
-    def _close(self, reason):
-        # End the reign (reason "replaced", "restart" or "end"); keep it if among the best.
-        reign = self._reign
-        if reign is not None:
-            self._reign = None
-            self._keep(
-                HallOfFameEntry(
-                    reign.genome, reign.score, reign.evaluations, reign.adopted_at, reason
-                )
-            )
 
     def _keep(self, entry):
         # Keep a copy of the closed `entry` in the hall if it is among the best.
@@ -401,7 +386,7 @@ class RestartOnline(OnePlusOneOnline):
         OnePlusOneOnline.__init__(self, **params)
 
     def _restart(self):
-        self._close("restart")
+        # The reign just closed by "restart" (see `next_reign`): a random champion follows.
         self._new_champion()
         self._sigma = self.sigma_init if self.restart_sigma == "init" else self.sigma_min
         self._reevaluations = 0

@@ -23,6 +23,7 @@ from embevo.core.online import (
     check_int,
     check_number,
     insert_entry,
+    next_reign,
 )
 from embevo.core.rng import Rng
 from embevo.core.variation import fill_uniform, mutate_into, new_genome, set_genome_space
@@ -205,16 +206,16 @@ class MuPlusOneOnline:
         self._pending_member = None
         slot = self._slots
         self._slots += 1
+        # Each member's entry is a reign of its own (`next_reign`).
         if kind == "initial":
             self._fitness[member] = fitness
-            self._entries[member] = HallOfFameEntry(candidate, fitness, 1, slot, None)
+            self._entries[member] = next_reign(None, "initial", candidate, fitness, slot)[0]
             return "initial"
         if kind == "reevaluation":
             self._fitness[member] = (self._fitness[member] + fitness) / 2.0
-            e = self._entries[member]
-            self._entries[member] = HallOfFameEntry(
-                e.genome, e.score + fitness, e.evaluations + 1, e.adopted_at, None
-            )
+            self._entries[member] = next_reign(
+                self._entries[member], "reevaluated", None, fitness, slot
+            )[0]
             return "reevaluated"
         worst = 0
         for i in range(1, self.mu):
@@ -225,10 +226,12 @@ class MuPlusOneOnline:
             if kind == "challenger":
                 self._sigma = min(2.0 * self._sigma, self.sigma_max)
             return "rejected"
-        self._close(worst, "replaced")
+        self._entries[worst], closed = next_reign(
+            self._entries[worst], "adopted", candidate, fitness, slot
+        )
+        insert_entry(self._hall, closed, self.hall_of_fame_size)
         self._members[worst] = candidate
         self._fitness[worst] = fitness
-        self._entries[worst] = HallOfFameEntry(candidate, fitness, 1, slot, None)
         if kind == "challenger":
             self._sigma = self.sigma_min
         return "adopted"
@@ -239,14 +242,9 @@ class MuPlusOneOnline:
             self._close(i, "end")
 
     def _close(self, member, reason):
-        e = self._entries[member]
-        if e is not None:
-            self._entries[member] = None
-            insert_entry(
-                self._hall,
-                HallOfFameEntry(e.genome, e.score, e.evaluations, e.adopted_at, reason),
-                self.hall_of_fame_size,
-            )
+        self._entries[member], closed = next_reign(self._entries[member], reason, None, 0.0, 0)
+        if closed is not None:
+            insert_entry(self._hall, closed, self.hall_of_fame_size)
 
     # -- checkpoints -----------------------------------------------------------------
 

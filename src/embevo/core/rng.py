@@ -1,4 +1,4 @@
-"""A small deterministic random generator for the on-board core.
+"""A small deterministic random generator for the on-board core (and its reign helper).
 
 xoshiro128** (Blackman & Vigna) on 32-bit integer arithmetic, seeded through splitmix32,
 with uniform floats of 53 bits and Gaussians by the Marsaglia polar method. It exists
@@ -8,6 +8,7 @@ on both (floats only go through +, -, *, /, `math.log` and `math.sqrt`).
 """
 
 import math
+from collections import namedtuple
 
 # The masks and scales are literals, not module constants: on MicroPython each global name
 # costs heap (its interned name and its globals entry) for as long as the module is loaded.
@@ -29,6 +30,46 @@ def reflect(x, low, high):
         x = 2.0 * high - x if x > high else 2.0 * low - x
         n += 1
     return x
+
+
+# The hall of fame's entry and the reign that makes one live here rather than in `online`
+# (whose compilation, as a `.py` source, is a board's peak of heap) or in a module of their
+# own (which would cost a board's heap): `online` gives them their public name.
+#
+# One reign in the hall of fame: `genome` (an array('d'): treat it as read-only), `score`
+# (the sum of its fitnesses as champion), `evaluations` (how many), `adopted_at` (the slot
+# of its first evaluation) and `ended_by` ("replaced", "restart", "end", or None while it
+# reigns). A named tuple rather than a class: it costs a board about 64 bytes instead of
+# 150, and an entry never changes.
+HallOfFameEntry = namedtuple("HallOfFameEntry", "genome score evaluations adopted_at ended_by")
+
+
+def next_reign(reign, event, genome, fitness, slot):
+    # (the reign after a slot whose `tell` returned `event`, the entry it closed or None).
+    # The one definition of a champion's reign, for the core's algorithms, External (a
+    # user's class) and the analysis (`genome` None there): "initial" and "adopted" open a
+    # reign on `genome` and close the one before ("replaced"); "reevaluated" and "restart"
+    # add `fitness` to the reign's score, and "restart" closes it; "end" (the run's, not an
+    # event of `tell`) closes it. Other events change nothing. Entries are immutable: an
+    # update is a new entry.
+    if event == "reevaluated" or event == "restart":
+        if reign is None:
+            return None, None
+        reign = HallOfFameEntry(
+            reign.genome, reign.score + fitness, reign.evaluations + 1, reign.adopted_at, None
+        )
+        if event == "reevaluated":
+            return reign, None
+    elif event != "initial" and event != "adopted" and event != "end":
+        return reign, None
+    if reign is not None:  # it ends
+        ended = event if event == "restart" or event == "end" else "replaced"
+        reign = HallOfFameEntry(
+            reign.genome, reign.score, reign.evaluations, reign.adopted_at, ended
+        )
+    if event == "initial" or event == "adopted":
+        return HallOfFameEntry(genome, fitness, 1, slot, None), reign
+    return None, reign
 
 
 def _splitmix32(state):

@@ -38,8 +38,6 @@ import numpy as np
 
 from embevo.contract import (
     ENDED_END,
-    ENDED_REPLACED,
-    ENDED_RESTART,
     EVENTS,
     KIND_CHALLENGER,
     KIND_INITIAL,
@@ -47,7 +45,7 @@ from embevo.contract import (
     REEVALUATES,
     RESTART,
 )
-from embevo.core.online import HallOfFameEntry
+from embevo.core.online import HallOfFameEntry, next_reign
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 
@@ -266,29 +264,27 @@ class External:
         self._told.append(fitness)
         genome = self._pending.tolist()
         self._pending = None
+        self._reign, closed = next_reign(self._reign, event, genome, fitness, slot)
+        if closed is not None:
+            self._hall.append(closed)
         if event in OPENS_REIGN:
-            self._close(ENDED_REPLACED)
             self._champion = genome
             self._champion_fitness = fitness
-            self._reign = HallOfFameEntry(genome, fitness, 1, slot, None)
+            self._reevaluations = 0
+        elif event == RESTART:
+            self._champion = None
+            self._champion_fitness = None
             self._reevaluations = 0
         elif event in REEVALUATES:
-            reign = self._reign
-            self._reign = HallOfFameEntry(
-                reign.genome, reign.score + fitness, reign.evaluations + 1, reign.adopted_at, None
-            )
             self._champion_fitness = fitness
             self._reevaluations += 1
-            if event == RESTART:
-                self._close(ENDED_RESTART)
-                self._champion = None
-                self._champion_fitness = None
-                self._reevaluations = 0
         return event
 
     def finish(self) -> None:
         """End the run: close the reigning entry with "end"."""
-        self._close(ENDED_END)
+        self._reign, closed = next_reign(self._reign, ENDED_END, None, 0.0, len(self._told))
+        if closed is not None:
+            self._hall.append(closed)
 
     def take_closed(self) -> list[HallOfFameEntry]:
         """Hand over, and forget, the entries closed since the last call, in the order they
@@ -296,16 +292,6 @@ class External:
         closed = self._hall
         self._hall = []
         return closed
-
-    def _close(self, reason: str) -> None:
-        reign = self._reign
-        if reign is not None:
-            self._reign = None
-            self._hall.append(
-                HallOfFameEntry(
-                    reign.genome, reign.score, reign.evaluations, reign.adopted_at, reason
-                )
-            )
 
     # -- checkpoints ------------------------------------------------------------------------
 
