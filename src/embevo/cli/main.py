@@ -24,6 +24,7 @@ COMMAND_MODULES = [
     "embevo.cli.hil_commands",
     "embevo.cli.thymio_commands",
     "embevo.cli.looking_commands",
+    "embevo.cli.check_commands",
 ]
 
 
