@@ -67,3 +67,87 @@ class Saving(Hill):
         for key in ("best", "best_fitness", "candidate", "count", "again"):
             setattr(self, key, state[key])
         return self
+
+
+class Short(Hill):
+    """Asks one gene too few."""
+
+    def ask(self):
+        return super().ask()[:-1]
+
+
+class NaNGene(Hill):
+    """Asks a NaN gene from the 10th slot on."""
+
+    def ask(self):
+        genome = list(super().ask())
+        if self.count >= 10:
+            genome[2] = float("nan")
+        return genome
+
+
+class Bounded(Hill):
+    """Declares a gene range and leaves it."""
+
+    gene_min = -1.0
+    gene_max = 1.0
+
+
+class Boasting(Hill):
+    """Names an event the contract does not have."""
+
+    def tell(self, fitness):
+        event = super().tell(fitness)
+        return "better" if event == "adopted" else event
+
+
+class Eager(Hill):
+    """Re-evaluates before any champion reigns."""
+
+    def tell(self, fitness):
+        event = super().tell(fitness)
+        return "reevaluated" if self.count == 1 else event
+
+
+class Crashing(Hill):
+    """tell() raises at the 5th slot."""
+
+    def tell(self, fitness):
+        if self.count == 4:
+            return {}["missing"]
+        return super().tell(fitness)
+
+
+class Global(Hill):
+    """Draws from Python's global generator, not from its seed."""
+
+    def ask(self):
+        if self.candidate is None and self.best_fitness is not None:
+            self.candidate = [g + random.gauss(0, self.step) for g in self.best]
+        return super().ask()
+
+
+class Forgetful(Saving):
+    """Its state_dict() leaves out the generator: a resume goes on differently."""
+
+    def state_dict(self):
+        state = super().state_dict()
+        state["rng"] = repr(random.Random(0).getstate())
+        return state
+
+
+class NotJson(Saving):
+    """Its state_dict() holds a set."""
+
+    def state_dict(self):
+        return {**super().state_dict(), "seen": {1, 2}}
+
+
+class NoTell:
+    """No tell()."""
+
+    def __init__(self, *, n_genes, seed):
+        self.n_genes = n_genes
+
+    def ask(self):
+        return [0.0] * self.n_genes

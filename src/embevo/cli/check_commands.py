@@ -40,14 +40,16 @@ def cmd_check(args: argparse.Namespace) -> int:
     print(f"embevo check {args.type} (n_genes {args.n_genes}, seed {seed}, {args.slots} slots)")
     findings = check_algorithm(args.type, params, n_genes=args.n_genes, seed=seed, slots=args.slots)
     for finding in findings:
-        print(f"  {'ok  ' if finding.ok else 'FAIL'}  {finding.check}: {finding.detail}")
-    failed = [f for f in findings if not f.ok]
+        mark = {True: "ok  ", False: "FAIL", None: "skip"}[finding.ok]
+        print(f"  {mark}  {finding.check}: {finding.detail}")
+    failed = [f for f in findings if f.ok is False]
     if failed:
         print(
             f"{len(failed)} of {len(findings)} checks failed: {', '.join(f.check for f in failed)}"
         )
         return 1
-    print(f"all {len(findings)} checks passed")
+    skipped = [f for f in findings if f.ok is None]
+    print(f"all {len(findings)} checks passed" if not skipped else "no check failed")
     return 0
 
 

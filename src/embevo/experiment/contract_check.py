@@ -28,10 +28,10 @@ from embevo.experiment import algorithms
 
 @dataclass(frozen=True)
 class Finding:
-    """One check's outcome: its name, whether it passed, and what it found."""
+    """One check's outcome: its name, whether it passed (None: skipped), what it found."""
 
     check: str
-    ok: bool
+    ok: bool | None
     detail: str
 
 
@@ -53,7 +53,10 @@ def _fitness(n_genes: int, seed: int) -> Callable[[list[float], int], float]:
     noise = rng.normal(0.0, 0.05, 100_000)
 
     def fitness(genome: list[float], slot: int) -> float:
-        return float(-np.mean((np.asarray(genome) - target) ** 2) + noise[slot % len(noise)])
+        # (a genome of the wrong length is scored too: the genome check names it)
+        padded = np.zeros(n_genes)
+        padded[: min(len(genome), n_genes)] = genome[:n_genes]
+        return float(-np.mean((padded - target) ** 2) + noise[slot % len(noise)])
 
     return fitness
 
@@ -170,7 +173,8 @@ def _check_hall(algo: Any, slots: int, n_genes: int) -> str:
 def _same(a: _Trace, b: _Trace) -> int | None:
     """The first slot where two traces differ (None: equal)."""
     for slot, pair in enumerate(zip(a.genomes, b.genomes, strict=False)):
-        if pair[0] != pair[1] or a.events[slot] != b.events[slot]:
+        # repr: NaN genes (the genome check's business) compare equal here
+        if repr(pair[0]) != repr(pair[1]) or a.events[slot] != b.events[slot]:
             return slot
     return None if len(a.genomes) == len(b.genomes) else min(len(a.genomes), len(b.genomes))
 
@@ -275,11 +279,17 @@ def check_algorithm(
     steps: list[tuple[str, Callable[[], str]]] = [
         ("genome", lambda: _check_genomes(trace, n_genes, _bounds(raw(first), params))),
         ("events", lambda: _check_events(trace, allowed)),
+        ("determinism", lambda: _check_determinism(make, raw, slots, fitness)),
         ("hall of fame", lambda: _hall_run(make, slots, n_genes, fitness)),
         ("checkpoint", lambda: _check_checkpoint(make, lambda a: a, slots, fitness)),
-        ("determinism", lambda: _check_determinism(make, raw, slots, fitness)),
     ]
     for check, run in steps:
+        # The hall of fame and the checkpoint are checked as a run makes them, through the
+        # runner's checks of genomes and events: with those broken they say nothing new.
+        needed = [f.check for f in findings if f.ok is False and f.check in ("genome", "events")]
+        if check in ("hall of fame", "checkpoint") and needed:
+            findings.append(Finding(check, None, f"skipped: needs {' and '.join(needed)}"))
+            continue
         try:
             findings.append(Finding(check, True, run()))
         except (_Broken, EmbevoError) as broken:
