@@ -32,12 +32,20 @@ from typing import Any
 
 import numpy as np
 
-from embevo.core.online import HallOfFameEntry
+from embevo.contract import (
+    ENDED_END,
+    EVENTS,
+    KIND_CHALLENGER,
+    KIND_INITIAL,
+    OPENS_REIGN,
+    REEVALUATES,
+    RESTART,
+)
+from embevo.core.online import HallOfFameEntry, next_reign
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 from embevo.plugins import import_object, where_raised
 
-EVENTS = ("initial", "adopted", "rejected", "reevaluated", "restart")
 PEERS = {"cma-es": "embevo.peers.cma_es:CMAES", "nevergrad": "embevo.peers.nevergrad_opt:Nevergrad"}
 NEEDS_BUDGET = ("nevergrad",)  # the peers whose `budget` is the run's slots
 STATE_NAME = "external"  # the `algorithm` of an External's state dict
@@ -156,7 +164,7 @@ class External:
         kind = getattr(self.inner, "candidate_kind", None)
         if isinstance(kind, str):
             return kind
-        return "initial" if self._champion is None else "challenger"
+        return KIND_INITIAL if self._champion is None else KIND_CHALLENGER
 
     @property
     def hall_of_fame(self) -> list[HallOfFameEntry]:
@@ -214,7 +222,7 @@ class External:
                 f"algorithm {self.type_name!r}: tell() returned {event!r}; expected one of"
                 f" {', '.join(EVENTS)}"
             )
-        if event in ("reevaluated", "restart") and self._reign is None:
+        if event in REEVALUATES and self._reign is None:
             raise EmbevoError(
                 f"algorithm {self.type_name!r}: tell() returned {event!r} at slot"
                 f" {len(self._told)} but no champion reigns (a reign starts with 'initial' or"
@@ -224,39 +232,34 @@ class External:
         self._told.append(fitness)
         genome = self._pending.tolist()
         self._pending = None
-        if event in ("initial", "adopted"):
-            self._close("replaced")
+        self._reign, closed = next_reign(self._reign, event, genome, fitness, slot)
+        if closed is not None:
+            self._hall.append(closed)
+        if event in OPENS_REIGN:
             self._champion = genome
             self._champion_fitness = fitness
-            self._reign = HallOfFameEntry(genome, fitness, 1, slot, None)
             self._reevaluations = 0
-        elif event in ("reevaluated", "restart"):
-            reign = self._reign
-            self._reign = HallOfFameEntry(
-                reign.genome, reign.score + fitness, reign.evaluations + 1, reign.adopted_at, None
-            )
+        elif event == RESTART:
+            self._champion = None
+            self._champion_fitness = None
+            self._reevaluations = 0
+        elif event in REEVALUATES:
             self._champion_fitness = fitness
             self._reevaluations += 1
-            if event == "restart":
-                self._close("restart")
-                self._champion = None
-                self._champion_fitness = None
-                self._reevaluations = 0
         return event
 
     def finish(self) -> None:
         """End the run: close the reigning entry with "end"."""
-        self._close("end")
+        self._reign, closed = next_reign(self._reign, ENDED_END, None, 0.0, len(self._told))
+        if closed is not None:
+            self._hall.append(closed)
 
-    def _close(self, reason: str) -> None:
-        reign = self._reign
-        if reign is not None:
-            self._reign = None
-            self._hall.append(
-                HallOfFameEntry(
-                    reign.genome, reign.score, reign.evaluations, reign.adopted_at, reason
-                )
-            )
+    def take_closed(self) -> list[HallOfFameEntry]:
+        """Hand over, and forget, the entries closed since the last call, in the order they
+        closed (`embevo.contract.Algorithm.take_closed`)."""
+        closed = self._hall
+        self._hall = []
+        return closed
 
     # -- checkpoints ------------------------------------------------------------------------
 
