@@ -134,7 +134,7 @@ def test_medea_swarms_keep_their_hall_of_fame_in_the_database(tmp_path, jobs, mo
 def test_slots_run_in_pieces_give_the_results_of_whole_slots(tmp_path, monkeypatch, robots):
     """A long slot runs in compiled pieces (so that Ctrl-C is seen between them): the
     results are bit-identical to whole slots, alone or in a swarm sharing an arena."""
-    from embevo.experiment import runner
+    from embevo.experiment import stepping
     from embevo.sim import BatchWorld
 
     changes = {"arena": "field", "robots": robots, "runs": 1} if robots > 1 else {}
@@ -149,7 +149,7 @@ def test_slots_run_in_pieces_give_the_results_of_whole_slots(tmp_path, monkeypat
         return original(self, genomes, recovery_steps, start, stop, fitness, trajectory)
 
     monkeypatch.setattr(BatchWorld, "run_slot_part", counting)
-    monkeypatch.setattr(runner, "PIECE_STEPS", 13)  # 10 steps a slot in pieces of 2 to 4
+    monkeypatch.setattr(stepping, "PIECE_STEPS", 13)  # 10 steps a slot in pieces of 2 to 4
     with new_experiment(tmp_path / "pieces", config) as store:
         execute(store)
     assert pieces and max(pieces) < 10

@@ -106,7 +106,8 @@ def _reign_text(reign: dict | None) -> str:
 
 
 def _execute(store, args: argparse.Namespace) -> None:
-    from embevo.experiment.runner import Progress, execute
+    from embevo.cli.progress import Progress
+    from embevo.experiment.runner import execute
 
     progress = Progress(store.config()["name"], len(store.runs()), quiet=args.quiet)
     try:
@@ -129,8 +130,8 @@ def _readable(store):
 
 def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config
+    from embevo.experiment.creation import new_experiment
     from embevo.experiment.preflight import check_out_path, compute_seconds
-    from embevo.experiment.runner import new_experiment
     from embevo.experiment.store import Store
 
     allow_plugins(args)

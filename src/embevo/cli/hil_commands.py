@@ -252,7 +252,7 @@ def run_hil(args: argparse.Namespace) -> int:
         start = start_pose(settings)  # an unknown pose is refused before any connection
         config = config if args.out else None
         _check_out(args.out)
-    from embevo.experiment.runner import Progress
+    from embevo.cli.progress import Progress
 
     progress = Progress(label, 1, quiet=args.quiet)
 

@@ -57,7 +57,7 @@ def stoppable(command: str, folder: Callable[[], Any] | str | Path | None) -> It
     `folder` may be a function, asked when the stop comes (None: nothing written yet). Each
     signal also asks the runner to stop (`request_stop`), which it checks between slots and
     pieces of a slot: a stop that some library caught while it worked still stops it."""
-    from embevo.experiment.runner import clear_stop, request_stop
+    from embevo.experiment.stepping import clear_stop, request_stop
 
     def on_signal(signum: int, frame: Any) -> None:
         request_stop()

@@ -157,8 +157,8 @@ def _drive(
     resume: list[Any] | None,
 ) -> tuple[Any, Any]:
     """Open the link, run, close the link (motors 0) whatever happens."""
+    from embevo.cli.progress import Progress
     from embevo.cli.stopping import resumable
-    from embevo.experiment.runner import Progress
     from embevo.thymio.link import ThymioLinkError
     from embevo.thymio.run import ThymioHost
 

@@ -122,7 +122,7 @@ def estimate_note(seconds: float, jobs: int, what: str) -> str | None:
 def check_resources(config: Any, folder: Path) -> None:
     """Refuse (an EmbevoError) an experiment whose runs cannot fit in this machine's memory
     or on the disk of `folder`; nothing is written."""
-    from embevo.experiment.runner import arena_and_robot
+    from embevo.experiment.chunks import arena_and_robot
 
     arena, robot = arena_and_robot(config["arena"], config["robot"])
     memory = physical_memory()

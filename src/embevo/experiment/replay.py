@@ -197,7 +197,7 @@ def replay_of(
     steps: int | None = None,
 ) -> Replay:
     """Run the chosen genomes from their start poses for `steps` (default: the validation's)."""
-    from embevo.experiment.runner import arena_and_robot, brain
+    from embevo.experiment.chunks import arena_and_robot, brain
     from embevo.sim import BatchWorld
     from embevo.sim.render import ray_segments
 

@@ -23,8 +23,7 @@ import numpy as np
 
 from embevo.core.island import propose
 from embevo.experiment import algorithms
-from embevo.experiment.config import ExperimentConfig
-from embevo.experiment.runner import (
+from embevo.experiment.chunks import (
     ChunkResult,
     RunChunk,
     chunk_span,
@@ -32,9 +31,10 @@ from embevo.experiment.runner import (
     make_world,
     rebuild_algorithm,
     robot_state,
-    run_slot,
     slot_row,
 )
+from embevo.experiment.config import ExperimentConfig
+from embevo.experiment.stepping import run_slot
 
 INACTIVE = -1  # the lineage recorded for a robot that ran nothing
 

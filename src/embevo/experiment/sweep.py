@@ -121,8 +121,8 @@ def check_runs(config: ExperimentConfig, folder: Path, placed: set[str] | None =
     on disk, and those it cannot place (arena, start pose), checked on the first run of
     each algorithm (each experiment places all of its runs again when it starts). `placed`
     remembers the cells already placed, so that a grid of noise levels is placed once."""
+    from embevo.experiment.planning import plan_runs
     from embevo.experiment.preflight import check_resources
-    from embevo.experiment.runner import plan_runs
 
     check_resources(config, folder)
     key = json.dumps({k: v for k, v in config.data.items() if k not in PLACEMENT_FREE})
@@ -202,7 +202,7 @@ def compared_labels(config: dict[str, Any]) -> tuple[str, str]:
 
 def write_plan(folder: Path, plan: dict[str, Any]) -> None:
     """Create the set's folder with its plan; refuse a folder that already holds one."""
-    from embevo.experiment.runner import refuse_foreign
+    from embevo.experiment.creation import refuse_foreign
 
     if (folder / PLAN).exists() or (folder / DB_NAME).exists():
         raise EmbevoError(f"{folder}: already holds an experiment (use --resume {folder})")
@@ -310,7 +310,7 @@ def summarise(store: Any) -> dict[str, Any]:
 def _open(folder: Path, config: ExperimentConfig) -> Any:
     """The experiment's store, created whole or not at all: made under another name, then
     renamed, so that a kill while registering the runs leaves nothing to resume from."""
-    from embevo.experiment.runner import new_experiment
+    from embevo.experiment.creation import new_experiment
     from embevo.experiment.store import Store
 
     if not (folder / DB_NAME).exists():

@@ -67,8 +67,8 @@ def validate_experiment(
     earlier validation, in one transaction with its description (meta `validation`), so
     that readers only ever see the current one. Returns the entries validated per algorithm."""
     from embevo.analysis import selection
+    from embevo.experiment.chunks import brain as runner_brain
     from embevo.experiment.provenance import experiment_arena
-    from embevo.experiment.runner import brain as runner_brain
     from embevo.sim import get_robot
 
     config = store.config()

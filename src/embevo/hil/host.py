@@ -194,8 +194,9 @@ class HilResult:
 
 def start_pose(settings: HilSettings) -> tuple[float, float, float]:
     """The simulated robot's start pose for `settings`, as `embevo run` places the run
-    (`runner.start_poses`; a clear error for an unknown pose)."""
-    from embevo.experiment.runner import arena_and_robot, start_poses
+    (`planning.start_poses`; a clear error for an unknown pose)."""
+    from embevo.experiment.chunks import arena_and_robot
+    from embevo.experiment.planning import start_poses
 
     arena, robot = arena_and_robot(settings.arena, settings.robot)
     pose = start_poses(
@@ -207,7 +208,7 @@ def start_pose(settings: HilSettings) -> tuple[float, float, float]:
 def make_world(settings: HilSettings):
     """The simulated robot's world and its start pose for `settings`: its noise stream is
     the run's, as in `embevo run`."""
-    from embevo.experiment.runner import arena_and_robot
+    from embevo.experiment.chunks import arena_and_robot
     from embevo.experiment.seeding import noise_sequence
     from embevo.sim import BatchWorld
 

@@ -1,0 +1,113 @@
+"""Batches: runs alive in memory from chunk to chunk.
+
+A batch (a swarm's robots always in one) keeps its algorithms and its `BatchWorld` (each
+robot in its own copy of the arena, or all sharing one for a swarm) from chunk to chunk;
+they are rebuilt from the database only when a run starts or resumes. A `Worker` holds the
+batches of one process or Ray actor.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from embevo.experiment import algorithms
+from embevo.experiment.chunks import (
+    ChunkResult,
+    RunChunk,
+    chunk_span,
+    finish_chunk,
+    make_world,
+    rebuild_algorithm,
+    robot_state,
+    slot_row,
+)
+from embevo.experiment.config import ExperimentConfig, validate
+from embevo.experiment.stepping import run_slot
+from embevo.experiment.swarm import SwarmBatch
+
+
+class IndependentBatch:
+    """Runs with one robot each, every one in its own copy of the arena, stepped as one batch."""
+
+    def __init__(self, config: ExperimentConfig, chunks: list[RunChunk]) -> None:
+        self.config = config
+        self.chunks = chunks
+        self.slot = chunks[0].slot
+        self.algorithms = [rebuild_algorithm(c.state["algorithm"]) for c in chunks]
+        self.world = make_world(config, chunks)
+        self.n_genes = algorithms.genome_length(config.data)
+
+    @property
+    def done(self) -> bool:
+        return self.slot >= self.config["slots"]
+
+    def advance(self) -> list[ChunkResult]:
+        """The next chunk of every run of the batch."""
+        config, chunks, algorithms = self.config, self.chunks, self.algorithms
+        start, end = chunk_span(config, self.slot)
+        rows: list[list[tuple]] = [[] for _ in chunks]
+        genomes = np.empty((len(chunks), self.n_genes))
+        for slot in range(start, end):
+            kinds = []
+            for i, algo in enumerate(algorithms):
+                genomes[i] = algo.ask()
+                kinds.append(algo.candidate_kind)
+            fitness = run_slot(
+                self.world, genomes, config["recovery_steps"], config["evaluation_steps"]
+            )
+            for i, algo in enumerate(algorithms):
+                f = float(fitness[i])
+                rows[i].append(slot_row(chunks[i].run_id, slot, kinds[i], f, algo.tell(f), algo))
+        self.slot = end
+        after = self.world.get_state()
+        return [
+            finish_chunk(
+                chunk,
+                algo,
+                rows[i],
+                end,
+                end == config["slots"],
+                {"world": robot_state(after, i)},
+                after["poses"][i].tolist(),
+            )
+            for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True))
+        ]
+
+
+def make_batch(config: ExperimentConfig, chunks: list[RunChunk]) -> Any:
+    if config["robots"] > 1:
+        return SwarmBatch(config, sorted(chunks, key=lambda c: c.robot))
+    return IndependentBatch(config, chunks)
+
+
+class Worker:
+    """Some batches, alive for the whole run: `step()` advances each by one chunk."""
+
+    def __init__(self, config_data: dict[str, Any], groups: list[list[RunChunk]]) -> None:
+        config = validate(config_data)
+        self.batches = [make_batch(config, g) for g in _split_swarms(config, groups)]
+
+    @property
+    def done(self) -> bool:
+        return all(b.done for b in self.batches)
+
+    def step(self) -> list[list[ChunkResult]] | None:
+        """One chunk of every unfinished batch (a list of results per batch: each list is
+        saved in one transaction), or None when every batch is done."""
+        out = [b.advance() for b in self.batches if not b.done]
+        return out or None
+
+
+def _split_swarms(config: ExperimentConfig, groups: list[list[RunChunk]]) -> list[list[RunChunk]]:
+    """A group of several swarms is one batch per swarm (each shares its own arena)."""
+    if config["robots"] <= 1:
+        return groups
+    out = []
+    for group in groups:
+        swarms: dict[tuple[str, int | None], list[RunChunk]] = {}
+        for c in group:
+            swarms.setdefault((c.label, c.swarm), []).append(c)
+        out.extend(swarms.values())
+    return out
