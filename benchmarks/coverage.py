@@ -84,10 +84,11 @@ def real(folder: Path, draws: int, resamples: int) -> None:
         cmd = [sys.executable, "-m", "embevo.cli.main", "reproduce", "--seeds", "30"]
         subprocess.run([*cmd, "--out", str(folder), "--quiet"], check=True)
         print(f"reproduce --seeds 30: {time.perf_counter() - start:.0f} s")
+    from embevo.analysis.summary import summarise
     from embevo.experiment.sweep import finished_summaries, load_plan
 
     plan = load_plan(folder)
-    summaries = dict(finished_summaries(folder, plan))[0]
+    summaries = dict(finished_summaries(folder, plan, summarise))[0]
     rules = sel.parse_selection(plan["cells"][0]["config"]["validation"]["selection"])
     boot = bootstrap_rng(2009)
     rng = np.random.default_rng(30)

@@ -7,11 +7,11 @@ from importlib import resources
 
 from test_report_partial import SMALL
 
+from embevo.analysis.summary import summarise
 from embevo.cli.main import main
 from embevo.experiment.config import validate
 from embevo.experiment.runner import execute, new_experiment
 from embevo.experiment.store import Store
-from embevo.experiment.sweep import summarise
 
 
 def test_a_later_smaller_validation_replaces_a_larger_one_for_every_reader(tmp_path):

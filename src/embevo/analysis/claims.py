@@ -406,7 +406,7 @@ def judge(
     rules: Sequence[str] = ("paper",),
     level: float = 0.95,
 ) -> dict[str, dict[str, Any]]:
-    """Both claims from the per-seed summaries of `embevo.experiment.sweep.summarise`."""
+    """Both claims from the per-seed summaries of `embevo.analysis.summary.summarise`."""
     hall = larger_hall_of_fame(
         [
             (s["hall_of_fame_per_run"][baseline], s["hall_of_fame_per_run"][challenger])

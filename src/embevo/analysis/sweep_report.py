@@ -17,11 +17,12 @@ def build_sweep(folder: Path, plan: dict[str, Any]) -> dict[str, Any]:
     """`sweep.json`: the grid, then each cell whose seeds have all finished with its params,
     seeds and claims; `partial` when some have not; `cost` (timings vary from run to run,
     everything else is the same for the same plan)."""
+    from embevo.analysis.summary import summarise
     from embevo.experiment.sweep import finished_summaries
 
     baseline, challenger = plan["compared"]
     cells, seconds, sizes = [], [], []
-    for index, summaries in finished_summaries(folder, plan):
+    for index, summaries in finished_summaries(folder, plan, summarise):
         seconds.append(sum(s.get("wall_seconds") or 0.0 for s in summaries))
         sizes.append(sum(s.get("disk_bytes") or 0 for s in summaries))
         if len(summaries) < len(plan["seeds"]):

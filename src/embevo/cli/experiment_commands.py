@@ -285,6 +285,7 @@ def _report_set(args: argparse.Namespace) -> int:
     """`embevo report` on a reproduce or sweep folder: its own report, from what has finished."""
     import json
 
+    from embevo.analysis.summary import summarise
     from embevo.experiment import sweep as sets
 
     folder = Path(args.dir)
@@ -300,7 +301,7 @@ def _report_set(args: argparse.Namespace) -> int:
 
     old = folder / "report.json"
     wall = json.loads(old.read_text()).get("wall_seconds") if old.exists() else None
-    summaries = dict(sets.finished_summaries(folder, plan)).get(0, [])
+    summaries = dict(sets.finished_summaries(folder, plan, summarise)).get(0, [])
     sequential = None
     if "auto" in plan and summaries:  # the looks again, from the seeds that have finished
         previous = json.loads(old.read_text()).get("sequential") if old.exists() else None
@@ -363,6 +364,8 @@ MAX_AUTO_SEEDS = 60
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from embevo.analysis.claims import DEFAULT_MARGIN
     from embevo.analysis.report import write_reproduce_report
+    from embevo.analysis.summary import summarise
+    from embevo.cli.set_runs import run_set
     from embevo.experiment import sweep as sets
     from embevo.experiment.config import paper_config
     from embevo.experiment.preflight import check_out_path
@@ -418,8 +421,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     resumable("reproduce", folder)
     with stoppable("reproduce", folder):
         while True:
-            sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
-            summaries = dict(sets.finished_summaries(folder, plan))[0]
+            run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+            summaries = dict(sets.finished_summaries(folder, plan, summarise))[0]
             if "auto" not in plan:
                 break
             sequential, more = _next_look(plan, summaries, time.perf_counter() - start)

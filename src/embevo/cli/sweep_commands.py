@@ -29,6 +29,7 @@ DEFAULT_SEEDS = 5
 def cmd_sweep(args: argparse.Namespace) -> int:
     from embevo.analysis.claims import DEFAULT_MARGIN
     from embevo.analysis.sweep_report import write_sweep_report
+    from embevo.cli.set_runs import run_set
     from embevo.experiment import sweep as sets
     from embevo.experiment.config import load_config, parse_value
     from embevo.experiment.preflight import check_out_path
@@ -82,7 +83,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         sets.write_plan(folder, plan)
     resumable("sweep", folder)
     with stoppable("sweep", folder):
-        sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+        run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
         sweep = write_sweep_report(folder, plan)
     if not args.quiet:
         _print_sweep(folder, sweep)

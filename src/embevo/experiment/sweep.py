@@ -19,19 +19,32 @@ import math
 import os
 import shutil
 import sqlite3
-import sys
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from embevo.errors import EmbevoError
 from embevo.experiment import lifecycle
 from embevo.experiment.config import ExperimentConfig, apply_overrides, parse_value, validate
 from embevo.experiment.limits import MAX_CELLS, MAX_EXPERIMENTS, MAX_SEEDS
 from embevo.experiment.ray_backend import start_ray
+
+# What a finished, validated experiment's summary is made with (`summary.json`): given by the
+# caller (`embevo.analysis.summary.summarise`), so that this module needs no analysis.
+Summarise = Callable[[Any], dict[str, Any]]
+
+
+class SetProgress(Protocol):
+    """What `run_tasks` tells of a set's progress (`embevo.cli.progress.SetProgress`)."""
+
+    enabled: bool
+    slots: int  # slots of the experiments that have ended
+
+    def update(self, *, slots: int | None = None, live: int = 0) -> None: ...
+
 
 PLAN = "plan.json"
 SUMMARY = "summary.json"
@@ -278,35 +291,6 @@ def tasks_of(folder: Path, plan: dict[str, Any]) -> list[Task]:
     ]
 
 
-def summarise(store: Any) -> dict[str, Any]:
-    """What the claims and the tables need of one finished, validated experiment: its
-    report, each run's hall-of-fame size, the paper's selection of validation values, and
-    each run's hall of fame with its current validation (`runs`: the claims resample runs)."""
-    from embevo.analysis.report import build_report
-    from embevo.analysis.selection import run_data
-    from embevo.experiment.validate import current_validation
-
-    config = store.config()
-    meta = store.get_meta("validation") or {}
-    sizes: dict[str, dict[int, int]] = {}
-    for run in store.runs():
-        sizes.setdefault(run["algorithm"], {})[run["run_id"]] = 0
-    for label in config.algorithms:
-        for entry in store.hall_of_fame(label):
-            sizes[label][entry["run_id"]] += 1
-    return {
-        "seed": config["seed"],
-        "report": build_report(store),
-        "hall_of_fame_per_run": {
-            label: list(sizes.get(label, {}).values()) for label in config.algorithms
-        },
-        "validation": {label: current_validation(store, label) for label in config.algorithms},
-        "validation_top": meta.get("top", config["validation"]["top"]),
-        "validation_meta": meta,
-        "runs": {label: run_data(store, label) for label in config.algorithms},
-    }
-
-
 def _open(folder: Path, config: ExperimentConfig) -> Any:
     """The experiment's store, created whole or not at all: made under another name, then
     renamed, so that a kill while registering the runs leaves nothing to resume from."""
@@ -324,6 +308,7 @@ def _open(folder: Path, config: ExperimentConfig) -> Any:
 
 def run_task(
     task: Task,
+    summarise: Summarise,
     *,
     jobs: int = 1,
     backend: str = "local",
@@ -350,7 +335,7 @@ def run_task(
 
 
 def finished_summaries(
-    folder: Path, plan: dict[str, Any]
+    folder: Path, plan: dict[str, Any], summarise: Summarise
 ) -> Iterator[tuple[int, list[dict[str, Any]]]]:
     """(cell index, summaries of its finished seeds in seed order), cell by cell, for the
     cells with at least one finished seed; read lazily, so memory stays one cell's worth."""
@@ -358,14 +343,14 @@ def finished_summaries(
     for index in range(len(plan["cells"])):
         summaries = []
         for task in tasks[index * len(plan["seeds"]) : (index + 1) * len(plan["seeds"])]:
-            summary = current_summary(Path(task.folder))
+            summary = current_summary(Path(task.folder), summarise)
             if summary is not None:
                 summaries.append(summary)
         if summaries:
             yield index, summaries
 
 
-def current_summary(folder: Path) -> dict[str, Any] | None:
+def current_summary(folder: Path, summarise: Summarise) -> dict[str, Any] | None:
     """A finished experiment's summary (None if it has none), made again from its database
     when that was validated since (`embevo validate` on the seed's folder) or when it
     predates the per-run data; a validation that does not cover what the selection rules
@@ -412,6 +397,7 @@ def slots_done(task: Task) -> int:
 
 def run_tasks(
     tasks: list[Task],
+    summarise: Summarise,
     *,
     jobs: int,
     backend: str,
@@ -424,7 +410,7 @@ def run_tasks(
     done = [i for i, ended in enumerate(finished) if ended]
     todo = [i for i, ended in enumerate(finished) if not ended]
     for i in done:
-        yield i, run_task(tasks[i])
+        yield i, run_task(tasks[i], summarise)
     if not todo:
         return
     if len(todo) < jobs or jobs == 1:
@@ -435,12 +421,12 @@ def run_tasks(
                 if progress:
                     progress.update(slots=base + slots)
 
-            yield i, run_task(tasks[i], jobs=jobs, backend=backend, progress=tick)
+            yield i, run_task(tasks[i], summarise, jobs=jobs, backend=backend, progress=tick)
         return
     if backend == "ray":
-        yield from _ray_tasks(tasks, todo, jobs, progress)
+        yield from _ray_tasks(tasks, summarise, todo, jobs, progress)
     else:
-        yield from _pool_tasks(tasks, todo, jobs, progress)
+        yield from _pool_tasks(tasks, summarise, todo, jobs, progress)
 
 
 def _watch(tasks: list[Task], running: set[int], progress: SetProgress | None) -> None:
@@ -449,7 +435,11 @@ def _watch(tasks: list[Task], running: set[int], progress: SetProgress | None) -
 
 
 def _pool_tasks(
-    tasks: list[Task], todo: list[int], jobs: int, progress: SetProgress | None
+    tasks: list[Task],
+    summarise: Summarise,
+    todo: list[int],
+    jobs: int,
+    progress: SetProgress | None,
 ) -> Iterator[tuple[int, dict[str, Any]]]:
     import multiprocessing
 
@@ -463,7 +453,7 @@ def _pool_tasks(
     ended = False
     try:
         with lifecycle.spawning():  # the pool starts its workers as tasks are submitted
-            futures = {pool.submit(run_task, tasks[i]): i for i in todo}
+            futures = {pool.submit(run_task, tasks[i], summarise): i for i in todo}
         waiting = set(futures)
         while waiting:
             finished, waiting = wait(waiting, timeout=0.5, return_when=FIRST_COMPLETED)
@@ -479,13 +469,17 @@ def _pool_tasks(
 
 
 def _ray_tasks(
-    tasks: list[Task], todo: list[int], jobs: int, progress: SetProgress | None
+    tasks: list[Task],
+    summarise: Summarise,
+    todo: list[int],
+    jobs: int,
+    progress: SetProgress | None,
 ) -> Iterator[tuple[int, dict[str, Any]]]:
     start_ray(jobs)
     import ray
 
     remote = ray.remote(run_task)
-    refs = {remote.remote(tasks[i]): i for i in todo}
+    refs = {remote.remote(tasks[i], summarise): i for i in todo}
     waiting = list(refs)
     while waiting:
         finished, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
@@ -493,90 +487,3 @@ def _ray_tasks(
             yield refs[ref], ray.get(ref)
         started = {refs[r] for r in waiting if Path(tasks[refs[r]].folder).exists()}
         _watch(tasks, started, progress)
-
-
-# -- progress on a terminal ----------------------------------------------------------
-
-
-class SetProgress:
-    """Two rich progress bars, cells (or seeds) and slots, when stderr is a terminal."""
-
-    def __init__(
-        self, n_cells: int, total_slots: int, *, quiet: bool = False, unit: str = "cells"
-    ) -> None:
-        self.enabled = not quiet and sys.stderr.isatty()
-        self.slots = 0  # slots of the experiments that have ended
-        self.start = time.perf_counter()
-        self._bar = None
-        if self.enabled:
-            from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
-            from rich.progress import Progress as RichProgress
-
-            self._bar = RichProgress(
-                TextColumn("[bold]{task.description}"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("{task.fields[rate]}"),
-                TimeRemainingColumn(),
-            )
-            self._cells = self._bar.add_task(unit, total=n_cells, rate="")
-            self._slots = self._bar.add_task("slots", total=total_slots, rate="")
-            self._bar.start()
-
-    def update(self, *, slots: int | None = None, live: int = 0, cells: int | None = None) -> None:
-        """`slots`: slots of ended experiments (or of ended + the one running in process);
-        `live`: slots so far of those running elsewhere; `cells`: cells ended."""
-        if self._bar is None:
-            return
-        shown = (self.slots if slots is None else slots) + live
-        rate = shown / max(time.perf_counter() - self.start, 1e-9)
-        self._bar.update(self._slots, completed=shown, rate=f"{rate:,.0f} slots/s")
-        if cells is not None:
-            self._bar.update(self._cells, completed=cells)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.stop()
-
-
-def run_set(
-    folder: Path,
-    plan: dict[str, Any],
-    *,
-    jobs: int,
-    backend: str,
-    quiet: bool,
-) -> None:
-    """Run every experiment of the plan in `folder` to its summary, showing the progress
-    of cells (a cell ends with its last seed) and of slots. The set's folder is locked
-    meanwhile: a second `--resume` is refused, naming the command that goes on."""
-    from embevo.experiment.lock import FolderLock
-
-    lock = FolderLock(folder, resume=f"embevo {plan['kind']} --resume {folder}")
-    try:
-        _run_set(folder, plan, jobs=jobs, backend=backend, quiet=quiet)
-    finally:
-        lock.release()
-
-
-def _run_set(folder: Path, plan: dict[str, Any], *, jobs: int, backend: str, quiet: bool) -> None:
-    tasks = tasks_of(folder, plan)
-    by_seed = len(plan["cells"]) == 1  # reproduce: count the seeds instead of the one cell
-    progress = SetProgress(
-        len(tasks) if by_seed else len(plan["cells"]),
-        sum(t.total_slots for t in tasks),
-        quiet=quiet,
-        unit="seeds" if by_seed else "cells",
-    )
-    seeds_left = {index: len(plan["seeds"]) for index in range(len(plan["cells"]))}
-    try:
-        for i, _summary in run_tasks(tasks, jobs=jobs, backend=backend, progress=progress):
-            progress.slots += tasks[i].total_slots
-            seeds_left[tasks[i].cell] -= 1
-            if by_seed:
-                ended = len(plan["seeds"]) - seeds_left[0]
-            else:
-                ended = sum(1 for n in seeds_left.values() if n == 0)
-            progress.update(cells=ended)
-    finally:
-        progress.close()

@@ -1,0 +1,64 @@
+"""Running a set of experiments (`embevo reproduce`, `embevo sweep`) to their summaries,
+with the progress of cells and slots on a terminal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from embevo.analysis.summary import summarise
+from embevo.cli.progress import SetProgress
+from embevo.experiment.lock import FolderLock
+from embevo.experiment.sweep import Summarise, run_tasks, tasks_of
+
+
+def run_set(
+    folder: Path,
+    plan: dict[str, Any],
+    *,
+    jobs: int,
+    backend: str,
+    quiet: bool,
+    summarise: Summarise = summarise,
+) -> None:
+    """Run every experiment of the plan in `folder` to its summary, showing the progress
+    of cells (a cell ends with its last seed) and of slots. The set's folder is locked
+    meanwhile: a second `--resume` is refused, naming the command that goes on."""
+    lock = FolderLock(folder, resume=f"embevo {plan['kind']} --resume {folder}")
+    try:
+        _run_set(folder, plan, summarise, jobs=jobs, backend=backend, quiet=quiet)
+    finally:
+        lock.release()
+
+
+def _run_set(
+    folder: Path,
+    plan: dict[str, Any],
+    summarise: Summarise,
+    *,
+    jobs: int,
+    backend: str,
+    quiet: bool,
+) -> None:
+    tasks = tasks_of(folder, plan)
+    by_seed = len(plan["cells"]) == 1  # reproduce: count the seeds instead of the one cell
+    progress = SetProgress(
+        len(tasks) if by_seed else len(plan["cells"]),
+        sum(t.total_slots for t in tasks),
+        quiet=quiet,
+        unit="seeds" if by_seed else "cells",
+    )
+    seeds_left = {index: len(plan["seeds"]) for index in range(len(plan["cells"]))}
+    try:
+        for i, _summary in run_tasks(
+            tasks, summarise, jobs=jobs, backend=backend, progress=progress
+        ):
+            progress.slots += tasks[i].total_slots
+            seeds_left[tasks[i].cell] -= 1
+            if by_seed:
+                ended = len(plan["seeds"]) - seeds_left[0]
+            else:
+                ended = sum(1 for n in seeds_left.values() if n == 0)
+            progress.update(cells=ended)
+    finally:
+        progress.close()
