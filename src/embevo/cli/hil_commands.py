@@ -307,8 +307,8 @@ def run_hil(args: argparse.Namespace) -> int:
 
 
 def _transport(args: argparse.Namespace) -> Any:
-    from embevo.hil.host import SerialTransport, SpawnTransport, TcpTransport
     from embevo.hil.microbit.link import CompactLink
+    from embevo.hil.transports import SerialTransport, SpawnTransport, TcpTransport
 
     # CompactLink passes a generic board's lines through, and speaks the compact mb3 to a
     # micro:bit (it says HELLO mb3).

@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Any
 
 from embevo.errors import EmbevoError
-from embevo.hil.host import SpawnTransport
 from embevo.hil.microbit.firmware import SCRIPT_REGION
+from embevo.hil.transports import SpawnTransport
 
 QEMU = "qemu-system-arm"
 # The emulated clock counts instructions and skips the time the board waits (sleep=off):

@@ -25,8 +25,9 @@ import time
 import numpy as np
 
 from embevo.hil import protocol as P
-from embevo.hil.host import BoardTimeout, Transport
 from embevo.hil.microbit.firmware import INSTALL
+from embevo.hil.protocol import BoardTimeout
+from embevo.hil.transports import Transport
 
 VERSION = "mb3"  # the micro:bit protocol's own version, beside the host's (PROTOCOL_VERSION)
 PRIME = 4294967291  # 2**32 - 5: a line's check is its payload, little-endian, modulo PRIME
