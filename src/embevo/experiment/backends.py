@@ -14,35 +14,36 @@ from embevo.errors import EmbevoError
 from embevo.experiment import lifecycle
 from embevo.experiment.batches import Worker
 from embevo.experiment.chunks import ChunkResult, RunChunk
+from embevo.experiment.config import ExperimentConfig
 from embevo.experiment.planning import shares
 from embevo.experiment.ray_backend import start_ray
 
 
 def stream(
-    config_data: dict[str, Any], groups: list[list[RunChunk]], jobs: int, backend: str
+    config: ExperimentConfig, groups: list[list[RunChunk]], jobs: int, backend: str
 ) -> Iterator[list[ChunkResult]]:
     """The chunk results of these groups of runs, each list saved in one transaction."""
     if backend == "ray":
         start_ray(jobs)
-        return _stream_ray(config_data, groups, jobs)
+        return _stream_ray(config, groups, jobs)
     if jobs > 1:
-        return _stream_processes(config_data, groups, jobs)
-    return _stream_here(config_data, groups)
+        return _stream_processes(config, groups, jobs)
+    return _stream_here(config, groups)
 
 
 def _stream_here(
-    config_data: dict[str, Any], groups: list[list[RunChunk]]
+    config: ExperimentConfig, groups: list[list[RunChunk]]
 ) -> Iterator[list[ChunkResult]]:
-    worker = Worker(config_data, groups)
+    worker = Worker(config, groups)
     while (out := worker.step()) is not None:
         yield from out
 
 
-def _worker_main(config_data: dict[str, Any], groups: list[list[RunChunk]], queue: Any) -> None:
+def _worker_main(config: ExperimentConfig, groups: list[list[RunChunk]], queue: Any) -> None:
     """A worker process (started by `lifecycle.run_as_worker`, so dying with its parent):
     its batches, stepped chunk by chunk, each chunk sent to the writer."""
     try:
-        worker = Worker(config_data, groups)
+        worker = Worker(config, groups)
         while (out := worker.step()) is not None:
             for results in out:
                 queue.put(("results", results))
@@ -56,7 +57,7 @@ def _worker_main(config_data: dict[str, Any], groups: list[list[RunChunk]], queu
 
 
 def _stream_processes(
-    config_data: dict[str, Any], groups: list[list[RunChunk]], jobs: int
+    config: ExperimentConfig, groups: list[list[RunChunk]], jobs: int
 ) -> Iterator[list[ChunkResult]]:
     """Long-lived worker processes (spawned, dying with this one), streaming their chunks."""
     import multiprocessing
@@ -69,7 +70,7 @@ def _stream_processes(
     workers = [
         context.Process(
             target=lifecycle.run_as_worker,  # dies with us before its heavy imports
-            args=(os.getpid(), pickle.dumps((_worker_main, (config_data, share))), channel),
+            args=(os.getpid(), pickle.dumps((_worker_main, (config, share))), channel),
             daemon=True,
         )
         for share in dealt
@@ -113,13 +114,13 @@ def _stream_processes(
 
 
 def _stream_ray(
-    config_data: dict[str, Any], groups: list[list[RunChunk]], jobs: int
+    config: ExperimentConfig, groups: list[list[RunChunk]], jobs: int
 ) -> Iterator[list[ChunkResult]]:
     """One Ray actor per share of the batches, each asked for its next chunk in turn."""
     import ray
 
     actor_class = ray.remote(num_cpus=1)(Worker)
-    actors = [actor_class.remote(config_data, share) for share in shares(groups, jobs)]
+    actors = [actor_class.remote(config, share) for share in shares(groups, jobs)]
     try:
         pending = {a.step.remote(): a for a in actors}
         while pending:

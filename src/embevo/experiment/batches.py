@@ -23,7 +23,7 @@ from embevo.experiment.chunks import (
     robot_state,
     slot_row,
 )
-from embevo.experiment.config import ExperimentConfig, validate
+from embevo.experiment.config import ExperimentConfig
 from embevo.experiment.stepping import run_slot
 from embevo.experiment.swarm import SwarmBatch
 
@@ -85,8 +85,9 @@ def make_batch(config: ExperimentConfig, chunks: list[RunChunk]) -> Any:
 class Worker:
     """Some batches, alive for the whole run: `step()` advances each by one chunk."""
 
-    def __init__(self, config_data: dict[str, Any], groups: list[list[RunChunk]]) -> None:
-        config = validate(config_data)
+    def __init__(self, config: ExperimentConfig, groups: list[list[RunChunk]]) -> None:
+        # The config was checked once, by the process that made or opened the experiment:
+        # a worker trusts it (the code it names is imported where it is first used).
         self.batches = [make_batch(config, g) for g in _split_swarms(config, groups)]
 
     @property

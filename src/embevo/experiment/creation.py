@@ -51,7 +51,7 @@ def new_experiment(folder: Path, config: ExperimentConfig) -> Store:
         _build_database(building, config, plans, __version__)
         os.replace(building, folder / "results.sqlite")
         _sync_folder(folder)
-        return Store(folder, lock=lock)
+        return Store(folder, lock=lock, config=config)  # checked: not again
     except BaseException:
         for leftover in folder.glob(_BUILDING + "*"):
             leftover.unlink()

@@ -3,6 +3,7 @@ where each unfinished run stands; then the runs dealt out into groups for the wo
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
@@ -87,7 +88,10 @@ def start_poses(
 def pending_chunks(store: Store) -> list[RunChunk]:
     """Where every unfinished run stands, each checkpoint checked (a clear error naming the
     database and the run if it is damaged). Reads only the small live states: linear in
-    the number of runs, whatever their length."""
+    the number of runs, whatever their length. A checkpoint whose algorithm parameters are
+    not the config's is refused: the config is the one source of the run's parameters."""
+    config = store.config()
+    expected: dict[str, dict[str, Any]] = {}
     chunks = []
     for run in store.runs():
         if run["finished"]:
@@ -101,6 +105,10 @@ def pending_chunks(store: Store) -> list[RunChunk]:
             if not isinstance(state, dict) or state.get("algorithm") is None:
                 raise ValueError("its checkpoint holds no algorithm state")
             rebuild_algorithm(state["algorithm"])
+            label = run["algorithm"]
+            if label not in expected:
+                expected[label] = _parameters(fresh_state(config, label))
+            _same_parameters(config, label, run["run_index"], state["algorithm"], expected[label])
             if not isinstance(state.get("world", {}), dict):
                 raise ValueError("its checkpoint's world state is not a table")
             if not (isinstance(pose, list) and len(pose) == 3):
@@ -124,6 +132,51 @@ def pending_chunks(store: Store) -> list[RunChunk]:
             )
         )
     return chunks
+
+
+def fresh_state(config: ExperimentConfig, label: str) -> dict[str, Any]:
+    """The algorithm state a new run of `label` starts from (its first run's), as JSON has it."""
+    algo = make_algorithm(config, label, 0, algorithms.genome_length(config.data))
+    return json.loads(json.dumps(algorithm_state(algo)))
+
+
+def _parameters(state: Any) -> dict[str, Any]:
+    """What of an algorithm state the config decides, whatever the run: its algorithm, type,
+    genome length and parameters (the seed apart, one per run)."""
+    out = {k: state[k] for k in ("algorithm", "type", "n_genes") if k in state}
+    params = state.get("params")
+    if isinstance(params, dict):
+        out["params"] = {k: v for k, v in params.items() if k != "seed"}
+    return out
+
+
+def _same_parameters(
+    config: ExperimentConfig, label: str, run_index: int, state: Any, expected: dict[str, Any]
+) -> None:
+    """Refuse (a ValueError saying which key) a checkpoint's state that the config did not make."""
+    found = _parameters(state)
+    for key in sorted(set(expected) | set(found)):
+        want, got = expected.get(key), found.get(key)
+        if key == "params" and isinstance(want, dict) and isinstance(got, dict):
+            names = sorted(k for k in set(want) | set(got) if want.get(k) != got.get(k))
+            if names:
+                shown = ", ".join(f"{n} {got.get(n)!r} (config: {want.get(n)!r})" for n in names)
+                raise ValueError(
+                    f"its checkpoint's parameters differ from the config's [algorithms.{label}]:"
+                    f" {shown}"
+                )
+        elif want != got:
+            raise ValueError(
+                f"its checkpoint's {key} {got!r} differs from the config's [algorithms.{label}]"
+                f" ({want!r})"
+            )
+    params = state.get("params") if isinstance(state.get("params"), dict) else state
+    seed = seeding.algorithm_seed(config["seed"], label, run_index)
+    if "seed" in params and params["seed"] != seed:
+        raise ValueError(
+            f"its checkpoint's seed {params['seed']!r} is not the one the config's seed gives"
+            f" run {run_index} of {label!r} ({seed})"
+        )
 
 
 def groups(chunks: list[RunChunk], jobs: int) -> list[list[RunChunk]]:

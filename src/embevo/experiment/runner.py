@@ -62,7 +62,6 @@ def execute(
     store.lock()
     try:
         config = store.config()
-        config_data = config.to_dict()
         planned = len(config.algorithms) * config["runs"] * config["robots"]
         n_runs = len(store.runs())
         if n_runs != planned:
@@ -75,7 +74,7 @@ def execute(
         store.save_progress([])  # an experiment whose runs all ended gets its hall of fame
         if not chunks:
             return
-        stream = chunk_stream(config_data, make_groups(chunks, jobs), jobs, backend)
+        stream = chunk_stream(config, make_groups(chunks, jobs), jobs, backend)
         try:
             for results in stream:
                 lifecycle.check_parent()  # a worker of a sweep writes nothing once orphaned

@@ -122,11 +122,17 @@ class Store:
     """
 
     def __init__(
-        self, folder: str | Path, *, create: bool = False, lock: bool | FolderLock = False
+        self,
+        folder: str | Path,
+        *,
+        create: bool = False,
+        lock: bool | FolderLock = False,
+        config: Any = None,
     ) -> None:
         self.folder = Path(folder)
         self.path = self.folder / DB_NAME
         self._lock: FolderLock | None = None
+        self._config = config  # the checked config, once read (or the one it was made with)
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
         if self.path.is_symlink():
@@ -200,7 +206,13 @@ class Store:
             ) from None
 
     def config(self) -> Any:
-        """The experiment's validated config (an `ExperimentConfig`)."""
+        """The experiment's validated config (an `ExperimentConfig`), checked once per store:
+        the database's config is written when it is made and never changed."""
+        if self._config is None:
+            self._config = self._read_config()
+        return self._config
+
+    def _read_config(self) -> Any:
         from embevo.experiment.config import validate
 
         raw = self.get_meta("config")
