@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import tomllib
 
 import pytest
 
@@ -15,22 +16,12 @@ from embevo.experiment.config import validate
 from embevo.experiment.runner import execute, new_experiment
 from embevo.experiment.store import Store
 
-SMALL = {
-    "name": "once",
-    "seed": 3,
-    "runs": 2,
-    "slots": 4,
-    "checkpoint_every": 2,
-    "recovery_steps": 2,
-    "evaluation_steps": 5,
-    "validation": {"top": 2, "steps": 5},
-    "algorithms": {"online": {"type": "online"}, "restart": {"type": "restart"}},
-}
 TOML = (
     'name = "once"\nseed = 3\nruns = 2\nslots = 4\ncheckpoint_every = 2\n'
     "recovery_steps = 2\nevaluation_steps = 5\n[validation]\ntop = 2\nsteps = 5\n"
     '[algorithms.online]\ntype = "online"\n[algorithms.restart]\ntype = "restart"\n'
 )
+SMALL = tomllib.loads(TOML)
 
 
 @pytest.fixture
