@@ -14,7 +14,7 @@ from embevo.analysis.reigns import longest_reign, longest_reign_of_run, longest_
 from embevo.analysis.series import LEVELS, bin_width, dynamics_series
 from embevo.experiment.config import validate
 from embevo.experiment.runner import execute, new_experiment
-from embevo.experiment.store import _SCHEMA
+from embevo.experiment.schema import SCHEMA as _SCHEMA
 
 EXPERIMENT = {
     "name": "long-report",

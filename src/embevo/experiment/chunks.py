@@ -18,7 +18,7 @@ import numpy as np
 from embevo.errors import EmbevoError
 from embevo.experiment import algorithms, seeding
 from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig
-from embevo.experiment.store import ClosedEntry
+from embevo.experiment.schema import ClosedEntry
 
 
 @dataclass

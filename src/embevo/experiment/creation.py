@@ -94,7 +94,7 @@ def _build_database(
 ) -> None:
     import sqlite3
 
-    from embevo.experiment.store import create_schema, register_runs
+    from embevo.experiment.schema import create_schema, register_runs
 
     db = sqlite3.connect(path)
     try:

@@ -17,101 +17,7 @@ from typing import Any
 
 from embevo.errors import EmbevoError
 from embevo.experiment.lock import FolderLock
-
-DB_NAME = "results.sqlite"
-SCHEMA_VERSION = 1
-
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS runs (
-    run_id INTEGER PRIMARY KEY, algorithm TEXT NOT NULL, run_index INTEGER NOT NULL,
-    seed TEXT NOT NULL, start_x REAL, start_y REAL, start_heading REAL,
-    slots_done INTEGER NOT NULL DEFAULT 0, finished INTEGER NOT NULL DEFAULT 0,
-    swarm INTEGER, robot INTEGER,
-    UNIQUE (algorithm, run_index));
-CREATE TABLE IF NOT EXISTS checkpoints (
-    run_id INTEGER PRIMARY KEY REFERENCES runs, slot INTEGER NOT NULL,
-    state TEXT NOT NULL, pose TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS slots (
-    run_id INTEGER NOT NULL REFERENCES runs, slot INTEGER NOT NULL, kind TEXT NOT NULL,
-    fitness REAL NOT NULL, event TEXT NOT NULL, champion_fitness REAL, sigma REAL NOT NULL,
-    reevaluations INTEGER NOT NULL, PRIMARY KEY (run_id, slot)) WITHOUT ROWID;
-CREATE TABLE IF NOT EXISTS hall_of_fame (
-    entry_id INTEGER PRIMARY KEY, run_id INTEGER NOT NULL REFERENCES runs, score REAL NOT NULL,
-    evaluations INTEGER NOT NULL, adopted_at INTEGER NOT NULL, ended_by TEXT NOT NULL,
-    genome TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS closed_reigns (
-    run_id INTEGER NOT NULL REFERENCES runs, score REAL NOT NULL, evaluations INTEGER NOT NULL,
-    adopted_at INTEGER NOT NULL, ended_by TEXT NOT NULL, genome TEXT NOT NULL);
-CREATE INDEX IF NOT EXISTS closed_reigns_run ON closed_reigns (run_id);
-CREATE TABLE IF NOT EXISTS lineage (
-    run_id INTEGER NOT NULL REFERENCES runs, slot INTEGER NOT NULL, origin INTEGER NOT NULL,
-    PRIMARY KEY (run_id, slot)) WITHOUT ROWID;
-CREATE TABLE IF NOT EXISTS validation (
-    entry_id INTEGER NOT NULL REFERENCES hall_of_fame, pose TEXT NOT NULL, fitness REAL NOT NULL,
-    PRIMARY KEY (entry_id, pose));
-"""
-
-# The order rows are exported in: their natural key, so exports are byte-identical.
-_NATURAL_KEYS = {
-    "meta": "key",
-    "runs": "run_id",
-    "checkpoints": "run_id",
-    "slots": "run_id, slot",
-    "hall_of_fame": "entry_id",
-    "validation": "entry_id, pose",
-    "lineage": "run_id, slot",
-}
-
-_RUN_COLUMNS = (
-    "run_id",
-    "algorithm",
-    "run_index",
-    "seed",
-    "slots_done",
-    "finished",
-    "swarm",
-    "robot",
-)
-
-SlotRow = tuple[int, int, str, float, str, float | None, float, int]
-# A closed hall-of-fame entry as the runner streams it: (score, evaluations, adopted_at,
-# ended_by, genome as a list).
-ClosedEntry = tuple[float, int, int, str, list[float]]
-
-
-def create_schema(db: sqlite3.Connection, *, wal: bool) -> None:
-    """The tables (those missing: an older database gains the new ones)."""
-    if not db.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchone():
-        db.execute("PRAGMA auto_vacuum = INCREMENTAL")  # a new database: before any table
-    if wal:
-        db.execute("PRAGMA journal_mode=WAL")
-        db.execute("PRAGMA synchronous=NORMAL")
-    with db:
-        db.executescript(_SCHEMA)
-
-
-def register_runs(
-    db: sqlite3.Connection, meta: dict[str, Any], plans: Iterable[dict[str, Any]]
-) -> None:
-    """The config and version (`meta`) and every planned run with its first checkpoint, in
-    one transaction: an experiment is registered whole or not at all."""
-    with db:
-        for key, value in meta.items():
-            db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
-        for plan in plans:
-            cur = db.execute(
-                "INSERT INTO runs (algorithm, run_index, seed, start_x, start_y, start_heading,"
-                " swarm, robot) VALUES (?,?,?,?,?,?,?,?)",
-                (
-                    plan["label"], plan["run_index"], str(plan["seed"]), *plan["start"],
-                    plan["swarm"], plan["robot"],
-                ),
-            )  # fmt: skip
-            db.execute(
-                "INSERT INTO checkpoints VALUES (?,?,?,?)",
-                (cur.lastrowid, 0, json.dumps(plan["state"]), json.dumps(list(plan["start"]))),
-            )
+from embevo.experiment.schema import DB_NAME, NATURAL_KEYS, RUN_COLUMNS, SlotRow, create_schema
 
 
 class Store:
@@ -248,7 +154,7 @@ class Store:
     def runs(self) -> list[dict[str, Any]]:
         cur = self.db.execute("SELECT * FROM runs ORDER BY run_id")
         names = [d[0] for d in cur.description]
-        missing = [c for c in _RUN_COLUMNS if c not in names]
+        missing = [c for c in RUN_COLUMNS if c not in names]
         if missing:
             raise EmbevoError(f"{self.path}: its runs table lacks the columns {missing}")
         return [dict(zip(names, row, strict=True)) for row in cur.fetchall()]
@@ -494,9 +400,9 @@ class Store:
         self, name: str, size: int
     ) -> tuple[list[str], Iterator[list[tuple[Any, ...]]]]:
         """Column names and the rows of a table in natural-key order, `size` at a time."""
-        if name not in _NATURAL_KEYS:
+        if name not in NATURAL_KEYS:
             raise EmbevoError(f"unknown table {name!r}")
-        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {_NATURAL_KEYS[name]}")
+        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {NATURAL_KEYS[name]}")
 
         def batches() -> Iterator[list[tuple[Any, ...]]]:
             while rows := cur.fetchmany(size):
@@ -506,7 +412,7 @@ class Store:
 
     def table(self, name: str) -> tuple[list[str], list[tuple[Any, ...]]]:
         """Column names and rows of a table, for export."""
-        if name not in _NATURAL_KEYS:
+        if name not in NATURAL_KEYS:
             raise EmbevoError(f"unknown table {name!r}")
-        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {_NATURAL_KEYS[name]}")
+        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {NATURAL_KEYS[name]}")
         return [d[0] for d in cur.description], cur.fetchall()

@@ -1,0 +1,104 @@
+"""The tables of an experiment's results database, and its creation with every run
+registered (`embevo.experiment.store.Store` reads and writes it)."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from collections.abc import Iterable
+from typing import Any
+
+DB_NAME = "results.sqlite"
+SCHEMA_VERSION = 1
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+    run_id INTEGER PRIMARY KEY, algorithm TEXT NOT NULL, run_index INTEGER NOT NULL,
+    seed TEXT NOT NULL, start_x REAL, start_y REAL, start_heading REAL,
+    slots_done INTEGER NOT NULL DEFAULT 0, finished INTEGER NOT NULL DEFAULT 0,
+    swarm INTEGER, robot INTEGER,
+    UNIQUE (algorithm, run_index));
+CREATE TABLE IF NOT EXISTS checkpoints (
+    run_id INTEGER PRIMARY KEY REFERENCES runs, slot INTEGER NOT NULL,
+    state TEXT NOT NULL, pose TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS slots (
+    run_id INTEGER NOT NULL REFERENCES runs, slot INTEGER NOT NULL, kind TEXT NOT NULL,
+    fitness REAL NOT NULL, event TEXT NOT NULL, champion_fitness REAL, sigma REAL NOT NULL,
+    reevaluations INTEGER NOT NULL, PRIMARY KEY (run_id, slot)) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS hall_of_fame (
+    entry_id INTEGER PRIMARY KEY, run_id INTEGER NOT NULL REFERENCES runs, score REAL NOT NULL,
+    evaluations INTEGER NOT NULL, adopted_at INTEGER NOT NULL, ended_by TEXT NOT NULL,
+    genome TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS closed_reigns (
+    run_id INTEGER NOT NULL REFERENCES runs, score REAL NOT NULL, evaluations INTEGER NOT NULL,
+    adopted_at INTEGER NOT NULL, ended_by TEXT NOT NULL, genome TEXT NOT NULL);
+CREATE INDEX IF NOT EXISTS closed_reigns_run ON closed_reigns (run_id);
+CREATE TABLE IF NOT EXISTS lineage (
+    run_id INTEGER NOT NULL REFERENCES runs, slot INTEGER NOT NULL, origin INTEGER NOT NULL,
+    PRIMARY KEY (run_id, slot)) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS validation (
+    entry_id INTEGER NOT NULL REFERENCES hall_of_fame, pose TEXT NOT NULL, fitness REAL NOT NULL,
+    PRIMARY KEY (entry_id, pose));
+"""
+
+# The order rows are exported in: their natural key, so exports are byte-identical.
+NATURAL_KEYS = {
+    "meta": "key",
+    "runs": "run_id",
+    "checkpoints": "run_id",
+    "slots": "run_id, slot",
+    "hall_of_fame": "entry_id",
+    "validation": "entry_id, pose",
+    "lineage": "run_id, slot",
+}
+
+RUN_COLUMNS = (
+    "run_id",
+    "algorithm",
+    "run_index",
+    "seed",
+    "slots_done",
+    "finished",
+    "swarm",
+    "robot",
+)
+
+SlotRow = tuple[int, int, str, float, str, float | None, float, int]
+# A closed hall-of-fame entry as the runner streams it: (score, evaluations, adopted_at,
+# ended_by, genome as a list).
+ClosedEntry = tuple[float, int, int, str, list[float]]
+
+
+def create_schema(db: sqlite3.Connection, *, wal: bool) -> None:
+    """The tables (those missing: an older database gains the new ones)."""
+    if not db.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchone():
+        db.execute("PRAGMA auto_vacuum = INCREMENTAL")  # a new database: before any table
+    if wal:
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+    with db:
+        db.executescript(SCHEMA)
+
+
+def register_runs(
+    db: sqlite3.Connection, meta: dict[str, Any], plans: Iterable[dict[str, Any]]
+) -> None:
+    """The config and version (`meta`) and every planned run with its first checkpoint, in
+    one transaction: an experiment is registered whole or not at all."""
+    with db:
+        for key, value in meta.items():
+            db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
+        for plan in plans:
+            cur = db.execute(
+                "INSERT INTO runs (algorithm, run_index, seed, start_x, start_y, start_heading,"
+                " swarm, robot) VALUES (?,?,?,?,?,?,?,?)",
+                (
+                    plan["label"], plan["run_index"], str(plan["seed"]), *plan["start"],
+                    plan["swarm"], plan["robot"],
+                ),
+            )  # fmt: skip
+            db.execute(
+                "INSERT INTO checkpoints VALUES (?,?,?,?)",
+                (cur.lastrowid, 0, json.dumps(plan["state"]), json.dumps(list(plan["start"]))),
+            )
