@@ -1,7 +1,7 @@
 """The import graph of embevo's packages, function-local imports included (read with `ast`).
 
 Prints, for one package (default `experiment`), each module's imports of its siblings, any
-cycle among them, and every import that runs up into `analysis` or `cli`:
+cycle among them, and every import that runs up (into a package later in `LAYERS`):
 
     python benchmarks/import_graph.py [PACKAGE]
 
@@ -16,6 +16,8 @@ import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parent.parent / "src"
+# The packages from the bottom up: a module may import from its own package and those before.
+LAYERS = ("core", "sim", "experiment", "analysis", "hil", "cli")
 
 
 def module_imports(path: Path, package: str) -> set[str]:
@@ -106,7 +108,8 @@ def main(argv: list[str]) -> int:
         print(f"{name.removeprefix(prefix):<16} {lines:>4} lines -> {', '.join(siblings) or '-'}")
     found = cycles(edges)
     print("cycles:", "; ".join(" <-> ".join(c) for c in found) if found else "none")
-    up = upward(edges, ("embevo.analysis", "embevo.cli"))
+    later = LAYERS[LAYERS.index(package) + 1 :] if package in LAYERS else ()
+    up = upward(edges, tuple(f"embevo.{name}" for name in later)) if later else []
     print("upward imports:", ", ".join(f"{a} -> {b}" for a, b in up) if up else "none")
     return 0
 
