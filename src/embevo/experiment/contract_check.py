@@ -24,6 +24,7 @@ from embevo.core.online import next_reign
 from embevo.core.registry import ALGORITHMS
 from embevo.errors import EmbevoError
 from embevo.experiment import algorithms
+from embevo.plugins import where_raised
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ def _fitness(n_genes: int, seed: int) -> Callable[[list[float], int], float]:
 
 
 def _where(error: BaseException) -> str:
-    return f"{type(error).__name__}: {error}{algorithms._where_raised(error)}"
+    return f"{type(error).__name__}: {error}{where_raised(error)}"
 
 
 def _drive(algo: Any, slots: int, fitness: Callable, start: int = 0) -> _Trace:
