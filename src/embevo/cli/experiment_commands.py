@@ -106,7 +106,8 @@ def _reign_text(reign: dict | None) -> str:
 
 
 def _execute(store, args: argparse.Namespace) -> None:
-    from embevo.experiment.runner import Progress, execute
+    from embevo.cli.progress import Progress
+    from embevo.experiment.runner import execute
 
     progress = Progress(store.config()["name"], len(store.runs()), quiet=args.quiet)
     try:
@@ -129,8 +130,8 @@ def _readable(store):
 
 def cmd_run(args: argparse.Namespace) -> int:
     from embevo.experiment.config import load_config
+    from embevo.experiment.creation import new_experiment
     from embevo.experiment.preflight import check_out_path, compute_seconds
-    from embevo.experiment.runner import new_experiment
     from embevo.experiment.store import Store
 
     allow_plugins(args)
@@ -287,6 +288,7 @@ def _report_set(args: argparse.Namespace) -> int:
     """`embevo report` on a reproduce or sweep folder: its own report, from what has finished."""
     import json
 
+    from embevo.analysis.summary import summarise
     from embevo.experiment import sweep as sets
 
     folder = Path(args.dir)
@@ -302,7 +304,7 @@ def _report_set(args: argparse.Namespace) -> int:
 
     old = folder / "report.json"
     wall = json.loads(old.read_text()).get("wall_seconds") if old.exists() else None
-    summaries = dict(sets.finished_summaries(folder, plan)).get(0, [])
+    summaries = dict(sets.finished_summaries(folder, plan, summarise)).get(0, [])
     sequential = None
     if "auto" in plan and summaries:  # the looks again, from the seeds that have finished
         previous = json.loads(old.read_text()).get("sequential") if old.exists() else None
@@ -365,6 +367,8 @@ MAX_AUTO_SEEDS = 60
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from embevo.analysis.claims import DEFAULT_MARGIN
     from embevo.analysis.report import write_reproduce_report
+    from embevo.analysis.summary import summarise
+    from embevo.cli.set_runs import run_set
     from embevo.experiment import sweep as sets
     from embevo.experiment.config import paper_config
     from embevo.experiment.preflight import check_out_path
@@ -420,8 +424,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     resumable("reproduce", folder)
     with stoppable("reproduce", folder):
         while True:
-            sets.run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
-            summaries = dict(sets.finished_summaries(folder, plan))[0]
+            run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+            summaries = dict(sets.finished_summaries(folder, plan, summarise))[0]
             if "auto" not in plan:
                 break
             sequential, more = _next_look(plan, summaries, time.perf_counter() - start)

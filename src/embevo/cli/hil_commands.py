@@ -262,7 +262,7 @@ def run_hil(args: argparse.Namespace) -> int:
         start = start_pose(settings)  # an unknown pose is refused before any connection
         config = config if args.out else None
         _check_out(args.out)
-    from embevo.experiment.runner import Progress
+    from embevo.cli.progress import Progress
 
     progress = Progress(label, 1, quiet=args.quiet)
 
@@ -317,8 +317,8 @@ def run_hil(args: argparse.Namespace) -> int:
 
 
 def _transport(args: argparse.Namespace) -> Any:
-    from embevo.hil.host import SerialTransport, SpawnTransport, TcpTransport
     from embevo.hil.microbit.link import CompactLink
+    from embevo.hil.transports import SerialTransport, SpawnTransport, TcpTransport
 
     # CompactLink passes a generic board's lines through, and speaks the compact mb3 to a
     # micro:bit (it says HELLO mb3).

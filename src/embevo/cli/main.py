@@ -28,6 +28,7 @@ COMMAND_MODULES = [
     "embevo.cli.looking_commands",
     "embevo.cli.watch_commands",
     "embevo.cli.compare_commands",
+    "embevo.cli.check_commands",
 ]
 
 
