@@ -9,9 +9,6 @@ from pathlib import Path
 import pytest
 
 SCRIPT = Path(__file__).resolve().parent.parent / "benchmarks" / "import_graph.py"
-# The selection rules' parser, read by the config's checks and the validation; a leaf of
-# analysis/ that imports nothing of embevo but its errors.
-ALLOWED_UP = {"embevo.analysis", "embevo.analysis.selection"}
 
 
 @pytest.fixture(scope="module")
@@ -29,12 +26,7 @@ def test_experiment_has_no_import_cycle(graph_module):
 def test_experiment_imports_nothing_above_it(graph_module):
     edges = graph_module.graph("experiment")
     up = graph_module.upward(edges, ("embevo.analysis", "embevo.cli"))
-    assert [(a, b) for a, b in up if b not in ALLOWED_UP] == []
-
-
-def test_the_allowed_analysis_module_is_a_leaf(graph_module):
-    path = SCRIPT.parent.parent / "src" / "embevo" / "analysis" / "selection.py"
-    assert graph_module.module_imports(path, "analysis") <= {"embevo.errors"}
+    assert list(up) == []
 
 
 def test_a_cycle_and_an_upward_import_are_found(graph_module):

@@ -525,8 +525,8 @@ def _seeds(text: str) -> int | str:
 
 
 def _selection(text: str) -> str:
-    """An argparse type: RULE[,RULE...] (embevo.analysis.selection)."""
-    from embevo.analysis.selection import parse_selection
+    """An argparse type: RULE[,RULE...] (embevo.experiment.selection_rules)."""
+    from embevo.experiment.selection_rules import parse_selection
 
     try:
         return ",".join(parse_selection(text, where="--selection"))

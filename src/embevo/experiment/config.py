@@ -138,7 +138,7 @@ def _section(where: str, raw: dict[str, Any], keys: list[Key], section: str = ""
 
 def _selection(where: str, value: Any) -> str:
     """`validation.selection` checked, as its canonical comma-separated text."""
-    from embevo.analysis.selection import parse_selection
+    from embevo.experiment.selection_rules import parse_selection
 
     if isinstance(value, list) and not all(isinstance(v, str) for v in value):
         raise EmbevoError(

@@ -65,10 +65,10 @@ def validate_experiment(
 ) -> dict[str, int]:
     """Validate the best `top` entries of each algorithm (config's `validation.top` if None;
     0: all); with `rules`, also every entry the config's selection rules need, within
-    resampled runs too (`embevo.analysis.selection.needs`). The new rows replace every
+    resampled runs too (`embevo.experiment.selection_rules.needs`). The new rows replace every
     earlier validation, in one transaction with its description (meta `validation`), so
     that readers only ever see the current one. Returns the entries validated per algorithm."""
-    from embevo.analysis import selection
+    from embevo.experiment import selection_rules as selection
     from embevo.experiment.provenance import experiment_arena
     from embevo.sim import get_robot
 
