@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from embevo.analysis.plots import _save  # noqa: E402
+from embevo.experiment.comparison import DEFAULT  # noqa: E402
 
 PAPER_RATIO = 2158 / 1691
 
@@ -71,14 +72,18 @@ def _interval_plot(
     return fig, ax
 
 
-def ratio_figure(seeds: list[int], claim: dict[str, Any], path: Path) -> Path:
+def ratio_figure(
+    seeds: list[int], claim: dict[str, Any], path: Path, labels: tuple[str, str] | None = None
+) -> Path:
+    """`labels`: (baseline, challenger), the paper's pair by default."""
+    base, chal = labels or (DEFAULT["baseline"], DEFAULT["challenger"])
     names, values, cis = _per_seed_rows(seeds, claim, "ratio")
     fig, ax = _interval_plot(
         names, values, cis, claim["ratio_mean"], claim["ci95"], "mean (pooled CI)", "tab:red"
     )
     ax.axvline(1.0, color="0.3", lw=1, ls="-", label="1: no difference")
     ax.axvline(PAPER_RATIO, color="tab:green", lw=1, ls="--", label="paper: 1.28")
-    ax.set_xlabel("hall-of-fame size ratio restart / online (95% CI)")
+    ax.set_xlabel(f"hall-of-fame size ratio {chal} / {base} (95% CI)")
     ax.set_title(
         f"larger_hall_of_fame: {claim['verdict']} ({claim['holds_in']} of {claim['of']} seeds)"
     )
@@ -86,7 +91,11 @@ def ratio_figure(seeds: list[int], claim: dict[str, Any], path: Path) -> Path:
     return _save(fig, path)
 
 
-def forest_figure(seeds: list[int], claim: dict[str, Any], path: Path) -> Path | None:
+def forest_figure(
+    seeds: list[int], claim: dict[str, Any], path: Path, labels: tuple[str, str] | None = None
+) -> Path | None:
+    """`labels`: (baseline, challenger), the paper's pair by default."""
+    base, chal = labels or (DEFAULT["baseline"], DEFAULT["challenger"])
     if claim["effect"] is None:
         return None
     names, values, cis = _per_seed_rows(seeds, claim, "effect")
@@ -98,7 +107,7 @@ def forest_figure(seeds: list[int], claim: dict[str, Any], path: Path) -> Path |
     ax.axvline(-margin, color="tab:orange", lw=1.2, ls="--", label=f"- margin ({margin:.2f})")
     low = min(float(cis[:, 0].min()), claim["ci95"][0], -margin)
     ax.axvspan(low - abs(low) * 0.1 - 0.1, -margin, color="tab:orange", alpha=0.08)
-    ax.set_xlabel("validation effect restart - online, difference of medians (95% CI)")
+    ax.set_xlabel(f"validation effect {chal} - {base}, difference of medians (95% CI)")
     ax.set_title(
         f"no_validation_loss: {claim['verdict']} ({claim['holds_in']} of {claim['of']} seeds)"
     )

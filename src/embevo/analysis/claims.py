@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from embevo.analysis import selection as sel
+from embevo.experiment.comparison import DEFAULT
 
 RESAMPLES = 2000
 DEFAULT_MARGIN = 0.10  # of the baseline's pooled median validation fitness
@@ -45,22 +46,38 @@ CI_METHOD = (
     "estimates: the seeds are the replicates; their variance is the spread between them, "
     "never less than the mean variance their own resampled runs give."
 )
-EFFECT_METHOD = (
-    "The validation effect of a seed is the difference of medians (restart minus online) of "
-    "its selected entries' validation fitness; the pooled effect is the mean of the seeds' "
-    "effects. A12 (Vargha-Delaney) is the chance that a restart entry beats an online one "
-    "(0.5: no difference), on the same resampled runs."
-)
-RULES = {
-    "larger_hall_of_fame": (
-        "holds when the CI of the mean hall-of-fame ratio restart/online lies wholly above 1, "
-        "refuted when it lies wholly below 1, inconclusive otherwise."
-    ),
-    "no_validation_loss": (
-        "holds when the CI of the pooled effect lies wholly above minus the margin "
-        "(non-inferior), refuted when it lies wholly below minus the margin, inconclusive otherwise."
-    ),
-}
+
+
+def _a(label: str) -> str:
+    return f"{'an' if label[:1].lower() in 'aeiou' else 'a'} {label}"
+
+
+def effect_method(baseline: str, challenger: str) -> str:
+    """How the validation effect of `challenger` against `baseline` is computed, in words."""
+    return (
+        f"The validation effect of a seed is the difference of medians ({challenger} minus"
+        f" {baseline}) of its selected entries' validation fitness; the pooled effect is the"
+        f" mean of the seeds' effects. A12 (Vargha-Delaney) is the chance that {_a(challenger)}"
+        f" entry beats {_a(baseline)} one (0.5: no difference), on the same resampled runs."
+    )
+
+
+def rules_text(baseline: str, challenger: str) -> dict[str, str]:
+    """Each claim's rule, in words, for `challenger` against `baseline`."""
+    return {
+        "larger_hall_of_fame": (
+            f"holds when the CI of the mean hall-of-fame ratio {challenger}/{baseline} lies"
+            " wholly above 1, refuted when it lies wholly below 1, inconclusive otherwise."
+        ),
+        "no_validation_loss": (
+            "holds when the CI of the pooled effect lies wholly above minus the margin "
+            "(non-inferior), refuted when it lies wholly below minus the margin, inconclusive otherwise."
+        ),
+    }
+
+
+EFFECT_METHOD = effect_method(DEFAULT["baseline"], DEFAULT["challenger"])  # the paper's pair
+RULES = rules_text(DEFAULT["baseline"], DEFAULT["challenger"])
 POWER_METHOD = (
     "seeds needed: n = ((z(0.975) + z(0.8)) s / d)^2, s the between-seed standard deviation "
     "of the seeds' estimates, d the distance of the pooled estimate from the verdict's "

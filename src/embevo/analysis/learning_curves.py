@@ -153,11 +153,12 @@ def learning_curves_figure(
     import matplotlib.pyplot as plt
 
     from embevo.analysis.plots import colours
+    from embevo.experiment.comparison import compared_or_reason
 
     labels = [label for label in config.algorithms if any(label in c for c in per_seed.values())]
     if not labels:
         return None
-    palette = colours(list(config.algorithms))
+    palette = colours(list(config.algorithms), compared_or_reason(config)[0])
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
     several = len(per_seed) > 1
     counts = []

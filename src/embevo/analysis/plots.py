@@ -25,17 +25,26 @@ import numpy as np  # noqa: E402
 
 from embevo.analysis.reigns import longest_reign_run  # noqa: E402
 from embevo.analysis.series import dynamics_series, lineage_shares  # noqa: E402
+from embevo.experiment.comparison import DEFAULT, compared_or_reason  # noqa: E402
 from embevo.experiment.store import Store  # noqa: E402
 
-COLOURS = {"online": "C0", "restart": "C3"}  # blue and red, as in the paper
+PAIR_COLOURS = ("C0", "C3")  # the baseline's and the challenger's: blue and red, as in the paper
 
 
-def colours(labels: list[str]) -> dict[str, str]:
-    """One colour per algorithm label, the same in every figure of an experiment: the
-    paper's two keep theirs, the others take the next free colours in label order."""
-    taken = {c for label, c in COLOURS.items() if label in labels}
+def colours(labels: list[str], compared: tuple[str, str] | None = None) -> dict[str, str]:
+    """One colour per algorithm label, the same in every figure of an experiment: the two
+    compared (`compared`: (baseline, challenger), the paper's pair by default) keep the
+    paper's, the others take the next free colours in label order."""
+    pair = compared or (DEFAULT["baseline"], DEFAULT["challenger"])
+    fixed = dict(zip(pair, PAIR_COLOURS, strict=True))
+    taken = {c for label, c in fixed.items() if label in labels}
     free = (f"C{k}" for k in range(2, 100) if f"C{k}" not in taken)
-    return {label: COLOURS[label] if label in COLOURS else next(free) for label in labels}
+    return {label: fixed[label] if label in fixed else next(free) for label in labels}
+
+
+def store_colours(store: Store, labels: list[str]) -> dict[str, str]:
+    """`colours` of an experiment's labels, its compared pair first (the config's [compare])."""
+    return colours(labels, compared_or_reason(store.config())[0])
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
@@ -104,7 +113,7 @@ def validation_density_figure(store: Store, labels: list[str], path: Path) -> Pa
 
     from embevo.experiment.validate import current_validation
 
-    palette = colours(labels)
+    palette = store_colours(store, labels)
     fig, ax = plt.subplots(figsize=(7, 4))
     drawn = False
     for label in labels:
@@ -192,7 +201,7 @@ def lineage_figure(store: Store, label: str, path: Path) -> Path | None:
 def mean_champion_figure(store: Store, labels: list[str], path: Path) -> Path:
     """The mean champion fitness over the active robots (and runs) of each algorithm, slot by
     slot: an inactive mEDEA robot's last value is stale, so it does not count."""
-    palette = colours(labels)
+    palette = store_colours(store, labels)
     fig, ax = plt.subplots(figsize=(9, 4))
     for label in labels:
         rows = store.db.execute(
@@ -227,7 +236,7 @@ def active_share(store: Store, label: str) -> tuple[np.ndarray, np.ndarray]:
 def active_robots_figure(store: Store, labels: list[str], path: Path) -> Path:
     """The share of active robots over time: 0 is an extinct swarm (mEDEA robots that
     heard nobody stop and listen)."""
-    palette = colours(labels)
+    palette = store_colours(store, labels)
     fig, ax = plt.subplots(figsize=(9, 3.5))
     for label in labels:
         slots, shares = active_share(store, label)
@@ -255,7 +264,7 @@ def all_figures(
 
     config = store.config()
     labels = list(config.algorithms)
-    palette = colours(labels)
+    palette = colours(labels, compared_or_reason(config)[0])
     folder.mkdir(parents=True, exist_ok=True)
     made: list[Path | None] = []
     for label in labels:

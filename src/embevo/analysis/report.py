@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from embevo.analysis.reigns import longest_reign_run
+from embevo.experiment.comparison import DEFAULT, compared_or_reason
 from embevo.experiment.store import Store
 from embevo.text import plural
 
@@ -56,17 +57,21 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
             },
         }
     report: dict[str, Any] = {"algorithms": algorithms}
-    if "online" in algorithms and "restart" in algorithms:
-        online, restart = algorithms["online"], algorithms["restart"]
+    compared, why = compared_or_reason(config)
+    report["compared"] = None
+    if compared is None:
+        report["no_claims"] = why
+    else:
+        base, chal = compared
+        report["compared"] = {"baseline": base, "challenger": chal}
+        baseline, challenger = algorithms[base], algorithms[chal]
         report["hall_of_fame_ratio"] = (
-            restart["hall_of_fame_size"] / online["hall_of_fame_size"]
-            if online["hall_of_fame_size"]
+            challenger["hall_of_fame_size"] / baseline["hall_of_fame_size"]
+            if baseline["hall_of_fame_size"]
             else None
         )
-        if len(values["online"]) and len(values["restart"]):
-            report["mann_whitney_p"] = float(
-                mannwhitneyu(values["restart"], values["online"]).pvalue
-            )
+        if len(values[base]) and len(values[chal]):
+            report["mann_whitney_p"] = float(mannwhitneyu(values[chal], values[base]).pvalue)
         else:
             report["mann_whitney_p"] = None
     report["wall_seconds"] = wall_seconds
@@ -108,21 +113,34 @@ def _protocol(p: dict[str, Any], seeds: str) -> str:
     )
 
 
+def pair(report: dict[str, Any]) -> tuple[str, str] | None:
+    """(baseline, challenger) a report compares, None if it compares none (a report written
+    before `compared` was recorded compared the default pair)."""
+    if "compared" not in report:
+        return DEFAULT["baseline"], DEFAULT["challenger"]
+    compared = report["compared"]
+    return None if compared is None else (compared["baseline"], compared["challenger"])
+
+
 def _seed_table(report: dict[str, Any]) -> list[str]:
     """One seed's numbers beside the paper's, and what they show."""
     algos = report["algorithms"]
-    online, restart = algos.get("online"), algos.get("restart")
+    labels = pair(report)
+    base, chal = labels or (None, None)
+    online, restart = algos.get(base), algos.get(chal)
     lines = [
         "",
-        "| quantity | online (ours) | restart (ours) | online (paper) | restart (paper) |",
+        f"| quantity | {base} (ours) | {chal} (ours) | online (paper) | restart (paper) |",
         "|---|---|---|---|---|",
     ]
+    if labels is None:
+        return ["", f"No claims: {report.get('no_claims')}."]
     if online and restart:
         lines.append(
             f"| hall-of-fame size | {online['hall_of_fame_size']} | {restart['hall_of_fame_size']} | 1691 | 2158 |"
         )
         lines.append(
-            f"| ratio restart / online | | {_fmt(report.get('hall_of_fame_ratio'))} | | 1.28 |"
+            f"| ratio {chal} / {base} | | {_fmt(report.get('hall_of_fame_ratio'))} | | 1.28 |"
         )
         for key in ("median", "q1", "q3", "n"):
             lines.append(
@@ -144,19 +162,20 @@ def _seed_table(report: dict[str, Any]) -> list[str]:
 
 
 def _findings(report: dict[str, Any]) -> list[str]:
-    online, restart = report["algorithms"]["online"], report["algorithms"]["restart"]
+    base, chal = pair(report) or (None, None)
+    online, restart = report["algorithms"][base], report["algorithms"][chal]
     out = []
     ratio = report.get("hall_of_fame_ratio")
     if ratio is not None:
         verdict = "more" if ratio > 1 else "fewer"
         out.append(
-            f"- Restart-online visited {verdict} champions than online: a hall-of-fame ratio of {ratio:.2f} (paper: 1.28)."
+            f"- {_name(chal, True)} visited {verdict} champions than {_name(base)}: a hall-of-fame ratio of {ratio:.2f} (paper: 1.28)."
         )
     mo, mr = online["validation"]["median"], restart["validation"]["median"]
     pval = report.get("mann_whitney_p")
     if mo is not None and mr is not None:
         out.append(
-            f"- Median validation fitness of the best entries: restart {mr:.2f}, online {mo:.2f}."
+            f"- Median validation fitness of the best entries: {chal} {mr:.2f}, {base} {mo:.2f}."
             + (
                 f" The entry-level Mann-Whitney p ({pval:.3g}) is descriptive only: it treats "
                 "the entries as independent, but one run's entries descend from each other, so "
@@ -168,10 +187,16 @@ def _findings(report: dict[str, Any]) -> list[str]:
     lo, lr = online["longest_reign"], restart["longest_reign"]
     if lo and lr:
         out.append(
-            f"- The longest online reign lasted {lo['slots']} slots through {lo['reevaluations']} re-evaluations; "
-            f"restart-online's longest lasted {lr['slots']} slots ({lr['reevaluations']} re-evaluations)."
+            f"- The longest {base} reign lasted {lo['slots']} slots through {lo['reevaluations']} re-evaluations; "
+            f"{_name(chal)}'s longest lasted {lr['slots']} slots ({lr['reevaluations']} re-evaluations)."
         )
     return out
+
+
+def _name(label: str, capital: bool = False) -> str:
+    """A label in a sentence: the paper's restart as "restart-online", as the reports say."""
+    name = "restart-online" if label == DEFAULT["challenger"] else label
+    return name[:1].upper() + name[1:] if capital else name
 
 
 def write_report(
@@ -216,6 +241,7 @@ def build_seeds_report(
             }
         )
     first = {k: v for k, v in per_seed[0].items() if k not in ("seed", "claims")}
+    labels = pair(first) or (DEFAULT["baseline"], DEFAULT["challenger"])
     return {
         **first,
         "wall_seconds": wall_seconds,
@@ -225,8 +251,8 @@ def build_seeds_report(
         "claims": claim_rules.public(claims),
         "methods": {
             "ci95": claim_rules.CI_METHOD,
-            "effect": claim_rules.EFFECT_METHOD,
-            "rules": claim_rules.RULES,
+            "effect": claim_rules.effect_method(*labels),
+            "rules": claim_rules.rules_text(*labels),
             "selection": RULE_TEXT,
             "power": claim_rules.POWER_METHOD,
         },
@@ -245,25 +271,27 @@ def _a12(a12: dict[str, Any] | None) -> str:
 
 def _verdicts(report: dict[str, Any]) -> list[str]:
     hall, loss = report["claims"]["larger_hall_of_fame"], report["claims"]["no_validation_loss"]
+    base, chal = pair(report) or (None, None)
     return [
         "| claim | the paper | ours: estimate [95% CI] | holds in | verdict |",
         "|---|---|---|---|---|",
-        f"| larger_hall_of_fame | {PAPER_CLAIMS['larger_hall_of_fame']} | mean ratio restart/online "
+        f"| larger_hall_of_fame | {PAPER_CLAIMS['larger_hall_of_fame']} | mean ratio {chal}/{base} "
         f"{_fmt(hall['ratio_mean'])} {_ci(hall['ci95'])} | {hall['holds_in']} of {hall['of']} seeds | **{hall['verdict']}** |",
-        f"| no_validation_loss | {PAPER_CLAIMS['no_validation_loss']} | effect restart - online "
+        f"| no_validation_loss | {PAPER_CLAIMS['no_validation_loss']} | effect {chal} - {base} "
         f"{_fmt(loss['effect'])} {_ci(loss['ci95'])}, margin {_fmt(loss['margin'])}; "
         f"A12 {_a12(loss.get('a12'))} | "
         f"{loss['holds_in']} of {loss['of']} seeds | **{loss['verdict']}** |",
     ]
 
 
-def selection_table(loss: dict[str, Any]) -> list[str]:
+def selection_table(loss: dict[str, Any], labels: tuple[str, str] | None = None) -> list[str]:
     """no_validation_loss under each selection rule, and whether its verdict depends on it."""
     rules = loss.get("by_selection") or {}
     if not rules:
         return []
+    base, chal = labels or (DEFAULT["baseline"], DEFAULT["challenger"])
     lines = [
-        "| selection | effect restart - online [95% CI] | A12 [95% CI] | holds in | verdict |",
+        f"| selection | effect {chal} - {base} [95% CI] | A12 [95% CI] | holds in | verdict |",
         "|---|---|---|---|---|",
     ]
     for name, c in rules.items():
@@ -288,18 +316,19 @@ def selection_table(loss: dict[str, Any]) -> list[str]:
     return lines + ["", sentence]
 
 
-def margin_lines(loss: dict[str, Any]) -> list[str]:
+def margin_lines(loss: dict[str, Any], baseline: str | None = None) -> list[str]:
     """The headline verdict at other margins, and the margin at which it would hold."""
+    baseline = baseline or DEFAULT["baseline"]
     out = []
     sens = loss.get("margin_sensitivity")
     if sens:
         shown = ", ".join(
             f"{float(k):.0%} ({v['margin']:.2f}): {v['verdict']}" for k, v in sens.items()
         )
-        out.append(f"- The margin as a sensitivity (share of online's median): {shown}.")
+        out.append(f"- The margin as a sensitivity (share of {baseline}'s median): {shown}.")
     if loss.get("margin_to_hold") is not None:
         out.append(
-            f"- No-loss would hold at a margin above {loss['margin_to_hold']:.1%} of online's "
+            f"- No-loss would hold at a margin above {loss['margin_to_hold']:.1%} of {baseline}'s "
             "median (the smallest relative margin the CI clears)."
         )
     return out
@@ -336,9 +365,10 @@ def agreement_sentence(report: dict[str, Any]) -> str:
 
 
 def _per_seed_table(report: dict[str, Any]) -> list[str]:
+    base, chal = pair(report) or (None, None)
     lines = [
-        "| seed | hall of fame online | restart | ratio [95% CI] | validation online: median (q1-q3) | restart | "
-        "effect [95% CI] | A12 [95% CI] | Mann-Whitney p (entry-level, descriptive) | longest reign online / restart (slots) |",
+        f"| seed | hall of fame {base} | {chal} | ratio [95% CI] | validation {base}: median (q1-q3) | {chal} | "
+        f"effect [95% CI] | A12 [95% CI] | Mann-Whitney p (entry-level, descriptive) | longest reign {base} / {chal} (slots) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
 
@@ -346,7 +376,7 @@ def _per_seed_table(report: dict[str, Any]) -> list[str]:
         return f"{_fmt(v['median'])} ({_fmt(v['q1'])}-{_fmt(v['q3'])})"
 
     for s in report["per_seed"]:
-        online, restart = s["algorithms"]["online"], s["algorithms"]["restart"]
+        online, restart = s["algorithms"][base], s["algorithms"][chal]
         hall, loss = s["claims"]["larger_hall_of_fame"], s["claims"]["no_validation_loss"] or {}
         reigns = " / ".join(
             _fmt((a["longest_reign"] or {}).get("slots")) for a in (online, restart)
@@ -412,9 +442,9 @@ def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
         f"- {methods['ci95']} A seed counts in 'holds in' when its own CI passes the same rule.",
         power_line("larger_hall_of_fame", claims["larger_hall_of_fame"], "ratios"),
         power_line("no_validation_loss", loss, "effects"),
-        *margin_lines(loss),
+        *margin_lines(loss, (pair(report) or (None,))[0]),
     ]
-    table = selection_table(loss)
+    table = selection_table(loss, pair(report))
     if table:
         rules = methods.get("selection", {})
         lines += ["", "## no_validation_loss under each selection rule", ""] + table
@@ -436,7 +466,7 @@ def margin_text(plan: dict[str, Any]) -> str:
     if plan.get("margin_abs") is not None:
         return f"{plan['margin_abs']:g} fitness units (`--margin-abs {plan['margin_abs']:g}`)"
     return (
-        f"{plan['margin']:.0%} of online's pooled median validation fitness "
+        f"{plan['margin']:.0%} of {plan_pair(plan)[0]}'s pooled median validation fitness "
         f"(`--margin {plan['margin']:g}`)"
     )
 
@@ -459,14 +489,21 @@ def plan_rules(plan: dict[str, Any], cell: int = 0) -> list[str]:
     return parse_selection(plan.get("selection") or config["validation"]["selection"])
 
 
+def plan_pair(plan: dict[str, Any], cell: int = 0) -> tuple[str, str]:
+    """(baseline, challenger) of a plan: its own `compared`, else its cell's config's."""
+    from embevo.experiment.comparison import compared_labels
+
+    compared = plan.get("compared")
+    return tuple(compared) if compared else compared_labels(plan["cells"][cell]["config"])
+
+
 def judge_plan(
     plan: dict[str, Any], summaries: list[dict[str, Any]], *, cell: int = 0, level: float = 0.95
 ) -> dict[str, dict[str, Any]]:
     """The claims of a plan's cell over these seeds, with the plan's rules and margin."""
     from embevo.analysis.claims import bootstrap_rng, judge
-    from embevo.experiment.sweep import compared_labels
 
-    baseline, challenger = plan.get("compared") or compared_labels(plan["cells"][cell]["config"])
+    baseline, challenger = plan_pair(plan, cell)
     return judge(
         summaries,
         baseline,
@@ -507,10 +544,13 @@ def write_reproduce_report(
     seeds = report["seeds"]
     figures = [
         claim_figures.ratio_figure(
-            seeds, claims["larger_hall_of_fame"], folder / "ratio-per-seed.png"
+            seeds, claims["larger_hall_of_fame"], folder / "ratio-per-seed.png", plan_pair(plan)
         ),
         claim_figures.forest_figure(
-            seeds, claims["no_validation_loss"], folder / "validation-effect-forest.png"
+            seeds,
+            claims["no_validation_loss"],
+            folder / "validation-effect-forest.png",
+            plan_pair(plan),
         ),
     ]
     with Store(folder / f"seed-{seeds[0]}") as store:

@@ -76,9 +76,9 @@ def sweep_markdown(sweep: dict[str, Any], plan: dict[str, Any], figures: list[Pa
         f"`{chal}` with `{base}`: larger_hall_of_fame (ratio {chal}/{base}) and no_validation_loss "
         f"(effect {chal} - {base}, margin {sweep['margin_fraction']:.0%} of {base}'s pooled median).",
         "",
-        f"- larger_hall_of_fame {claim_rules.RULES['larger_hall_of_fame']}",
-        f"- no_validation_loss {claim_rules.RULES['no_validation_loss']}",
-        f"- {claim_rules.EFFECT_METHOD}",
+        f"- larger_hall_of_fame {claim_rules.rules_text(base, chal)['larger_hall_of_fame']}",
+        f"- no_validation_loss {claim_rules.rules_text(base, chal)['no_validation_loss']}",
+        f"- {claim_rules.effect_method(base, chal)}",
         f"- {claim_rules.CI_METHOD}",
         "",
         "| "
@@ -157,6 +157,9 @@ def _by_selection(sweep: dict[str, Any], keys: list[str]) -> list[str]:
     for cell in cells:
         params = ", ".join(f"{k}={cell['params'][k]}" for k in keys)
         lines += [f"- {params}:"] + [
-            "  " + line for line in margin_lines(cell["claims"]["no_validation_loss"])
+            "  " + line
+            for line in margin_lines(
+                cell["claims"]["no_validation_loss"], sweep["compared"]["baseline"]
+            )
         ]
     return lines

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import tomllib
 from pathlib import Path
+from typing import Any
 
 from embevo.cli.experiment_commands import (
     _add_claim_options,
@@ -17,6 +18,16 @@ from embevo.cli.experiment_commands import (
 from embevo.errors import EmbevoError
 
 DEFAULT_SEEDS = 5
+
+
+def _compared(config: Any, source: str) -> tuple[str, str]:
+    """The labels the sweep's claims compare, refused before anything runs (naming the file)."""
+    from embevo.experiment.comparison import compared_labels
+
+    try:
+        return compared_labels(config)
+    except EmbevoError as error:
+        raise EmbevoError(f"{source}: {error}") from None
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -65,7 +76,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "margin": DEFAULT_MARGIN if args.margin is None else args.margin,
             "margin_abs": args.margin_abs,
             "grid": {key: [parse_value(t) for t in texts] for key, texts in grid.items()},
-            "compared": list(sets.compared_labels(base.to_dict())),
+            "compared": list(_compared(base, args.config)),
             "cells": cells,
         }
         sets.write_plan(folder, plan)

@@ -104,19 +104,6 @@ def sweep_cells(
     return cells
 
 
-def compared_labels(config: dict[str, Any]) -> tuple[str, str]:
-    """(baseline, challenger) of the claims: online and restart when the config has both,
-    else its first two algorithms."""
-    labels = list(config["algorithms"])
-    if "online" in labels and "restart" in labels:
-        return "online", "restart"
-    if len(labels) < 2:
-        raise EmbevoError(
-            "the claims compare two algorithms: the config needs at least two [algorithms.<label>] tables"
-        )
-    return labels[0], labels[1]
-
-
 def write_plan(folder: Path, plan: dict[str, Any]) -> None:
     """Create the set's folder with its plan; refuse a folder that already holds one."""
     if (folder / PLAN).exists() or (folder / DB_NAME).exists():
