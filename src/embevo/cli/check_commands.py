@@ -3,40 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import tomllib
-from typing import Any
 
-from embevo.errors import EmbevoError
-
-
-def _setting(text: str) -> tuple[str, Any]:
-    """`KEY=VALUE` with VALUE as TOML (a bare word is a string)."""
-    key, sep, value = text.partition("=")
-    if not sep or not key.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: expected KEY=VALUE, e.g. step=0.3")
-    try:
-        return key.strip(), tomllib.loads(f"v = {value}")["v"]
-    except tomllib.TOMLDecodeError:
-        return key.strip(), value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected an int >= 1")
-    return value
+from embevo.cli.experiment_commands import _count
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    from embevo.experiment.config import apply_overrides
     from embevo.experiment.contract_check import check_algorithm
 
-    params = dict(args.set or [])
+    params = apply_overrides({}, args.set)  # the keys of the algorithm's table, as --set
     seed = args.seed
-    if seed < 0:
-        raise EmbevoError(f"--seed {seed}: expected an int >= 0")
     print(f"embevo check {args.type} (n_genes {args.n_genes}, seed {seed}, {args.slots} slots)")
     findings = check_algorithm(args.type, params, n_genes=args.n_genes, seed=seed, slots=args.slots)
     for finding in findings:
@@ -64,12 +40,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         " Exit status 1 if one fails.",
     )
     p.add_argument("type", metavar="TYPE", help="e.g. my_search:HillClimber, cma-es, restart")
-    p.add_argument("--n-genes", type=_count, default=18, metavar="N", help="genome length (18)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="the algorithm's seed (0)")
-    p.add_argument("--slots", type=_count, default=200, metavar="K", help="slots per check (200)")
+    p.add_argument("--n-genes", type=_count(1), default=18, metavar="N", help="genome length (18)")
+    p.add_argument(
+        "--seed", type=_count(0), default=0, metavar="S", help="the algorithm's seed (0)"
+    )
+    p.add_argument(
+        "--slots", type=_count(2), default=200, metavar="K", help="slots per check (200)"
+    )
     p.add_argument(
         "--set",
-        type=_setting,
+        default=[],
         action="append",
         metavar="KEY=VALUE",
         help="a constructor key, as in the config's table (TOML value; repeatable)",

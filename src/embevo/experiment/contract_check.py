@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import random
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -62,7 +64,10 @@ def _fitness(n_genes: int, seed: int) -> Callable[[list[float], int], float]:
 
 
 def _where(error: BaseException) -> str:
-    return f"{type(error).__name__}: {error}{algorithms._where_raised(error)}"
+    """The error and the user's line that raised it: `KeyError: 'x' (at my_algo.py:14)`."""
+    frames = traceback.extract_tb(error.__traceback__)
+    at = f" (at {os.path.basename(frames[-1].filename)}:{frames[-1].lineno})" if frames else ""
+    return f"{type(error).__name__}: {error}{at}"
 
 
 def _drive(algo: Any, slots: int, fitness: Callable, start: int = 0) -> _Trace:
