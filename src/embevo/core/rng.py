@@ -14,24 +14,6 @@ from collections import namedtuple
 # costs heap (its interned name and its globals entry) for as long as the module is loaded.
 
 
-def reflect(x, low, high):
-    # (Here rather than in a module of its own, which would cost a board's heap.)
-    # `x`, out of [low, high], reflected back in. The first 1000 reflections are computed
-    # as they always were, so that every run gives the results it gave; beyond (a step size
-    # hundreds of times the range) the closed form, so that no step size loops for ever
-    # (1e300 with a range of 8 did: 2*4 - 1e300 rounds to -1e300).
-    n = 0
-    while x < low or x > high:
-        if n == 1000:
-            w = high - low
-            t = (x - low) % (2.0 * w)  # folded distance from low, in [0, 2w]
-            x = low + (2.0 * w - t if t > w else t)
-            return high if x > high else (x if x >= low else low)
-        x = 2.0 * high - x if x > high else 2.0 * low - x
-        n += 1
-    return x
-
-
 # The hall of fame's entry and the reign that makes one live here rather than in `online`
 # (whose compilation, as a `.py` source, is a board's peak of heap) or in a module of their
 # own (which would cost a board's heap): `online` gives them their public name.
@@ -70,6 +52,24 @@ def next_reign(reign, event, genome, fitness, slot):
     if event == "initial" or event == "adopted":
         return HallOfFameEntry(genome, fitness, 1, slot, None), reign
     return None, reign
+
+
+def reflect(x, low, high):
+    # (Here rather than in a module of its own, which would cost a board's heap.)
+    # `x`, out of [low, high], reflected back in. The first 1000 reflections are computed
+    # as they always were, so that every run gives the results it gave; beyond (a step size
+    # hundreds of times the range) the closed form, so that no step size loops for ever
+    # (1e300 with a range of 8 did: 2*4 - 1e300 rounds to -1e300).
+    n = 0
+    while x < low or x > high:
+        if n == 1000:
+            w = high - low
+            t = (x - low) % (2.0 * w)  # folded distance from low, in [0, 2w]
+            x = low + (2.0 * w - t if t > w else t)
+            return high if x > high else (x if x >= low else low)
+        x = 2.0 * high - x if x > high else 2.0 * low - x
+        n += 1
+    return x
 
 
 def _splitmix32(state):
