@@ -6,6 +6,7 @@ import argparse
 import math
 import tomllib
 from pathlib import Path
+from typing import Any
 
 from embevo.cli.experiment_commands import (
     _add_claim_options,
@@ -24,6 +25,16 @@ from embevo.errors import EmbevoError
 from embevo.experiment.limits import MAX_EXPERIMENTS, MAX_SEEDS
 
 DEFAULT_SEEDS = 5
+
+
+def _compared(config: Any, source: str) -> tuple[str, str]:
+    """The labels the sweep's claims compare, refused before anything runs (naming the file)."""
+    from embevo.experiment.comparison import compared_labels
+
+    try:
+        return compared_labels(config)
+    except EmbevoError as error:
+        raise EmbevoError(f"{source}: {error}") from None
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -76,7 +87,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "margin": DEFAULT_MARGIN if args.margin is None else args.margin,
             "margin_abs": args.margin_abs,
             "grid": {key: [parse_value(t) for t in texts] for key, texts in grid.items()},
-            "compared": list(sets.compared_labels(base.to_dict())),
+            "compared": list(_compared(base, args.config)),
             "cells": cells,
         }
         _estimate(args, sets.check_plan(folder, plan), "this sweep")

@@ -63,6 +63,7 @@ def _fitness(n_genes: int, seed: int) -> Callable[[list[float], int], float]:
 
 
 def _where(error: BaseException) -> str:
+    """The error and the user's line that raised it: `KeyError: 'x' (at my_algo.py:14)`."""
     return f"{type(error).__name__}: {error}{where_raised(error)}"
 
 
