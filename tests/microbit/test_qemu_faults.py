@@ -22,10 +22,10 @@ SHORT = HilSettings(slots=4, recovery_steps=1, evaluation_steps=1, hall_of_fame_
 # (fault, the line it hits: its mb3 type and which of that type, from 0)
 # The lines the link changes (HOF) and resets; the rest of the matrix, lines that the link
 # passes through as the generic board's, is left to the generic board's test (a lost or
-# corrupted FINAL costs the wait for it: 8 s here).
+# corrupted FINAL costs the wait for it: 8 s here), and so is a reset after a mid-run END
+# (a reboot costs some 5 s of the suite's time here).
 SAMPLE = [
     ("reset", "READY", 0),  # the host's first STEP reaches a board without a run
-    ("reset", "END", 1),
     ("drop", "HOF", 0),
     ("duplicate", "HOF", 0),
     ("reorder", "HOF", 0),
