@@ -31,19 +31,41 @@ _reaper: subprocess.Popen | None = None  # in a command: its reaper
 TAG = "EMBEVO_REAPED_WITH"  # in the environment of every process a reaped command starts
 
 
+def _prctl() -> Any:
+    """libc's prctl, or None where there is none (not Linux: the parent checks still hold)."""
+    try:
+        import ctypes
+
+        return ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+
+
 def die_with_parent(parent: int) -> None:
     """Make this process die with `parent` (its parent), kill -9 of the parent included;
     exit at once if the parent has already gone."""
     global _parent
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-    except (OSError, AttributeError):  # not Linux: the parent check below still holds
-        pass
+    prctl = _prctl()
+    if prctl is not None:
+        prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
     _parent = parent
     check_parent()  # the parent died before the line above
+
+
+def child_dies_with_us() -> Any:
+    """A `preexec_fn` for a child that is not Python of ours (QEMU, say): it dies with this
+    process, or exits at once if this process has gone. prctl is looked up here, before
+    the fork, since the child may import nothing between fork and exec."""
+    parent = os.getpid()
+    prctl = _prctl()
+
+    def preexec() -> None:
+        if prctl is not None:
+            prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() != parent:
+            os._exit(1)
+
+    return preexec
 
 
 def worker_init(parent: int) -> None:

@@ -17,15 +17,14 @@ GDB stub over socket pairs; and QEMU dies with the process that started it.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import json
 import os
-import signal
 import socket
 from pathlib import Path
 from typing import Any
 
 from embevo.errors import EmbevoError
+from embevo.experiment.lifecycle import child_dies_with_us
 from embevo.hil.microbit.firmware import SCRIPT_REGION
 from embevo.hil.transports import SpawnTransport
 
@@ -41,7 +40,6 @@ FILESYSTEM = 0x38C00
 IMAGE_SIZE = SCRIPT_REGION - FILESYSTEM
 IMAGE_NAME = "microbit-flash.bin"  # in the run's folder
 MONITOR_TIMEOUT = 10.0  # seconds for an answer of QEMU's monitor or GDB stub
-PR_SET_PDEATHSIG = 1
 
 
 def qemu_command(hex_path: str | Path, *, monitor: str | Path | None = None) -> list[str]:
@@ -62,24 +60,6 @@ def qemu_command(hex_path: str | Path, *, monitor: str | Path | None = None) -> 
         f"unix:{monitor},server=on,wait=off" if monitor else "none",
         *ICOUNT,
     ]
-
-
-def _dies_with_us() -> Any:
-    """A `preexec_fn` that makes the child die with this process (Linux PR_SET_PDEATHSIG;
-    prctl is looked up before the fork), or exit at once if this process has gone."""
-    parent = os.getpid()
-    try:
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):  # not Linux
-        prctl = None
-
-    def preexec() -> None:
-        if prctl is not None:
-            prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-        if os.getppid() != parent:
-            os._exit(1)
-
-    return preexec
 
 
 class EmulatedMicrobit(SpawnTransport):
@@ -131,7 +111,7 @@ class EmulatedMicrobit(SpawnTransport):
                 argv += ["-S", "-chardev", f"socket,id=gdb,fd={gdb[1].fileno()}"]
                 argv += ["-gdb", "chardev:gdb"]
                 fds.append(gdb[1].fileno())
-            super().__init__(argv, pass_fds=fds, preexec_fn=_dies_with_us())
+            super().__init__(argv, pass_fds=fds, preexec_fn=child_dies_with_us())
         finally:
             os.close(hex_file)
             theirs.close()
