@@ -86,7 +86,7 @@ def _estimate(args: argparse.Namespace, seconds: float, what: str) -> None:
         print(f"embevo {args.command}: {note}", file=sys.stderr)
 
 
-def seeds_option(text: str) -> int | str:
+def seeds_option(text: str) -> int:
     """An argparse type for --seeds (`embevo.experiment.sweep.seed_count`)."""
     from embevo.experiment.sweep import seed_count
 

@@ -49,7 +49,6 @@ class SetProgress(Protocol):
 PLAN = "plan.json"
 SUMMARY = "summary.json"
 DB_NAME = "results.sqlite"
-SEED_WORDS: tuple[str, ...] = ()  # words --seeds takes besides a number
 
 
 # -- the plan ------------------------------------------------------------------------
@@ -84,21 +83,16 @@ def parse_grid(items: list[str]) -> dict[str, list[str]]:
     return grid
 
 
-def seed_count(text: str) -> int | str:
-    """`--seeds`: an integer from 1 to MAX_SEEDS (or a word of SEED_WORDS), else a clear
-    error; the one bound check of every command that takes it."""
-    if text in SEED_WORDS:
-        return text
-    words = "".join(f" or {w!r}" for w in SEED_WORDS)
+def seed_count(text: str) -> int:
+    """`--seeds`: an integer from 1 to MAX_SEEDS, else a clear error; the one bound check of
+    every command that takes it (reproduce's `auto` is taken before it)."""
     shown = text if len(text) <= 40 else text[:30] + "..."
     try:
         n = int(text)
     except ValueError:
-        raise EmbevoError(f"--seeds: expected an integer{words}, got {shown!r}") from None
+        raise EmbevoError(f"--seeds: expected an integer, got {shown!r}") from None
     if not 1 <= n <= MAX_SEEDS:
-        raise EmbevoError(
-            f"--seeds: expected an integer from 1 to {MAX_SEEDS:,}{words}, got {shown}"
-        )
+        raise EmbevoError(f"--seeds: expected an integer from 1 to {MAX_SEEDS:,}, got {shown}")
     return n
 
 
