@@ -27,10 +27,11 @@ def _pair(
     return native, sync
 
 
-def _same(a: tuple, b: tuple) -> None:
-    assert len(a) == len(b)
-    for x, y in zip(a, b, strict=True):
-        assert data_equivalence(x, y, exact=True), (x, y)
+def _differences(a: tuple, b: tuple) -> list:
+    """The items of two step (or reset) results that differ; all of them when the lengths do."""
+    if len(a) != len(b):
+        return [(a, b)]
+    return [(x, y) for x, y in zip(a, b, strict=True) if not data_equivalence(x, y, exact=True)]
 
 
 def test_make_vec_gives_the_native_env_with_its_autoreset_mode_and_time_limit() -> None:
@@ -60,13 +61,15 @@ def test_vector_env_equals_the_sync_wrapper_of_single_envs_step_by_step() -> Non
     ]
     for reset in resets:
         options = reset.get("options")
-        _same(
-            native.reset(seed=reset.get("seed"), options=dict(options) if options else None),
-            sync.reset(seed=reset.get("seed"), options=dict(options) if options else None),
+        seed = reset.get("seed")
+        same_reset = _differences(  # each env its own copy of the options
+            native.reset(seed=seed, options=dict(options) if options else None),
+            sync.reset(seed=seed, options=dict(options) if options else None),
         )
-        for _ in range(9):  # past max_steps: some or all copies reset on their own
+        assert same_reset == [], reset
+        for step in range(9):  # past max_steps: some or all copies reset on their own
             actions = rng.uniform(-1.2, 1.2, (n, 2)).astype(np.float32)
-            _same(native.step(actions), sync.step(actions))
+            assert _differences(native.step(actions), sync.step(actions)) == [], (reset, step)
     native.close()
     sync.close()
 
