@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from embevo.experiment import algorithms
+from embevo.experiment import algorithms, compiled_core
 from embevo.experiment.chunks import (
     ChunkResult,
     RunChunk,
@@ -29,7 +29,13 @@ from embevo.experiment.swarm import SwarmBatch
 
 
 class IndependentBatch:
-    """Runs with one robot each, every one in its own copy of the arena, stepped as one batch."""
+    """Runs with one robot each, every one in its own copy of the arena, stepped as one batch.
+
+    The batch's core (1+1)-online and (1+1)-restart-online runs are asked and told together
+    by their compiled twin (`embevo.experiment.compiled_core`, bit-identical to the core);
+    every other algorithm goes through its own ask() and tell()."""
+
+    compiled = True  # False: every run through the core's ask() and tell() (for comparisons)
 
     def __init__(self, config: ExperimentConfig, chunks: list[RunChunk]) -> None:
         self.config = config
@@ -38,6 +44,12 @@ class IndependentBatch:
         self.algorithms = [rebuild_algorithm(c.state["algorithm"]) for c in chunks]
         self.world = make_world(config, chunks)
         self.n_genes = algorithms.genome_length(config.data)
+        self.twinned = [
+            i for i, a in enumerate(self.algorithms) if self.compiled and compiled_core.covers(a)
+        ]
+        self.twin = None
+        if self.twinned:
+            self.twin = compiled_core.CompiledAlgorithms([self.algorithms[i] for i in self.twinned])
 
     @property
     def done(self) -> bool:
@@ -45,21 +57,39 @@ class IndependentBatch:
 
     def advance(self) -> list[ChunkResult]:
         """The next chunk of every run of the batch."""
-        config, chunks, algorithms = self.config, self.chunks, self.algorithms
+        config, chunks, twin = self.config, self.chunks, self.twin
         start, end = chunk_span(config, self.slot)
+        twinned = set(self.twinned)
+        own = [(i, a) for i, a in enumerate(self.algorithms) if i not in twinned]
         rows: list[list[tuple]] = [[] for _ in chunks]
         genomes = np.empty((len(chunks), self.n_genes))
+        all_twinned = not own
+        if twin is not None:
+            rows_f, rows_i = twin.new_rows(end - start)
         for slot in range(start, end):
             kinds = []
-            for i, algo in enumerate(algorithms):
+            if twin is not None:
+                if all_twinned:
+                    genomes = twin.ask()
+                else:
+                    genomes[self.twinned] = twin.ask()
+            for i, algo in own:
                 genomes[i] = algo.ask()
                 kinds.append(algo.candidate_kind)
             fitness = run_slot(
                 self.world, genomes, config["recovery_steps"], config["evaluation_steps"]
             )
-            for i, algo in enumerate(algorithms):
+            if twin is not None:
+                twin.tell(
+                    fitness if all_twinned else fitness[self.twinned], rows_f, rows_i, slot - start
+                )
+            for (i, algo), kind in zip(own, kinds, strict=True):
                 f = float(fitness[i])
-                rows[i].append(slot_row(chunks[i].run_id, slot, kinds[i], f, algo.tell(f), algo))
+                rows[i].append(slot_row(chunks[i].run_id, slot, kind, f, algo.tell(f), algo))
+        live = list(self.algorithms)
+        for b, i in enumerate(self.twinned):
+            rows[i] = compiled_core.slot_rows(chunks[i].run_id, start, rows_f[b], rows_i[b])
+            live[i] = twin.run(b)
         self.slot = end
         after = self.world.get_state()
         return [
@@ -72,7 +102,7 @@ class IndependentBatch:
                 {"world": robot_state(after, i)},
                 after["poses"][i].tolist(),
             )
-            for i, (chunk, algo) in enumerate(zip(chunks, algorithms, strict=True))
+            for i, (chunk, algo) in enumerate(zip(chunks, live, strict=True))
         ]
 
 
