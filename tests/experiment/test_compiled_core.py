@@ -29,28 +29,34 @@ CASES = [
 ]
 
 
-def side_by_side(algos, slots, seed, take_every=7):
+def side_by_side(algos, slots, seed, take_every=7, merged=False):
     """Run the core algorithms and their twin on the same fitnesses; assert they agree
-    after every slot. Fitnesses are coarse, so that ties (a challenger as good as the
-    champion, which the core rejects) happen."""
+    after every slot (with `merged`, the twin asks the next genomes in its tell, and the
+    core asks too before the states are compared). Fitnesses are coarse, so that ties (a
+    challenger as good as the champion, which the core rejects) happen."""
     twin = CompiledAlgorithms([type(a).from_state_dict(a.state_dict()) for a in algos])
     runs = [twin.run(b) for b in range(len(algos))]
     noise = np.random.default_rng(seed)
     rows_f, rows_i = twin.new_rows(slots)
     events = set()
+    asked = twin.ask()
     for t in range(slots):
-        asked = twin.ask()
+        if not merged:
+            asked = twin.ask()
         for b, algo in enumerate(algos):
             assert asked[b].tolist() == algo.ask(), (t, b)
         kinds = [a.candidate_kind for a in algos]
         fitness = np.round(noise.random(len(algos)) * 4.0) / 4.0
-        twin.tell(fitness, rows_f, rows_i, t)
+        more = merged and t + 1 < slots
+        asked = twin.tell(fitness, rows_f, rows_i, t, more)
         for b, algo in enumerate(algos):
             event = algo.tell(float(fitness[b]))
             events.add(event)
             row = slot_rows(7, 0, rows_f[b], rows_i[b])[t]
             assert row == (7, t, kinds[b], fitness[b], event, algo.champion_fitness, algo.sigma,
                            algo.reevaluations)  # fmt: skip
+            if more:
+                algo.ask()
             assert twin.state_dict(b) == algo.state_dict(), (t, b)
             if t % take_every == take_every - 1:
                 assert closed_entries(runs[b].take_closed()) == closed_entries(algo.take_closed())
@@ -76,9 +82,25 @@ def test_the_twin_is_the_core_slot_by_slot(seed):
     assert events == set(EVENTS)
 
 
-def test_a_batch_of_runs_goes_as_each_alone():
+@pytest.mark.parametrize("merged", [False, True])
+def test_a_batch_of_runs_goes_as_each_alone(merged):
     algos = [cls(seed=3 + k, **params) for k, (cls, params) in enumerate(CASES)]
-    side_by_side(algos, 200, 11)
+    side_by_side(algos, 200, 11, take_every=10, merged=merged)
+
+
+def test_more_closed_reigns_than_the_first_buffer_holds():
+    """Told slot after slot with nothing taken, a run closes more reigns than its first
+    buffer holds (64): none is lost."""
+    core = RestartOnline(seed=8, restart_after=1)
+    twin = CompiledAlgorithms([RestartOnline(seed=8, restart_after=1)])
+    rows_f, rows_i = twin.new_rows(400)
+    asked = twin.ask()
+    for t in range(400):
+        assert asked[0].tolist() == core.ask()
+        asked = twin.tell(np.array([t % 3 / 2.0]), rows_f, rows_i, t, True)
+        core.tell(t % 3 / 2.0)
+    taken = closed_entries(twin.run(0).take_closed())
+    assert len(taken) > 100 and taken == closed_entries(core.take_closed())
 
 
 def test_the_twin_goes_on_from_any_state():
@@ -107,7 +129,7 @@ def test_a_fitness_that_is_not_finite_is_refused_and_changes_nothing():
     before = [twin.state_dict(b) for b in range(2)]
     rows_f, rows_i = twin.new_rows(1)
     with pytest.raises(ValueError, match="fitness must be a finite number, got nan"):
-        twin.tell(np.array([1.0, math.nan]), rows_f, rows_i, 0)
+        twin.tell(np.array([1.0, math.nan]), rows_f, rows_i, 0, True)
     assert [twin.state_dict(b) for b in range(2)] == before
 
 

@@ -66,13 +66,13 @@ class IndependentBatch:
         all_twinned = not own
         if twin is not None:
             rows_f, rows_i = twin.new_rows(end - start)
+            asked = twin.ask()
         for slot in range(start, end):
+            if twin is not None and all_twinned:
+                genomes = asked
+            elif twin is not None:
+                genomes[self.twinned] = asked
             kinds = []
-            if twin is not None:
-                if all_twinned:
-                    genomes = twin.ask()
-                else:
-                    genomes[self.twinned] = twin.ask()
             for i, algo in own:
                 genomes[i] = algo.ask()
                 kinds.append(algo.candidate_kind)
@@ -80,9 +80,8 @@ class IndependentBatch:
                 self.world, genomes, config["recovery_steps"], config["evaluation_steps"]
             )
             if twin is not None:
-                twin.tell(
-                    fitness if all_twinned else fitness[self.twinned], rows_f, rows_i, slot - start
-                )
+                told = fitness if all_twinned else fitness[self.twinned]
+                asked = twin.tell(told, rows_f, rows_i, slot - start, slot + 1 < end)
             for (i, algo), kind in zip(own, kinds, strict=True):
                 f = float(fitness[i])
                 rows[i].append(slot_row(chunks[i].run_id, slot, kind, f, algo.tell(f), algo))

@@ -187,10 +187,15 @@ def tell_all(
     closed_f: np.ndarray,
     closed_i: np.ndarray,
     counter: np.ndarray,
+    out: np.ndarray,
+    ask_next: bool,
 ) -> int:
     """Every run's `tell(fitness[b])`, its slot row into `rows_*[b, t]` and the reigns it
-    closes into `closed_*` (from `counter[0]` on). Returns -1, or the first run whose
-    fitness is not finite (then nothing has changed)."""
+    closes into `closed_*` (from `counter[0]` on), then with `ask_next` every run's next
+    `ask()` into `out` (one compiled call a slot). Returns -1; or, with nothing changed,
+    the first run whose fitness is not finite, or -2 if `closed_*` may lack room."""
+    if counter[0] + ints.shape[0] > closed_f.shape[0]:
+        return -2
     for b in range(ints.shape[0]):
         if not math.isfinite(fitness[b]):
             return b
@@ -255,6 +260,8 @@ def tell_all(
         rows_i[b, t, 1] = event
         rows_i[b, t, 2] = ints[b, _HAS_FITNESS]
         rows_i[b, t, 3] = ints[b, _REEVALUATIONS]
+    if ask_next:
+        ask_all(ints, floats, genomes, out)
     return -1
 
 
@@ -267,8 +274,9 @@ def covers(algo: Any) -> bool:
 class CompiledAlgorithms:
     """The live state of several core algorithms (`covers`), asked and told all at once.
 
-    `ask()` fills and returns the genomes ``(n, n_genes)``; `tell(fitness, t)` tells every
-    run and writes its slot row at index ``t`` of `rows_f` / `rows_i` (see `new_rows`);
+    `ask()` fills and returns the genomes ``(n, n_genes)``; `tell(fitness, ..., t, ask)` tells
+    every run, writes its slot row at index ``t`` of `rows_f` / `rows_i` (see `new_rows`)
+    and asks the next genomes;
     `state_dict(i)` is run `i`'s state in the core's format and `run(i)` the run as a chunk's
     end takes an algorithm (`TwinRun`)."""
 
@@ -287,7 +295,7 @@ class CompiledAlgorithms:
         for b, state in enumerate(states):
             self._load(b, state)
         self.counter = np.zeros(1, dtype=np.int64)
-        self._closed(0)
+        self._closed(64 * n)
 
     def _load(self, b: int, state: dict[str, Any]) -> None:
         ints, floats, p = self.ints[b], self.floats[b], state["params"]
@@ -324,11 +332,10 @@ class CompiledAlgorithms:
         self.halls.append([_entry(e) for e in state["hall_of_fame"]])
 
     def _closed(self, capacity: int) -> None:
-        """Room for `capacity` more closed reigns (those closed so far into the halls)."""
+        """Room for `capacity` closed reigns (those closed so far go into the halls)."""
         self.drain()
-        size = max(capacity, 16)
-        self.closed_f = np.zeros((size, 1 + self.genomes.shape[2]))
-        self.closed_i = np.zeros((size, 4), dtype=np.int64)
+        self.closed_f = np.zeros((capacity, 1 + self.genomes.shape[2]))
+        self.closed_i = np.zeros((capacity, 4), dtype=np.int64)
 
     def drain(self) -> None:
         """The reigns closed so far into each run's hall, in the order they closed."""
@@ -340,25 +347,28 @@ class CompiledAlgorithms:
         self.counter[0] = 0
 
     def new_rows(self, slots: int) -> tuple[np.ndarray, np.ndarray]:
-        """Empty slot rows for a chunk of `slots` slots (and room for its closed reigns)."""
+        """Empty slot rows for a chunk of `slots` slots."""
         n = len(self.states)
-        if self.closed_f.shape[0] - int(self.counter[0]) < n * slots:
-            self._closed(n * min(slots, 1024))
         return np.zeros((n, slots, ROW_FLOATS)), np.zeros((n, slots, ROW_INTS), dtype=np.int64)
 
     def ask(self) -> np.ndarray:
+        """Every run's next genome, ``(n, n_genes)`` (the array `tell` refills)."""
         ask_all(self.ints, self.floats, self.genomes, self.out)
         return self.out
 
-    def tell(self, fitness: np.ndarray, rows_f: np.ndarray, rows_i: np.ndarray, t: int) -> None:
-        if self.closed_f.shape[0] - int(self.counter[0]) < len(self.states):
+    def tell(
+        self, fitness: np.ndarray, rows_f: np.ndarray, rows_i: np.ndarray, t: int, ask: bool
+    ) -> np.ndarray:
+        """Tell every run its slot's fitness (row `t` of `rows_*`); with `ask`, returns the
+        genomes of the next slot (as `ask()`)."""
+        args = (self.ints, self.floats, self.genomes, fitness, rows_f, rows_i, t)
+        bad = tell_all(*args, self.closed_f, self.closed_i, self.counter, self.out, ask)
+        if bad == -2:  # room for more closed reigns, and again
             self._closed(self.closed_f.shape[0])
-        bad = tell_all(
-            self.ints, self.floats, self.genomes, fitness, rows_f, rows_i, t,
-            self.closed_f, self.closed_i, self.counter,
-        )  # fmt: skip
+            bad = tell_all(*args, self.closed_f, self.closed_i, self.counter, self.out, ask)
         if bad >= 0:  # the core's own refusal
             raise ValueError(f"fitness must be a finite number, got {float(fitness[bad])!r}")
+        return self.out
 
     def state_dict(self, b: int) -> dict[str, Any]:
         """Run `b`'s state, exactly as the core's `state_dict()` gives it."""
