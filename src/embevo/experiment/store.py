@@ -3,7 +3,8 @@
 Everything a run produces goes here as it is produced: the config, every slot of every
 run, a checkpoint per run every `checkpoint_every` slots, the hall-of-fame entries with
 their genomes when a run ends, and the validation results. A process killed at any
-moment leaves a readable database holding every completed transaction.
+moment leaves a readable database holding every completed transaction (a run's chunks
+are committed together, every thousand slot rows or quarter of a second).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
+import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
@@ -18,6 +20,11 @@ from typing import Any
 from embevo.errors import EmbevoError
 from embevo.experiment.lock import FolderLock
 from embevo.experiment.schema import DB_NAME, NATURAL_KEYS, RUN_COLUMNS, SlotRow, create_schema
+
+# The chunks of a run are committed together (`Store.save_progress`): once they hold this
+# many slot rows, or this many seconds after the last commit.
+COMMIT_ROWS = 1000
+COMMIT_EVERY = 0.25
 
 
 class Store:
@@ -39,6 +46,8 @@ class Store:
         self.path = self.folder / DB_NAME
         self._lock: FolderLock | None = None
         self._config = config  # the checked config, once read (or the one it was made with)
+        self._committed = time.monotonic()  # when chunks were last committed
+        self._rows = 0  # slot rows saved since
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
         if self.path.is_symlink():
@@ -75,6 +84,8 @@ class Store:
         self.close()
 
     def close(self) -> None:
+        if self.db.in_transaction:  # whole chunks (a failed save rolled its own back)
+            self.commit()
         self.db.close()
         self.release_lock()
 
@@ -240,15 +251,23 @@ class Store:
     # -- what a chunk of an `embevo run` changes --------------------------------------
 
     def save_progress(self, chunks: Iterable[Any]) -> int:
-        """Write chunk results (`runner.ChunkResult`) in one transaction: only what changed
-        (the new slot and lineage rows, the hall-of-fame entries closed in the chunk, the
-        small live state), never the history. When the last run ends, the hall of fame is
-        made in the same transaction. Returns the bytes of state written (for tests)."""
+        """Write chunk results (`runner.ChunkResult`): only what changed (the new slot and
+        lineage rows, the hall-of-fame entries closed in the chunk, the small live state),
+        never the history. When the last run ends, the hall of fame is made. Returns the
+        bytes of state written (for tests).
+
+        Whole calls are committed together, every `COMMIT_ROWS` slot rows or `COMMIT_EVERY`
+        seconds (a chunk takes milliseconds, and its own transaction cost as much as its
+        rows): a kill -9 leaves the database as it was after the last commit, every run at a
+        checkpoint with its slots, and loses at most that much work. A run's end, the hall
+        of fame and `close()` commit at once."""
         db = self.db
         state_bytes = 0
-        with db:
+        finished = False
+        try:
             for c in chunks:
                 db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", c.slot_rows)
+                self._rows += len(c.slot_rows)
                 db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", c.lineage_rows)
                 db.executemany(
                     "INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)",
@@ -262,15 +281,29 @@ class Store:
                 )
                 if c.finished:
                     self._keep_best(c.run_id, c.hall_of_fame_size)
+                    finished = True
                 db.execute(
                     "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
                     (c.slot, int(c.finished), c.run_id),
                 )
             unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
             made = unfinished is None and self._make_hall_of_fame()
+        except BaseException:
+            db.rollback()  # back to the last commit: whole chunks only
+            self._rows = 0
+            raise
+        late = time.monotonic() - self._committed >= COMMIT_EVERY
+        if finished or made or late or self._rows >= COMMIT_ROWS:
+            self.commit()
         if made:
             db.executescript("PRAGMA incremental_vacuum;")  # give back the staging table's pages
         return state_bytes
+
+    def commit(self) -> None:
+        """Commit the chunks saved since the last commit (see `save_progress`)."""
+        self.db.commit()
+        self._committed = time.monotonic()
+        self._rows = 0
 
     def _keep_best(self, run_id: int, size: int | None) -> None:
         """An ended run keeps its best `size` closed entries (None: all), best first by the
