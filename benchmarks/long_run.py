@@ -17,8 +17,13 @@ robot-slot, and the run's peak resident memory. `--report` also times `embevo va
 longest run's database (wall, CPU, peak memory). `--in-process` instead runs each length
 in this process and prints its CPU time per robot-slot from the end of its
 first chunk on (free of the start-up, which weighs most on the shortest run), its ratio
-to the first length's, and the same in each tenth of the run (a ratio within one run). The load average is printed with the numbers: the
-machine may be shared.
+to the first length's, and the same in each tenth of the run (a ratio within one run), and
+where that CPU time went: the simulator (`run_slot`: the kernel and its call), the
+algorithms (the compiled twin's ask and tell), the database (`Store.save_progress`) and the
+rest (the batch's loop, a chunk's end, the core's ask and tell for what the twin does not
+run); and its cost per robot-step against the kernel's, measured after it in this process
+(one thread, 1024 robots of the same arena and robot, slots of the same length). The load
+average is printed with the numbers: the machine may be shared.
 """
 
 from __future__ import annotations
@@ -31,9 +36,13 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
+if sys.path and Path(sys.path[0]).resolve() == ROOT / "benchmarks":
+    del sys.path[0]  # benchmarks/coverage.py would shadow the coverage package numba imports
 CLI = [sys.executable, "-m", "embevo.cli.main"]
+STEPS_PER_SLOT = 120  # examples/paper.toml: recovery 60 + evaluation 60
 
 
 def database_bytes(folder: Path) -> int:
@@ -64,27 +73,81 @@ def load() -> str:
     return "load average " + " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
-def in_process(slots: int, robots: int, out: Path) -> tuple[float, list[float]]:
-    """(CPU microseconds per robot-slot, the same in each tenth of the run) of one run made
-    in this process, from the end of its first chunk on (so free of the start-up)."""
+def in_process(slots: int, robots: int, out: Path) -> tuple[float, list[float], dict[str, float]]:
+    """(CPU microseconds per robot-slot, the same in each tenth of the run, the shares of
+    that CPU time) of one run made in this process, from the end of its first chunk on (so
+    free of the start-up)."""
     import numpy as np
 
+    from embevo.experiment import batches, compiled_core
     from embevo.experiment.config import load_config
     from embevo.experiment.runner import execute, new_experiment
+    from embevo.experiment.store import Store
 
     sets = ["runs=1", f"slots={slots}", f"robots={robots}"]
     config = load_config(str(ROOT / "examples" / "paper.toml"), sets)
     marks: list[tuple[int, float]] = []  # (robot-slots done, CPU seconds) after each chunk
+    spent = {"simulator": 0.0, "algorithms": 0.0, "database": 0.0}
 
     def progress(done: int, total: int, finished: int) -> None:
         marks.append((done, time.process_time()))
 
-    with new_experiment(out, config) as store:
-        execute(store, progress=progress)
+    def timed(name: str, function: Any) -> Any:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            start = time.process_time()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                if marks:  # from the end of the first chunk on
+                    spent[name] += time.process_time() - start
+
+        return call
+
+    run_slot = timed("simulator", batches.run_slot)
+    patches = [
+        (batches, "run_slot", run_slot),
+        (Store, "save_progress", timed("database", Store.save_progress)),
+        (compiled_core.CompiledAlgorithms, "tell", timed("algorithms", compiled_core.CompiledAlgorithms.tell)),
+        (compiled_core.CompiledAlgorithms, "ask", timed("algorithms", compiled_core.CompiledAlgorithms.ask)),
+    ]  # fmt: skip
+    saved = [(owner, name, getattr(owner, name)) for owner, name, _ in patches]
+    for owner, name, value in patches:
+        setattr(owner, name, value)
+    try:
+        with new_experiment(out, config) as store:
+            execute(store, progress=progress)
+    finally:
+        for owner, name, value in saved:
+            setattr(owner, name, value)
     done, cpu = np.array(marks, dtype=float).T
     edges = np.linspace(done[0], done[-1], 11)
     per_tenth = 1e6 * np.diff(np.interp(edges, done, cpu)) / np.diff(edges)
-    return 1e6 * (cpu[-1] - cpu[0]) / (done[-1] - done[0]), per_tenth.tolist()
+    total = cpu[-1] - cpu[0]
+    shares = {name: value / total for name, value in spent.items()}
+    shares["rest"] = 1.0 - sum(shares.values())
+    per_slot = 1e6 * total / (done[-1] - done[0])
+    return per_slot, per_tenth.tolist(), shares
+
+
+def kernel_ns(robots: int = 1024, slots: int = 3) -> float:
+    """CPU nanoseconds per robot-step of the paper's slot (recovery and evaluation) for
+    `robots` robots of its arena and robot on one thread, random genomes: the kernel's cost."""
+    import numpy as np
+
+    from embevo.sim import BatchWorld
+
+    world = BatchWorld("maze", "paper-sim", robots, parallel=False)
+    rng = np.random.default_rng(0)
+    radius = world.robot.radius
+    world.reset(np.array([world.arena.random_free_pose(rng, radius) for _ in range(robots)]))
+    genomes = rng.uniform(-4.0, 4.0, (robots, world.n_genes))
+    world.run_slot(genomes, 60, 60)  # a first call (compiled code loaded)
+    costs = []
+    for _ in range(slots):
+        start = time.process_time()
+        world.run_slot(genomes, 60, 60)
+        costs.append(time.process_time() - start)
+    return 1e9 * statistics.median(costs) / (robots * STEPS_PER_SLOT)
 
 
 def main() -> None:
@@ -154,12 +217,13 @@ def by_command(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
 
 
 def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
-    """Each length run in this process: CPU per slot from its first chunk's end, by tenth."""
+    """Each length run in this process: CPU per slot from its first chunk's end, by tenth,
+    and its shares."""
     print("in this process, from the end of each run's first chunk:")
     first = None
     for slots in args.slots:
         out = base / f"here-{slots}"
-        per_slot, tenths = in_process(slots, args.robots, out)
+        per_slot, tenths, shares = in_process(slots, args.robots, out)
         first = first or per_slot
         size = database_bytes(out) / (robot_runs * slots)
         print(
@@ -167,6 +231,13 @@ def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
             f" first length's), DB {size:.0f} B/slot; by tenth"
             f" {' '.join(f'{x:.0f}' for x in tenths)} (last/first {tenths[-1] / tenths[0]:.2f});"
             f" {load()}"
+        )
+        step = 1e3 * per_slot / STEPS_PER_SLOT
+        kernel = kernel_ns()
+        print(
+            f"{'':>10}  per robot-step: {step:.0f} ns all in, the kernel {kernel:.0f} ns (1024"
+            f" robots, one thread): {step / kernel:.2f} x; shares: "
+            + ", ".join(f"{name} {100 * value:.0f}%" for name, value in shares.items())
         )
 
 

@@ -57,30 +57,32 @@ class IndependentBatch:
 
     def advance(self) -> list[ChunkResult]:
         """The next chunk of every run of the batch."""
-        config, chunks, twin = self.config, self.chunks, self.twin
+        config, chunks, twin, twinned = self.config, self.chunks, self.twin, self.twinned
         start, end = chunk_span(config, self.slot)
-        twinned = set(self.twinned)
-        own = [(i, a) for i, a in enumerate(self.algorithms) if i not in twinned]
+        recovery, evaluation = config["recovery_steps"], config["evaluation_steps"]
+        in_twin = set(twinned)
+        own = [(i, a) for i, a in enumerate(self.algorithms) if i not in in_twin]
         rows: list[list[tuple]] = [[] for _ in chunks]
         genomes = np.empty((len(chunks), self.n_genes))
-        all_twinned = not own
         if twin is not None:
             rows_f, rows_i = twin.new_rows(end - start)
             asked = twin.ask()
-        for slot in range(start, end):
-            if twin is not None and all_twinned:
-                genomes = asked
-            elif twin is not None:
-                genomes[self.twinned] = asked
+        slots = range(start, end)
+        if twin is not None and not own:  # every run in the twin: a slot, then one call
+            for slot in slots:
+                fitness = run_slot(self.world, asked, recovery, evaluation)
+                asked = twin.tell(fitness, rows_f, rows_i, slot - start, slot + 1 < end)
+            slots = range(0)
+        for slot in slots:
+            if twin is not None:
+                genomes[twinned] = asked
             kinds = []
             for i, algo in own:
                 genomes[i] = algo.ask()
                 kinds.append(algo.candidate_kind)
-            fitness = run_slot(
-                self.world, genomes, config["recovery_steps"], config["evaluation_steps"]
-            )
+            fitness = run_slot(self.world, genomes, recovery, evaluation)
             if twin is not None:
-                told = fitness if all_twinned else fitness[self.twinned]
+                told = fitness[twinned]
                 asked = twin.tell(told, rows_f, rows_i, slot - start, slot + 1 < end)
             for (i, algo), kind in zip(own, kinds, strict=True):
                 f = float(fitness[i])

@@ -16,6 +16,7 @@ island proposal; every other algorithm keeps the core's Python path (`covers`).
 from __future__ import annotations
 
 import math
+from itertools import repeat
 from typing import Any
 
 import numpy as np
@@ -177,18 +178,18 @@ def _close(
 
 @_jit
 def tell_all(
+    fitness: np.ndarray,
+    t: int,
+    ask_next: bool,
+    rows_f: np.ndarray,
+    rows_i: np.ndarray,
     ints: np.ndarray,
     floats: np.ndarray,
     genomes: np.ndarray,
-    fitness: np.ndarray,
-    rows_f: np.ndarray,
-    rows_i: np.ndarray,
-    t: int,
     closed_f: np.ndarray,
     closed_i: np.ndarray,
     counter: np.ndarray,
     out: np.ndarray,
-    ask_next: bool,
 ) -> int:
     """Every run's `tell(fitness[b])`, its slot row into `rows_*[b, t]` and the reigns it
     closes into `closed_*` (from `counter[0]` on), then with `ask_next` every run's next
@@ -336,12 +337,16 @@ class CompiledAlgorithms:
         self.drain()
         self.closed_f = np.zeros((capacity, 1 + self.genomes.shape[2]))
         self.closed_i = np.zeros((capacity, 4), dtype=np.int64)
+        self._state = (self.ints, self.floats, self.genomes, self.closed_f, self.closed_i,
+                       self.counter, self.out)  # fmt: skip
 
     def drain(self) -> None:
         """The reigns closed so far into each run's hall, in the order they closed."""
-        for c in range(int(self.counter[0])):
-            b, evaluations, adopted_at, ended_by = self.closed_i[c].tolist()
-            row = self.closed_f[c].tolist()
+        count = int(self.counter[0])
+        if not count:
+            return
+        closed = zip(self.closed_i[:count].tolist(), self.closed_f[:count].tolist(), strict=True)
+        for (b, evaluations, adopted_at, ended_by), row in closed:
             entry = HallOfFameEntry(row[1:], row[0], evaluations, adopted_at, ENDED_BY[ended_by])
             insert_entry(self.halls[b], entry, self.sizes[b])
         self.counter[0] = 0
@@ -361,11 +366,10 @@ class CompiledAlgorithms:
     ) -> np.ndarray:
         """Tell every run its slot's fitness (row `t` of `rows_*`); with `ask`, returns the
         genomes of the next slot (as `ask()`)."""
-        args = (self.ints, self.floats, self.genomes, fitness, rows_f, rows_i, t)
-        bad = tell_all(*args, self.closed_f, self.closed_i, self.counter, self.out, ask)
+        bad = tell_all(fitness, t, ask, rows_f, rows_i, *self._state)
         if bad == -2:  # room for more closed reigns, and again
             self._closed(self.closed_f.shape[0])
-            bad = tell_all(*args, self.closed_f, self.closed_i, self.counter, self.out, ask)
+            bad = tell_all(fitness, t, ask, rows_f, rows_i, *self._state)
         if bad >= 0:  # the core's own refusal
             raise ValueError(f"fitness must be a finite number, got {float(fitness[bad])!r}")
         return self.out
@@ -460,9 +464,12 @@ def _entry_dict(genome: list[float], score: float, evaluations: int, at: int, en
 
 def slot_rows(run_id: int, start: int, rows_f: np.ndarray, rows_i: np.ndarray) -> list[tuple]:
     """A run's slot rows (`chunks.slot_row`'s tuples) from the twin's rows, slot `start` on."""
-    return [
-        (run_id, start + t, KINDS[kind], f, EVENTS[event], champion if has else None, sigma, n)
-        for t, ((f, champion, sigma), (kind, event, has, n)) in enumerate(
-            zip(rows_f.tolist(), rows_i.tolist(), strict=True)
-        )
-    ]
+    n = rows_f.shape[0]
+    fitness, champion, sigma = rows_f.T.tolist()
+    kinds, events, has, reevaluations = rows_i.T.tolist()
+    champion = [f if h else None for f, h in zip(champion, has, strict=True)]
+    columns = (
+        repeat(run_id, n), range(start, start + n), map(KINDS.__getitem__, kinds), fitness,
+        map(EVENTS.__getitem__, events), champion, sigma, reevaluations,
+    )  # fmt: skip
+    return list(zip(*columns, strict=True))
