@@ -348,8 +348,15 @@ class CompiledAlgorithms:
         closed = zip(self.closed_i[:count].tolist(), self.closed_f[:count].tolist(), strict=True)
         for (b, evaluations, adopted_at, ended_by), row in closed:
             entry = HallOfFameEntry(row[1:], row[0], evaluations, adopted_at, ENDED_BY[ended_by])
-            insert_entry(self.halls[b], entry, self.sizes[b])
+            keep(self.halls[b], entry, self.sizes[b])
         self.counter[0] = 0
+
+    def hall(self, b: int) -> list[HallOfFameEntry]:
+        """Run `b`'s closed entries not yet taken, best first (the core's hall of fame)."""
+        self.drain()
+        if self.sizes[b] is None:
+            self.halls[b].sort(key=_rank)
+        return self.halls[b]
 
     def new_rows(self, slots: int) -> tuple[np.ndarray, np.ndarray]:
         """Empty slot rows for a chunk of `slots` slots."""
@@ -376,7 +383,6 @@ class CompiledAlgorithms:
 
     def state_dict(self, b: int) -> dict[str, Any]:
         """Run `b`'s state, exactly as the core's `state_dict()` gives it."""
-        self.drain()
         ints, floats = self.ints[b].tolist(), self.floats[b].tolist()
         champion = self.genomes[b, ints[_CHAMPION]].tolist()
         kind = KINDS[ints[_KIND]]
@@ -401,7 +407,7 @@ class CompiledAlgorithms:
             "pending_kind": kind,
             "pending": pending,
             "proposal": None,
-            "hall_of_fame": [_entry_dict(*e) for e in self.halls[b]],
+            "hall_of_fame": [_entry_dict(*e) for e in self.hall(b)],
             "reigning": reign,
         }
 
@@ -422,8 +428,7 @@ class TwinRun:
     def take_closed(self) -> list[HallOfFameEntry]:
         """The entries closed since the last call, best first (the core's `take_closed`)."""
         twin = self.twin
-        twin.drain()
-        closed, twin.halls[self.b] = twin.halls[self.b], []
+        closed, twin.halls[self.b] = twin.hall(self.b), []
         return closed
 
     def finish(self) -> None:
@@ -439,11 +444,25 @@ class TwinRun:
             entry = HallOfFameEntry(
                 champion, score, evaluations, int(twin.ints[b, _REIGN_AT]), "end"
             )
-            insert_entry(twin.halls[b], entry, self.hall_of_fame_size)
+            keep(twin.halls[b], entry, self.hall_of_fame_size)
             twin.ints[b, _HAS_REIGN] = 0
 
     def state_dict(self) -> dict[str, Any]:
         return self.twin.state_dict(self.b)
+
+
+def keep(hall: list[HallOfFameEntry], entry: HallOfFameEntry, size: int | None) -> None:
+    """`entry` into a run's hall: as the core keeps it (`insert_entry`) when bounded; an
+    unbounded hall keeps every entry, and is sorted when read (`CompiledAlgorithms.hall`:
+    a stable sort by rank is the core's order of insertion)."""
+    if size is None:
+        hall.append(entry)
+    else:
+        insert_entry(hall, entry, size)
+
+
+def _rank(entry: HallOfFameEntry) -> tuple[float, int]:
+    return -entry.score, entry.adopted_at
 
 
 def _entry(d: dict[str, Any]) -> HallOfFameEntry:
