@@ -266,6 +266,28 @@ def tell_all(
     return -1
 
 
+_loaded = False  # has this process called the compiled code yet?
+
+
+def load_compiled() -> None:
+    """Call the compiled code once on a dummy run, under the simulator's lock of the numba
+    cache: workers started at once on a cold cache compile it once, not once each."""
+    global _loaded
+    if _loaded:
+        return
+    from embevo.sim.world import compile_lock
+
+    ints, floats = np.zeros((1, _N_INTS), dtype=np.int64), np.ones((1, _N_FLOATS))
+    ints[0, _RNG] = 1
+    genomes, out = np.zeros((1, 2, 1)), np.zeros((1, 1))
+    closed = (np.zeros((1, 2)), np.zeros((1, 4), dtype=np.int64), np.zeros(1, dtype=np.int64))
+    rows = (np.zeros((1, 1, ROW_FLOATS)), np.zeros((1, 1, ROW_INTS), dtype=np.int64))
+    with compile_lock(tell_all):
+        ask_all(ints, floats, genomes, out)
+        tell_all(np.zeros(1), 0, True, *rows, ints, floats, genomes, *closed, out)
+    _loaded = True
+
+
 def covers(algo: Any) -> bool:
     """Whether the twin can run `algo`: a core (1+1)-online or (1+1)-restart-online as
     such, with no island proposal pending."""
@@ -282,6 +304,7 @@ class CompiledAlgorithms:
     end takes an algorithm (`TwinRun`)."""
 
     def __init__(self, algos: list[Any]) -> None:
+        load_compiled()
         states = [a.state_dict() for a in algos]
         n_genes = len(states[0]["champion"])
         n = len(states)
