@@ -19,9 +19,8 @@ in this process and prints its CPU time per robot-slot from the end of its
 first chunk on (free of the start-up, which weighs most on the shortest run), its ratio
 to the first length's, and the same in each tenth of the run (a ratio within one run), and
 where that CPU time went: the simulator (`run_slot`: the kernel and its call), the
-algorithms (the compiled twin's ask and tell), the database (`Store.save_progress`) and the
-rest (the batch's loop, a chunk's end, the core's ask and tell for what the twin does not
-run); and its cost per robot-step against the kernel's, measured after it in this process
+algorithms (the core's and the compiled twin's ask and tell), the database
+(`Store.save_progress`) and the rest (the batch's loop, a chunk's end); and its cost per robot-step against the kernel's, measured after it in this process
 (one thread, 1024 robots of the same arena and robot, slots of the same length). The load
 average is printed with the numbers: the machine may be shared.
 """
@@ -79,7 +78,8 @@ def in_process(slots: int, robots: int, out: Path) -> tuple[float, list[float], 
     free of the start-up)."""
     import numpy as np
 
-    from embevo.experiment import batches, compiled_core
+    from embevo.core.online import OnePlusOneOnline
+    from embevo.experiment import batches
     from embevo.experiment.config import load_config
     from embevo.experiment.runner import execute, new_experiment
     from embevo.experiment.store import Store
@@ -107,9 +107,17 @@ def in_process(slots: int, robots: int, out: Path) -> tuple[float, list[float], 
     patches = [
         (batches, "run_slot", run_slot),
         (Store, "save_progress", timed("database", Store.save_progress)),
-        (compiled_core.CompiledAlgorithms, "tell", timed("algorithms", compiled_core.CompiledAlgorithms.tell)),
-        (compiled_core.CompiledAlgorithms, "ask", timed("algorithms", compiled_core.CompiledAlgorithms.ask)),
-    ]  # fmt: skip
+    ]
+    owners: list[Any] = [OnePlusOneOnline]  # the core's ask and tell, and the twin's
+    try:
+        from embevo.experiment.compiled_core import CompiledAlgorithms
+
+        owners.append(CompiledAlgorithms)
+    except ImportError:  # a tree without the twin: the core alone
+        pass
+    for owner in owners:
+        for name in ("ask", "tell"):
+            patches.append((owner, name, timed("algorithms", getattr(owner, name))))
     saved = [(owner, name, getattr(owner, name)) for owner, name, _ in patches]
     for owner, name, value in patches:
         setattr(owner, name, value)

@@ -290,8 +290,11 @@ def load_compiled() -> None:
 
 def covers(algo: Any) -> bool:
     """Whether the twin can run `algo`: a core (1+1)-online or (1+1)-restart-online as
-    such, with no island proposal pending."""
-    return type(algo) in (OnePlusOneOnline, RestartOnline) and algo.state_dict()["proposal"] is None
+    such, with no island proposal or migrant pending."""
+    if type(algo) not in (OnePlusOneOnline, RestartOnline):
+        return False
+    state = algo.state_dict()
+    return state["proposal"] is None and state["pending_kind"] in KINDS
 
 
 class CompiledAlgorithms:
