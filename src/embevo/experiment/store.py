@@ -14,6 +14,7 @@ import os
 import sqlite3
 import time
 from collections.abc import Iterable, Iterator
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -264,15 +265,22 @@ class Store:
         db = self.db
         state_bytes = 0
         finished = False
-        try:
+        chunks = list(chunks)
+        try:  # each table's rows of every chunk in one statement
+            slot_rows = chain.from_iterable(c.slot_rows for c in chunks)
+            db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", slot_rows)
+            self._rows += sum(len(c.slot_rows) for c in chunks)
+            lineage = chain.from_iterable(c.lineage_rows for c in chunks)
+            db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage)
+            db.executemany(
+                "INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)",
+                [
+                    (c.run_id, s, n, a, e, json.dumps(g))
+                    for c in chunks
+                    for s, n, a, e, g in c.closed
+                ],
+            )
             for c in chunks:
-                db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", c.slot_rows)
-                self._rows += len(c.slot_rows)
-                db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", c.lineage_rows)
-                db.executemany(
-                    "INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)",
-                    [(c.run_id, s, n, a, e, json.dumps(g)) for s, n, a, e, g in c.closed],
-                )
                 state, pose = json.dumps(c.state), json.dumps(c.pose)
                 state_bytes += len(state) + len(pose)
                 db.execute(
