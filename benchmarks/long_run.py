@@ -6,7 +6,7 @@ slots per run, one process. A run's cost per slot should stay flat as it grows (
 chunks write only what changed and its algorithms stay in memory).
 
     .venv/bin/python benchmarks/long_run.py [--slots 2000 10000 100000] [--repeat 1]
-        [--jobs 1] [--robots 1] [--report] [--in-process] [--keep DIR]
+        [--jobs 1] [--robots 1] [--report] [--in-process [--runs 1]] [--keep DIR]
 
 Each row is one length: the median over `--repeat` runs of the wall time, the CPU time
 (of the `embevo run` process and its workers: the fairer measure on a shared machine),
@@ -72,7 +72,9 @@ def load() -> str:
     return "load average " + " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
-def in_process(slots: int, robots: int, out: Path) -> tuple[float, list[float], dict[str, float]]:
+def in_process(
+    slots: int, robots: int, out: Path, runs: int = 1
+) -> tuple[float, list[float], dict[str, float]]:
     """(CPU microseconds per robot-slot, the same in each tenth of the run, the shares of
     that CPU time) of one run made in this process, from the end of its first chunk on (so
     free of the start-up)."""
@@ -84,7 +86,7 @@ def in_process(slots: int, robots: int, out: Path) -> tuple[float, list[float], 
     from embevo.experiment.runner import execute, new_experiment
     from embevo.experiment.store import Store
 
-    sets = ["runs=1", f"slots={slots}", f"robots={robots}"]
+    sets = [f"runs={runs}", f"slots={slots}", f"robots={robots}"]
     config = load_config(str(ROOT / "examples" / "paper.toml"), sets)
     marks: list[tuple[int, float]] = []  # (robot-slots done, CPU seconds) after each chunk
     spent = {"simulator": 0.0, "algorithms": 0.0, "database": 0.0}
@@ -164,14 +166,16 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--robots", type=int, default=1)
+    parser.add_argument("--runs", type=int, default=1, help="runs per algorithm (--in-process)")
     parser.add_argument("--report", action="store_true")
     parser.add_argument("--in-process", action="store_true")
     parser.add_argument("--keep", type=Path, help="keep the databases in this folder")
     args = parser.parse_args()
-    robot_runs = 2 * args.robots  # both algorithms
-    swarm = f"2 swarms of {args.robots} robots" if args.robots > 1 else "2 runs"
+    robot_runs = 2 * args.robots * (args.runs if args.in_process else 1)  # both algorithms
+    runs = args.runs if args.in_process else 1
+    swarm = f"{2 * runs} swarms of {args.robots} robots" if args.robots > 1 else f"{2 * runs} runs"
     print(
-        f"{os.cpu_count()} cores; examples/paper.toml, runs=1 ({swarm}), --jobs {args.jobs};"
+        f"{os.cpu_count()} cores; examples/paper.toml, runs={runs} ({swarm}), --jobs {args.jobs};"
         f" {load()}"
     )
     with tempfile.TemporaryDirectory() as tmp:
@@ -231,7 +235,7 @@ def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
     first = None
     for slots in args.slots:
         out = base / f"here-{slots}"
-        per_slot, tenths, shares = in_process(slots, args.robots, out)
+        per_slot, tenths, shares = in_process(slots, args.robots, out, args.runs)
         first = first or per_slot
         size = database_bytes(out) / (robot_runs * slots)
         print(
