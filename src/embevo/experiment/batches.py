@@ -47,7 +47,8 @@ class IndependentBatch:
         self.twinned = [
             i for i, a in enumerate(self.algorithms) if self.compiled and compiled_core.covers(a)
         ]
-        self.twin = None
+        self.twin = None  # the live state of the runs `twinned` (their entries in `algorithms`
+        # keep the state they were rebuilt in, and serve only to make the twin)
         if self.twinned:
             self.twin = compiled_core.CompiledAlgorithms([self.algorithms[i] for i in self.twinned])
 
