@@ -1,6 +1,7 @@
 # The README's two commands: `make reproduce` (the main job) and `make test`.
 # `reproduce` installs only what the main job needs; `test` adds the test extras. Both then
-# compile the simulator's kernels into numba's cache (`embevo.sim.warm`), once per install.
+# compile the simulator's kernels and the algorithms' compiled twin into numba's cache
+# (`embevo.sim.warm`, `embevo.experiment.compiled_core`), once per install.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -16,11 +17,13 @@ $(BIN)/python:
 $(MAIN_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	$(BIN)/python -m embevo.sim.warm
+	$(BIN)/python -m embevo.experiment.compiled_core
 	touch $(MAIN_STAMP)
 
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	$(BIN)/python -m embevo.sim.warm
+	$(BIN)/python -m embevo.experiment.compiled_core
 	touch $(MAIN_STAMP) $(TEST_STAMP)
 
 venv: $(TEST_STAMP)

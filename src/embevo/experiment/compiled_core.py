@@ -518,3 +518,13 @@ def slot_rows(run_id: int, start: int, rows_f: np.ndarray, rows_i: np.ndarray) -
         map(EVENTS.__getitem__, events), champion, sigma, reevaluations,
     )  # fmt: skip
     return list(zip(*columns, strict=True))
+
+
+if __name__ == "__main__":  # `make venv`: compile into numba's cache now, not at a first run
+    import time
+
+    start = time.process_time()
+    load_compiled()
+    print(
+        f"embevo: the algorithms' compiled twin is ready ({time.process_time() - start:.1f} s CPU)"
+    )
