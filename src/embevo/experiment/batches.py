@@ -128,7 +128,7 @@ class Worker:
 
     def step(self) -> list[list[ChunkResult]] | None:
         """One chunk of every unfinished batch (a list of results per batch: each list is
-        saved in one transaction), or None when every batch is done."""
+        saved whole, by one `Store.save_progress`), or None when every batch is done."""
         out = [b.advance() for b in self.batches if not b.done]
         return out or None
 
