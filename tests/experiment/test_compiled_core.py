@@ -166,3 +166,14 @@ def test_an_experiment_gives_the_same_results_on_either_path(tmp_path, monkeypat
         query = f"SELECT * FROM {table} ORDER BY run_id, slot"
         twin, core = (sqlite3.connect(tmp_path / n / "results.sqlite") for n in ("twin", "core"))
         assert twin.execute(query).fetchall() == core.execute(query).fetchall()
+
+
+def test_a_reflected_gene_is_the_cores():
+    """Every reflection, the closed form beyond 1000 of them (both signs) included."""
+    from embevo.core.rng import reflect
+    from embevo.experiment.compiled_core import _reflect
+
+    noise = np.random.default_rng(1)
+    xs = [*noise.normal(0, 1e5, 500), *noise.normal(0, 30, 500), -1e300, 1e300, -4.0, 4.0]
+    assert [_reflect(float(x), -4.0, 4.0) for x in xs] == [reflect(float(x), -4.0, 4.0) for x in xs]
+    assert sum(abs(x) > 8000 for x in xs) > 300  # the closed form, often
