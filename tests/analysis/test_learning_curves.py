@@ -94,6 +94,20 @@ def test_quartiles_are_across_runs():
     assert (low[1], mid[1], high[1]) == (5.0, 5.0, 5.0)  # one run there: its value
 
 
+def test_quartiles_are_numpys_nanpercentile_bin_by_bin():
+    """Bins grouped by their count of values give the very numbers of `np.nanpercentile`."""
+    rng = np.random.default_rng(3)
+    for trial in range(40):
+        values = np.round(rng.normal(size=(rng.integers(1, 30), 50)) * 100, trial % 3)
+        values[rng.random(values.shape) < rng.random() * 0.7] = np.nan
+        values[:, trial % 50] = np.nan  # a bin without values: NaN
+        got = np.array(quartiles(values))
+        want = np.full_like(got, np.nan)
+        some = ~np.isnan(values).all(axis=0)
+        want[:, some] = np.nanpercentile(values[:, some], [25, 50, 75], axis=0)
+        assert np.array_equal(got, want, equal_nan=True)
+
+
 def test_a_swarm_is_one_unit_its_robots_mean_and_its_halls_sum(tmp_path):
     folder = run(
         tmp_path / "s", arena="field", runs=2, robots=3, slots=12,

@@ -124,9 +124,14 @@ def quartiles(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lower quartile, median, upper quartile) across units, bin by bin (nan where no
     unit has a value)."""
     out = np.full((3, values.shape[1]), np.nan)
-    ok = ~np.isnan(values).all(axis=0)
-    if ok.any():
-        out[:, ok] = np.nanpercentile(values[:, ok], [25, 50, 75], axis=0)
+    valid = (~np.isnan(values)).sum(axis=0)
+    # `np.nanpercentile` along an axis with NaNs takes one Python call per bin; the bins with
+    # the same number n of values are done at once instead: their values sorted (NaN last),
+    # the first n rows are each bin's values without its NaNs, the same numbers it uses.
+    ordered = np.sort(values, axis=0)
+    for n in np.unique(valid[valid > 0]):
+        bins = valid == n
+        out[:, bins] = np.percentile(ordered[:n, bins], [25, 50, 75], axis=0)
     return out[0], out[1], out[2]
 
 
