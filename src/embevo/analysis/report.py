@@ -34,8 +34,6 @@ def _quartiles(values: list[float]) -> dict[str, Any]:
 def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str, Any]:
     """One experiment's numbers: the validation quartiles are of the paper's selection (the
     best `top` of the current validation)."""
-    from scipy.stats import mannwhitneyu
-
     from embevo.experiment.validate import current_validation, protocol
 
     config = store.config()
@@ -71,6 +69,8 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
             else None
         )
         if len(values[base]) and len(values[chal]):
+            from scipy.stats import mannwhitneyu  # once validated: before, no SciPy
+
             report["mann_whitney_p"] = float(mannwhitneyu(values[chal], values[base]).pvalue)
         else:
             report["mann_whitney_p"] = None

@@ -296,19 +296,45 @@ def run_task(
     progress: Callable[[int, int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Run, validate and summarise one experiment (or read its summary if it has one)."""
+    folder = Path(task.folder)
+    if (folder / SUMMARY).exists():
+        return json.loads((folder / SUMMARY).read_text())
+    seconds = run_unsummarised(task, jobs=jobs, backend=backend, progress=progress)
+    return write_summary(task, summarise, seconds)
+
+
+def run_unsummarised(
+    task: Task,
+    *,
+    jobs: int = 1,
+    backend: str = "local",
+    progress: Callable[[int, int, int], None] | None = None,
+) -> float:
+    """Run and validate one experiment; its wall seconds. A worker process does this much
+    and the parent summarises (`write_summary`): the summary's tables need SciPy, which a
+    worker then never imports (its second of CPU, once per worker)."""
     from embevo.experiment.runner import execute
     from embevo.experiment.validate import validate_experiment
 
     folder = Path(task.folder)
-    if (folder / SUMMARY).exists():
-        return json.loads((folder / SUMMARY).read_text())
     start = time.perf_counter()
     with _open(folder, validate(task.config, where=str(folder))) as store:
         execute(store, jobs=jobs, backend=backend, progress=progress)
         lifecycle.check_parent()
         validate_experiment(store, rules=True)
+    return time.perf_counter() - start
+
+
+def write_summary(task: Task, summarise: Summarise, seconds: float = 0.0) -> dict[str, Any]:
+    """Summarise a run, validated experiment into its `summary.json` (what marks it
+    finished); `seconds`: what running it took, to which the summary's own time is added."""
+    from embevo.experiment.store import Store
+
+    folder = Path(task.folder)
+    start = time.perf_counter()
+    with Store(folder) as store:
         summary = summarise(store)
-    summary["wall_seconds"] = time.perf_counter() - start
+    summary["wall_seconds"] = seconds + time.perf_counter() - start
     summary["disk_bytes"] = (folder / DB_NAME).stat().st_size
     lifecycle.check_parent()  # an orphaned worker writes nothing
     write_json(folder / SUMMARY, summary)
@@ -434,12 +460,13 @@ def _pool_tasks(
     ended = False
     try:
         with lifecycle.spawning():  # the pool starts its workers as tasks are submitted
-            futures = {pool.submit(run_task, tasks[i], summarise): i for i in todo}
+            futures = {pool.submit(run_unsummarised, tasks[i]): i for i in todo}
         waiting = set(futures)
         while waiting:
             finished, waiting = wait(waiting, timeout=0.5, return_when=FIRST_COMPLETED)
             for future in sorted(finished, key=futures.__getitem__):
-                yield futures[future], future.result()
+                i = futures[future]
+                yield i, write_summary(tasks[i], summarise, future.result())
             _watch(tasks, {futures[f] for f in waiting if f.running()}, progress)
         ended = True
     finally:
@@ -459,12 +486,12 @@ def _ray_tasks(
     start_ray(jobs)
     import ray
 
-    remote = ray.remote(run_task)
-    refs = {remote.remote(tasks[i], summarise): i for i in todo}
+    remote = ray.remote(run_unsummarised)
+    refs = {remote.remote(tasks[i]): i for i in todo}
     waiting = list(refs)
     while waiting:
         finished, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
         for ref in finished:
-            yield refs[ref], ray.get(ref)
+            yield refs[ref], write_summary(tasks[refs[ref]], summarise, ray.get(ref))
         started = {refs[r] for r in waiting if Path(tasks[refs[r]].folder).exists()}
         _watch(tasks, started, progress)

@@ -109,11 +109,13 @@ def _rows(
     from embevo.experiment.runner import brain as runner_brain
 
     genomes = np.array([e["genome"] for e in entries], dtype=np.float64)
-    seeds = [
-        seeding.run_sequence(config["seed"], seeding.VALIDATION_STREAM, label, e["entry_id"], p)
-        for e in entries
-        for p in range(len(arena.poses))
-    ]
+    seeds = None  # without noise no stream is drawn from: none is made (a few us per robot)
+    if config["sensor_noise"] or config["motor_noise"]:
+        seeds = [
+            seeding.run_sequence(config["seed"], seeding.VALIDATION_STREAM, label, e["entry_id"], p)
+            for e in entries
+            for p in range(len(arena.poses))
+        ]
     fitness = validation_fitness(
         arena,
         robot,
