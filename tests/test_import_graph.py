@@ -1,5 +1,6 @@
 """The package graph stays top-down: no import cycle among experiment/'s modules (imports
-inside functions included) and no import from experiment/ up into analysis/ or cli/."""
+inside functions included) and no import from experiment/ up into analysis/ or cli/; and a
+worker or `embevo run` imports only what it uses (no figures', tables' or envs' library)."""
 
 from __future__ import annotations
 
@@ -41,3 +42,54 @@ def test_function_local_imports_count(graph_module, tmp_path):
     source.write_text("def f():\n    from embevo.experiment import runner\n    import embevo.sim\n")
     found = graph_module.module_imports(source, "experiment")
     assert {"embevo.experiment.runner", "embevo.sim"} <= found
+
+
+# What a worker and `embevo run` must not load: figures, tables, envs (numba itself imports
+# scipy.linalg's BLAS, so the check is on scipy.stats, what the report's statistics load).
+HEAVY = ("matplotlib", "scipy.stats", "pandas", "gymnasium")
+
+TINY = (
+    "from embevo.experiment.config import paper_config\n"
+    "config = paper_config(name='tiny', runs=1, slots=4, recovery_steps=5,"
+    " evaluation_steps=5, validation={'top': 2, 'steps': 5})\n"
+)
+
+
+def heavy_after(code: str, tmp_path: Path) -> list[str]:
+    """The HEAVY modules loaded once `code` has run in a fresh interpreter."""
+    import subprocess
+    import sys
+
+    report = f"import sys\nprint('|', *(m for m in {HEAVY!r} if m in sys.modules))\n"
+    done = subprocess.run(
+        [sys.executable, "-c", code + report],
+        capture_output=True, text=True, check=True, cwd=tmp_path,
+    )  # fmt: skip
+    return done.stdout.splitlines()[-1].split()[1:]  # the last line: after what `code` prints
+
+
+def test_a_worker_imports_no_figures_tables_or_envs(tmp_path):
+    """A worker's task (run and validate; the parent summarises), as the pool sends it."""
+    code = TINY + (
+        "from embevo.experiment.sweep import Task, run_unsummarised\n"
+        "run_unsummarised(Task(0, 1, 'e', config.to_dict()))\n"
+    )
+    assert heavy_after(code, tmp_path) == []
+
+
+def test_embevo_run_imports_no_figures_tables_or_envs(tmp_path):
+    """`embevo run` (its summary printed) up to its exit."""
+    (tmp_path / "tiny.toml").write_text(
+        'name = "tiny"\nruns = 1\nslots = 4\nrecovery_steps = 5\nevaluation_steps = 5\n'
+        '[algorithms.online]\ntype = "online"\n[algorithms.restart]\ntype = "restart"\n'
+    )
+    code = (
+        "from embevo.cli.main import main\nassert main(['run', 'tiny.toml', '--out', 'r']) == 0\n"
+    )
+    assert heavy_after(code, tmp_path) == []
+
+
+def test_the_check_sees_what_is_imported(tmp_path):
+    """The two checks above can fail: a figure's or an env's module brings its library."""
+    code = "import embevo.analysis.plots\nimport embevo.sim\nimport gymnasium\n"
+    assert heavy_after(code, tmp_path) == ["matplotlib", "gymnasium"]

@@ -4,11 +4,18 @@ Arenas (:mod:`.arena`), robot presets (:mod:`.robot`), the batched world (:mod:`
 the numba kernels of :mod:`.kernels`), the radio model and swarm placement (:mod:`.radio`), a
 Gymnasium environment (``embevo/Maze-v0``, registered on import), a PettingZoo environment of
 robots sharing one arena (:mod:`.pettingzoo_env`, imported on demand) and pictures
-(:mod:`.render`). ``BatchWorld`` loads numba lazily, so that reading arenas stays quick.
+(:mod:`.render`). ``BatchWorld`` loads numba lazily, so that reading arenas stays quick;
+Gymnasium is not imported for the registration: the env is registered when Gymnasium is
+(at once if it already is), so that a process that makes no env never loads it.
 """
 
 from __future__ import annotations
 
+import importlib.abc
+import importlib.machinery
+import sys
+from collections.abc import Sequence
+from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
 from embevo.sim.arena import DEFAULT_ARENA, Arena, ArenaError, Pose, list_arenas, load_arena
@@ -65,4 +72,52 @@ def _register_gym() -> None:
         )
 
 
-_register_gym()
+class _RegisterOnImport(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """An import hook, asked first for Gymnasium and for :mod:`.gym_env` only: it finds each
+    as Python would and lets its own loader run it whole; once Gymnasium is imported and
+    neither is still running (:mod:`.gym_env` imports Gymnasium before it defines what the
+    registration reads), it registers the env and leaves the import system as it was."""
+
+    NAMES = ("gymnasium", "embevo.sim.gym_env")
+
+    def __init__(self) -> None:
+        self._loaders: dict[str, importlib.abc.Loader] = {}
+        self._running: set[str] = set()
+
+    def find_spec(
+        self, name: str, path: Sequence[str] | None, target: ModuleType | None = None
+    ) -> importlib.machinery.ModuleSpec | None:
+        if name not in self.NAMES or name in self._loaders:
+            return None
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        if spec is None or spec.loader is None:
+            return None
+        self._loaders[name], spec.loader = spec.loader, self
+        return spec
+
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType | None:
+        return self._loaders[spec.name].create_module(spec)
+
+    def exec_module(self, module: ModuleType) -> None:
+        name = module.__spec__.name
+        loader = self._loaders[name]
+        self._running.add(name)
+        try:
+            loader.exec_module(module)
+        finally:
+            self._running.discard(name)
+            module.__spec__.loader = module.__loader__ = loader
+        if "gymnasium" in sys.modules and not self._running:
+            if self in sys.meta_path:
+                sys.meta_path.remove(self)
+            _register_gym()
+
+
+def _register_when_gym_is_imported() -> None:
+    if "gymnasium" in sys.modules:
+        _register_gym()
+    elif not any(type(f).__name__ == "_RegisterOnImport" for f in sys.meta_path):
+        sys.meta_path.insert(0, _RegisterOnImport())
+
+
+_register_when_gym_is_imported()
