@@ -67,6 +67,73 @@ def test_the_rules_select_what_they_say_and_a_resample_redoes_the_selection():
     assert median("best-per-run", twice_first) == 90.0
 
 
+def _random_runs(rng, n_runs=6):
+    """Runs of random sizes (one may be empty), scores with ties, some values missing."""
+    runs = []
+    for _ in range(n_runs):
+        size = int(rng.integers(0, 12))
+        scores = sorted(rng.integers(0, 20, size).tolist(), reverse=True)
+        values = [None if rng.random() < 0.2 else float(rng.integers(0, 8)) for _ in scores]
+        runs.append({"scores": scores, "values": values, "final": None})
+    return runs
+
+
+def _picked_by_hand(runs, rule, counts, top):
+    """The values a cutoff rule keeps in one resample, walking the entries best score
+    first (each its run's count times), as the paper picks them."""
+    order = sorted(
+        ((score, r, k) for r, run in enumerate(runs) for k, score in enumerate(run["scores"])),
+        key=lambda t: -t[0],
+    )
+    total = sum(counts[r] * len(run["scores"]) for r, run in enumerate(runs))
+    if rule == "paper":
+        left = min(total, top) if top else total
+    else:
+        left = max(int(np.ceil(sel.rule_fraction(rule) * total - 1e-9)), 1)
+    picked = []
+    for _, r, k in order:
+        take = min(counts[r], max(left, 0))
+        left -= counts[r]
+        if runs[r]["values"][k] is not None:
+            picked += [runs[r]["values"][k]] * take
+    return picked
+
+
+def test_the_cutoff_rules_weigh_only_the_entries_some_resample_keeps():
+    """`paper` and `fraction` weigh the entries up to the furthest cutoff only: the same
+    medians as the selection by hand, in resamples with runs drawn 0 to 4 times."""
+    rng = np.random.default_rng(7)
+    for _ in range(30):
+        runs = _random_runs(rng)
+        data = sel.Runs.from_summary(runs)
+        counts = rng.multinomial(len(runs), np.full(len(runs), 1 / len(runs)), size=20)
+        for rule, top in [("paper", 5), ("paper", 0), ("fraction:0.3", 0), ("fraction", 0)]:
+            values, weights = sel.selected(data, rule, counts, top)
+            assert np.all(np.diff(values) >= 0)
+            got = sel.weighted_median(values, weights)
+            for row, c in enumerate(counts):
+                picked = _picked_by_hand(runs, rule, c, top)
+                assert sorted(np.repeat(values, weights[row])) == sorted(picked)
+                assert got[row] == np.median(picked) if picked else np.isnan(got[row])
+
+
+def test_the_all_rule_in_run_space_gives_the_same_numbers():
+    """`AllRule`'s medians and A12 are those of the weights entry by entry, bit for bit."""
+    rng = np.random.default_rng(8)
+    for _ in range(30):
+        base = sel.Runs.from_summary(_random_runs(rng))
+        chal = sel.Runs.from_summary(_random_runs(rng, n_runs=5))
+        cb = rng.multinomial(base.n_runs, np.full(base.n_runs, 1 / base.n_runs), size=40)
+        cc = rng.multinomial(chal.n_runs, np.full(chal.n_runs, 1 / chal.n_runs), size=40)
+        b, c = sel.selected(base, "all", cb, 0), sel.selected(chal, "all", cc, 0)
+        quick_b, quick_c = sel.AllRule(base), sel.AllRule(chal)
+        assert np.array_equal(quick_b.median(cb), sel.weighted_median(*b), equal_nan=True)
+        assert np.array_equal(quick_c.median(cc), sel.weighted_median(*c), equal_nan=True)
+        with np.errstate(invalid="ignore"):  # a resample of no weight: NaN
+            entrywise = sel.weighted_a12(b, c)
+        assert np.array_equal(quick_b.a12(cb, quick_c, cc), entrywise, equal_nan=True)
+
+
 def test_selection_rules_are_checked():
     assert sel.parse_selection("paper, fraction:0.25,final") == ["paper", "fraction:0.25", "final"]
     for bad, message in [

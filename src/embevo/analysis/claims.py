@@ -200,9 +200,16 @@ def _statistics(
     cb = _counts(rng, base.n_runs, resamples)
     cc = _counts(rng, chal.n_runs, resamples)
     out = {r: {"effect": np.empty(len(cb)), "a12": np.empty(len(cb))} for r in rules}
+    if "all" in rules:  # in run space, every resample at once
+        everything_b, everything_c = sel.AllRule(base), sel.AllRule(chal)
+        median_b = everything_b.median(cb)
+        out["all"]["effect"][:] = everything_c.median(cc) - median_b
+        out["all"]["a12"][:] = everything_b.a12(cb, everything_c, cc)
     for lo in range(0, len(cb), CHUNK):
         hi = min(lo + CHUNK, len(cb))
         for rule in rules:
+            if rule == "all":
+                continue
             b = sel.selected(base, rule, cb[lo:hi], top)
             c = sel.selected(chal, rule, cc[lo:hi], top)
             b_cum = np.cumsum(b[1], axis=1, dtype=np.int32)

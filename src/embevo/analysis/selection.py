@@ -88,20 +88,47 @@ def selected(runs: Runs, rule: str, counts: np.ndarray, top: int) -> tuple[np.nd
         return per_run[keep], counts[:, keep]
     keep = np.flatnonzero(np.isfinite(runs.value))
     keep = keep[np.argsort(runs.value[keep], kind="stable")]
-    w = counts[:, runs.run_of]
     if name == "all":
-        return runs.value[keep], w[:, keep]
-    total = w.sum(axis=1, dtype=np.int64)
+        return runs.value[keep], counts[:, runs.run_of[keep]]
+    total = counts @ np.bincount(runs.run_of, minlength=runs.n_runs).astype(np.int64)
     if name == "paper":
         cutoff = np.minimum(total, top) if top else total
     else:
         cutoff = np.maximum(np.ceil(rule_fraction(rule) * total - 1e-9), 1).astype(np.int64)
+    # Only the entries some resample keeps a weight of (the best-scored, up to the furthest
+    # cutoff) are weighed: the others weigh 0 in every row, and an entry of no weight
+    # changes no median nor A12.
+    reach = _reach(runs, counts, cutoff)
+    keep = keep[keep < reach]
+    w = counts[:, runs.run_of[:reach]]
     # the weight an entry keeps: what the cutoff leaves after the better-scored ones
     before = np.cumsum(w, axis=1, dtype=np.int32)
     np.subtract(cutoff[:, None].astype(np.int32), before, out=before)
     before += w  # cutoff - (weight before this entry)
     np.clip(before, 0, w, out=before)
     return runs.value[keep], before[:, keep]
+
+
+def _reach(runs: Runs, counts: np.ndarray, cutoff: np.ndarray) -> int:
+    """How many of the best-scored entries it takes, in the row that takes the most, for
+    their weight (each its run's count) to reach the row's cutoff (all, if it never does)."""
+    entries = len(runs.run_of)
+    if not entries:
+        return 0
+    # so_far[r, j]: the entries of run r among the best j + 1
+    so_far = np.zeros((runs.n_runs, entries), dtype=np.int64)
+    so_far[runs.run_of, np.arange(entries)] = 1
+    so_far = np.cumsum(so_far, axis=1)
+    if (counts @ so_far[:, -1] < cutoff).any():
+        return entries
+    # per row, the first j whose weight so far reaches the cutoff: a search of all rows at once
+    lo, hi = np.zeros(len(counts), dtype=np.intp), np.full(len(counts), entries - 1)
+    while (lo < hi).any():
+        mid = (lo + hi) // 2
+        reached = np.einsum("br,rb->b", counts, so_far[:, mid]) >= cutoff
+        hi = np.where(reached, mid, hi)
+        lo = np.where(reached | (lo == hi), lo, mid + 1)
+    return int(lo.max()) + 1
 
 
 def weighted_median(
@@ -151,6 +178,75 @@ def weighted_a12(
     wins = np.einsum("ij,ij->i", wc, ties_half, dtype=np.float64) / 2
     out[ok] = (wins / (nb * nc))[ok]
     return out
+
+
+class AllRule:
+    """The `all` rule's statistics in run space: every validated entry weighs its run's
+    count, so a resample's cumulative weight at any value is its counts times a table of
+    how many entries of each run lie below that value; the medians are found by searching
+    that table and A12 is counts x (runs x runs table) x counts. The same numbers as
+    `weighted_median` and `weighted_a12` of `selected(runs, "all", ...)`, exactly (integer
+    sums; the same final divisions), at a cost in runs, not entries, per resample."""
+
+    def __init__(self, runs: Runs) -> None:
+        keep = np.flatnonzero(np.isfinite(runs.value))
+        keep = keep[np.argsort(runs.value[keep], kind="stable")]
+        self.values = runs.value[keep]
+        self.run_of = runs.run_of[keep]
+        # below[r, m]: the entries of run r among the m lowest values
+        below = np.zeros((runs.n_runs, len(keep) + 1), dtype=np.int64)
+        below[self.run_of, np.arange(1, len(keep) + 1)] = 1
+        self.below = np.cumsum(below, axis=1)
+
+    def weight(self, counts: np.ndarray) -> np.ndarray:
+        """(B,) each resample's total weight."""
+        return counts @ self.below[:, -1]
+
+    def median(self, counts: np.ndarray) -> np.ndarray:
+        """`weighted_median` of the resamples `counts` (B, R)."""
+        out = np.full(len(counts), np.nan)
+        m = len(self.values)
+        n = self.weight(counts)
+        ok = n > 0
+        if not m or not ok.any():
+            return out
+        lo = self._first_above(counts, (n - 1) // 2)
+        hi = self._first_above(counts, n // 2)
+        out[ok] = ((self.values[lo] + self.values[hi]) / 2)[ok]
+        return out
+
+    def _first_above(self, counts: np.ndarray, limit: np.ndarray) -> np.ndarray:
+        """Per row, the first value position whose cumulative weight exceeds `limit` (the
+        last position if none does: a row of no weight)."""
+        m = len(self.values)
+        lo, hi = np.zeros(len(counts), dtype=np.intp), np.full(len(counts), m - 1)
+        while (lo < hi).any():
+            mid = (lo + hi) // 2
+            above = np.einsum("br,rb->b", counts, self.below[:, mid + 1]) > limit
+            hi = np.where(above, mid, hi)
+            lo = np.where(above | (lo == hi), lo, mid + 1)
+        return lo
+
+    def a12(self, counts: np.ndarray, chal: AllRule, chal_counts: np.ndarray) -> np.ndarray:
+        """`weighted_a12` of `chal` (resampled by `chal_counts`) against these runs."""
+        out = np.full(len(counts), np.nan)
+        if not len(self.values) or not len(chal.values):
+            return out
+        nb, nc = self.weight(counts).astype(float), chal.weight(chal_counts).astype(float)
+        ok = (nb > 0) & (nc > 0)
+        if not ok.any():
+            return out
+        # twice[j, r]: the baseline entries of run r below challenger value j, twice, plus
+        # those tied with it; summed over each challenger run's entries
+        left = np.searchsorted(self.values, chal.values, side="left")
+        right = np.searchsorted(self.values, chal.values, side="right")
+        twice = (self.below[:, left] + self.below[:, right]).T
+        table = np.zeros((len(chal.below), len(self.below)), dtype=np.int64)
+        np.add.at(table, chal.run_of, twice)
+        wins = np.einsum("bc,cr,br->b", chal_counts, table, counts) / 2
+        with np.errstate(invalid="ignore", divide="ignore"):  # the rows of no weight: NaN
+            out[ok] = (wins / (nb * nc))[ok]
+        return out
 
 
 def run_data(store: Any, label: str) -> list[dict[str, Any]]:
