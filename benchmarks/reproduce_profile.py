@@ -1,0 +1,172 @@
+"""Where `embevo reproduce`'s CPU time goes: the shares of imports, kernels, core, database,
+figures and statistics.
+
+Each repeat runs `embevo reproduce --jobs 1` (every seed in one process, one numba thread,
+so that the process's CPU is one thread's) in a fresh interpreter, after one warm-up run
+that fills the kernel cache. A sampling thread of that interpreter reads, every
+`--interval` ms, the main thread's CPU clock and its Python stack, and charges the CPU time
+since the last sample to the stack's category, the first that applies:
+
+- imports: an import is running (`importlib._bootstrap` on the stack);
+- kernel loading: numba's own Python code (typing the first call, loading the cached
+  machine code);
+- kernels: the numba code (the innermost frame is a world's entry into its kernels,
+  `BatchWorld._call` or `_run_ranges`, or code of `sim/kernels.py`);
+- statistics: the claims and their resampling (`analysis/claims.py`, `analysis/selection.py`);
+- figures: matplotlib, or embevo's figure modules (`plots`, `learning_curves`,
+  `claim_figures`, `sim/render`);
+- database: the innermost frame is in `experiment/store.py` or on a line that calls SQLite
+  (`execute`, `executemany`, `fetch...`, `commit`);
+- core: the rest of `embevo/core/` and `embevo/experiment/` (the algorithms, the loop over
+  slots, validation's Python side);
+- other: the rest (the CLI, JSON, the interpreter's own modules).
+
+What the sampler did not see (the interpreter's start before it, its exit) is `unsampled`:
+the process's CPU (getrusage) minus the samples. Prints per category the median CPU seconds
+and share over the repeats, the median wall and CPU, the load average and the core count;
+`--jobs 2` costs more CPU than `--jobs 1` by each worker's start-up (benchmarks/reproduce_time.py).
+Usage: python benchmarks/reproduce_profile.py [--repeats 3] [--quick] [--seeds N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+
+CATEGORIES = (
+    "imports",
+    "kernel loading",
+    "kernels",
+    "core",
+    "database",
+    "figures",
+    "statistics",
+    "other",
+)
+FIGURES = ("/analysis/plots.py", "/analysis/learning_curves.py", "/analysis/claim_figures.py")
+SQL = (".execute(", ".executemany(", ".executescript(", ".fetch", ".commit(")
+
+
+def category(frame) -> str:
+    """The category of the CPU time spent at a stack whose innermost frame is `frame`."""
+    import linecache
+
+    files = []
+    f = frame
+    while f is not None:
+        files.append(f.f_code.co_filename)
+        f = f.f_back
+    if any("importlib._bootstrap" in name for name in files):
+        return "imports"
+    leaf = frame.f_code
+    if "/numba/" in leaf.co_filename:
+        return "kernel loading"
+    if (
+        leaf.co_filename.endswith("/sim/world.py") and leaf.co_name in ("_call", "_run_ranges")
+    ) or (leaf.co_filename.endswith("/sim/kernels.py")):
+        return "kernels"
+    if any(n.endswith(("/analysis/claims.py", "/analysis/selection.py")) for n in files):
+        return "statistics"
+    if any(
+        "/matplotlib/" in n or n.endswith(FIGURES) or n.endswith("/sim/render.py") for n in files
+    ):
+        return "figures"
+    line = linecache.getline(leaf.co_filename, frame.f_lineno)
+    if leaf.co_filename.endswith("/experiment/store.py") or any(s in line for s in SQL):
+        return "database"
+    if any("/embevo/core/" in n or "/embevo/experiment/" in n for n in files):
+        return "core"
+    return "other"
+
+
+def child(interval: float, argv: list[str], out: str) -> None:
+    """Run `embevo` with `argv` in this process under the sampler; write the totals to `out`."""
+    import resource
+    import threading
+    import time
+
+    here = os.path.dirname(os.path.abspath(__file__))  # benchmarks/coverage.py is no `coverage`
+    sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != here]
+    main_id = threading.get_ident()
+    clock = time.pthread_getcpuclockid(main_id)
+    totals = dict.fromkeys(CATEGORIES, 0.0)
+    stop = threading.Event()
+
+    def sample() -> None:
+        last = time.clock_gettime(clock)
+        while not stop.wait(interval):
+            frame = sys._current_frames().get(main_id)
+            now = time.clock_gettime(clock)
+            if frame is not None:
+                totals[category(frame)] += now - last
+            last = now
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    wall = time.perf_counter()
+    sampler.start()
+    from embevo.cli.main import main
+
+    code = main(argv)
+    stop.set()
+    sampler.join()
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = usage.ru_utime + usage.ru_stime
+    result = {"code": code, "wall": time.perf_counter() - wall, "cpu": cpu, "totals": totals}
+    with open(out, "w") as f:
+        json.dump(result, f)
+
+
+def once(extra: list[str], interval: float) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = ["reproduce", "--quiet", "--jobs", "1", "--out", os.path.join(tmp, "r"), *extra]
+        out = os.path.join(tmp, "profile.json")
+        env = dict(os.environ, NUMBA_NUM_THREADS="1")
+        command = [sys.executable, __file__, "--child", out, "--interval", str(interval), "--"]
+        subprocess.run([*command, *argv], check=True, env=env)
+        with open(out) as f:
+            result = json.load(f)
+    if result["code"] != 0:
+        raise SystemExit(f"embevo reproduce exited with {result['code']}")
+    result["totals"]["unsampled"] = result["cpu"] - sum(result["totals"].values())
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="profile `reproduce --quick`")
+    parser.add_argument("--seeds", type=int, help="reproduce's --seeds (default its own)")
+    parser.add_argument("--interval", type=float, default=2.0, help="ms between samples")
+    parser.add_argument("--child", metavar="OUT", help=argparse.SUPPRESS)
+    parser.add_argument("argv", nargs="*", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        child(args.interval / 1000, args.argv, args.child)
+        return
+    extra = (["--quick"] if args.quick else []) + (
+        ["--seeds", str(args.seeds)] if args.seeds else []
+    )
+    print(
+        f"cores {len(os.sched_getaffinity(0))}; reproduce {' '.join(extra) or '(10 seeds)'} --jobs 1"
+    )
+    once(extra, args.interval)  # warm-up: the kernel cache
+    load = os.getloadavg()[0]
+    runs = [once(extra, args.interval) for _ in range(args.repeats)]
+    cpu = statistics.median(r["cpu"] for r in runs)
+    wall = statistics.median(r["wall"] for r in runs)
+    print(
+        f"wall median {wall:.2f} s, CPU median {cpu:.2f} s, load {load:.1f} -> {os.getloadavg()[0]:.1f}"
+    )
+    for name in (*CATEGORIES, "unsampled"):
+        seconds = statistics.median(r["totals"][name] for r in runs)
+        share = statistics.median(100 * r["totals"][name] / r["cpu"] for r in runs)
+        print(f"  {name:<14} {seconds:6.2f} s CPU  {share:5.1f}%")
+
+
+if __name__ == "__main__":
+    main()
