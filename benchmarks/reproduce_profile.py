@@ -21,11 +21,11 @@ since the last sample to the stack's category, the first that applies:
   slots, validation's Python side);
 - other: the rest (the CLI, JSON, the interpreter's own modules).
 
-What the sampler did not see (the interpreter's start before it, its exit) is `unsampled`:
-the process's CPU (getrusage) minus the samples. Prints per category the median CPU seconds
+The sampler's own CPU is `sampler`; what it did not see (the interpreter's start before it,
+its exit) is `unsampled`: the process's CPU (getrusage) minus the rest. Prints per category the median CPU seconds
 and share over the repeats, the median wall and CPU, the load average and the core count;
 `--jobs 2` costs more CPU than `--jobs 1` by each worker's start-up (benchmarks/reproduce_time.py).
-Usage: python benchmarks/reproduce_profile.py [--repeats 3] [--quick] [--seeds N]
+Usage: python benchmarks/reproduce_profile.py [--repeats 3] [--quick] [--seeds N] [--top N]
 """
 
 from __future__ import annotations
@@ -84,6 +84,18 @@ def category(frame) -> str:
     return "other"
 
 
+def place(frame) -> str:
+    """The innermost embevo function of a stack (`module:function`), else its innermost."""
+    f = frame
+    while f is not None:
+        name = f.f_code.co_filename
+        if "/embevo/" in name and "/site-packages/" not in name:
+            module = name.rsplit("/embevo/", 1)[1].removesuffix(".py").replace("/", ".")
+            return f"{module}:{f.f_code.co_name}"
+        f = f.f_back
+    return f"{frame.f_code.co_filename.rsplit('/', 1)[-1]}:{frame.f_code.co_name}"
+
+
 def child(interval: float, argv: list[str], out: str) -> None:
     """Run `embevo` with `argv` in this process under the sampler; write the totals to `out`."""
     import resource
@@ -95,6 +107,8 @@ def child(interval: float, argv: list[str], out: str) -> None:
     main_id = threading.get_ident()
     clock = time.pthread_getcpuclockid(main_id)
     totals = dict.fromkeys(CATEGORIES, 0.0)
+    places: dict[str, float] = {}  # "category | innermost embevo function": CPU seconds
+    sampler_cpu = [0.0]
     stop = threading.Event()
 
     def sample() -> None:
@@ -103,8 +117,12 @@ def child(interval: float, argv: list[str], out: str) -> None:
             frame = sys._current_frames().get(main_id)
             now = time.clock_gettime(clock)
             if frame is not None:
-                totals[category(frame)] += now - last
+                name = category(frame)
+                totals[name] += now - last
+                key = f"{name} | {place(frame)}"
+                places[key] = places.get(key, 0.0) + now - last
             last = now
+        sampler_cpu[0] = time.thread_time()
 
     sampler = threading.Thread(target=sample, daemon=True)
     wall = time.perf_counter()
@@ -116,7 +134,9 @@ def child(interval: float, argv: list[str], out: str) -> None:
     sampler.join()
     usage = resource.getrusage(resource.RUSAGE_SELF)
     cpu = usage.ru_utime + usage.ru_stime
+    totals["sampler"] = sampler_cpu[0]
     result = {"code": code, "wall": time.perf_counter() - wall, "cpu": cpu, "totals": totals}
+    result["places"] = places
     with open(out, "w") as f:
         json.dump(result, f)
 
@@ -142,6 +162,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="profile `reproduce --quick`")
     parser.add_argument("--seeds", type=int, help="reproduce's --seeds (default its own)")
     parser.add_argument("--interval", type=float, default=2.0, help="ms between samples")
+    parser.add_argument("--top", type=int, default=0, help="also list the N costliest places")
     parser.add_argument("--child", metavar="OUT", help=argparse.SUPPRESS)
     parser.add_argument("argv", nargs="*", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -162,10 +183,16 @@ def main() -> None:
     print(
         f"wall median {wall:.2f} s, CPU median {cpu:.2f} s, load {load:.1f} -> {os.getloadavg()[0]:.1f}"
     )
-    for name in (*CATEGORIES, "unsampled"):
+    for name in (*CATEGORIES, "sampler", "unsampled"):
         seconds = statistics.median(r["totals"][name] for r in runs)
         share = statistics.median(100 * r["totals"][name] / r["cpu"] for r in runs)
         print(f"  {name:<14} {seconds:6.2f} s CPU  {share:5.1f}%")
+    if args.top:
+        print(f"the {args.top} places that cost the most (category | innermost embevo function):")
+        keys = {k for r in runs for k in r["places"]}
+        spent = {k: statistics.median(r["places"].get(k, 0.0) for r in runs) for k in keys}
+        for key in sorted(spent, key=spent.get, reverse=True)[: args.top]:
+            print(f"  {spent[key]:6.2f} s  {key}")
 
 
 if __name__ == "__main__":

@@ -16,20 +16,16 @@ def summarise(store: Any) -> dict[str, Any]:
     each run's hall of fame with its current validation (`runs`: the claims resample runs)."""
     config = store.config()
     meta = store.get_meta("validation") or {}
-    sizes: dict[str, dict[int, int]] = {}
-    for run in store.runs():
-        sizes.setdefault(run["algorithm"], {})[run["run_id"]] = 0
-    for label in config.algorithms:
-        for entry in store.hall_of_fame(label):
-            sizes[label][entry["run_id"]] += 1
+    runs = {label: run_data(store, label) for label in config.algorithms}
     return {
         "seed": config["seed"],
         "report": build_report(store),
+        # each run's hall-of-fame size: its entries in `runs` (no genome read)
         "hall_of_fame_per_run": {
-            label: list(sizes.get(label, {}).values()) for label in config.algorithms
+            label: [len(run["scores"]) for run in runs[label]] for label in config.algorithms
         },
         "validation": {label: current_validation(store, label) for label in config.algorithms},
         "validation_top": meta.get("top", config["validation"]["top"]),
         "validation_meta": meta,
-        "runs": {label: run_data(store, label) for label in config.algorithms},
+        "runs": runs,
     }
