@@ -1,7 +1,6 @@
 """The real-robot template (robot.py of the bundle): after a reset it replays its journal
 and goes on as if uninterrupted; a journal it cannot use stops it with a clear error."""
 
-import gc
 import importlib.util
 
 import pytest
@@ -11,17 +10,7 @@ from embevo.core.controller import Perceptron
 from embevo.core.online import RestartOnline
 from embevo.hil.firmware import ROBOT_TEMPLATE
 
-
-@pytest.fixture(autouse=True)
-def young_heap():
-    """The template calls gc.collect() after every slot (for the board's small heap); in a
-    test process holding numba, Ray and matplotlib each call scans their objects, about a
-    second. Frozen meanwhile, they are left out of the scans, which then see the run's own
-    objects only: the template's code runs unchanged."""
-    gc.collect()
-    gc.freeze()
-    yield
-    gc.unfreeze()
+pytestmark = pytest.mark.usefixtures("frozen_heap")  # (its gc.collect() every slot)
 
 
 def robot_module(folder, monkeypatch, slots):

@@ -71,6 +71,8 @@ class BoardAlgorithm:
         return entries
 
 
+pytestmark = pytest.mark.usefixtures("frozen_heap")  # (the board's gc.collect() calls)
+
 fitnesses = st.lists(st.floats(-10.0, 10.0), min_size=1, max_size=60)
 
 
