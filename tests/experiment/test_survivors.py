@@ -56,10 +56,11 @@ def report(folder: Path) -> dict:
 
 
 @pytest.mark.slow
-def test_reproduce_killed_or_stopped_leaves_no_process_and_resumes_identical(tmp_path):
-    quick = ["--quick", "--seeds", "2", "--jobs", "2"]
-    assert main(["reproduce", *quick, "--out", str(tmp_path / "ref"), "--quiet"]) == 0
-    expected = report(tmp_path / "ref")
+def test_reproduce_killed_or_stopped_leaves_no_process_and_resumes_identical(
+    tmp_path, quick_reproduce
+):
+    quick = quick_reproduce.args[1:]
+    expected = report(quick_reproduce.out)  # the uninterrupted run of the same command
     moments = {  # the workers being spawned; a seed's experiment under way
         signal.SIGKILL: lambda proc, out: len(descendants(proc.pid)) >= 2,
         signal.SIGTERM: lambda proc, out: any(out.glob("seed-*/results.sqlite")),

@@ -3,6 +3,7 @@ resume; bad grids refused before anything is written; reports rebuilt from the f
 
 import json
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -67,28 +68,39 @@ def sweep(config, out, *extra):
     return main(["sweep", str(config), *GRID, "--seeds", "2", "--out", str(out), "--quiet", *extra])
 
 
-def test_a_sweep_is_the_same_with_one_or_two_jobs(config, tmp_path):
-    assert sweep(config, tmp_path / "one", "--jobs", "1") == 0
+@pytest.fixture(scope="module")
+def one_job(tmp_path_factory):
+    """The tiny sweep on one job, which the other backends' sweeps are compared with:
+    (its config, its folder; read only)."""
+    folder = tmp_path_factory.mktemp("one-job")
+    config = folder / "tiny.toml"
+    config.write_text(TINY)
+    assert sweep(config, folder / "one", "--jobs", "1") == 0
+    return config, folder / "one"
+
+
+def test_a_sweep_is_the_same_with_one_or_two_jobs(one_job, tmp_path):
+    config, first = one_job
     assert sweep(config, tmp_path / "two", "--jobs", "2") == 0
-    one = sweep_json(tmp_path / "one")
+    one = sweep_json(first)
     assert one == sweep_json(tmp_path / "two")
-    assert databases(tmp_path / "one") == databases(tmp_path / "two")
+    assert databases(first) == databases(tmp_path / "two")
     assert len(one["cells"]) == 4 and one["grid"]["sensor_noise"] == [0, 0.05]
     assert {c["params"]["algorithms.restart.restart_after"] for c in one["cells"]} == {2, 4}
     for cell in one["cells"]:
         assert cell["seeds"] == [5, 6]
         assert set(cell["claims"]) == {"larger_hall_of_fame", "no_validation_loss"}
         assert cell["claims"]["no_validation_loss"]["of"] == 2
-    assert len(databases(tmp_path / "one")) == 8  # 4 cells x 2 seeds
+    assert len(databases(first)) == 8  # 4 cells x 2 seeds
     # a cell's config is what the grid says
-    db = sqlite3.connect(tmp_path / "one" / one["cells"][3]["folder"] / "seed-6" / "results.sqlite")
+    db = sqlite3.connect(first / one["cells"][3]["folder"] / "seed-6" / "results.sqlite")
     stored = json.loads(db.execute("SELECT value FROM meta WHERE key = 'config'").fetchone()[0])
     assert stored["sensor_noise"] == 0.05 and stored["seed"] == 6
     assert stored["algorithms"]["restart"]["restart_after"] == 4
-    md = (tmp_path / "one" / "report.md").read_text()
+    md = (first / "report.md").read_text()
     assert "| sensor_noise | algorithms.restart.restart_after |" in md and "Cost: a cell" in md
     for claim in ("larger_hall_of_fame", "no_validation_loss"):
-        assert (tmp_path / "one" / f"sweep-{claim}.png").stat().st_size > 1000
+        assert (first / f"sweep-{claim}.png").stat().st_size > 1000
 
 
 def test_report_on_a_sweep_rebuilds_the_same_sweep(config, tmp_path):
@@ -119,17 +131,17 @@ def test_report_on_a_sweep_rebuilds_the_same_sweep(config, tmp_path):
 
 
 @pytest.mark.slow
-def test_a_sweep_on_ray_is_the_same(config, tmp_path):
+def test_a_sweep_on_ray_is_the_same(one_job, tmp_path):
     pytest.importorskip("ray")
     import ray
 
-    assert sweep(config, tmp_path / "local", "--jobs", "1") == 0
+    config, local = one_job
     try:
         assert sweep(config, tmp_path / "ray", "--jobs", "2", "--backend", "ray") == 0
     finally:
         ray.shutdown()
-    assert sweep_json(tmp_path / "ray") == sweep_json(tmp_path / "local")
-    assert databases(tmp_path / "ray") == databases(tmp_path / "local")
+    assert sweep_json(tmp_path / "ray") == sweep_json(local)
+    assert databases(tmp_path / "ray") == databases(local)
 
 
 @pytest.mark.slow
@@ -199,32 +211,21 @@ def test_a_malformed_grid_is_refused_with_nothing_written(config, tmp_path, caps
     assert not out.exists()
 
 
-def test_reproduce_over_seeds_is_the_same_with_one_or_two_jobs_and_resumes(tmp_path):
-    def report(name, jobs):
-        out = tmp_path / name
-        assert (
-            main(
-                [
-                    "reproduce",
-                    "--quick",
-                    "--seeds",
-                    "2",
-                    "--jobs",
-                    jobs,
-                    "--out",
-                    str(out),
-                    "--quiet",
-                ]
-            )
-            == 0
-        )
+def test_reproduce_over_seeds_is_the_same_with_one_or_two_jobs_and_resumes(
+    tmp_path, quick_reproduce
+):
+    def report(out):
         data = json.loads((out / "report.json").read_text())
         data.pop("wall_seconds")
         for seed in data["per_seed"]:
             seed.pop("wall_seconds")
         return data
 
-    one, two = report("one", "1"), report("two", "2")
+    assert quick_reproduce.args[-2:] == ["--jobs", "2"]  # (the session's, copied to change)
+    shutil.copytree(quick_reproduce.out, tmp_path / "two")
+    one_jobs = [*quick_reproduce.args[:-1], "1", "--out", str(tmp_path / "one"), "--quiet"]
+    assert main(one_jobs) == 0
+    one, two = report(tmp_path / "one"), report(tmp_path / "two")
     assert one == two
     assert one["seeds"] == [2009, 2010] and [s["seed"] for s in one["per_seed"]] == [2009, 2010]
     assert one["algorithms"] == one["per_seed"][0]["algorithms"]  # the top describes seed 2009
