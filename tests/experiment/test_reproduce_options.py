@@ -1,6 +1,7 @@
 """`embevo reproduce` options of the claims: --seeds auto, --selection, --margin-abs."""
 
 import json
+import shutil
 
 import pytest
 
@@ -54,9 +55,9 @@ def test_seeds_auto_adds_batches_until_decided_or_the_cap(tmp_path):
     assert again["sequential"] == seq and again["claims"] == report["claims"]
 
 
-def test_a_folder_from_before_the_selection_rules_reports_as_a_new_one(tmp_path):
+def test_a_folder_from_before_the_selection_rules_reports_as_a_new_one(tmp_path, quick_reproduce):
     out = tmp_path / "r"
-    assert main(["reproduce", "--quick", "--seeds", "2", "--out", str(out), "--quiet"]) == 0
+    shutil.copytree(quick_reproduce.out, out)  # reproduce --quick --seeds 2, made by this embevo
     fresh = json.loads((out / "report.json").read_text())
     # as an older embevo left it: summaries without runs, a validation of the best 50 only
     # (its meta without `covers`), a plan whose config has no validation.selection
