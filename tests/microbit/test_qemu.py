@@ -102,14 +102,22 @@ def test_the_hex_holds_the_board_program_in_its_script_region_only(hex_file):
     assert not any(0x38C00 <= a < SCRIPT_REGION for a in flash)
 
 
-@needs_qemu
-def test_a_short_hil_run_on_the_emulated_micro_bit(hex_file):
+@pytest.fixture(scope="module")
+def short_run(hex_file):
+    """The run of SETTINGS on a QEMU micro:bit, uninterrupted: (its result, the smallest
+    free heap the board said)."""
     with emulated(hex_file) as link:
         result = HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
+    return result, link.min_free_heap
+
+
+@needs_qemu
+def test_a_short_hil_run_on_the_emulated_micro_bit(short_run):
+    result, min_free_heap = short_run
     assert [r.slot for r in result.slots] == list(range(SETTINGS.slots))
     assert 1 <= len(result.hall_of_fame) <= SETTINGS.hall_of_fame_size
     assert len(result.champion) == 18
-    assert link.min_free_heap is not None and link.min_free_heap > 1000
+    assert min_free_heap is not None and min_free_heap > 1000
 
 
 @needs_qemu
@@ -161,10 +169,9 @@ class ResetAt(Transport):
 
 
 @pytest.fixture(scope="module")
-def uninterrupted(hex_file):
-    """The run of SETTINGS on a QEMU micro:bit, uninterrupted."""
-    with emulated(hex_file) as link:
-        return HilHost(link, SETTINGS, timeout=20.0, hello_timeout=30.0).run()
+def uninterrupted(short_run):
+    """The run of SETTINGS on a QEMU micro:bit, uninterrupted (the short run's)."""
+    return short_run[0]
 
 
 def _resumed_run(spawn, monitor, step, through=None):
