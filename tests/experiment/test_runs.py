@@ -1,4 +1,5 @@
-"""Runs: results independent of --jobs and of kill-and-resume; validation; export; reproduce."""
+"""Runs: results independent of --jobs and of kill-and-resume; validation; export; reproduce.
+(Runs on Ray: test_sweep.py, beside the sweep on the same Ray.)"""
 
 import csv
 import json
@@ -81,21 +82,6 @@ def test_noisy_runs_are_reproducible(tmp_path):
     b = run_small(tmp_path / "b", 2, sensor_noise=0.05, motor_noise=0.05)
     clean = run_small(tmp_path / "c", 1)
     assert a == b and a["slots"] != clean["slots"]
-
-
-@pytest.mark.slow
-def test_ray_backend_gives_the_local_results(tmp_path):
-    pytest.importorskip("ray")
-    import ray
-
-    local = run_small(tmp_path / "local", 1)
-    config = validate(SMALL)
-    try:
-        with new_experiment(tmp_path / "ray", config) as store:
-            execute(store, jobs=2, backend="ray")
-    finally:
-        ray.shutdown()
-    assert results(tmp_path / "ray") == local
 
 
 def test_hall_of_fame_matches_the_slot_events(tmp_path):

@@ -1,5 +1,6 @@
 """Sweeps and reproduce over seeds: the same whatever --jobs, the backend or a kill -9 and
-resume; bad grids refused before anything is written; reports rebuilt from the folder."""
+resume; bad grids refused before anything is written; reports rebuilt from the folder. Runs
+and sweeps on one local Ray give the local results."""
 
 import json
 import os
@@ -13,8 +14,11 @@ from pathlib import Path
 
 import pytest
 from test_integrity import alive, descendants, wait_for
+from test_runs import SMALL, results, run_small
 
 from embevo.cli.main import main
+from embevo.experiment.config import validate
+from embevo.experiment.runner import execute, new_experiment
 
 TINY = """name = "tiny"
 seed = 5
@@ -128,20 +132,6 @@ def test_report_on_a_sweep_rebuilds_the_same_sweep(config, tmp_path):
     assert sweep_json(out) == before
     assert "| motor_noise |" in (out / "report.md").read_text()  # one key: lines with CIs
     assert (out / "sweep-no_validation_loss.png").exists()
-
-
-@pytest.mark.slow
-def test_a_sweep_on_ray_is_the_same(one_job, tmp_path):
-    pytest.importorskip("ray")
-    import ray
-
-    config, local = one_job
-    try:
-        assert sweep(config, tmp_path / "ray", "--jobs", "2", "--backend", "ray") == 0
-    finally:
-        ray.shutdown()
-    assert sweep_json(tmp_path / "ray") == sweep_json(local)
-    assert databases(tmp_path / "ray") == databases(local)
 
 
 @pytest.mark.slow
@@ -263,3 +253,28 @@ def test_reproduce_over_seeds_is_the_same_with_one_or_two_jobs_and_resumes(
     again = json.loads((out / "report.json").read_text())
     assert again["claims"] == one["claims"] and "hall_of_fame_ratio" in again
     assert main(["reproduce", "--resume", str(out), "--seeds", "3"]) == 2
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    """One local Ray for the Ray tests below (last in this file): the first `--backend ray`
+    starts it, the next joins it (Ray's start and its workers' imports cost seconds)."""
+    ray = pytest.importorskip("ray")
+    yield
+    ray.shutdown()
+
+
+@pytest.mark.slow
+def test_a_sweep_on_ray_is_the_same(one_job, local_ray, tmp_path):
+    config, local = one_job
+    assert sweep(config, tmp_path / "ray", "--jobs", "2", "--backend", "ray") == 0
+    assert sweep_json(tmp_path / "ray") == sweep_json(local)
+    assert databases(tmp_path / "ray") == databases(local)
+
+
+@pytest.mark.slow
+def test_ray_backend_gives_the_local_results(local_ray, tmp_path):
+    local = run_small(tmp_path / "local", 1)
+    with new_experiment(tmp_path / "ray", validate(SMALL)) as store:
+        execute(store, jobs=2, backend="ray")
+    assert results(tmp_path / "ray") == local
