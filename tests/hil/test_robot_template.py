@@ -10,6 +10,8 @@ from embevo.core.controller import Perceptron
 from embevo.core.online import RestartOnline
 from embevo.hil.firmware import ROBOT_TEMPLATE
 
+pytestmark = pytest.mark.usefixtures("frozen_heap")  # (its gc.collect() every slot)
+
 
 def robot_module(folder, monkeypatch, slots):
     """A fresh import of the template (a rebooted board), on a fake robot in `folder`.
