@@ -334,56 +334,66 @@ def _source_file(function: Any) -> Path | None:
     return Path(name) if name and Path(name).is_file() else None
 
 
-def cache_name(spec: np.ndarray, function: Any) -> str | None:
+def cache_name(spec: np.ndarray, function: Any, reward: Any = None) -> str | None:
     """The name under which the drivers for this controller and fitness (None: the paper's)
     are cached on disk, or None when they cannot be (a fitness that has no source file).
+    ``reward``: a task's reward hook in place of a fitness (None: the fitness's).
 
     numba's cache keeps a driver under its name and notices only a change of the driver's own
     file (kernels.py); the hooks are compiled into it from other files. So the name carries a
     digest of what the hooks are made of: this module and user_fitness.py, and the fitness's
-    own source file and name. (A change in a module that a user's fitness imports is not
-    noticed: delete numba's cache files, ``__pycache__/*.nbi``, to recompile.)"""
+    (or the reward's) own source file and name. (A change in a module that a user's fitness
+    imports is not noticed: delete numba's cache files, ``__pycache__/*.nbi``, to recompile.)"""
     digest = hashlib.sha256()
     for name in _HOOK_SOURCES:
         digest.update((Path(__file__).parent / name).read_bytes())
-    if function is not None:
-        source = _source_file(function)
+    for hook in (function, reward):
+        if hook is None:
+            continue
+        source = _source_file(hook)
         if source is None:
             return None
-        py_func = getattr(function, "py_func", function)
+        py_func = getattr(hook, "py_func", hook)
         digest.update(f"{py_func.__module__}:{py_func.__qualname__}".encode())
         digest.update(source.read_bytes())
     sizes = "x".join(str(int(s)) for s in spec[2 : 3 + int(spec[1])])
     kind = next(name for name, code in KINDS.items() if code == int(spec[0]))
-    return (
-        f"_{kind}_{sizes}_{'user' if function is not None else 'paper'}_{digest.hexdigest()[:16]}"
-    )
+    origin = "user" if function is not None else ("task" if reward is not None else "paper")
+    return f"_{kind}_{sizes}_{origin}_{digest.hexdigest()[:16]}"
 
 
-def drivers_for(spec: np.ndarray, fitness: Any = None) -> Any:
+def drivers_for(spec: np.ndarray, fitness: Any = None, reward: Any = None) -> Any:
     """The compiled slot drivers for a controller spec and a fitness (None or the default
-    name: the paper's; else a name "module:function" or a compiled function). The paper's
-    perceptron with the paper's fitness is the kernels' own; any other pair is compiled on its
-    first slot and cached on disk under :func:`cache_name` (so that the next process loads it
-    in a fraction of a second), unless its fitness has no source file."""
+    name: the paper's; else a name "module:function" or a compiled function), or, with no
+    fitness given, a task's ``reward`` hook ``reward(state, i, step)`` (None: the paper's).
+    The paper's perceptron with the paper's fitness is the kernels' own; any other pair is
+    compiled on its first slot and cached on disk under :func:`cache_name` (so that the next
+    process loads it in a fraction of a second), unless its hook has no source file."""
     from embevo.sim import kernels as K
     from embevo.sim.user_fitness import DEFAULT, load_fitness
 
     default_fitness = fitness is None or fitness == DEFAULT
+    if not default_fitness or reward is K.obstacle_avoidance:
+        reward = None
     perceptron = int(spec[0]) == PERCEPTRON or int(spec[1]) == 1
-    if perceptron and default_fitness:
+    if perceptron and default_fitness and reward is None:
         return K.DEFAULT_DRIVERS
     function = (
         None
         if default_fitness
         else (load_fitness(fitness) if isinstance(fitness, str) else fitness)
     )
-    key = (tuple(int(s) for s in spec), "paper" if function is None else id(function))
+    hook_id = "paper" if function is None else id(function)
+    key = (tuple(int(s) for s in spec), hook_id, None if reward is None else id(reward))
     if key not in _DRIVERS:
-        name = cache_name(spec, function)
+        name = cache_name(spec, function, reward)
+        if function is not None:
+            hook = reward_hook(function)
+        else:
+            hook = K.obstacle_avoidance if reward is None else reward
         _DRIVERS[key] = K.compile_drivers(
             K.perceptron_controller if perceptron else controller_hook(spec),
-            K.obstacle_avoidance if function is None else reward_hook(function),
+            hook,
             cache=name is not None,
             suffix=name if name is not None else f"_uncached_{len(_DRIVERS)}",
         )

@@ -30,6 +30,7 @@ from embevo.sim.controllers import (
     spec_genes,
 )
 from embevo.sim.robot import RobotSpec, get_robot
+from embevo.sim.tasks import get_task
 
 PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking the thread pool
 # Threads for a slot of at least this many robot-steps (robots x steps): below, handing out
@@ -341,6 +342,9 @@ class BatchWorld:
     ``"module:function"`` name or a compiled function of `embevo.sim.user_fitness`'s
     signature. With :meth:`step`, its ``start`` is the pose at the last :meth:`reset` (or
     :meth:`begin_evaluation`) and its ``step`` the steps since then.
+    ``task``: what the robots are scored on (`embevo.sim.tasks`): a built-in name
+    (``"avoid"``, the default), ``"module:Class"`` or a task object; its reward is the
+    step's reward unless ``fitness`` is given.
     ``drivers``: the compiled entry points, from :func:`embevo.sim.kernels.compile_drivers`
     with another controller or reward plugged in (default: those of ``controller`` and
     ``fitness``).
@@ -360,7 +364,9 @@ class BatchWorld:
         controller: str = "perceptron",
         hidden: Sequence[int] | None = None,
         fitness: Any = None,
+        task: Any = None,
     ) -> None:
+        self.task = get_task(task)
         self.arena = load_arena(arena) if not isinstance(arena, Arena) else arena
         self.robot = get_robot(robot)
         if isinstance(n_robots, bool) or not isinstance(n_robots, int | np.integer) or n_robots < 1:
@@ -408,12 +414,14 @@ class BatchWorld:
         )
         self.seed_noise(noise_seeds)
         self._crowd = self._build_crowd()
+        self._energy = np.ones(self.n_robots)
         self._rewards = np.zeros(self.n_robots)
         self._fit = np.zeros(self.n_robots)
         self._no_traj = np.zeros((1, 1, 3))
         self._is_reset = False
         self._steps = 0  # step(): steps since the last reset, the reward's `step`
-        self._drivers = drivers_for(self._spec, fitness) if drivers is None else drivers
+        reward = None if fitness is not None else self.task.reward
+        self._drivers = drivers_for(self._spec, fitness, reward) if drivers is None else drivers
         self.parallel = parallel
         self._entries: dict[Any, Any] = {}  # kernel -> its compiled entry (see _call)
 
@@ -544,6 +552,21 @@ class BatchWorld:
     def readings(self) -> np.ndarray:
         """A copy of the current observation ``(n, S)``: the readings at the current poses."""
         return self._state.readings.copy()
+
+    @property
+    def energy(self) -> np.ndarray:
+        """A copy of the robots' energy levels ``(n,)`` (see `embevo.sim.tasks.EnergyModel`;
+        without an energy model every robot stays at 1)."""
+        return self._energy.copy()
+
+    @property
+    def alive(self) -> np.ndarray:
+        """Which robots ``(n,)`` have energy left (a robot at zero energy stops)."""
+        return self._energy > 0.0
+
+    def restore_items(self, robots: Sequence[int] | np.ndarray | None = None) -> None:
+        """Every eaten energy item of the arena copies of ``robots`` (None: all) grows back
+        at once; robots in a shared arena have one set of items, restored for all."""
 
     # What moves as the robots move, by the names `get_state` gives them.
     _STATE = {"poses": "pos", "readings": "readings", "speeds": "speeds", "noise": "rng"}
