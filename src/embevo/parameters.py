@@ -34,6 +34,8 @@ MAX_CONFIG_BYTES = 1_000_000
 MAX_DEPTH = 8  # tables within tables, and arrays: a config needs 3
 MAX_NAME_LENGTH = 100
 SAFE_NAME = re.compile(r"\w[\w.+-]*")
+# The shipped tasks (`embevo.sim.tasks`), by name; any other `task` is a "module:Class".
+BUILTIN_TASKS = ("avoid", "forage", "phototaxis", "explore")
 
 
 @dataclass(frozen=True)
@@ -50,11 +52,13 @@ class Key:
     maximum: float | None = None
     choices: tuple[Any, ...] | None = None
     name_like: bool = False
+    or_import_path: bool = False  # besides the choices, a "module:Class" of the user's
 
     def allowed(self) -> str:
         """The allowed values, as the docs state them."""
         if self.choices:
-            return ", ".join(f"`{c}`" for c in self.choices)
+            listed = ", ".join(f"`{c}`" for c in self.choices)
+            return f"{listed} or `module:Class`" if self.or_import_path else listed
         if self.name_like:
             return (
                 f"a folder name: letters, digits, `_`, `.`, `+`, `-`, starting with a letter,"
@@ -93,17 +97,28 @@ TOP_LEVEL = [
         maximum=MAX_SEED,
     ),
     Key(
+        "task",
+        str,
+        "avoid",
+        "What the robots learn (docs/tasks.md): 'avoid' (the paper's obstacle avoidance),"
+        " 'forage' (energy gathered), 'phototaxis' (light reached), 'explore' (new cells"
+        " covered per slot), or 'module:Class', a task of your own. Unset `arena` and `robot`"
+        " are the task's.",
+        choices=BUILTIN_TASKS,
+        or_import_path=True,
+    ),
+    Key(
         "arena",
         str,
         "maze",
         "A shipped arena name (see `embevo arenas`) or a path to a .toml or .txt arena file"
-        " (limits: docs/sim.md).",
+        " (limits: docs/sim.md); unset: the task's arena (the maze for 'avoid').",
     ),
     Key(
         "robot",
         str,
         "paper-sim",
-        "Robot preset.",
+        "Robot preset; unset: the task's robot (paper-sim for 'avoid').",
         choices=("paper-sim", "bioloid", "epuck", "thymio"),
     ),
     Key(

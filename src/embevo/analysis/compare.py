@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from embevo.analysis.report import _fmt, _p, _quartiles
+from embevo.analysis.report import _fmt, _p, _quartiles, task_lines
 from embevo.experiment.store import Store
 from embevo.text import plural
 
@@ -26,7 +26,7 @@ def build_comparison(store: Store) -> dict[str, Any]:
     config = store.config()
     labels = list(config.algorithms)
     tail = max(1, config["slots"] // 10)
-    from embevo.experiment.validate import current_validation, protocol
+    from embevo.experiment.validate import current_validation, protocol, stored_task
 
     values = {label: current_validation(store, label) for label in labels}
     algorithms = {}
@@ -67,6 +67,7 @@ def build_comparison(store: Store) -> dict[str, Any]:
         if values[label] and values[first]
     }
     report["protocol"] = protocol(store)
+    report["task"] = stored_task(store)
     report["named_validations"] = named_summary(store, labels)
     return report
 
@@ -163,6 +164,7 @@ def comparison_markdown(report: dict[str, Any], figures: list[Path]) -> str:
         f"{' sharing an arena' if p['robots'] > 1 else ''}, arena `{p['arena']}`, radio range "
         f"{p['radio_range']} m, root seed {p['seed']}; validation of the best "
         f"{p['validation']['top'] or 'all'} hall-of-fame entries of each from every reference pose.",
+        *task_lines(report),
         "",
         "| algorithm | type | hall of fame | validation median | q1 | q3 | n | final mean champion fitness |"
         f" p vs {first} |",

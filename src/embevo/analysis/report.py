@@ -36,7 +36,7 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
     best `top` of the current validation)."""
     from scipy.stats import mannwhitneyu
 
-    from embevo.experiment.validate import current_validation, protocol
+    from embevo.experiment.validate import current_validation, protocol, stored_task
 
     config = store.config()
     algorithms: dict[str, Any] = {}
@@ -76,6 +76,7 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
             report["mann_whitney_p"] = None
     report["wall_seconds"] = wall_seconds
     report["protocol"] = protocol(store)
+    report["task"] = stored_task(store)
     return report
 
 
@@ -97,6 +98,7 @@ def markdown(report: dict[str, Any], figures: list[Path]) -> str:
     lines = ["# Reproduction of (1+1)-restart-online (Montanier & Bredeche, 2009)", ""]
     lines.append(_protocol(report["protocol"], f"root seed {report['protocol']['seed']}"))
     lines[-1] += f" Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
+    lines += task_lines(report)
     lines += _seed_table(report)
     lines += ["", "## Figures", ""]
     lines += [f"![{f.stem}]({f.name})" for f in figures]
@@ -111,6 +113,26 @@ def _protocol(p: dict[str, Any], seeds: str) -> str:
         f"validation of the best {p['validation']['top'] or 'all'} hall-of-fame entries from every reference pose "
         f"for {p['validation']['steps']} steps."
     )
+
+
+def task_lines(report: dict[str, Any]) -> list[str]:
+    """The report's sentence on its task: what it scores and the range of its fitness
+    (none for a report written before tasks)."""
+    task = report.get("task")
+    if not task:
+        return []
+    text = f"Task: `{task['name']}`"
+    if task.get("fitness"):
+        text += f"; fitness: {task['fitness']}"
+    p = report.get("protocol", {})
+    if task.get("slot_range") and task.get("validation_range") and p:
+        (slot_lo, slot_hi), (lo, hi) = task["slot_range"], task["validation_range"]
+        text += (
+            f"; a slot's fitness lies in [{slot_lo:g}, {slot_hi:g}] over its"
+            f" {p['evaluation_steps']} evaluation steps, a validation fitness in"
+            f" [{lo:g}, {hi:g}] over {p['validation']['steps']} steps"
+        )
+    return ["", text + "."]
 
 
 def pair(report: dict[str, Any]) -> tuple[str, str] | None:
@@ -427,6 +449,7 @@ def seeds_markdown(report: dict[str, Any], figures: list[Path]) -> str:
         )
     )
     lines[-1] += f" Wall time: {_fmt(report.get('wall_seconds'), 1)} s."
+    lines += task_lines(report)
     lines += ["", f"## Verdicts across {plural(len(seeds), 'seed')}", ""] + _verdicts(report)
     lines += ["", agreement_sentence(report)]
     lines += _sequential_lines(report)

@@ -17,7 +17,7 @@ import numpy as np
 
 from embevo.errors import EmbevoError
 from embevo.experiment import algorithms, seeding
-from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig
+from embevo.experiment.config import CONTROLLER_KEYS, EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig
 from embevo.experiment.schema import ClosedEntry
 
 
@@ -119,13 +119,17 @@ def slot_row(run_id: int, slot: int, kind: str, fitness: float, event: str, algo
 
 
 def brain(config: ExperimentConfig | dict[str, Any]) -> dict[str, Any]:
-    """The BatchWorld keywords of a config's controller and fitness (older databases hold
-    neither key: the paper's perceptron and fitness)."""
+    """The BatchWorld keywords of a config's controller, fitness and task (older databases
+    hold none of these keys: the paper's perceptron and fitness, the task 'avoid'). The
+    paper's fitness is given as None, so that the task's reward scores (for 'avoid', the
+    same fitness)."""
     data = config.data if isinstance(config, ExperimentConfig) else config
+    fitness = data.get("fitness")
     return {
         "controller": data.get("controller", "perceptron"),
         "hidden": data.get("hidden") or None,
-        "fitness": data.get("fitness"),
+        "fitness": None if fitness == CONTROLLER_KEYS[2].default else fitness,
+        "task": data.get("task", "avoid"),
     }
 
 

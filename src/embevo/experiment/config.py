@@ -20,6 +20,7 @@ from embevo.errors import EmbevoError
 from embevo.experiment.algorithms import is_external
 from embevo.experiment.config_page import schema_markdown as schema_markdown
 from embevo.parameters import ALGORITHM_KEYS as ALGORITHM_KEYS
+from embevo.parameters import BUILTIN_TASKS as BUILTIN_TASKS
 from embevo.parameters import COMPARE as COMPARE
 from embevo.parameters import CONTROLLER_KEYS as CONTROLLER_KEYS
 from embevo.parameters import CONTROLLER_NAMES as CONTROLLER_NAMES
@@ -74,9 +75,15 @@ def _check(where: str, key: Key, value: Any, prefix: str = "") -> Any:
             f"{where}: key '{name}' must be <= {number(key.maximum)}, got {_show(value)}"
         )
     if key.choices is not None and value not in key.choices:
-        raise EmbevoError(
-            f"{where}: key '{name}' must be one of {list(key.choices)}, got {_show(value)}"
-        )
+        if not key.or_import_path:
+            raise EmbevoError(
+                f"{where}: key '{name}' must be one of {list(key.choices)}, got {_show(value)}"
+            )
+        if not is_import_path(value):
+            raise EmbevoError(
+                f"{where}: key '{name}' must be one of {list(key.choices)} or 'module:Class',"
+                f" got {_show(value)}"
+            )
     if key.name_like:
         problem = name_problem(value)
         if problem:
@@ -222,6 +229,38 @@ def _controller_and_fitness(where: str, raw: dict[str, Any], load_code: bool) ->
     return out
 
 
+# -- the task: `task = "avoid"`, a shipped one, or `"module:Class"` -------------------------
+
+
+def is_import_path(value: str) -> bool:
+    """Whether `value` has the form "module:Class" (a dotted module, one name after ':')."""
+    module, _, attribute = value.partition(":")
+    return bool(module and attribute.isidentifier() and not module.startswith("."))
+
+
+def _task(where: str, raw: dict[str, Any], data: dict[str, Any], load_code: bool) -> None:
+    """The `task` key checked, in place: a user's task class imported and checked now
+    (unless `load_code` is off); `arena` and `robot` left unset are the task's."""
+    name = data["task"]
+    if name != "avoid" and data["fitness"] != CONTROLLER_KEYS[2].default:
+        raise EmbevoError(
+            f"{where}: key 'fitness' ({_show(data['fitness'])}) replaces the fitness of the"
+            f" task 'avoid' only; task {name!r} scores with its own reward (a task of your"
+            " own, 'module:Class', has its own: docs/tasks.md)"
+        )
+    if name not in BUILTIN_TASKS and not load_code:
+        return  # a stored config names its arena and robot: nothing to import
+    from embevo.experiment.contract_check import load_task
+
+    try:
+        task = load_task(name)
+    except EmbevoError as error:
+        raise EmbevoError(f"{where}: key 'task': {error}") from None
+    for key in ("arena", "robot"):
+        if key not in raw:
+            data[key] = getattr(task, key)
+
+
 # -- algorithms outside the core: `type = "cma-es"`, `"nevergrad"` or `"module:Class"` ------
 
 
@@ -300,6 +339,7 @@ def validate(
     }
     data = _section(where, top, TOP_LEVEL)
     data.update(_controller_and_fitness(where, raw, load_code))
+    _task(where, raw, data, load_code)
     validation = raw.get("validation", {})
     if not isinstance(validation, dict):
         raise EmbevoError(f"{where}: [validation] must be a table")

@@ -303,3 +303,197 @@ def _hall_run(make: Callable[[], Any], slots: int, n_genes: int, fitness) -> str
     algo = make()
     _drive(algo, slots, fitness)  # through External's checks, as a run drives it
     return _check_hall(algo, slots, n_genes)
+
+
+# -- tasks: `task = "module:Class"` (embevo.sim.tasks.Task's attributes) ----------------------
+
+# What a task must have, each with what it is (the messages say it when it is missing).
+_TASK_TEXT = {
+    "name": "a non-empty str",
+    "description": "a str",
+    "fitness_name": "a non-empty str naming a slot's fitness",
+    "arena": "a shipped arena name or an arena file",
+    "robot": "a robot preset",
+    "senses": "a tuple of names from embevo.sim.tasks.SENSES",
+    "energy": "None or an embevo.sim.tasks.EnergyModel",
+    "reward": "a numba function reward(state, i, step) -> float",
+    "fitness_range": "a method fitness_range(evaluation_steps) -> (lo, hi)",
+    "reset": "a method reset(world, robots)",
+}
+
+
+def _task_attribute(task: Any, attribute: str) -> Any:
+    """`task.attribute`, or _Broken saying that it lacks it or that reading it raised."""
+    try:
+        value = getattr(task, attribute)
+    except AttributeError:
+        value = None
+        missing = True
+    except NotImplementedError:
+        missing = True
+    except Exception as error:
+        raise _Broken(f"reading {attribute!r} raised {_where(error)}") from None
+    else:
+        missing = False
+    if missing or value is None and attribute != "energy":
+        raise _Broken(f"lacks {attribute!r} ({_TASK_TEXT[attribute]})")
+    return value
+
+
+def _check_task_attributes(task: Any) -> str:
+    """Every attribute of the Task type present, of its kind, and the arena and robot known."""
+    import numba
+
+    from embevo.sim import tasks as sim_tasks
+    from embevo.sim.arena import load_arena
+    from embevo.sim.robot import get_robot
+
+    for attribute in ("name", "description", "fitness_name"):
+        value = _task_attribute(task, attribute)
+        if not isinstance(value, str) or (attribute != "description" and not value):
+            raise _Broken(f"{attribute!r} is {value!r}; expected {_TASK_TEXT[attribute]}")
+    for attribute, load in (("arena", load_arena), ("robot", get_robot)):
+        value = _task_attribute(task, attribute)
+        if not isinstance(value, str):
+            raise _Broken(f"{attribute!r} is {value!r}; expected {_TASK_TEXT[attribute]} (a str)")
+        try:
+            load(value)
+        except EmbevoError as error:
+            raise _Broken(f"{attribute!r}: {error}") from None
+    senses = _task_attribute(task, "senses")
+    if not isinstance(senses, tuple | list) or not set(senses) <= set(sim_tasks.SENSES):
+        raise _Broken(
+            f"'senses' is {senses!r}; expected {_TASK_TEXT['senses']}"
+            f" ({', '.join(sim_tasks.SENSES)})"
+        )
+    energy = _task_attribute(task, "energy")
+    if energy is not None and not isinstance(energy, sim_tasks.EnergyModel):
+        raise _Broken(f"'energy' is {energy!r}; expected {_TASK_TEXT['energy']}")
+    reward = _task_attribute(task, "reward")
+    if not isinstance(reward, numba.core.registry.CPUDispatcher):
+        raise _Broken(
+            f"'reward' is {type(reward).__name__}; expected {_TASK_TEXT['reward']}"
+            " (decorated with numba.njit)"
+        )
+    for attribute in ("fitness_range", "reset"):
+        if not callable(_task_attribute(task, attribute)):
+            raise _Broken(f"{attribute!r} is not callable; expected {_TASK_TEXT[attribute]}")
+    return f"task {task.name!r}: arena {task.arena!r}, robot {task.robot!r}"
+
+
+def _task_range(task: Any, steps: int) -> tuple[float, float]:
+    """`task.fitness_range(steps)`, checked: two finite numbers, lo <= hi."""
+    try:
+        got = task.fitness_range(steps)
+        lo, hi = (float(v) for v in got)
+    except _Broken:
+        raise
+    except (TypeError, ValueError):
+        raise _Broken(
+            f"fitness_range({steps}) returned {got!r}; expected two numbers (lo, hi)"
+        ) from None
+    except Exception as error:
+        raise _Broken(f"fitness_range({steps}) raised {_where(error)}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise _Broken(f"fitness_range({steps}) returned {got!r}; expected finite lo <= hi")
+    return lo, hi
+
+
+def _task_slots(task: Any, steps: int, seed: int) -> str:
+    """Two robots of random genomes for a slot of `steps` scored steps, twice: each slot's
+    fitness finite and within the task's range, the same both times (reset applied)."""
+    from embevo.sim.world import BatchWorld
+
+    lo, hi = _task_range(task, steps)
+    world = BatchWorld(task.arena, task.robot, 2, task=task)
+    genomes = np.random.default_rng(seed).uniform(-4.0, 4.0, (2, world.n_genes))
+    if world.arena.poses:  # the reference poses, the first two (or the one twice)
+        poses = (list(world.arena.poses) * 2)[:2]
+    else:
+        from embevo.sim.radio import free_start_poses
+
+        poses = free_start_poses(world.arena, 2, np.random.default_rng(seed), world.robot.radius)
+    runs = []
+    for _ in range(2):
+        try:
+            world.reset(poses)
+            task.reset(world, None)
+        except EmbevoError:
+            raise
+        except Exception as error:
+            raise _Broken(f"reset(world, None) raised {_where(error)}") from None
+        try:
+            runs.append(world.run_slot(genomes, 2, steps))
+        except Exception as error:  # numba's typing errors among them: one line
+            from embevo.sim.user_fitness import _numba_reason
+
+            raise _Broken(f"its reward does not run in a slot: {_numba_reason(error)}") from None
+    fitness = runs[0]
+    if not np.all(np.isfinite(fitness)):
+        raise _Broken(f"a slot's fitness is {fitness.tolist()}; expected finite numbers")
+    slack = 1e-9 * max(1.0, abs(lo), abs(hi))
+    if np.any(fitness < lo - slack) or np.any(fitness > hi + slack):
+        raise _Broken(
+            f"a slot of {steps} steps scored {fitness.tolist()}, outside"
+            f" fitness_range({steps}) = ({lo}, {hi})"
+        )
+    if not np.array_equal(runs[0], runs[1]):
+        raise _Broken(
+            f"the same genomes from the same poses scored {runs[0].tolist()}, then"
+            f" {runs[1].tolist()} after reset(): the reset misses something"
+        )
+    return f"2 slots of {steps} steps scored {', '.join(f'{f:.3g}' for f in fitness)} in ({lo:g}, {hi:g})"
+
+
+def _task_label(name: str) -> str:
+    """How a task's messages begin: `task 'my_tasks:Forage' (class 'Forage' of module
+    'my_tasks')` for a user's task, `task 'forage'` for a shipped one."""
+    module, _, attribute = name.partition(":")
+    if not attribute:
+        return f"task {name!r}"
+    return f"task {name!r} (class {attribute!r} of module {module!r})"
+
+
+def load_task(name: str) -> Any:
+    """The task a config's `task` names, built and checked (its attributes, its range): a
+    user's class that misses something is refused in one line naming its module and what it
+    lacks. (`check_task` also runs it in a slot.)"""
+    from embevo.sim.tasks import get_task
+
+    task = get_task(name)
+    try:
+        _check_task_attributes(task)
+        _task_range(task, 60)
+    except _Broken as broken:
+        raise EmbevoError(f"{_task_label(name)}: {broken}") from None
+    return task
+
+
+def check_task(name: str, *, steps: int = 20, seed: int = 0) -> list[Finding]:
+    """Every check of the task contract on the task `name` names, in order: it builds, has
+    the Task type's attributes, gives a range, and scores a slot within it, the same again
+    after its reset. A construction that fails is the only finding."""
+    from embevo.sim.tasks import get_task
+
+    try:
+        task = get_task(name)
+    except EmbevoError as error:
+        return [Finding("construct", False, str(error))]
+    findings = [Finding("construct", True, f"{type(task).__name__}()")]
+    checks: list[tuple[str, Callable[[], str]]] = [
+        ("attributes", lambda: _check_task_attributes(task)),
+        (
+            "fitness range",
+            lambda: "({:g}, {:g}) for {} steps".format(*_task_range(task, steps), steps),
+        ),
+        ("slot", lambda: _task_slots(task, steps, seed)),
+    ]
+    for check, run in checks:
+        if check == "slot" and any(f.ok is False for f in findings):
+            findings.append(Finding(check, None, "skipped: needs the checks above"))
+            continue
+        try:
+            findings.append(Finding(check, True, run()))
+        except (_Broken, EmbevoError) as broken:
+            findings.append(Finding(check, False, f"{_task_label(name)}: {broken}"))
+    return findings

@@ -10,6 +10,9 @@ How they share genomes is the algorithm's `exchange`:
 - mEDEA (type "medea"): every step each active robot broadcasts its genome; at the end of
   a lifetime (a slot) a robot runs a mutated copy of one genome it heard, picked uniformly.
 
+A robot out of energy (`world.alive` false, docs/sim.md) takes no part in either exchange,
+neither sending nor hearing, until it gets energy back.
+
 Every slot also records each robot's *lineage*: the robot in which the ancestry of the
 genome it runs began (its own index at the start and after a restart; a migrant's or a
 parent's lineage when it adopts one), to plot how lineages spread.
@@ -113,7 +116,7 @@ class SwarmBatch:
                         slot_row(members[i].run_id, slot, kinds[i], float(fitness[i]), event, algo)
                     )
                 if spec["exchange"] == "island" and (slot + 1) % spec["migration_every"] == 0:
-                    _migrate(algos, lineage, offered, neighbours(world.poses, radio))
+                    _migrate(algos, lineage, offered, _hears(world, radio, neighbours))
         self.slot = end
         after = world.get_state()
         return [
@@ -129,6 +132,13 @@ class SwarmBatch:
             )
             for i, (member, algo) in enumerate(zip(members, algos, strict=True))
         ]
+
+
+def _hears(world: Any, radio: float, neighbours: Any) -> np.ndarray:
+    """`hears[i, j]`: robot j hears robot i now, both in range and with energy left (a
+    robot out of energy takes no part in the exchange until it gets energy back)."""
+    alive = world.alive
+    return neighbours(world.poses, radio) & alive[:, None] & alive[None, :]
 
 
 def _migrate(algos: list[Any], lineage: list[int], offered: list[Any], hears: np.ndarray) -> None:
@@ -170,5 +180,6 @@ def _run_broadcasting(
         _, _, reward = world.step(outputs)
         if step >= recovery:
             fitness += np.where(active, reward, 0.0)
-        heard |= neighbours(world.poses, radio) & active[:, None]
+        alive = world.alive  # a robot out of energy neither sends nor hears
+        heard |= neighbours(world.poses, radio) & (active & alive)[:, None] & alive[None, :]
     return fitness, heard

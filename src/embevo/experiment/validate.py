@@ -52,6 +52,7 @@ def validation_fitness(
             **(brain or {}),
         )
         world.reset(all_poses[lo:hi])
+        world.task.reset(world, None)  # each validation starts with the task's world re-laid
         out[lo:hi] = world.run_slot(all_genomes[lo:hi], 0, steps)
     return out.reshape(n, k)
 
@@ -92,6 +93,7 @@ def validate_experiment(
         {
             "top": top,
             "steps": steps,
+            "task": task_summary(config),
             "counts": counts,
             "covers": covers,
             "selection": rule_list,
@@ -129,6 +131,50 @@ def _rows(
         for i, e in enumerate(entries)
         for j, name in enumerate(arena.pose_names)
     ]
+
+
+def task_summary(config: Any) -> dict[str, Any]:
+    """What an experiment's task scores, as its reports name it: the task, its fitness, and
+    the range of a slot's fitness and of a validation fitness (the mean over the poses of
+    `validation.steps` scored steps). A user's task is imported (as a validation does)."""
+    from embevo.sim.tasks import get_task
+
+    data = config.data if hasattr(config, "data") else config
+    task = get_task(data.get("task", "avoid"))
+    user_fitness = data.get("fitness", "obstacle-avoidance") != "obstacle-avoidance"
+    return {
+        "name": data.get("task", "avoid"),
+        "description": task.description,
+        "fitness": f"the user fitness {data['fitness']}" if user_fitness else task.fitness_name,
+        "slot_range": None if user_fitness else list(task.fitness_range(data["evaluation_steps"])),
+        "validation_range": None
+        if user_fitness
+        else list(task.fitness_range(data["validation"]["steps"])),
+    }
+
+
+def stored_task(store: Store) -> dict[str, Any]:
+    """The task summary of the current validation, or (none yet, or a database from before
+    tasks) the config's task by name, its fitness and ranges when it is a shipped one."""
+    meta = store.get_meta("validation")
+    if isinstance(meta, dict) and isinstance(meta.get("task"), dict):
+        return meta["task"]
+    data = store.config().data
+    name = data.get("task", "avoid")
+    from embevo.parameters import BUILTIN_TASKS
+
+    if name in BUILTIN_TASKS:
+        try:
+            return task_summary(data)
+        except EmbevoError:  # a shipped task this version no longer has
+            pass
+    return {
+        "name": name,
+        "description": "",
+        "fitness": None,
+        "slot_range": None,
+        "validation_range": None,
+    }
 
 
 def _notice(text: str) -> None:
