@@ -1,4 +1,5 @@
-"""`embevo check TYPE`: run the algorithm contract's checks on an algorithm and say what fails."""
+"""`embevo check TYPE`: run the algorithm contract's checks on an algorithm and say what fails;
+`embevo check --task NAME`: the same for a task (docs/tasks.md)."""
 
 from __future__ import annotations
 
@@ -8,14 +9,23 @@ from embevo.cli.experiment_commands import _count, add_plugins, allow_plugins
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    from embevo.errors import EmbevoError
     from embevo.experiment.config import apply_overrides
-    from embevo.experiment.contract_check import check_algorithm
+    from embevo.experiment.contract_check import check_algorithm, check_task
 
     allow_plugins(args)  # TYPE's module: installed, on PYTHONPATH or in a --plugins DIR
-    params = apply_overrides({}, args.set)  # the keys of the algorithm's table, as --set
+    if (args.type is None) == (args.task is None):
+        raise EmbevoError("embevo check: give an algorithm TYPE or --task NAME (one of them)")
     seed = args.seed
-    print(f"embevo check {args.type} (n_genes {args.n_genes}, seed {seed}, {args.slots} slots)")
-    findings = check_algorithm(args.type, params, n_genes=args.n_genes, seed=seed, slots=args.slots)
+    if args.task is not None:
+        print(f"embevo check --task {args.task} (seed {seed})")
+        findings = check_task(args.task, seed=seed)
+    else:
+        params = apply_overrides({}, args.set)  # the keys of the algorithm's table, as --set
+        print(f"embevo check {args.type} (n_genes {args.n_genes}, seed {seed}, {args.slots} slots)")
+        findings = check_algorithm(
+            args.type, params, n_genes=args.n_genes, seed=seed, slots=args.slots
+        )
     for finding in findings:
         mark = {True: "ok  ", False: "FAIL", None: "skip"}[finding.ok]
         print(f"  {mark}  {finding.check}: {finding.detail}")
@@ -40,7 +50,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         " names, the hall of fame, the checkpoint round trip, determinism for a seed."
         " Exit status 1 if one fails.",
     )
-    p.add_argument("type", metavar="TYPE", help="e.g. my_search:HillClimber, cma-es, restart")
+    p.add_argument(
+        "type", metavar="TYPE", nargs="?", help="e.g. my_search:HillClimber, cma-es, restart"
+    )
+    p.add_argument(
+        "--task",
+        metavar="NAME",
+        help="check a task instead (a config's `task`: forage, my_tasks:Forage, ...): its"
+        " attributes, its fitness range, a slot scored within it, the same again after reset",
+    )
     p.add_argument("--n-genes", type=_count(1), default=18, metavar="N", help="genome length (18)")
     p.add_argument(
         "--seed", type=_count(0), default=0, metavar="S", help="the algorithm's seed (0)"

@@ -242,9 +242,10 @@ def _task(where: str, raw: dict[str, Any], data: dict[str, Any], load_code: bool
     """The `task` key checked, in place: a user's task class imported and checked now
     (unless `load_code` is off); `arena` and `robot` left unset are the task's."""
     name = data["task"]
-    if name != "avoid" and data["fitness"] != CONTROLLER_KEYS[2].default:
+    fitness = raw.get("fitness", CONTROLLER_KEYS[2].default)
+    if name != "avoid" and fitness != CONTROLLER_KEYS[2].default:
         raise EmbevoError(
-            f"{where}: key 'fitness' ({_show(data['fitness'])}) replaces the fitness of the"
+            f"{where}: key 'fitness' ({_show(fitness)}) replaces the fitness of the"
             f" task 'avoid' only; task {name!r} scores with its own reward (a task of your"
             " own, 'module:Class', has its own: docs/tasks.md)"
         )
@@ -338,8 +339,8 @@ def validate(
         if k not in ("algorithms", "validation", "compare") and k not in CONTROLLER_NAMES
     }
     data = _section(where, top, TOP_LEVEL)
-    data.update(_controller_and_fitness(where, raw, load_code))
     _task(where, raw, data, load_code)
+    data.update(_controller_and_fitness(where, raw, load_code))
     validation = raw.get("validation", {})
     if not isinstance(validation, dict):
         raise EmbevoError(f"{where}: [validation] must be a table")

@@ -8,7 +8,11 @@ which has Gymnasium import it), with a vector entry point, :class:`MazeVectorEnv
     env = gymnasium.make("embevo/Maze-v0", arena="maze", start="4", render_mode="rgb_array")
     envs = gymnasium.make_vec("embevo/Maze-v0", num_envs=1024, vectorization_mode="vector_entry_point")
 
-``fitness``: the reward of a step, the paper's by default, or a user fitness
+``task``: what a step's reward scores (`embevo.sim.tasks`, docs/tasks.md): ``"avoid"`` (the
+paper's obstacle avoidance, the default), ``"forage"``, ``"phototaxis"``, ``"explore"`` or
+``"module:Class"``, as a config's ``task``; ``arena`` and ``robot`` left unset are the task's.
+The world is re-laid by the task (eaten items grow back) at every reset.
+``fitness``: with the task 'avoid', a user fitness in place of the paper's
 (``"module:function"`` or a compiled function, see `embevo.sim.user_fitness`), whose
 ``start`` is the pose at the last reset and ``step`` the steps since then.
 """
@@ -26,8 +30,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from embevo.errors import EmbevoError
-from embevo.sim.arena import DEFAULT_ARENA, Arena, load_arena
-from embevo.sim.robot import DEFAULT_ROBOT, RobotSpec, get_robot
+from embevo.sim.arena import Arena, load_arena
+from embevo.sim.robot import RobotSpec, get_robot
 
 DEFAULT_MAX_STEPS = 500
 
@@ -39,20 +43,40 @@ def _positive(label: str, value: Any) -> int:
     return int(value)
 
 
+def task_world(
+    arena: Arena | str | None, robot: RobotSpec | str | None, task: Any
+) -> tuple[Any, Arena, RobotSpec]:
+    """The task (`embevo.sim.tasks`: a name, "module:Class" or a task object; None: 'avoid')
+    with its arena and robot, or those given: what an env is made of."""
+    from embevo.sim.tasks import get_task
+
+    the_task = get_task(task)
+    return (
+        the_task,
+        load_arena(the_task.arena if arena is None else arena),
+        get_robot(the_task.robot if robot is None else robot),
+    )
+
+
 def _robots_in_copies(
-    env: Any, n: int, arena: Arena | str, robot: RobotSpec | str, start: str, **world: Any
+    env: Any,
+    n: int,
+    arena: Arena | str | None,
+    robot: RobotSpec | str | None,
+    start: str,
+    task: Any = None,
+    **world: Any,
 ) -> spaces.Box:
-    """Set ``env``'s arena, robot, start and world (``n`` robots, each in its own copy of
-    the arena); return one robot's observation space (its readings)."""
+    """Set ``env``'s task, arena, robot, start and world (``n`` robots, each in its own copy
+    of the arena); return one robot's observation space (its readings)."""
     from embevo.sim.world import BatchWorld
 
-    env.arena = load_arena(arena)
-    env.robot = get_robot(robot)
+    env.task, env.arena, env.robot = task_world(arena, robot, task)
     if start != "random":
         env.arena.pose(start)  # raises for an unknown pose name
     env.start = start
-    env.world = BatchWorld(env.arena, env.robot, n, **world)
-    shape = (env.robot.n_sensors,)
+    env.world = BatchWorld(env.arena, env.robot, n, task=env.task, **world)
+    shape = (env.world.readings.shape[1],)
     return spaces.Box(0.0, 1.0, shape=shape, dtype=np.float32)
 
 
@@ -68,13 +92,14 @@ class MazeEnv(gymnasium.Env):
 
     def __init__(
         self,
-        arena: Arena | str = DEFAULT_ARENA,
-        robot: RobotSpec | str = DEFAULT_ROBOT,
+        arena: Arena | str | None = None,
+        robot: RobotSpec | str | None = None,
         max_steps: int = DEFAULT_MAX_STEPS,
         start: str = "random",
         sensor_noise: float = 0.0,
         motor_noise: float = 0.0,
         fitness: Any = None,
+        task: Any = None,
         render_mode: str | None = None,
         render_size: int = 400,
     ) -> None:
@@ -87,7 +112,7 @@ class MazeEnv(gymnasium.Env):
         self.render_size = render_size
         noise = {"sensor_noise": sensor_noise, "motor_noise": motor_noise}
         self.observation_space = _robots_in_copies(
-            self, 1, arena, robot, start, **noise, fitness=fitness
+            self, 1, arena, robot, start, **noise, fitness=fitness, task=task
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._steps = 0
@@ -105,6 +130,7 @@ class MazeEnv(gymnasium.Env):
         else:
             pose = self.arena.pose(start)
         self.world.seed_noise([int(self.np_random.integers(0, 2**63))])
+        self.task.reset(self.world, None)  # the task's world re-laid (eaten items regrown)
         readings = self.world.reset([pose])
         self._steps = 0
         self._path = [self.world.poses[0]]
@@ -187,13 +213,14 @@ class MazeVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        arena: Arena | str = DEFAULT_ARENA,
-        robot: RobotSpec | str = DEFAULT_ROBOT,
+        arena: Arena | str | None = None,
+        robot: RobotSpec | str | None = None,
         max_steps: int = DEFAULT_MAX_STEPS,
         start: str = "random",
         sensor_noise: float = 0.0,
         motor_noise: float = 0.0,
         fitness: Any = None,
+        task: Any = None,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
     ) -> None:
@@ -210,7 +237,7 @@ class MazeVectorEnv(VectorEnv):
         self.render_mode = None
         noise = {"sensor_noise": sensor_noise, "motor_noise": motor_noise}
         self.single_observation_space = _robots_in_copies(
-            self, self.num_envs, arena, robot, start, **noise, fitness=fitness
+            self, self.num_envs, arena, robot, start, **noise, fitness=fitness, task=task
         )
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -247,6 +274,7 @@ class MazeVectorEnv(VectorEnv):
             noise.append(int(rng.integers(0, 2**63)))
         everyone = len(robots) == self.num_envs
         self.world.seed_noise(noise, None if everyone else robots)
+        self.task.reset(self.world, None if everyone else robots)  # their copies re-laid
         self._steps[robots] = 0
         self._ended[robots] = False
         if everyone:

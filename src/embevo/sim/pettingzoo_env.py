@@ -4,9 +4,11 @@ A :class:`pettingzoo.ParallelEnv` (every live agent acts at every step): agents 
 ``robot_{N-1}``, all in one :class:`BatchWorld` with ``shared=True``, so they see each other
 with their sensors and bump into each other. Per agent, the observation is its sensor
 readings (float32 Box in [0, 1]^S), the action its two outputs (float32 Box in [-1, 1]^2) and
-the reward the step's fitness (what the world computes: the paper's obstacle avoidance, or
-``fitness="module:function"`` as in `embevo.sim.gym_env`); never terminated,
-all truncated together after ``max_steps`` steps::
+the reward the step's fitness (what the world computes: the task's reward, ``task="avoid"``
+by default, the paper's obstacle avoidance; ``"forage"``, ``"phototaxis"``, ``"explore"`` or
+``"module:Class"`` as a config's ``task``, whose arena and robot are the defaults, the
+``field`` for 'avoid'; or ``fitness="module:function"`` as in `embevo.sim.gym_env`); never
+terminated, all truncated together after ``max_steps`` steps::
 
     env = MultiMazeEnv(arena="field", n_robots=20, render_mode="rgb_array")
     observations, infos = env.reset(seed=1)
@@ -24,9 +26,9 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from embevo.errors import EmbevoError
-from embevo.sim.arena import Arena, load_arena
+from embevo.sim.arena import Arena
 from embevo.sim.radio import free_start_poses
-from embevo.sim.robot import DEFAULT_ROBOT, RobotSpec, get_robot
+from embevo.sim.robot import RobotSpec
 
 DEFAULT_SWARM_ARENA = "field"
 DEFAULT_N_ROBOTS = 10
@@ -50,13 +52,14 @@ class MultiMazeEnv(ParallelEnv):
     def __init__(
         self,
         *,
-        arena: Arena | str = DEFAULT_SWARM_ARENA,
-        robot: RobotSpec | str = DEFAULT_ROBOT,
+        arena: Arena | str | None = None,
+        robot: RobotSpec | str | None = None,
         n_robots: int = DEFAULT_N_ROBOTS,
         max_steps: int = DEFAULT_MAX_STEPS,
         sensor_noise: float = 0.0,
         motor_noise: float = 0.0,
         fitness: Any = None,
+        task: Any = None,
         render_mode: str | None = None,
         render_size: int = 400,
     ) -> None:
@@ -67,8 +70,11 @@ class MultiMazeEnv(ParallelEnv):
         for label, value in (("n_robots", n_robots), ("max_steps", max_steps)):
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise EmbevoError(f"{label}: expected a positive int, got {value!r}")
-        self.arena = load_arena(arena)
-        self.robot = get_robot(robot)
+        from embevo.sim.gym_env import task_world
+
+        if arena is None and (task is None or task == "avoid"):
+            arena = DEFAULT_SWARM_ARENA  # the paper's maze is small for a swarm
+        self.task, self.arena, self.robot = task_world(arena, robot, task)
         self.n_robots = int(n_robots)
         self.max_steps = int(max_steps)
         self.render_mode = render_mode
@@ -81,11 +87,12 @@ class MultiMazeEnv(ParallelEnv):
             sensor_noise=sensor_noise,
             motor_noise=motor_noise,
             fitness=fitness,
+            task=self.task,
         )
         self.possible_agents = [f"robot_{i}" for i in range(self.n_robots)]
         self.agents: list[str] = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
-        s = self.robot.n_sensors
+        s = self.world.readings.shape[1]
         self.observation_spaces = {
             a: spaces.Box(0.0, 1.0, shape=(s,), dtype=np.float32) for a in self.possible_agents
         }
@@ -129,6 +136,7 @@ class MultiMazeEnv(ParallelEnv):
         self.world.seed_noise(
             [int(s) for s in self._rng.integers(0, 2**63, size=self.n_robots, dtype=np.int64)]
         )
+        self.task.reset(self.world, None)  # the task's world re-laid (eaten items regrown)
         readings = self.world.reset(poses)
         self.agents = list(self.possible_agents)
         self._steps = 0
