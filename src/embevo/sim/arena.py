@@ -16,23 +16,37 @@ expected.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from embevo.errors import EmbevoError
+from embevo.sim import items as items_format
 
 DEFAULT_ARENA = "maze"
 DEFAULT_CLEARANCE = 0.05  # metres: the paper-sim robot's radius
 ASCII_OBSTACLE_FRACTION = 0.4  # an ASCII 'o' is a disc of radius 0.4 cells, centred in its cell
-_TOML_KEYS = ("name", "description", "boundary", "walls", "obstacles", "poses", "clearance")
-_ASCII_CHARS = "#.o123456789"
+_TOML_KEYS = (
+    "name", "description", "boundary", "walls", "obstacles", "poses", "clearance", "items",
+    "lights",
+)  # fmt: skip
+_ASCII_CHARS = "#.o*L123456789"
+_ASCII_EXPECTED = (
+    "expected '#' wall, '.' free, 'o' round obstacle, '*' energy item, 'L' light,"
+    " '1'-'9' start pose"
+)
+# ASCII header keys of the items and lights (see embevo.sim.items), by their TOML names.
+_ASCII_ITEM_KEYS = {f"item_{k}": k for k in ("radius", "energy", "regrow", "seed")} | {
+    "items": "random"
+}
+_ASCII_LIGHT_KEYS = {f"light_{k}": k for k in ("intensity", "range", "period", "on", "phase")}
 
 # Documented limits (docs/sim.md): an arena beyond them would take minutes to load, or
 # memory and numbers the simulator cannot hold.
@@ -65,6 +79,8 @@ class Arena:
     ``solid_polygons`` are closed interior polylines (their inside is not free space);
     ``solid_mask`` marks the wall cells of an ASCII arena (row 0 at the top), with ``cell``
     its cell size. Both only matter for :meth:`is_free`; collisions use ``walls``.
+    ``items (I, 5)`` and ``lights (L, 7)``: its energy items and light sources (columns in
+    `embevo.sim.items`; robots pass over them).
     """
 
     name: str
@@ -79,6 +95,8 @@ class Arena:
     solid_polygons: list[np.ndarray] = field(default_factory=list)
     solid_mask: np.ndarray | None = None
     cell: float = 0.0
+    items: np.ndarray = field(default_factory=items_format.no_items)
+    lights: np.ndarray = field(default_factory=items_format.no_lights)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -482,7 +500,12 @@ def parse_toml_arena(text: str, display: str = "<arena.toml>") -> Arena:
         problem = _pose_problem(arena, pose)
         if problem:
             raise ctx.error(f"poses.{pose_name}", problem, pose_name)
-    return arena
+    if "items" not in data and "lights" not in data:
+        return arena
+    same = str  # the key shown is the key searched for its line
+    items = items_format.toml_items(data.get("items", []), ctx.error, arena, same)
+    lights = items_format.toml_lights(data.get("lights", []), ctx.error, arena, same)
+    return dataclasses.replace(arena, items=items, lights=lights)
 
 
 def _pose_problem(arena: Arena, pose: Pose) -> str:
@@ -535,12 +558,13 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
                         f" within +-{HEADING_LIMIT:g}, got {_short(value)}"
                     )
                 headings[heading.group(1)] = (degrees, number)
-            elif key in ("name", "cell", "clearance"):
+            elif key in ("name", "cell", "clearance", *_ASCII_ITEM_KEYS, *_ASCII_LIGHT_KEYS):
                 header[key] = (value, number)
             else:
                 raise ArenaError(
                     f"{display}: line {number}: unknown key {_short(key)} (expected one of: name,"
-                    " cell, clearance, heading N)"
+                    f" cell, clearance, heading N, {', '.join(_ASCII_ITEM_KEYS)},"
+                    f" {', '.join(_ASCII_LIGHT_KEYS)})"
                 )
             continue
         rows.append((raw.rstrip(), number))
@@ -569,7 +593,9 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
     clearance = number_key("clearance", DEFAULT_CLEARANCE)
     name = header.get("name", (Path(display).stem, 0))[0]
     if not rows:
-        raise ArenaError(f"{display}: no grid rows (expected rows of '#', '.', 'o', '1'-'9')")
+        raise ArenaError(
+            f"{display}: no grid rows (expected rows of '#', '.', 'o', '*', 'L', '1'-'9')"
+        )
     if len(rows) > MAX_GRID_SIDE:
         raise ArenaError(
             f"{display}: line {rows[MAX_GRID_SIDE][1]}: the grid has {len(rows):,} rows, more"
@@ -593,13 +619,13 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
             if char not in _ASCII_CHARS and not char.isspace():
                 raise ArenaError(
                     f"{display}: line {number}, column {column}: unknown character {char!r}"
-                    " (expected '#' wall, '.' free, 'o' round obstacle, '1'-'9' start pose)"
+                    f" ({_ASCII_EXPECTED})"
                 )
         if " " in row or "\t" in row:
             column = raw.index(row) + max(row.find(" "), row.find("\t")) + 1
             raise ArenaError(
                 f"{display}: line {number}, column {column}: unknown character ' '"
-                " (expected '#' wall, '.' free, 'o' round obstacle, '1'-'9' start pose)"
+                f" ({_ASCII_EXPECTED})"
             )
         if len(row) != width:
             raise ArenaError(
@@ -624,6 +650,7 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
 
     found: dict[str, tuple[int, int]] = {}
     obstacles: list[tuple[float, float, float]] = []
+    marks: list[tuple[str, int, int]] = []  # items '*' and lights 'L': (char, row, column)
     for r, row in enumerate(grid):
         for c, char in enumerate(row):
             if char.isdigit():
@@ -636,6 +663,8 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
             elif char == "o":
                 x, y = centre(r, c)
                 obstacles.append((x, y, ASCII_OBSTACLE_FRACTION * cell))
+            elif char in "*L":
+                marks.append((char, r, c))
     if not found:
         raise ArenaError(f"{display}: no start pose (expected at least one digit '1'-'9')")
     for digit, (_, number) in headings.items():
@@ -671,7 +700,68 @@ def parse_ascii_arena(text: str, display: str = "<arena.txt>") -> Arena:
             raise ArenaError(
                 f"{display}: line {rows[r][1]}, column {c + 1}: pose {digit}: {problem}"
             )
-    return arena
+    keys = (*_ASCII_ITEM_KEYS, *_ASCII_LIGHT_KEYS)
+    if not marks and not any(key in header for key in keys):
+        return arena
+    return _ascii_objects(arena, header, marks, [rows[r][1] for r in range(n_rows)], centre)
+
+
+def _ascii_objects(
+    arena: Arena, header: dict[str, tuple[str, int]], marks: list[tuple[str, int, int]],
+    lines: list[int], centre: Any,
+) -> Arena:  # fmt: skip
+    """``arena`` with the items and lights of an ASCII grid: its ``*`` and ``L`` cells
+    (``marks``: char, row, column; ``lines``: each row's line in the file) and its header."""
+    display = arena.source
+
+    def header_error(key: str, message: str) -> ArenaError:
+        return ArenaError(f"{display}: line {header[key][1]}: key '{key}': {message}")
+
+    def setting(key: str) -> Any:
+        """A header value as an int, a float, or the text (refused by the checks)."""
+        text = header[key][0]
+        try:
+            return int(text)
+        except ValueError:
+            pass
+        try:
+            return float(text)
+        except ValueError:
+            return text
+
+    items_get = dict(items_format.ITEM_DEFAULTS)
+    items_get.update(
+        {name: setting(key) for key, name in _ASCII_ITEM_KEYS.items() if key in header}
+    )
+    lights_get = dict(items_format.LIGHT_DEFAULTS)
+    lights_get.update(
+        {name: setting(key) for key, name in _ASCII_LIGHT_KEYS.items() if key in header}
+    )
+    toml_key = {name: key for key, name in {**_ASCII_ITEM_KEYS, **_ASCII_LIGHT_KEYS}.items()}
+
+    def error(key: str, message: str) -> ArenaError:
+        where = key.rpartition(".")[2]
+        if where.startswith("positions["):  # a '*' cell: its line and column
+            char, r, c = item_marks[int(where[10:-1])]
+            return ArenaError(f"{display}: line {lines[r]}, column {c + 1}: item '*': {message}")
+        ascii_key = toml_key.get(where, where)
+        if ascii_key in header:
+            return header_error(ascii_key, message)
+        return ArenaError(f"{display}: key '{ascii_key}': {message}")
+
+    item_marks = [mark for mark in marks if mark[0] == "*"]
+    table = {**items_get, "positions": [list(centre(r, c)) for _, r, c in item_marks]}
+    items = items_format.toml_items(table, error, arena, str)
+    rows = []
+    for _, r, c in (mark for mark in marks if mark[0] == "L"):
+        x, y = centre(r, c)
+        rows.append(items_format.light_row(x, y, lights_get, lambda name: f"lights.{name}", error))
+    if len(rows) > items_format.MAX_LIGHTS:
+        raise ArenaError(
+            f"{display}: {len(rows)} lights 'L', more than the limit {items_format.MAX_LIGHTS}"
+        )
+    lights = np.array(rows, dtype=np.float64).reshape(-1, len(items_format.LIGHT_COLUMNS))
+    return dataclasses.replace(arena, items=items, lights=np.ascontiguousarray(lights))
 
 
 def _grid_segments(mask: np.ndarray, cell: float) -> np.ndarray:

@@ -13,7 +13,7 @@ right wheel speeds in [-1, 1] times ``v_max``, the top wheel speed; then ``v = (
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from embevo.errors import EmbevoError
 
@@ -34,6 +34,10 @@ class RobotSpec:
     drive: str = "vw"
     axle: float = 0.0
     description: str = ""
+    item_rays: bool = False
+    light_angles: tuple[float, ...] = ()
+    energy_sense: bool = False
+    ground_sense: bool = False
 
     def __post_init__(self) -> None:
         if self.drive not in ("vw", "wheels"):
@@ -54,9 +58,43 @@ class RobotSpec:
             raise EmbevoError(f"robot {self.name!r}: a wheel drive needs a positive axle")
 
     @property
-    def n_sensors(self) -> int:
-        """The number of distance sensors (= perceptron inputs without the bias)."""
+    def n_rays(self) -> int:
+        """The number of distance sensors (rays)."""
         return len(self.sensor_angles)
+
+    @property
+    def n_sensors(self) -> int:
+        """The number of readings (= the controller's inputs, without the bias): the
+        distance rays, then the item rays (one per ray), the light sensors, the energy
+        level and the ground sensor, those the robot has, in that order."""
+        return (
+            self.n_rays * (2 if self.item_rays else 1)
+            + len(self.light_angles)
+            + int(self.energy_sense)
+            + int(self.ground_sense)
+        )
+
+    @property
+    def columns(self) -> dict[str, int]:
+        """Where each sense's readings begin in a row of readings: ``rays``, and those of
+        ``items``, ``light``, ``energy``, ``ground`` that the robot has."""
+        at = {"rays": 0}
+        k = self.n_rays
+        for name, width in (
+            ("items", self.n_rays if self.item_rays else 0),
+            ("light", len(self.light_angles)),
+            ("energy", int(self.energy_sense)),
+            ("ground", int(self.ground_sense)),
+        ):
+            if width:
+                at[name] = k
+                k += width
+        return at
+
+    @property
+    def senses(self) -> tuple[str, ...]:
+        """The senses beyond the distance rays this robot has (names of `embevo.sim.tasks.SENSES`)."""
+        return tuple(name for name in self.columns if name != "rays")
 
     @property
     def n_outputs(self) -> int:
@@ -155,19 +193,54 @@ THYMIO = _wheels(
     ),
 )
 
+
+def _with_senses(base: RobotSpec, name: str, description: str, **senses: object) -> RobotSpec:
+    """``base`` with extra senses, under another name."""
+    return replace(base, name=name, description=f"{base.description} {description}", **senses)
+
+
+PAPER_SIM_FORAGE = _with_senses(
+    PAPER_SIM,
+    "paper-sim-forage",
+    "Plus item rays (the same 8 rays reporting the nearest energy item, walls hiding it)"
+    " and its energy level: 17 inputs, 36 genes.",
+    item_rays=True,
+    energy_sense=True,
+)
+PAPER_SIM_LIGHT = _with_senses(
+    PAPER_SIM,
+    "paper-sim-light",
+    "Plus 4 light sensors on the rim at 45, -45, 135, -135 degrees (brightness, walls"
+    " shadowing): 12 inputs, 26 genes.",
+    light_angles=_deg(45, -45, 135, -135),
+)
+PAPER_SIM_EXPLORE = _with_senses(
+    PAPER_SIM,
+    "paper-sim-explore",
+    "Plus a ground sensor (1 on a coverage cell it has visited in this evaluation, else 0):"
+    " 9 inputs, 20 genes.",
+    ground_sense=True,
+)
+
+# The robots of the paper and of the boards, distance rays only; then those with more senses
+# (for the tasks of `embevo.sim.tasks`); `get_robot` knows both.
 PRESETS: dict[str, RobotSpec] = {r.name: r for r in (PAPER_SIM, BIOLOID, EPUCK, THYMIO)}
+SENSING_PRESETS: dict[str, RobotSpec] = {
+    r.name: r for r in (PAPER_SIM_FORAGE, PAPER_SIM_LIGHT, PAPER_SIM_EXPLORE)
+}
+ROBOTS: dict[str, RobotSpec] = {**PRESETS, **SENSING_PRESETS}
 DEFAULT_ROBOT = "paper-sim"
 
 
 def list_robots() -> list[str]:
     """The preset names, in a fixed order."""
-    return list(PRESETS)
+    return list(ROBOTS)
 
 
 def get_robot(name: str | RobotSpec = DEFAULT_ROBOT) -> RobotSpec:
-    """A preset by name (``paper-sim``, ``bioloid``, ``epuck``, ``thymio``); a spec passes through."""
+    """A preset by name (:func:`list_robots`); a spec passes through."""
     if isinstance(name, RobotSpec):
         return name
-    if name not in PRESETS:
-        raise EmbevoError(f"unknown robot {name!r} (expected one of: {', '.join(PRESETS)})")
-    return PRESETS[name]
+    if name not in ROBOTS:
+        raise EmbevoError(f"unknown robot {name!r} (expected one of: {', '.join(ROBOTS)})")
+    return ROBOTS[name]
