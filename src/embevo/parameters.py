@@ -118,8 +118,17 @@ TOP_LEVEL = [
         "robot",
         str,
         "paper-sim",
-        "Robot preset; unset: the task's robot (paper-sim for 'avoid').",
-        choices=("paper-sim", "bioloid", "epuck", "thymio"),
+        "Robot preset (the `paper-sim-*` ones add the senses of a task: docs/tasks.md); unset:"
+        " the task's robot (paper-sim for 'avoid').",
+        choices=(
+            "paper-sim",
+            "bioloid",
+            "epuck",
+            "thymio",
+            "paper-sim-forage",
+            "paper-sim-light",
+            "paper-sim-explore",
+        ),
     ),
     Key(
         "runs",

@@ -240,3 +240,11 @@ def test_shipped_task_names_are_the_simulators():
     from embevo.sim.tasks import list_tasks
 
     assert set(list_tasks()) <= set(BUILTIN_TASKS)
+
+
+def test_the_robot_key_allows_every_preset_of_the_simulator():
+    from embevo.parameters import TOP_LEVEL
+    from embevo.sim.robot import list_robots
+
+    (robot,) = (k for k in TOP_LEVEL if k.name == "robot")
+    assert set(robot.choices) == set(list_robots())
