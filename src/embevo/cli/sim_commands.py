@@ -15,22 +15,37 @@ from embevo.errors import EmbevoError
 
 def _cmd_arenas(args: argparse.Namespace) -> int:
     from embevo.sim import list_arenas, load_arena
+    from embevo.sim.tasks import TASKS
 
     names = list_arenas()
+    made_for = {}  # arena -> the built-in tasks whose arena it is
+    for task in TASKS.values():
+        made_for.setdefault(task.arena, []).append(task.name)
     if args.json:
         rows = []
         for name in names:
             arena = load_arena(name)
-            rows.append({"name": name, "walls": arena.n_walls, "poses": arena.pose_names})
+            rows.append(
+                {
+                    "name": name, "walls": arena.n_walls, "poses": arena.pose_names,
+                    "items": int(arena.items.shape[0]), "lights": int(arena.lights.shape[0]),
+                    "tasks": made_for.get(name, []),
+                }
+            )  # fmt: skip
         print(json.dumps(rows))
         return 0
-    print(f"{'arena':<12} {'size (m)':<11} {'walls':>5} {'discs':>5}  poses  description")
+    print(
+        f"{'arena':<12} {'size (m)':<11} {'walls':>5} {'discs':>5} {'items':>5} {'lights':>6}"
+        f"  {'task':<10}  poses  description"
+    )
     for name in names:
         arena = load_arena(name)
         xmin, ymin, xmax, ymax = arena.bounds
         size = f"{xmax - xmin:g} x {ymax - ymin:g}"
         print(
             f"{name:<12} {size:<11} {arena.n_walls:>5} {arena.obstacles.shape[0]:>5}"
+            f" {arena.items.shape[0]:>5} {arena.lights.shape[0]:>6}"
+            f"  {','.join(made_for.get(name, [])) or '-':<10}"
             f"  {','.join(arena.pose_names):<5}  {arena.description}"
         )
     return 0
@@ -75,6 +90,7 @@ def _sizes(text: str) -> list[int]:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from embevo.sim.arena import DEFAULT_ARENA
     from embevo.sim.bench import (
         DEFAULT_SIZES,
         SWARM_ARENA,
@@ -84,16 +100,24 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         run_bench,
         scaling,
     )
+    from embevo.sim.tasks import get_task
 
+    task = get_task(args.task) if args.task else None
+    if args.items is not None and args.items < 0:
+        raise EmbevoError(f"--items: expected a count >= 0, got {args.items}")
+    world = {"task": args.task, "items": args.items}
     if args.swarm:
         sizes = args.sizes or list(SWARM_SIZES)
         result = run_bench(
-            sizes=sizes, min_time=args.min_time, repeats=args.repeats, arena=SWARM_ARENA,
-            shared=True,
+            sizes=sizes, min_time=args.min_time, repeats=args.repeats,
+            arena=args.arena or SWARM_ARENA, shared=True, **world,
         )  # fmt: skip
     else:
         sizes = args.sizes or list(DEFAULT_SIZES)
-        result = run_bench(sizes=sizes, min_time=args.min_time, repeats=args.repeats)
+        arena = args.arena or (task.arena if task is not None else DEFAULT_ARENA)
+        result = run_bench(
+            sizes=sizes, min_time=args.min_time, repeats=args.repeats, arena=arena, **world
+        )
     if args.cold_compile:
         result["conditions"].update(cold_compile())
     if args.profile:
@@ -113,10 +137,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         if cond["shared"]
         else f"each robot in its own copy of '{cond['arena']}'"
     )
+    objects = f", {cond['items']} items" if cond["items"] else ""
+    objects += f", {cond['lights']} lights" if cond["lights"] else ""
     print(
-        f"embevo bench: {cond['robot']} robot ({cond['sensors']} sensors), {where}"
-        f" ({cond['walls']} walls, {cond['walls_per_grid_cell']} per grid cell),"
-        f" {cond['steps_per_slot']} steps per slot"
+        f"embevo bench: task {cond['task']}, {cond['robot']} robot ({cond['sensors']} sensors),"
+        f" {where} ({cond['walls']} walls, {cond['walls_per_grid_cell']} per grid cell"
+        f"{objects}), {cond['steps_per_slot']} steps per slot"
     )
     print(
         f"threads {cond['threads']}, CPUs {cond['cpu_count']}, numba {cond['numba']};"
@@ -224,5 +250,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bench.add_argument(
         "--swarm", action="store_true",
         help="robots sharing one arena (the 8 m 'field'), seeing and bumping into each other",
+    )  # fmt: skip
+    bench.add_argument(
+        "--arena", metavar="NAME",
+        help="a shipped arena name or an arena file (default maze, the task's, or with --swarm"
+        " the field: copies of it side by side for large swarms)",
+    )  # fmt: skip
+    bench.add_argument(
+        "--task", metavar="NAME",
+        help="the task the robots are scored on (default avoid), with its robot",
+    )  # fmt: skip
+    bench.add_argument(
+        "--items", type=int, metavar="N", default=None,
+        help="lay N energy items at random in the arena instead of its own (--swarm: N per"
+        " copy of the field)",
     )  # fmt: skip
     bench.set_defaults(func=_cmd_bench)

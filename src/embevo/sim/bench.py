@@ -149,17 +149,23 @@ def run_bench(
     min_time: float = 0.5,
     repeats: int = 3,
     arena: str = DEFAULT_ARENA,
-    robot: str = DEFAULT_ROBOT,
+    robot: str | None = None,
     seed: int = 0,
     shared: bool = False,
+    task: str | None = None,
+    items: int | None = None,
 ) -> dict[str, Any]:
     """Robot-steps per second for each size on both paths, plus the conditions.
 
     ``shared``: all robots of a size in one arena (a swarm) rather than each in its own copy.
+    ``task``: the task the robots are scored on (default ``avoid``); ``robot`` defaults to
+    its robot. ``items``: the arena's energy items laid anew, this many at random (in a
+    swarm's copies of the field, this many in each copy).
     """
     import numba
 
     from embevo.sim.radio import free_start_poses
+    from embevo.sim.tasks import get_task
     from embevo.sim.world import (
         HASH_MIN_ROBOTS,
         PARALLEL_MIN_ROBOTS,
@@ -169,16 +175,21 @@ def run_bench(
     )
 
     compile_info = first_calls()
+    the_task = get_task(task)
     the_arena = load_arena(arena)
-    spec = get_robot(robot)
+    if items is not None:
+        the_arena = with_items(the_arena, items, seed)
+    spec = get_robot(robot or the_task.robot)
     rng = np.random.default_rng(seed)
     steps = RECOVERY_STEPS + EVALUATION_STEPS
     result: dict[str, Any] = {}
     arenas = {}
     for n in sizes:
         size_arena = swarm_arena(n) if shared and arena == SWARM_ARENA else the_arena
+        if size_arena is not the_arena and items is not None:
+            size_arena = with_items(size_arena, items * swarm_tiles(n), seed)
         arenas[n] = size_arena.name
-        world = BatchWorld(size_arena, spec, n, shared=shared)
+        world = BatchWorld(size_arena, spec, n, shared=shared, task=the_task)
         if shared:
             world.reset(free_start_poses(size_arena, n, rng, spec.radius, 2.5 * spec.radius))
         else:
@@ -197,18 +208,21 @@ def run_bench(
     result["ns_per_robot_step"] = {
         key: round(1e9 / value, 1) for key, value in result.items() if value > 0
     }
-    if not shared:  # the floor is that of a robot alone in its arena copy
+    if not shared and task is None:  # the floor: a paper-sim robot alone in a maze copy
         floor_ns = floor(min_time, repeats)
         result["floor_ns_per_robot_step"] = floor_ns
         result["vs_floor"] = {
             key: round(ns / floor_ns["scalar"], 2)
             for key, ns in result["ns_per_robot_step"].items()
         }
-    world = BatchWorld(the_arena, spec, 1)
+    world = BatchWorld(the_arena, spec, 1, task=the_task)
     result["conditions"] = {
         "arena": the_arena.name,
+        "task": the_task.name,
         "walls": the_arena.n_walls,
         "obstacles": int(the_arena.obstacles.shape[0]),
+        "items": int(the_arena.items.shape[0]),
+        "lights": int(the_arena.lights.shape[0]),
         "walls_per_grid_cell": round(world.mean_walls_per_cell, 2),
         "robot": spec.name,
         "sensors": spec.n_sensors,
@@ -294,11 +308,28 @@ def floor(
 SWARM_ROBOTS_PER_FIELD = 50  # the density of ``embevo bench --swarm``: 50 robots in the field
 
 
+def swarm_tiles(n_robots: int) -> int:
+    """How many copies of the field :func:`swarm_arena` puts side by side."""
+    return max(1, round(n_robots / SWARM_ROBOTS_PER_FIELD))
+
+
+def with_items(arena: Arena, count: int, seed: int = 0) -> Arena:
+    """``arena`` with ``count`` energy items laid at random (seed ``seed``) instead of its
+    own, of its first item's radius, energy and regrow delay (or the forage arena's)."""
+    from embevo.sim.items import random_layout
+
+    template = arena.items[0, 2:] if arena.items.shape[0] else np.array([0.03, 0.25, 400.0])
+    rows = np.empty((count, 5))
+    rows[:, :2] = random_layout(arena, count, float(template[0]), seed)
+    rows[:, 2:] = template
+    return dataclasses.replace(arena, name=f"{arena.name}+{count} items", items=rows)
+
+
 def swarm_arena(n_robots: int) -> Arena:
     """The field for up to 75 robots; beyond, copies of it side by side (closed rooms), about
     :data:`SWARM_ROBOTS_PER_FIELD` robots to each, so that a swarm keeps the field's density."""
     field = load_arena(SWARM_ARENA)
-    tiles = max(1, round(n_robots / SWARM_ROBOTS_PER_FIELD))
+    tiles = swarm_tiles(n_robots)
     if tiles == 1:
         return field
     rows = math.isqrt(tiles)

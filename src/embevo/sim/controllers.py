@@ -322,7 +322,11 @@ def reward_hook(fitness: Any) -> Any:
 
 
 _DRIVERS: dict[tuple, Any] = {}
-_HOOK_SOURCES = ("controllers.py", "user_fitness.py")  # where the hooks and their callees live
+_HOOK_SOURCES = (
+    "controllers.py",
+    "user_fitness.py",
+    "senses.py",
+)  # where the hooks and their callees live
 
 
 def _source_file(function: Any) -> Path | None:

@@ -31,7 +31,9 @@ everywhere: a float division never checks for zero (none here can divide by zero
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 from types import FunctionType
 from typing import Any, NamedTuple
 
@@ -40,6 +42,10 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.core.datamodel import models
 from numba.extending import intrinsic, register_model
+
+from embevo.sim import senses
+from embevo.sim.senses import after_move, begin_coverage, rays_circle, sense_extra
+from embevo.sim.senses import cell_index as _cell
 
 SKIN = 1e-7  # metres: the gap a stopped robot keeps from what it touched
 AROUND = 7  # neighbours a robot's move keeps for its rays (more: its rays search anew)
@@ -133,7 +139,9 @@ def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
 
 class Geometry(NamedTuple):
     """The arena: walls, discs and the broad-phase grid that lists them per cell (all its
-    indices ``int32``: a robot-step reads them at random, so they had better be small)."""
+    indices ``int32``: a robot-step reads them at random, so they had better be small);
+    then its energy items (listed per cell of the same grid), lights and coverage grid
+    (see :mod:`embevo.sim.senses`)."""
 
     segs: np.ndarray
     circs: np.ndarray
@@ -146,11 +154,21 @@ class Geometry(NamedTuple):
     inv_h: float
     nx: int
     ny: int
+    items: np.ndarray
+    item_start: np.ndarray
+    item_idx: np.ndarray
+    lights: np.ndarray
+    cov_inv_h: float
+    cov_nx: int
+    cov_ny: int
 
 
 class Model(NamedTuple):
     """The robot model: sensors ``(S, 3)`` and their columns ``cos``, ``sin`` apart (for the
-    rays' loops, in one vector), body, drive and noise levels."""
+    rays' loops, in one vector), body, drive and noise levels; then the world's objects and
+    the extra senses (:mod:`embevo.sim.senses`): ``stepped`` (a step changes more than the
+    pose: items, lights, energy or coverage), ``extra`` (readings beyond the rays or the
+    light at the centre), the extra senses' first columns (-1: none) and the energy model."""
 
     sensors: np.ndarray
     ray_cos: np.ndarray
@@ -164,12 +182,27 @@ class Model(NamedTuple):
     sensor_noise: float
     motor_noise: float
     skin: float
+    stepped: bool
+    extra: bool
+    item_rays: bool
+    light_cos: np.ndarray
+    light_sin: np.ndarray
+    light_col: int
+    energy_col: int
+    ground_col: int
+    energy_on: bool
+    e_max: float
+    cost_step: float
+    cost_speed: float
 
 
 class State(NamedTuple):
     """What changes from step to step, one row per robot (``start``: the pose where the
     current evaluation period began, for a reward; ``memory``: the controller's state, such
-    as an Elman network's context, cleared by the slot drivers at each slot's start)."""
+    as an Elman network's context, cleared by the slot drivers at each slot's start);
+    ``rays``: how many of the first readings are the distance rays (0: all); then the clock,
+    energy, items and coverage of :mod:`embevo.sim.senses` (by default empty: a world
+    without them never reads them)."""
 
     pos: np.ndarray
     readings: np.ndarray
@@ -177,6 +210,14 @@ class State(NamedTuple):
     rng: np.ndarray
     start: np.ndarray
     memory: np.ndarray
+    rays: int = 0
+    clock: np.ndarray = np.zeros(0, dtype=np.int64)
+    energy: np.ndarray = np.zeros(0)
+    gained: np.ndarray = np.zeros(0)
+    light: np.ndarray = np.zeros(0)
+    fresh: np.ndarray = np.zeros(0)
+    item_back: np.ndarray = np.zeros((0, 0), dtype=np.int64)
+    visited: np.ndarray = np.zeros((0, 0), dtype=np.uint8)
 
 
 class Crowd(NamedTuple):
@@ -294,10 +335,10 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
 
 @kernel
 def obstacle_avoidance(state: State, i: int, step: int) -> float:
-    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and readings."""
+    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and distance rays."""
     readings = state.readings
     nearest = 1.0
-    for k in range(readings.shape[1]):
+    for k in range(state.rays if state.rays > 0 else readings.shape[1]):
         if readings[i, k] < nearest:
             nearest = readings[i, k]
     if nearest < 0.0:
@@ -307,15 +348,6 @@ def obstacle_avoidance(state: State, i: int, step: int) -> float:
 
 # ---------------------------------------------------------------------------------------------
 # Grids: the walls' broad phase and the robots' cell list
-
-
-@kernel
-def _cell(x: float, y: float, x0: float, y0: float, inv_h: float, nx: int, ny: int) -> int:
-    ix = int(math.floor((x - x0) * inv_h))
-    iy = int(math.floor((y - y0) * inv_h))
-    ix = 0 if ix < 0 else (nx - 1 if ix >= nx else ix)
-    iy = 0 if iy < 0 else (ny - 1 if iy >= ny else iy)
-    return iy * nx + ix
 
 
 @kernel
@@ -399,27 +431,6 @@ def near_robots(crowd: Crowd, i: int, x: float, y: float, reach: float, pos: np.
 # Sensors
 
 
-@kernel
-def _rays_circle(
-    best: np.ndarray, i: int, x: float, y: float, ch: float, sh: float, ray_cos: np.ndarray,
-    ray_sin: np.ndarray, cx: float, cy: float, r: float,
-) -> None:  # fmt: skip
-    """Shorten ``best[i, k]`` to the distance along each ray ``k`` to a circle's near side
-    where the ray meets it (0 from inside); the rays in one vector, without branches."""
-    mx = cx - x
-    my = cy - y
-    mm = mx * mx + my * my - r * r
-    for k in range(ray_cos.shape[0]):
-        dx = ch * ray_cos[k] - sh * ray_sin[k]
-        dy = sh * ray_cos[k] + ch * ray_sin[k]
-        b = mx * dx + my * dy
-        disc = b * b - mm
-        t = b - math.sqrt(disc if disc > 0.0 else 0.0)
-        t = t if t > 0.0 else 0.0
-        hit = (not disc < 0.0) & (not (b < 0.0) & (mm > 0.0)) & (t < best[i, k])
-        best[i, k] = t if hit else best[i, k]
-
-
 @inlined
 def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool) -> None:
     """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots.
@@ -477,10 +488,12 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, m
     for j in range(c0, c1):
         o = geo.circ_idx[j]
         circ = geo.circs
-        _rays_circle(best, i, x, y, ch, sh, ray_cos, ray_sin, circ[o, 0], circ[o, 1], circ[o, 2])
+        rays_circle(best, i, 0, x, y, ch, sh, ray_cos, ray_sin, circ[o, 0], circ[o, 1], circ[o, 2])
     for q in range(m):
         j = crowd.near[q]
-        _rays_circle(best, i, x, y, ch, sh, ray_cos, ray_sin, pos[j, 0], pos[j, 1], radius)
+        rays_circle(best, i, 0, x, y, ch, sh, ray_cos, ray_sin, pos[j, 0], pos[j, 1], radius)
+    if model.extra:
+        sense_extra(i, x, y, ch, sh, geo, model, state, 0 if crowd.shared else i)
     noise = model.sensor_noise
     for k in range(n_sensors):
         value = (best[i, k] - radius) / sensors[k, 2]
@@ -633,6 +646,9 @@ def move_one(
         out1 += noise * normal(state.rng, i)
     out0 = -1.0 if out0 < -1.0 else (1.0 if out0 > 1.0 else out0)
     out1 = -1.0 if out1 < -1.0 else (1.0 if out1 > 1.0 else out1)
+    if model.stepped and model.energy_on and not state.energy[i] > 0.0:  # out of energy: stops
+        out0 = 0.0
+        out1 = 0.0
     v_max = model.v_max
     w_max = model.w_max
     dt = model.dt
@@ -709,6 +725,8 @@ def move_one(
     moved = math.sqrt((x - x0) ** 2 + (y - y0) ** 2)
     state.speeds[i, 0] = moved / dt / v_max
     state.speeds[i, 1] = abs(w) / w_max
+    if model.stepped:
+        after_move(i, geo, model, state, 0 if crowd.shared else i)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -720,8 +738,7 @@ def move_one(
 # passed as an argument instead, it would be a run-time address that numba cannot cache).
 
 
-@kernel
-def sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
+def _sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
     """The readings of every robot at its current pose (used by reset)."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
     if crowd.hashed:
@@ -730,8 +747,9 @@ def sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
         sense_one(i, geo, model, state, crowd, False)
 
 
-@kernel
-def sense_some(robots: np.ndarray, geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
+def _sense_some(
+    robots: np.ndarray, geo: Geometry, model: Model, state: State, crowd: Crowd
+) -> None:
     """The readings of robots ``robots`` (each in its own arena copy) at their poses."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
     for q in range(robots.shape[0]):
@@ -760,11 +778,14 @@ def _slot_begins(
 
 
 @kernel
-def _evaluation_begins(lo: int, hi: int, state: State) -> None:
-    """The evaluation period of robots ``lo`` to ``hi - 1`` begins: ``start`` is their pose."""
+def _evaluation_begins(lo: int, hi: int, geo: Geometry, state: State) -> None:
+    """The evaluation period of robots ``lo`` to ``hi - 1`` begins: ``start`` is their pose
+    (and their coverage starts anew, if they keep one)."""
     for i in range(lo, hi):
         for k in range(3):
             state.start[i, k] = state.pos[i, k]
+    if state.visited.shape[1] > 0:
+        begin_coverage(lo, hi, geo, state)
 
 
 def _step_all(
@@ -836,7 +857,7 @@ def _slot_independent(
     _slot_begins(lo, hi, first, state, traj, record)
     for step in range(first, last):
         if step == recovery:
-            _evaluation_begins(lo, hi, state)
+            _evaluation_begins(lo, hi, geo, state)
         for i in range(lo, hi):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -867,7 +888,7 @@ def _slot_shared(
     _slot_begins(0, n, first, state, traj, record)
     for step in range(first, last):
         if step == recovery:
-            _evaluation_begins(0, n, state)
+            _evaluation_begins(0, n, geo, state)
         for i in range(n):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -878,6 +899,23 @@ def _slot_shared(
                 fit[i] += rewards[i]
             if record:
                 _record(traj, i, step + 1 - first, state.pos)
+
+
+def _jit_copy(function: FunctionType, name: str, space: dict, cache: bool, suffix: str) -> Any:
+    """``function`` compiled as ``name + suffix`` (the name its cache is kept under) with the
+    globals ``space``, where it is kept as ``name``."""
+    copy = FunctionType(function.__code__, space, name + suffix)
+    copy.__qualname__ = name + suffix  # numba's cache tells compilations apart by name
+    copy.__doc__ = function.__doc__
+    space[name] = njit(cache=cache, error_model="numpy", nogil=True)(copy)
+    return space[name]
+
+
+# numba's disk cache notices a change of a kernel's own file only, not of senses.py whose
+# functions the step compiles in: the kernels that sense carry a digest of it in their names.
+SENSES_DIGEST = "_" + hashlib.sha256(Path(senses.__file__).read_bytes()).hexdigest()[:12]
+sense_all = _jit_copy(_sense_all, "sense_all", globals(), True, SENSES_DIGEST)
+sense_some = _jit_copy(_sense_some, "sense_some", globals(), True, SENSES_DIGEST)
 
 
 class Drivers(NamedTuple):
@@ -898,11 +936,7 @@ def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = 
     namespace = dict(globals(), controller=controller, reward=reward)
 
     def jit(function: FunctionType, name: str, space: dict) -> Any:
-        copy = FunctionType(function.__code__, space, name + suffix)
-        copy.__qualname__ = name + suffix  # numba's cache tells compilations apart by name
-        copy.__doc__ = function.__doc__
-        space[name] = njit(cache=cache, error_model="numpy", nogil=True)(copy)
-        return space[name]
+        return _jit_copy(function, name, space, cache, suffix)
 
     jit(_steps_independent, "_steps_independent", namespace)
     jit(_step_all, "_step_all", namespace)
@@ -913,7 +947,9 @@ def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = 
     )
 
 
-DEFAULT_DRIVERS = compile_drivers(perceptron_controller, obstacle_avoidance, cache=True)
+DEFAULT_DRIVERS = compile_drivers(
+    perceptron_controller, obstacle_avoidance, cache=True, suffix=SENSES_DIGEST
+)
 step_batch, slot_independent, slot_shared = DEFAULT_DRIVERS
 
 

@@ -124,7 +124,77 @@ class Avoid(Task):
         return kernels.obstacle_avoidance
 
 
-TASKS: dict[str, type[Task]] = {"avoid": Avoid}
+class Forage(Task):
+    """Foraging: find and eat the arena's energy items; a robot at zero energy stops."""
+
+    name = "forage"
+    description = (
+        "Foraging (roborobo's and mEDEA's setting): eat energy items to gather energy;"
+        " moving costs energy and a robot at zero energy stops."
+    )
+    arena = "forage"
+    robot = "paper-sim-forage"
+    fitness_name = "energy gathered: the energy of the items eaten over the evaluation steps"
+    senses = ("items", "energy")
+    energy = EnergyModel()
+    max_gain = 0.25  # the energy of the forage arena's items: a step eats one item at most
+
+    @property
+    def reward(self) -> Any:
+        from embevo.sim import senses
+
+        return senses.forage_reward
+
+    def fitness_range(self, evaluation_steps: int) -> tuple[float, float]:
+        """From 0 to one item of :attr:`max_gain` eaten every step."""
+        return 0.0, float(evaluation_steps) * self.max_gain
+
+
+class Phototaxis(Task):
+    """Phototaxis: reach the light (walls cast shadows, lamps may go on and off)."""
+
+    name = "phototaxis"
+    description = "Phototaxis: get to where the light is brightest (walls cast shadows)."
+    arena = "lights"
+    robot = "paper-sim-light"
+    fitness_name = (
+        "light reached: the brightness at the robot's centre (0-1) summed over the evaluation steps"
+    )
+    senses = ("light",)
+
+    @property
+    def reward(self) -> Any:
+        from embevo.sim import senses
+
+        return senses.phototaxis_reward
+
+
+class Explore(Task):
+    """Exploration: cover as many cells of the arena as possible in each evaluation."""
+
+    name = "explore"
+    description = (
+        f"Exploration: enter as many new {COVERAGE_CELL:g} m cells of the arena as possible"
+        " in each evaluation."
+    )
+    arena = "rooms"
+    robot = "paper-sim-explore"
+    fitness_name = (
+        f"new cells covered: the {COVERAGE_CELL:g} m cells entered for the first time in the"
+        " evaluation"
+    )
+    senses = ("coverage",)
+
+    @property
+    def reward(self) -> Any:
+        from embevo.sim import senses
+
+        return senses.explore_reward
+
+
+TASKS: dict[str, type[Task]] = {
+    "avoid": Avoid, "forage": Forage, "phototaxis": Phototaxis, "explore": Explore
+}  # fmt: skip
 
 
 def list_tasks() -> list[str]:

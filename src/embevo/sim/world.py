@@ -30,7 +30,7 @@ from embevo.sim.controllers import (
     spec_genes,
 )
 from embevo.sim.robot import RobotSpec, get_robot
-from embevo.sim.tasks import get_task
+from embevo.sim.tasks import COVERAGE_CELL, SENSES, EnergyModel, get_task
 
 PARALLEL_MIN_ROBOTS = 8  # below this, one thread is faster than waking the thread pool
 # Threads for a slot of at least this many robot-steps (robots x steps): below, handing out
@@ -43,6 +43,7 @@ HASH_MIN_ROBOTS = 48  # shared arenas: from this many robots on, find neighbours
 # the cells near each wall are tested, in batches of at most _GRID_BATCH (cell, wall) pairs.
 _GRID_CELLS_CAP = 150_000
 _GRID_BATCH = 1_000_000
+_COVERAGE_CELLS_CAP = 1_000_000  # a coverage grid's cells: a byte per robot and cell
 _CHUNKS_PER_THREAD = 8  # robot ranges per thread and slot: a slow range delays less
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
@@ -399,6 +400,7 @@ class BatchWorld:
             sensor_noise=self.sensor_noise,
             motor_noise=self.motor_noise,
             skin=K.SKIN,
+            **self._senses_model(),
         )
         self._geo = self._build_grid()
         self._spec = controller_spec(controller, robot_spec.n_sensors, robot_spec.n_outputs, hidden)
@@ -411,10 +413,22 @@ class BatchWorld:
             rng=np.zeros(self.n_robots, dtype=np.uint64),
             start=np.zeros((self.n_robots, 3)),
             memory=np.zeros((self.n_robots, context_width(self._spec))),
+            rays=robot_spec.n_rays,
+            clock=np.zeros(self.n_robots, dtype=np.int64),
+            energy=np.full(self.n_robots, self._initial_energy),
+            gained=np.zeros(self.n_robots),
+            light=np.zeros(self.n_robots),
+            fresh=np.zeros(self.n_robots),
+            item_back=np.zeros(
+                (1 if self.shared else self.n_robots, self.arena.items.shape[0]), dtype=np.int64
+            ),
+            visited=np.zeros(
+                (self.n_robots, self._geo.cov_nx * self._geo.cov_ny if self._coverage else 0),
+                dtype=np.uint8,
+            ),
         )
         self.seed_noise(noise_seeds)
         self._crowd = self._build_crowd()
-        self._energy = np.ones(self.n_robots)
         self._rewards = np.zeros(self.n_robots)
         self._fit = np.zeros(self.n_robots)
         self._no_traj = np.zeros((1, 1, 3))
@@ -458,6 +472,38 @@ class BatchWorld:
         cell_list, lists, seg_idx, circ_idx = _distinct_lists(nx * ny, walls_near, discs_near)
         self.grid_cell = h
         self.grid_shape = (ny, nx)
+        items = np.ascontiguousarray(self.arena.items, dtype=np.float64).reshape(-1, 5)
+
+        def near_item(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
+            x0, y0, x1, y1 = rect
+            ox, oy, r = items[item, 0], items[item, 1], items[item, 2]
+            dx = np.maximum(np.maximum(x0 - ox, ox - x1), 0)
+            dy = np.maximum(np.maximum(y0 - oy, oy - y1), 0)
+            return np.hypot(dx, dy) - r <= reach
+
+        item_boxes = np.column_stack(
+            [items[:, 0] - items[:, 2], items[:, 1] - items[:, 2],
+             items[:, 0] + items[:, 2], items[:, 1] + items[:, 2]]
+        ).reshape(-1, 4)  # fmt: skip
+        empty = np.zeros(0, dtype=np.int64)
+        item_cell, item_idx = (
+            _cells_near(item_boxes, *grid, near_item) if len(items) else (empty, empty)
+        )
+        item_start = np.zeros(nx * ny + 1, dtype=np.int32)
+        np.cumsum(np.bincount(item_cell, minlength=nx * ny), out=item_start[1:])
+        cov_h = float(getattr(self.task, "coverage_cell", COVERAGE_CELL))
+        if not (math.isfinite(cov_h) and cov_h > 0):
+            raise EmbevoError(
+                f"task {self.task.name!r}: coverage_cell: expected metres > 0, got {cov_h!r}"
+            )
+        xmax, ymax = self.arena.bounds[2:]
+        cov_nx = max(1, math.ceil((xmax - xmin) / cov_h)) if self._coverage else 0
+        cov_ny = max(1, math.ceil((ymax - ymin) / cov_h)) if self._coverage else 0
+        if cov_nx * cov_ny > _COVERAGE_CELLS_CAP:
+            raise EmbevoError(
+                f"task {self.task.name!r}: coverage_cell {cov_h:g} m makes {cov_nx * cov_ny:,}"
+                f" cells in arena {self.arena.name!r}, expected at most {_COVERAGE_CELLS_CAP:,}"
+            )
         return K.Geometry(
             segs=segs,
             circs=obs,
@@ -470,7 +516,50 @@ class BatchWorld:
             inv_h=1.0 / h,
             nx=int(nx),
             ny=int(ny),
+            items=items,
+            item_start=item_start,
+            item_idx=item_idx.astype(np.int32),
+            lights=np.ascontiguousarray(self.arena.lights, dtype=np.float64).reshape(-1, 7),
+            cov_inv_h=1.0 / cov_h,
+            cov_nx=int(cov_nx),
+            cov_ny=int(cov_ny),
         )
+
+    def _senses_model(self) -> dict[str, Any]:
+        """The robot model's fields for the world's objects and the extra senses (see
+        `embevo.sim.senses`): which the robot has, where they are in its readings, and the
+        task's energy model."""
+        robot, task, arena = self.robot, self.task, self.arena
+        senses = set(getattr(task, "senses", ()))
+        unknown = senses - set(SENSES)
+        if unknown:
+            raise EmbevoError(
+                f"task {task.name!r}: senses: unknown {sorted(unknown)} (expected some of"
+                f" {', '.join(SENSES)})"
+            )
+        energy = getattr(task, "energy", None)
+        if energy is None and "energy" in senses:
+            energy = EnergyModel()
+        self._energy_model = energy
+        self._initial_energy = 1.0 if energy is None else float(energy.initial)
+        self._coverage = robot.ground_sense or "coverage" in senses
+        columns = robot.columns
+        angles = np.asarray(robot.light_angles, dtype=np.float64)
+        has_objects = arena.items.shape[0] > 0 or arena.lights.shape[0] > 0
+        return {
+            "stepped": bool(has_objects or energy is not None or self._coverage),
+            "extra": bool(robot.senses or arena.lights.shape[0] > 0),
+            "item_rays": robot.item_rays,
+            "light_cos": np.ascontiguousarray(np.cos(angles)),
+            "light_sin": np.ascontiguousarray(np.sin(angles)),
+            "light_col": columns.get("light", -1),
+            "energy_col": columns.get("energy", -1),
+            "ground_col": columns.get("ground", -1),
+            "energy_on": energy is not None,
+            "e_max": 1.0 if energy is None else float(energy.maximum),
+            "cost_step": 0.0 if energy is None else float(energy.cost_step),
+            "cost_speed": 0.0 if energy is None else float(energy.cost_speed),
+        }
 
     def _build_crowd(self) -> K.Crowd:
         """Shared arenas: the robots' cell list, its cells as wide as the widest neighbour
@@ -556,34 +645,84 @@ class BatchWorld:
     @property
     def energy(self) -> np.ndarray:
         """A copy of the robots' energy levels ``(n,)`` (see `embevo.sim.tasks.EnergyModel`;
-        without an energy model every robot stays at 1)."""
-        return self._energy.copy()
+        without an energy model every robot stays at 1). Assign ``(n,)`` numbers from 0 to
+        the model's maximum to change them (a swarm's exchange rule gives energy so)."""
+        return self._state.energy.copy()
+
+    @energy.setter
+    def energy(self, values: np.ndarray) -> None:
+        array = np.asarray(values, dtype=np.float64)
+        top = self._model.e_max
+        if array.shape != (self.n_robots,) or not np.all((array >= 0) & (array <= top)):
+            raise EmbevoError(
+                f"energy: expected {self.n_robots} numbers from 0 to the maximum {top:g},"
+                f" got {values!r}"
+            )
+        if self._energy_model is None and not np.all(array == self._state.energy):
+            raise EmbevoError(f"energy: task {self.task.name!r} has no energy model")
+        self._state.energy[:] = array
 
     @property
     def alive(self) -> np.ndarray:
         """Which robots ``(n,)`` have energy left (a robot at zero energy stops)."""
-        return self._energy > 0.0
+        return self._state.energy > 0.0
+
+    @property
+    def energy_model(self) -> EnergyModel | None:
+        """The task's energy model (None: robots never run out)."""
+        return self._energy_model
+
+    def item_present(self, robot: int = 0) -> np.ndarray:
+        """Which of the arena's items ``(I,)`` are there now in the arena copy of robot
+        ``robot`` (robots sharing an arena: the one arena, whatever ``robot``)."""
+        if not 0 <= int(robot) < self.n_robots:
+            raise EmbevoError(f"robot: expected an index in 0..{self.n_robots - 1}, got {robot!r}")
+        st = self._state
+        copy = 0 if self.shared else int(robot)
+        return st.clock[int(robot)] >= st.item_back[copy]
 
     def restore_items(self, robots: Sequence[int] | np.ndarray | None = None) -> None:
         """Every eaten energy item of the arena copies of ``robots`` (None: all) grows back
         at once; robots in a shared arena have one set of items, restored for all."""
+        back = self._state.item_back
+        if self.shared or robots is None:
+            back[:] = 0
+            return
+        index = np.asarray(robots, dtype=np.int64).reshape(-1)
+        if np.any((index < 0) | (index >= self.n_robots)):
+            raise EmbevoError(f"robots: expected indices in 0..{self.n_robots - 1}, got {robots!r}")
+        back[index] = 0
 
     # What moves as the robots move, by the names `get_state` gives them.
     _STATE = {"poses": "pos", "readings": "readings", "speeds": "speeds", "noise": "rng"}
+    # ... and, in a world with objects, energy or coverage (``Model.stepped``), also this.
+    _OBJECT_STATE = {
+        "clock": "clock", "energy": "energy", "gained": "gained", "light": "light",
+        "fresh": "fresh", "items": "item_back", "visited": "visited",
+    }  # fmt: skip
+
+    def _state_keys(self) -> dict[str, str]:
+        return {**self._STATE, **self._OBJECT_STATE} if self._model.stepped else self._STATE
 
     def get_state(self) -> dict[str, np.ndarray]:
         """A copy of all that changes from step to step (poses, current readings, last
         speeds, noise generators), for `set_state`: a world set back to a state it had goes
-        on exactly as it did from there (hardware in the loop rewinds so after a board reset)."""
-        return {key: getattr(self._state, name).copy() for key, name in self._STATE.items()}
+        on exactly as it did from there (hardware in the loop rewinds so after a board reset).
+
+        A world with energy items, lights, an energy model or coverage also gives, per
+        robot, ``clock`` (steps since its reset), ``energy``, ``gained`` (its last step's
+        meal), ``light`` (at its centre), ``fresh`` and ``visited`` (its coverage), and
+        ``items``: per arena copy (one per robot; robots sharing an arena: one row for the
+        arena) the clock at which each item is back. So the shared arena's eaten items are
+        in ``get_state`` too (no other call is needed)."""
+        return {key: getattr(self._state, name).copy() for key, name in self._state_keys().items()}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Put the world back into a state from `get_state`."""
-        if set(state) != set(self._STATE):
-            raise EmbevoError(
-                f"world state: expected the keys {sorted(self._STATE)}, got {sorted(state)}"
-            )
-        for key, name in self._STATE.items():
+        keys = self._state_keys()
+        if set(state) != set(keys):
+            raise EmbevoError(f"world state: expected the keys {sorted(keys)}, got {sorted(state)}")
+        for key, name in keys.items():
             value = np.asarray(state[key])
             target = getattr(self._state, name)
             if value.shape != target.shape:
@@ -630,6 +769,8 @@ class BatchWorld:
                     f" radius {radius} m need {2 * radius:g} m in a shared arena"
                 )
         self._state.pos[:] = array
+        self._restart_objects(np.arange(self.n_robots))
+        self.task.reset(self, None)
         self._call(K.sense_all, *self._bundles())
         self._state.speeds[:] = 0.0
         self._is_reset = True
@@ -664,7 +805,11 @@ class BatchWorld:
         st.speeds[index] = 0.0
         st.start[index] = st.pos[index]
         st.memory[index] = 0.0
+        self._restart_objects(index)
+        self.task.reset(self, index)
         self._call(K.sense_some, index, *self._bundles())
+        for i in index.tolist() if self._coverage else ():
+            self._call(K.begin_coverage, i, i + 1, self._geo, st)
         return st.readings[index]
 
     def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
@@ -819,9 +964,23 @@ class BatchWorld:
 
     def begin_evaluation(self) -> None:
         """For :meth:`step`'s rewards: an evaluation period starts now (the fitness's
-        ``start`` is the current poses, its ``step`` counts from 0 again)."""
+        ``start`` is the current poses, its ``step`` counts from 0 again, coverage starts
+        anew)."""
         self._state.start[:] = self._state.pos
         self._steps = 0
+        if self._coverage:
+            self._call(K.begin_coverage, 0, self.n_robots, self._geo, self._state)
+
+    def _restart_objects(self, robots: np.ndarray) -> None:
+        """The robots ``robots`` start afresh: clock 0, initial energy, nothing gained,
+        no coverage (their items are the task's `reset`)."""
+        st = self._state
+        st.clock[robots] = 0
+        st.energy[robots] = self._initial_energy
+        st.gained[robots] = 0.0
+        st.light[robots] = 0.0
+        st.fresh[robots] = 0.0
+        st.visited[robots] = 0
 
     def reset_controllers(self) -> None:
         """Clear the controllers' state (an Elman network's context) for `controller_outputs`."""
