@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import re
 import sqlite3
 import sys
 from pathlib import Path
@@ -20,35 +21,25 @@ from embevo.experiment.runner import execute, new_experiment
 from embevo.experiment.store import Store
 from embevo.experiment.validate import validate_experiment
 from embevo.parameters import BUILTIN_TASKS
+from embevo.sim.arena import load_arena
+from embevo.sim.robot import get_robot
+from embevo.sim.tasks import get_task
 
-# A user's task: the front ray's reading (1 = nothing ahead) at each scored step, in the
-# `field`; and one that lacks its reward.
-TASK_MODULE = """
-import numba
-
-from embevo.sim.tasks import Task
-
-
-@numba.njit(cache=True)
-def clear_ahead(state, i, step):
-    return state.readings[i, 0]
-
-
-class Clear(Task):
-    name = "clear"
-    description = "Keep the way ahead clear."
-    arena = "field"
-    fitness_name = "the front ray's reading summed over the evaluation steps"
-
-    @property
-    def reward(self):
-        return clear_ahead
-
+ROOT = Path(__file__).resolve().parents[2]
+# A user's task: the example of docs/tasks.md (the front ray's reading at each scored step,
+# in the `field`), and one that lacks its reward.
+DOC_EXAMPLE = re.search(
+    r"```python\n(# my_tasks.py.*?)```", (ROOT / "docs" / "tasks.md").read_text(), re.S
+)
+TASK_MODULE = (
+    DOC_EXAMPLE.group(1)
+    + """
 
 class NoReward(Task):
     name = "no-reward"
     fitness_name = "nothing"
 """
+)
 SMALL = {
     "name": "tasks",
     "seed": 4,
@@ -130,9 +121,9 @@ def test_the_task_avoid_is_the_default_and_its_arena_and_robot(tmp_path):
 
 
 def test_a_users_task_runs_with_its_arena_and_is_resumed_alike(plugins, tmp_path):
-    config = validate({**SMALL, "task": "clear_task:Clear"})
+    config = validate({**SMALL, "task": "clear_task:ClearAhead"})
     assert (config["arena"], config["robot"]) == ("field", "paper-sim")  # the task's
-    assert validate({**SMALL, "task": "clear_task:Clear", "arena": "maze"})["arena"] == "maze"
+    assert validate({**SMALL, "task": "clear_task:ClearAhead", "arena": "maze"})["arena"] == "maze"
     reference = run(tmp_path / "one", config)
     assert run(tmp_path / "two", config, jobs=2) == reference
     assert run(tmp_path / "cut", config, stop_after=2)["slots"] != reference["slots"]
@@ -151,7 +142,7 @@ def test_a_users_task_is_imported_only_from_a_folder_named(
     monkeypatch.delitem(sys.modules, "clear_task", raising=False)  # imported by a test above
     config = tmp_path / "c.toml"
     config.write_text(
-        'name = "c"\ntask = "clear_task:Clear"\nruns = 1\nslots = 2\n'
+        'name = "c"\ntask = "clear_task:ClearAhead"\nruns = 1\nslots = 2\n'
         'recovery_steps = 1\nevaluation_steps = 2\n[algorithms.online]\ntype = "online"\n'
     )
     assert main(["run", str(config), "--out", str(tmp_path / "refused"), "--quiet"]) == 2
@@ -167,11 +158,11 @@ def test_a_users_task_is_imported_only_from_a_folder_named(
         validate_experiment(store)
         report = json.loads(json.dumps(build_comparison(store)))  # as report.json holds it
     markdown = comparison_markdown(report, [])
-    assert report["task"]["name"] == "clear_task:Clear"
+    assert report["task"]["name"] == "clear_task:ClearAhead"
     assert report["task"]["fitness"] == "the front ray's reading summed over the evaluation steps"
     assert report["task"]["slot_range"] == [0.0, 2.0]
     assert report["task"]["validation_range"] == [0.0, 120.0]
-    assert "Task: `clear_task:Clear`; fitness: the front ray's reading" in markdown
+    assert "Task: `clear_task:ClearAhead`; fitness: the front ray's reading" in markdown
     assert "a validation fitness in [0, 120] over 120 steps" in markdown
 
 
@@ -187,7 +178,7 @@ def test_a_task_class_that_lacks_something_is_named_with_its_module(plugins, cap
     assert main(["check", "--task", "clear_task:NoReward"]) == 1
     out = capsys.readouterr().out
     assert "FAIL  attributes:" in out and "lacks 'reward'" in out and "skip  slot" in out
-    assert main(["check", "--task", "clear_task:Clear"]) == 0
+    assert main(["check", "--task", "clear_task:ClearAhead"]) == 0
     out = capsys.readouterr().out
     assert "ok    slot: 2 slots of 20 steps scored" in out and "all 4 checks passed" in out
 
@@ -196,17 +187,17 @@ def test_the_envs_take_the_same_task(plugins):
     from embevo.sim.gym_env import MazeEnv, MazeVectorEnv
     from embevo.sim.pettingzoo_env import MultiMazeEnv
 
-    env = MazeEnv(task="clear_task:Clear", max_steps=5)
-    assert env.arena.name == "field" and env.task.name == "clear"
+    env = MazeEnv(task="clear_task:ClearAhead", max_steps=5)
+    assert env.arena.name == "field" and env.task.name == "clear-ahead"
     obs, _ = env.reset(seed=1)
     for _ in range(3):
         obs_next, reward, *_ = env.step(np.array([1.0, 0.0]))
         assert reward == pytest.approx(float(obs_next[0]), abs=1e-6)  # the front ray's reading
-    vector = MazeVectorEnv(num_envs=3, task="clear_task:Clear")
+    vector = MazeVectorEnv(num_envs=3, task="clear_task:ClearAhead")
     obs, _ = vector.reset(seed=2)
     obs, rewards, *_ = vector.step(np.ones((3, 2)) * [1.0, 0.0])
     np.testing.assert_allclose(rewards, obs[:, 0], atol=1e-6)
-    swarm = MultiMazeEnv(n_robots=3, task="clear_task:Clear", max_steps=2)
+    swarm = MultiMazeEnv(n_robots=3, task="clear_task:ClearAhead", max_steps=2)
     assert swarm.arena.name == "field"
     swarm.reset(seed=3)
     obs, rewards, *_ = swarm.step({a: np.array([1.0, 0.0]) for a in swarm.agents})
@@ -222,18 +213,33 @@ def available(name: str) -> None:
 
 
 # 'avoid', the default, is every other experiment test's task (tests/experiment/test_runs.py
-# and test_swarm.py: across --jobs, checkpoint spacing and a resume).
+# and test_swarm.py: across --jobs, checkpoint spacing and a resume). Forage runs as swarms
+# (its eaten items are the shared arena's, its energy decides who takes part in exchanges).
+SWARMS = {
+    "robots": 3,
+    "radio_range": 3.0,
+    "algorithms": {
+        "medea": {"type": "medea"},
+        "islands": {"type": "restart", "exchange": "island", "migration_every": 2},
+    },
+}
+
+
 @pytest.mark.parametrize("name", BUILTIN_TASKS[1:])
 def test_each_shipped_task_is_the_same_across_jobs_and_a_resume(name, tmp_path):
     available(name)
-    config = validate({**SMALL, "task": name})
+    config = validate({**SMALL, "task": name, **(SWARMS if name == "forage" else {})})
     reference = run(tmp_path / "one", config)
     assert run(tmp_path / "two", config, jobs=2) == reference
     partial = run(tmp_path / "cut", config, stop_after=2)
-    assert 0 < sum(r[2] for r in partial["runs"]) < 4 * 9
+    planned = len(config.algorithms) * config["runs"] * config["robots"] * config["slots"]
+    assert 0 < sum(r[2] for r in partial["runs"]) < planned
     with Store(tmp_path / "cut") as store:
         execute(store)
     assert tables(tmp_path / "cut") == reference
+    fitness = np.array([row[3] for row in reference["slots"]])
+    lo, hi = get_task(name).fitness_range(config["evaluation_steps"])
+    assert np.all((fitness >= lo) & (fitness <= hi)) and fitness.max() > lo
 
 
 def test_shipped_task_names_are_the_simulators():
@@ -248,3 +254,62 @@ def test_the_robot_key_allows_every_preset_of_the_simulator():
 
     (robot,) = (k for k in TOP_LEVEL if k.name == "robot")
     assert set(robot.choices) == set(list_robots())
+
+
+HUNGRY_MODULE = '''
+from embevo.sim.tasks import Avoid, EnergyModel
+
+
+class Fed(Avoid):
+    """The paper's task, with an energy model that never runs out in a short run."""
+
+    name = "fed"
+    energy = EnergyModel(initial=1.0, maximum=1.0, cost_step=0.0, cost_speed=0.0)
+
+
+class Starved(Avoid):
+    """The same with no energy at all: every robot stops at once."""
+
+    name = "starved"
+    energy = EnergyModel(initial=0.0, maximum=1.0, cost_step=0.0, cost_speed=0.0)
+'''
+
+
+def test_a_robot_out_of_energy_takes_no_part_in_medeas_exchange(tmp_path, monkeypatch):
+    (tmp_path / "hungry_tasks.py").write_text(HUNGRY_MODULE)
+    monkeypatch.setenv("EMBEVO_PLUGINS", str(tmp_path))
+    swarm = {
+        **SMALL,
+        "arena": "field",
+        "runs": 1,
+        "robots": 4,
+        "radio_range": 8.0,  # every robot in range of every other
+        "algorithms": {"medea": {"type": "medea"}},
+    }
+    kinds = {}
+    for name in ("Fed", "Starved"):
+        slots = run(tmp_path / name, validate({**swarm, "task": f"hungry_tasks:{name}"}))["slots"]
+        kinds[name] = [row[2] for row in slots if row[1] >= 1]  # after the first lifetime
+    assert kinds["Fed"] and "inactive" not in kinds["Fed"]  # they hear each other
+    assert set(kinds["Starved"]) == {"inactive"}  # nobody sent, nobody heard
+
+
+@pytest.mark.parametrize("name", BUILTIN_TASKS)
+def test_each_entry_is_validated_in_a_world_of_its_own(name):
+    """The validation of an entry is the same alone or beside others (each from a world
+    laid anew: items one ate are there for the next), and lies in the task's range."""
+    from embevo.experiment.algorithms import genome_length
+    from embevo.experiment.validate import validation_fitness
+
+    available(name)
+    task = get_task(name)
+    config = validate({**SMALL, "task": name})
+    arena, robot = load_arena(config["arena"]), get_robot(config["robot"])
+    genomes = np.random.default_rng(8).uniform(-4, 4, (3, genome_length(config.data)))
+    brain = {"task": name}
+    together = validation_fitness(arena, robot, genomes, steps=30, brain=brain)
+    alone = validation_fitness(arena, robot, genomes[2:], steps=30, brain=brain)
+    np.testing.assert_array_equal(together[2], alone[0])
+    lo, hi = task.fitness_range(30)
+    assert together.shape == (3, len(arena.poses))
+    assert np.all((together >= lo) & (together <= hi))

@@ -39,7 +39,9 @@ def test_each_template_is_commented_and_holds_its_values(name, tmp_path):
         assert lines[at - 1].startswith("# ")
 
 
-@pytest.mark.parametrize("name", ["paper", "islands", "mu-plus-one", "noisy-sensors"])
+@pytest.mark.parametrize(
+    "name", ["paper", "islands", "mu-plus-one", "noisy-sensors", "forage", "phototaxis", "explore"]
+)
 def test_a_template_is_the_example_of_the_same_name(name):
     example = EXAMPLES / f"{name}.toml"
     if not example.exists():

@@ -155,12 +155,19 @@ def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool
     state = world.get_state()
     for i, chunk in enumerate(chunks):
         for key, value in chunk.state.get("world", {}).items():
-            if key not in state or np.shape(value) != state[key][i].shape:
+            # a row per robot, or (a swarm's shared arena: its items) the rows of all,
+            # which every robot's checkpoint holds alike: taken from the first
+            whole = key in state and len(state[key]) != len(chunks)
+            shape = state.get(key, state["poses"])[() if whole else i].shape
+            if key not in state or np.shape(value) != shape:
                 raise EmbevoError(
                     f"run {chunk.run_id}: its checkpoint's world state {key!r} is not one of"
-                    f" {sorted(state)} with the shape {state.get(key, state['poses'])[i].shape}"
+                    f" {sorted(state)} with the shape {shape}"
                 )
-            state[key][i] = value
+            if not whole:
+                state[key][i] = value
+            elif i == 0:
+                state[key][...] = value
     world.set_state(state)
     return world
 

@@ -416,8 +416,7 @@ def _task_slots(task: Any, steps: int, seed: int) -> str:
     runs = []
     for _ in range(2):
         try:
-            world.reset(poses)
-            task.reset(world, None)
+            world.reset(poses)  # which calls the task's reset(world, None)
         except EmbevoError:
             raise
         except Exception as error:

@@ -126,12 +126,22 @@ class SwarmBatch:
                 rows[i],
                 end,
                 end == config["slots"],
-                {"lineage": lineage[i], "offered": offered[i], "world": robot_state(after, i)},
+                {"lineage": lineage[i], "offered": offered[i], "world": swarm_state(after, i)},
                 after["poses"][i].tolist(),
                 lineage_rows[i],
             )
             for i, (member, algo) in enumerate(zip(members, algos, strict=True))
         ]
+
+
+def swarm_state(world_state: dict[str, np.ndarray], i: int) -> dict[str, Any]:
+    """Robot `i`'s part of a shared world's state, as JSON-able plain data: its own rows,
+    and whole the rows of the arena the swarm shares (its items: one row for all), which
+    every robot's checkpoint holds alike (`make_world` takes them from the first)."""
+    n = len(world_state["poses"])
+    own = {key: value for key, value in world_state.items() if len(value) == n}
+    shared = {key: value.tolist() for key, value in world_state.items() if len(value) != n}
+    return {**robot_state(own, i), **shared}
 
 
 def _hears(world: Any, radio: float, neighbours: Any) -> np.ndarray:

@@ -97,6 +97,51 @@ TEMPLATES: dict[str, Template] = {
             },
         },
     ),
+    "forage": Template(
+        "Foraging (docs/tasks.md): robots that must find and eat energy items to keep\n"
+        "going, 10 sharing the task's arena; mEDEA (genomes spread by radio, a robot out of\n"
+        "energy takes no part) against isolated (1+1)-restart-online robots.",
+        {
+            "name": "forage",
+            "seed": 2011,
+            "task": "forage",
+            "runs": 4,
+            "robots": 10,
+            "slots": 300,
+            "radio_range": 3.0,
+            "validation": {"top": 300},
+            "algorithms": {
+                "isolated": {"type": "restart", "exchange": "none"},
+                "medea": {"type": "medea", "sigma": 0.5},
+            },
+        },
+    ),
+    "phototaxis": Template(
+        "Phototaxis (docs/tasks.md): one robot learns to reach the light, (1+1)-online\n"
+        "against (1+1)-restart-online, in the task's arena.",
+        {
+            "name": "phototaxis",
+            "seed": 2012,
+            "task": "phototaxis",
+            "runs": 6,
+            "slots": 300,
+            "validation": {"top": 100},
+            "algorithms": _PAPER_ALGORITHMS,
+        },
+    ),
+    "explore": Template(
+        "Exploration (docs/tasks.md): one robot learns to cover new ground each slot,\n"
+        "(1+1)-online against (1+1)-restart-online, in the task's arena.",
+        {
+            "name": "explore",
+            "seed": 2013,
+            "task": "explore",
+            "runs": 6,
+            "slots": 300,
+            "validation": {"top": 100},
+            "algorithms": _PAPER_ALGORITHMS,
+        },
+    ),
 }
 DEFAULT = "paper"
 WIDTH = 96  # comment lines are wrapped to this width

@@ -51,8 +51,7 @@ def validation_fitness(
             noise_seeds=None if noise_seeds is None else noise_seeds[lo:hi],
             **(brain or {}),
         )
-        world.reset(all_poses[lo:hi])
-        world.task.reset(world, None)  # each validation starts with the task's world re-laid
+        world.reset(all_poses[lo:hi])  # the task's world laid anew (its reset), full energy
         out[lo:hi] = world.run_slot(all_genomes[lo:hi], 0, steps)
     return out.reshape(n, k)
 

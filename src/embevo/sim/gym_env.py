@@ -11,7 +11,7 @@ which has Gymnasium import it), with a vector entry point, :class:`MazeVectorEnv
 ``task``: what a step's reward scores (`embevo.sim.tasks`, docs/tasks.md): ``"avoid"`` (the
 paper's obstacle avoidance, the default), ``"forage"``, ``"phototaxis"``, ``"explore"`` or
 ``"module:Class"``, as a config's ``task``; ``arena`` and ``robot`` left unset are the task's.
-The world is re-laid by the task (eaten items grow back) at every reset.
+The world is laid anew by the task (eaten items grow back) at every reset.
 ``fitness``: with the task 'avoid', a user fitness in place of the paper's
 (``"module:function"`` or a compiled function, see `embevo.sim.user_fitness`), whose
 ``start`` is the pose at the last reset and ``step`` the steps since then.
@@ -130,7 +130,6 @@ class MazeEnv(gymnasium.Env):
         else:
             pose = self.arena.pose(start)
         self.world.seed_noise([int(self.np_random.integers(0, 2**63))])
-        self.task.reset(self.world, None)  # the task's world re-laid (eaten items regrown)
         readings = self.world.reset([pose])
         self._steps = 0
         self._path = [self.world.poses[0]]
@@ -274,7 +273,6 @@ class MazeVectorEnv(VectorEnv):
             noise.append(int(rng.integers(0, 2**63)))
         everyone = len(robots) == self.num_envs
         self.world.seed_noise(noise, None if everyone else robots)
-        self.task.reset(self.world, None if everyone else robots)  # their copies re-laid
         self._steps[robots] = 0
         self._ended[robots] = False
         if everyone:

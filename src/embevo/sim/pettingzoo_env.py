@@ -136,7 +136,6 @@ class MultiMazeEnv(ParallelEnv):
         self.world.seed_noise(
             [int(s) for s in self._rng.integers(0, 2**63, size=self.n_robots, dtype=np.int64)]
         )
-        self.task.reset(self.world, None)  # the task's world re-laid (eaten items regrown)
         readings = self.world.reset(poses)
         self.agents = list(self.possible_agents)
         self._steps = 0
