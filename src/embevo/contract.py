@@ -124,3 +124,30 @@ class Algorithm(Protocol):
     def hall_of_fame(self) -> list[HallOfFameEntry]:
         """Every entry still held (reigning ones with ended_by None), best first."""
         ...
+
+
+@runtime_checkable
+class TaskLike(Protocol):
+    """What a task names (`embevo.sim.tasks`; a config's `task = "module:Class"`, built with
+    no arguments): its reward hook, defaults, fitness and what the world keeps for it.
+    Subclassing `embevo.sim.tasks.Task` gives every member but ``reward``."""
+
+    name: str
+    description: str
+    arena: str
+    robot: str
+    fitness_name: str
+    senses: tuple[str, ...]
+
+    @property
+    def reward(self) -> Any:
+        """A numba function ``reward(state, i, step) -> float``."""
+        ...
+
+    def fitness_range(self, evaluation_steps: int) -> tuple[float, float]:
+        """The range ``(lo, hi)`` of a slot's fitness."""
+        ...
+
+    def reset(self, world: Any, robots: Any = None) -> None:
+        """Re-lay the world's objects for a new start of ``robots`` (None: all)."""
+        ...

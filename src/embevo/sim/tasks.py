@@ -12,8 +12,8 @@ fitness. The built-in tasks (:data:`TASKS`):
 * ``explore``: the new cells of a coverage grid the robot enters per step.
 
 ``get_task("forage")`` gives a built-in; ``get_task("module:Class")`` builds a user's class
-(loaded through :func:`embevo.plugins.import_object`), which follows :class:`Task`'s
-attributes (subclassing it is the easy way). The numba rewards are imported only when a
+(loaded through :func:`embevo.plugins.import_object`), which follows
+:class:`embevo.contract.TaskLike` (subclassing :class:`Task` is the easy way). The numba rewards are imported only when a
 task's ``reward`` is first read, so that naming tasks stays quick.
 """
 
