@@ -249,5 +249,11 @@ def test_reproduce_quick_writes_the_report(tmp_path):
     assert {"hall_of_fame_ratio", "mann_whitney_p", "wall_seconds", "protocol"} <= set(report)
     md = (out / "report.md").read_text()
     assert "| hall-of-fame size |" in md
+    # the task, its fitness and its range (docs/tasks.md): the paper's, 60 and 120 steps
+    assert report["task"]["name"] == "avoid"
+    assert report["task"]["slot_range"] == [0.0, 60.0]
+    assert report["task"]["validation_range"] == [0.0, 120.0]
+    assert "Task: `avoid`; fitness: obstacle avoidance" in md
+    assert "a validation fitness in [0, 120] over 120 steps" in md
     for name in ("dynamics-online", "dynamics-restart", "validation-density", "trajectories-best1"):
         assert (out / f"{name}.png").stat().st_size > 1000

@@ -284,14 +284,25 @@ def test_a_robot_out_of_energy_takes_no_part_in_medeas_exchange(tmp_path, monkey
         "runs": 1,
         "robots": 4,
         "radio_range": 8.0,  # every robot in range of every other
-        "algorithms": {"medea": {"type": "medea"}},
+        "algorithms": {
+            "medea": {"type": "medea"},
+            "islands": {"type": "restart", "exchange": "island", "migration_every": 2},
+        },
     }
-    kinds = {}
+    kinds: dict[str, dict[str, list[str]]] = {}
     for name in ("Fed", "Starved"):
-        slots = run(tmp_path / name, validate({**swarm, "task": f"hungry_tasks:{name}"}))["slots"]
-        kinds[name] = [row[2] for row in slots if row[1] >= 1]  # after the first lifetime
-    assert kinds["Fed"] and "inactive" not in kinds["Fed"]  # they hear each other
-    assert set(kinds["Starved"]) == {"inactive"}  # nobody sent, nobody heard
+        config = validate({**swarm, "task": f"hungry_tasks:{name}"})
+        slots = run(tmp_path / name, config)["slots"]
+        with Store(tmp_path / name) as store:
+            label = {r["run_id"]: r["algorithm"] for r in store.runs()}
+        kinds[name] = {"medea": [], "islands": []}
+        for row in slots:
+            if row[1] >= 1:  # after the first lifetime
+                kinds[name][label[row[0]]].append(row[2])
+    assert kinds["Fed"]["medea"] and "inactive" not in kinds["Fed"]["medea"]  # they hear
+    assert set(kinds["Starved"]["medea"]) == {"inactive"}  # nobody sent, nobody heard
+    assert "migrant" in kinds["Fed"]["islands"]  # champions offered and taken
+    assert "migrant" not in kinds["Starved"]["islands"]
 
 
 @pytest.mark.parametrize("name", BUILTIN_TASKS)
