@@ -71,6 +71,7 @@ def test_embevo_run_and_embevo_hil_give_the_same_run(case, tmp_path, monkeypatch
     [
         ("robots = 2\n", [], "key 'robots' is 2: a HIL run has one robot"),
         ('fitness = "x:y"\n', [], "key 'fitness'"),
+        ('task = "forage"\n', [], "key 'task' is 'forage': the board scores the paper's"),
         ("", ["--slots", "0"], "--slots must be >= 1, got 0"),
         ("", ["--set", "slots=0"], "key 'slots' must be >= 1, got 0"),
         ("", ["--label", "b"], "--label b: no such algorithm (its algorithms: a)"),

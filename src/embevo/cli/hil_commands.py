@@ -98,7 +98,7 @@ def run_config(
     CONFIG, a config of one algorithm of `command`-ALGORITHM, `fixed` keys and --set), then
     the run's options over its keys, checked by `embevo.experiment.config` (as `embevo run`
     checks a config); then what a HIL run cannot do (several robots, a fitness of one's own,
-    an algorithm a board does not run) is refused. It holds the one run (runs = 1)."""
+    a task other than 'avoid', an algorithm a board does not run) is refused. It holds the one run (runs = 1)."""
     from embevo.experiment.config import apply_overrides, check_option, load_config, validate
 
     for name in (*TOP_OPTIONS, "hall_of_fame_size"):  # each named as the option it is
@@ -137,6 +137,11 @@ def run_config(
         raise EmbevoError(
             f"{where}: key 'fitness' is {config['fitness']!r}: the board scores the paper's"
             " fitness, 'obstacle-avoidance'"
+        )
+    if config["task"] != "avoid":
+        raise EmbevoError(
+            f"{where}: key 'task' is {config['task']!r}: the board scores the paper's"
+            " obstacle avoidance, task 'avoid' (other tasks run in `embevo run`)"
         )
     if kind not in BOARD_ALGORITHMS:
         raise EmbevoError(
