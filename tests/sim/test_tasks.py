@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -44,3 +46,29 @@ def test_a_users_task_class_is_built_by_name(tmp_path, monkeypatch):
     assert task.fitness_range(10) == (0.0, 20.0)
     with pytest.raises(EmbevoError, match="module 'my_tasks' has no class 'Other'"):
         get_task("my_tasks:Other")
+
+
+def test_bench_takes_an_arena_a_task_and_an_item_count(capsys):
+    from embevo.cli.main import main
+
+    args = ["bench", "--sizes", "2", "--min-time", "0.01", "--repeats", "1", "--json"]
+    assert main([*args, "--task", "forage", "--items", "10"]) == 0
+    cond = json.loads(capsys.readouterr().out)["conditions"]
+    assert (cond["task"], cond["arena"], cond["robot"]) == (
+        "forage",
+        "forage+10 items",
+        "paper-sim-forage",
+    )
+    assert cond["items"] == 10 and cond["sensors"] == 17
+    assert main(["bench", "--items", "-1"]) == 2
+    assert "--items: expected a count >= 0, got -1" in capsys.readouterr().err
+
+
+def test_arenas_lists_the_task_each_arena_is_for(capsys):
+    from embevo.cli.main import main
+
+    assert main(["arenas", "--json"]) == 0
+    rows = {row["name"]: row for row in json.loads(capsys.readouterr().out)}
+    assert rows["forage"]["tasks"] == ["forage"] and rows["forage"]["items"] == 50
+    assert rows["lights"]["tasks"] == ["phototaxis"] and rows["lights"]["lights"] == 2
+    assert rows["rooms"]["tasks"] == ["explore"] and rows["maze"]["tasks"] == ["avoid"]

@@ -1,6 +1,7 @@
 """embevo.sim: a fast batched 2D world of round wheeled robots with ray-cast distance sensors.
 
-Arenas (:mod:`.arena`), robot presets (:mod:`.robot`), the batched world (:mod:`.world`, on
+Arenas (:mod:`.arena`, their energy items and lights in :mod:`.items`), robot presets
+(:mod:`.robot`), tasks (:mod:`.tasks`), the batched world (:mod:`.world`, on
 the numba kernels of :mod:`.kernels`), the radio model and swarm placement (:mod:`.radio`), a
 Gymnasium environment (``embevo/Maze-v0``, registered on import), a PettingZoo environment of
 robots sharing one arena (:mod:`.pettingzoo_env`, imported on demand) and pictures
@@ -14,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from embevo.sim.arena import DEFAULT_ARENA, Arena, ArenaError, Pose, list_arenas, load_arena
 from embevo.sim.radio import free_start_poses, neighbours
 from embevo.sim.robot import PRESETS, RobotSpec, get_robot, list_robots
+from embevo.sim.tasks import Task, get_task, list_tasks
 
 if TYPE_CHECKING:
     from embevo.sim.world import BatchWorld
@@ -26,10 +28,13 @@ __all__ = [
     "BatchWorld",
     "Pose",
     "RobotSpec",
+    "Task",
     "free_start_poses",
     "get_robot",
+    "get_task",
     "list_arenas",
     "list_robots",
+    "list_tasks",
     "load_arena",
     "neighbours",
 ]

@@ -366,13 +366,17 @@ def cache_name(spec: np.ndarray, function: Any, reward: Any = None) -> str | Non
     return f"_{kind}_{sizes}_{origin}_{digest.hexdigest()[:16]}"
 
 
-def drivers_for(spec: np.ndarray, fitness: Any = None, reward: Any = None) -> Any:
+def drivers_for(
+    spec: np.ndarray, fitness: Any = None, reward: Any = None, objects: bool = False
+) -> Any:
     """The compiled slot drivers for a controller spec and a fitness (None or the default
     name: the paper's; else a name "module:function" or a compiled function), or, with no
     fitness given, a task's ``reward`` hook ``reward(state, i, step)`` (None: the paper's).
     The paper's perceptron with the paper's fitness is the kernels' own; any other pair is
     compiled on its first slot and cached on disk under :func:`cache_name` (so that the next
-    process loads it in a fraction of a second), unless its hook has no source file."""
+    process loads it in a fraction of a second), unless its hook has no source file.
+    ``objects``: the drivers of a world with energy items, lights, energy or coverage (the
+    kernels' object variants, `embevo.sim.kernels.OBJECTS`)."""
     from embevo.sim import kernels as K
     from embevo.sim.user_fitness import DEFAULT, load_fitness
 
@@ -381,14 +385,14 @@ def drivers_for(spec: np.ndarray, fitness: Any = None, reward: Any = None) -> An
         reward = None
     perceptron = int(spec[0]) == PERCEPTRON or int(spec[1]) == 1
     if perceptron and default_fitness and reward is None:
-        return K.DEFAULT_DRIVERS
+        return K.OBJECT_DRIVERS if objects else K.DEFAULT_DRIVERS
     function = (
         None
         if default_fitness
         else (load_fitness(fitness) if isinstance(fitness, str) else fitness)
     )
     hook_id = "paper" if function is None else id(function)
-    key = (tuple(int(s) for s in spec), hook_id, None if reward is None else id(reward))
+    key = (tuple(int(s) for s in spec), hook_id, None if reward is None else id(reward), objects)
     if key not in _DRIVERS:
         name = cache_name(spec, function, reward)
         if function is not None:
@@ -400,5 +404,6 @@ def drivers_for(spec: np.ndarray, fitness: Any = None, reward: Any = None) -> An
             hook,
             cache=name is not None,
             suffix=name if name is not None else f"_uncached_{len(_DRIVERS)}",
+            objects=objects,
         )
     return _DRIVERS[key]

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections import namedtuple
 from pathlib import Path
 from types import FunctionType
 from typing import Any, NamedTuple
@@ -139,9 +140,7 @@ def borrow(typingctx, bundle):  # noqa: ARG001 (numba's signature)
 
 class Geometry(NamedTuple):
     """The arena: walls, discs and the broad-phase grid that lists them per cell (all its
-    indices ``int32``: a robot-step reads them at random, so they had better be small);
-    then its energy items (listed per cell of the same grid), lights and coverage grid
-    (see :mod:`embevo.sim.senses`)."""
+    indices ``int32``: a robot-step reads them at random, so they had better be small)."""
 
     segs: np.ndarray
     circs: np.ndarray
@@ -154,21 +153,11 @@ class Geometry(NamedTuple):
     inv_h: float
     nx: int
     ny: int
-    items: np.ndarray
-    item_start: np.ndarray
-    item_idx: np.ndarray
-    lights: np.ndarray
-    cov_inv_h: float
-    cov_nx: int
-    cov_ny: int
 
 
 class Model(NamedTuple):
     """The robot model: sensors ``(S, 3)`` and their columns ``cos``, ``sin`` apart (for the
-    rays' loops, in one vector), body, drive and noise levels; then the world's objects and
-    the extra senses (:mod:`embevo.sim.senses`): ``stepped`` (a step changes more than the
-    pose: items, lights, energy or coverage), ``extra`` (readings beyond the rays or the
-    light at the centre), the extra senses' first columns (-1: none) and the energy model."""
+    rays' loops, in one vector), body, drive and noise levels."""
 
     sensors: np.ndarray
     ray_cos: np.ndarray
@@ -182,27 +171,12 @@ class Model(NamedTuple):
     sensor_noise: float
     motor_noise: float
     skin: float
-    stepped: bool
-    extra: bool
-    item_rays: bool
-    light_cos: np.ndarray
-    light_sin: np.ndarray
-    light_col: int
-    energy_col: int
-    ground_col: int
-    energy_on: bool
-    e_max: float
-    cost_step: float
-    cost_speed: float
 
 
 class State(NamedTuple):
     """What changes from step to step, one row per robot (``start``: the pose where the
     current evaluation period began, for a reward; ``memory``: the controller's state, such
-    as an Elman network's context, cleared by the slot drivers at each slot's start);
-    ``rays``: how many of the first readings are the distance rays (0: all); then the clock,
-    energy, items and coverage of :mod:`embevo.sim.senses` (by default empty: a world
-    without them never reads them)."""
+    as an Elman network's context, cleared by the slot drivers at each slot's start)."""
 
     pos: np.ndarray
     readings: np.ndarray
@@ -210,14 +184,34 @@ class State(NamedTuple):
     rng: np.ndarray
     start: np.ndarray
     memory: np.ndarray
-    rays: int = 0
-    clock: np.ndarray = np.zeros(0, dtype=np.int64)
-    energy: np.ndarray = np.zeros(0)
-    gained: np.ndarray = np.zeros(0)
-    light: np.ndarray = np.zeros(0)
-    fresh: np.ndarray = np.zeros(0)
-    item_back: np.ndarray = np.zeros((0, 0), dtype=np.int64)
-    visited: np.ndarray = np.zeros((0, 0), dtype=np.uint8)
+
+
+# A world with objects (energy items, lights, energy, coverage: `embevo.sim.senses`) has
+# bundles of these wider types, the same fields first; a distance-only world keeps the narrow
+# ones, so its kernels pass no more words from call to call than before (a 1-robot slot's
+# step costs some 15% more with the wide bundles).
+# Geometry: then the energy items ``items (I, 5)``, listed per cell of the same grid
+# (``item_idx[item_start[c]:item_start[c + 1]]``), the lights ``(L, 7)``, the coverage grid.
+GeometryObjects = namedtuple(
+    "GeometryObjects",
+    (*Geometry._fields, "items", "item_start", "item_idx", "lights", "cov_inv_h", "cov_nx",
+     "cov_ny"),
+)  # fmt: skip
+# Model: then whether a step changes the world (``stepped``: items, lights, energy or
+# coverage) and whether there are readings beyond the rays or a light (``extra``), the extra
+# senses' first columns (-1: none) and the energy model.
+ModelObjects = namedtuple(
+    "ModelObjects",
+    (*Model._fields, "stepped", "extra", "item_rays", "light_cos", "light_sin", "light_col",
+     "energy_col", "ground_col", "energy_on", "e_max", "cost_step", "cost_speed"),
+)  # fmt: skip
+# State: then ``rays`` (how many of the first readings are the distance rays) and per robot
+# its clock, energy, meal, light, coverage, and per arena copy when each item is back.
+StateObjects = namedtuple(
+    "StateObjects",
+    (*State._fields, "rays", "clock", "energy", "gained", "light", "fresh", "item_back",
+     "visited"),
+)  # fmt: skip
 
 
 class Crowd(NamedTuple):
@@ -334,16 +328,29 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
 
 
 @kernel
-def obstacle_avoidance(state: State, i: int, step: int) -> float:
-    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and distance rays."""
+def _avoidance(state: Any, i: int, n_rays: int) -> float:
+    """:func:`fitness` of robot ``i``'s measured speeds and its first ``n_rays`` readings."""
     readings = state.readings
     nearest = 1.0
-    for k in range(state.rays if state.rays > 0 else readings.shape[1]):
+    for k in range(n_rays):
         if readings[i, k] < nearest:
             nearest = readings[i, k]
     if nearest < 0.0:
         nearest = 0.0
     return _unit(state.speeds[i, 0]) * (1.0 - _unit(state.speeds[i, 1])) * nearest
+
+
+@kernel
+def obstacle_avoidance(state: State, i: int, step: int) -> float:
+    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and readings."""
+    return _avoidance(state, i, state.readings.shape[1])
+
+
+@kernel
+def obstacle_avoidance_rays(state: Any, i: int, step: int) -> float:
+    """:func:`obstacle_avoidance` over the distance rays only, the first ``state.rays``
+    readings (the reward hook of a world with objects, whose robots may sense more)."""
+    return _avoidance(state, i, state.rays)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -431,8 +438,9 @@ def near_robots(crowd: Crowd, i: int, x: float, y: float, reach: float, pos: np.
 # Sensors
 
 
-@inlined
-def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool) -> None:
+def _sense_one(
+    i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool
+) -> None:
     """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots.
 
     ``moved``: every robot just moved (:func:`move_one`), so the others that robot ``i``'s
@@ -492,8 +500,9 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, m
     for q in range(m):
         j = crowd.near[q]
         rays_circle(best, i, 0, x, y, ch, sh, ray_cos, ray_sin, pos[j, 0], pos[j, 1], radius)
-    if model.extra:
-        sense_extra(i, x, y, ch, sh, geo, model, state, 0 if crowd.shared else i)
+    if OBJECTS:  # noqa: SIM102 (a compile-time constant: numba prunes the branch, see below)
+        if model.extra:
+            sense_extra(i, x, y, ch, sh, geo, model, state, 0 if crowd.shared else i)
     noise = model.sensor_noise
     for k in range(n_sensors):
         value = (best[i, k] - radius) / sensors[k, 2]
@@ -634,8 +643,7 @@ def clearance(
     return gap
 
 
-@inlined
-def move_one(
+def _move_one(
     i: int, out0: float, out1: float, geo: Geometry, model: Model, state: State, crowd: Crowd
 ) -> None:
     """Drive robot ``i`` by its two outputs for one dt; record the speeds it actually moved."""
@@ -646,9 +654,10 @@ def move_one(
         out1 += noise * normal(state.rng, i)
     out0 = -1.0 if out0 < -1.0 else (1.0 if out0 > 1.0 else out0)
     out1 = -1.0 if out1 < -1.0 else (1.0 if out1 > 1.0 else out1)
-    if model.stepped and model.energy_on and not state.energy[i] > 0.0:  # out of energy: stops
-        out0 = 0.0
-        out1 = 0.0
+    if OBJECTS:  # noqa: SIM102
+        if model.energy_on and not state.energy[i] > 0.0:  # out of energy: it stops
+            out0 = 0.0
+            out1 = 0.0
     v_max = model.v_max
     w_max = model.w_max
     dt = model.dt
@@ -725,8 +734,18 @@ def move_one(
     moved = math.sqrt((x - x0) ** 2 + (y - y0) ** 2)
     state.speeds[i, 0] = moved / dt / v_max
     state.speeds[i, 1] = abs(w) / w_max
-    if model.stepped:
-        after_move(i, geo, model, state, 0 if crowd.shared else i)
+    if OBJECTS:  # noqa: SIM102
+        if model.stepped:
+            after_move(i, geo, model, state, 0 if crowd.shared else i)
+
+
+# The distance-only step, and the step of a world with objects (items, lights, energy,
+# coverage: `embevo.sim.senses`): the same source, ``OBJECTS`` a constant of each. The object
+# variants live in a namespace of their own, where the drivers of such worlds are compiled.
+# (The namespace, OBJECT_SPACE, is made at the end of this module, once all is defined.)
+OBJECTS = False
+sense_one = inlined(_sense_one)
+move_one = inlined(_move_one)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -778,14 +797,11 @@ def _slot_begins(
 
 
 @kernel
-def _evaluation_begins(lo: int, hi: int, geo: Geometry, state: State) -> None:
-    """The evaluation period of robots ``lo`` to ``hi - 1`` begins: ``start`` is their pose
-    (and their coverage starts anew, if they keep one)."""
+def _evaluation_begins(lo: int, hi: int, state: State) -> None:
+    """The evaluation period of robots ``lo`` to ``hi - 1`` begins: ``start`` is their pose."""
     for i in range(lo, hi):
         for k in range(3):
             state.start[i, k] = state.pos[i, k]
-    if state.visited.shape[1] > 0:
-        begin_coverage(lo, hi, geo, state)
 
 
 def _step_all(
@@ -857,7 +873,9 @@ def _slot_independent(
     _slot_begins(lo, hi, first, state, traj, record)
     for step in range(first, last):
         if step == recovery:
-            _evaluation_begins(lo, hi, geo, state)
+            _evaluation_begins(lo, hi, state)
+            if OBJECTS:  # its coverage starts anew
+                begin_coverage(lo, hi, geo, state)
         for i in range(lo, hi):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -888,7 +906,9 @@ def _slot_shared(
     _slot_begins(0, n, first, state, traj, record)
     for step in range(first, last):
         if step == recovery:
-            _evaluation_begins(0, n, geo, state)
+            _evaluation_begins(0, n, state)
+            if OBJECTS:
+                begin_coverage(0, n, geo, state)
         for i in range(n):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -926,14 +946,18 @@ class Drivers(NamedTuple):
     slot_shared: Any
 
 
-def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = "") -> Drivers:
+def compile_drivers(
+    controller: Any, reward: Any, *, cache: bool, suffix: str = "", objects: bool = False
+) -> Drivers:
     """The drivers with ``controller(genomes, state, i, out)`` (robot ``i``'s two outputs
     into ``out``) and ``reward(state, i, step)`` (the reward of robot ``i``'s step ``step``
     of the slot's evaluation period, 0 first; in :func:`step_batch` the steps since the
     world's reset; read from ``state``: new readings, measured speeds, pose, ``start``) plugged in, both numba-compiled functions. Each driver is compiled on its first call.
     ``cache``: keep the machine code on disk; only for functions of this package, since
     numba's cache does not notice when a hook defined elsewhere changes."""
-    namespace = dict(globals(), controller=controller, reward=reward)
+    space = OBJECT_SPACE if objects else globals()
+    namespace = dict(space, controller=controller, reward=reward)
+    suffix = suffix + ("_objects" if objects else "")
 
     def jit(function: FunctionType, name: str, space: dict) -> Any:
         return _jit_copy(function, name, space, cache, suffix)
@@ -961,3 +985,22 @@ def perceptron_batch(genomes: np.ndarray, readings: np.ndarray) -> np.ndarray:
     for i in range(n):
         perceptron(genomes[i], readings[i], readings.shape[1], outputs[i])
     return outputs
+
+
+# The object variants (see OBJECTS): their namespace, their sensing entry points and the
+# default drivers of a world with objects (each compiled on its first call).
+OBJECT_SPACE = dict(globals(), OBJECTS=True)
+for _name, _function in (("sense_one", _sense_one), ("move_one", _move_one)):
+    _copy = FunctionType(_function.__code__, OBJECT_SPACE, _name)
+    _copy.__doc__ = _function.__doc__
+    OBJECT_SPACE[_name] = inlined(_copy)
+_OBJECT_SUFFIX = "_objects" + SENSES_DIGEST
+sense_all_objects = _jit_copy(_sense_all, "sense_all", dict(OBJECT_SPACE), True, _OBJECT_SUFFIX)
+sense_some_objects = _jit_copy(_sense_some, "sense_some", dict(OBJECT_SPACE), True, _OBJECT_SUFFIX)
+OBJECT_DRIVERS = compile_drivers(
+    perceptron_controller,
+    obstacle_avoidance_rays,
+    cache=True,
+    suffix=SENSES_DIGEST,
+    objects=True,
+)

@@ -204,10 +204,7 @@ def _item_boxes(arena: Arena) -> tuple[np.ndarray, np.ndarray]:
         [np.minimum(walls[:, 0], walls[:, 2]), np.minimum(walls[:, 1], walls[:, 3]),
          np.maximum(walls[:, 0], walls[:, 2]), np.maximum(walls[:, 1], walls[:, 3])]
     ).reshape(-1, 4)  # fmt: skip
-    disc_boxes = np.column_stack(
-        [obs[:, 0] - obs[:, 2], obs[:, 1] - obs[:, 2], obs[:, 0] + obs[:, 2], obs[:, 1] + obs[:, 2]]
-    ).reshape(-1, 4)
-    return wall_boxes, disc_boxes
+    return wall_boxes, _disc_boxes(obs)
 
 
 def grid_pairs(arena: Arena, robot: RobotSpec) -> tuple[int, int, int]:
@@ -315,6 +312,38 @@ def _distinct_lists(
     return cell_list, lists, seg_idx, circ_idx
 
 
+def _disc_boxes(discs: np.ndarray) -> np.ndarray:
+    """The bounding boxes ``(K, 4)`` of discs ``(K, >= 3)`` (x, y, r first)."""
+    x, y, r = discs[:, 0], discs[:, 1], discs[:, 2]
+    return np.column_stack([x - r, y - r, x + r, y + r]).reshape(-1, 4)
+
+
+def _near_discs(discs: np.ndarray, reach: float) -> Any:
+    """For `_cells_near`: whether each (disc, cell rectangle) pair is within ``reach``."""
+
+    def near(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
+        x0, y0, x1, y1 = rect
+        ox, oy, r = discs[item, 0], discs[item, 1], discs[item, 2]
+        dx = np.maximum(np.maximum(x0 - ox, ox - x1), 0)
+        dy = np.maximum(np.maximum(y0 - oy, oy - y1), 0)
+        return np.hypot(dx, dy) - r <= reach
+
+    return near
+
+
+def _item_lists(items: np.ndarray, grid: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """The energy items' broad phase on the walls' grid (``grid``: reach, x0, y0, cell
+    width, columns, rows): cell ``c`` lists ``item_idx[item_start[c]:item_start[c + 1]]``,
+    the items within reach of it, in index order."""
+    nx, ny = grid[4], grid[5]
+    item_start = np.zeros(nx * ny + 1, dtype=np.int32)
+    if not len(items):
+        return item_start, np.zeros(0, dtype=np.int32)
+    item_cell, item_idx = _cells_near(_disc_boxes(items), *grid, _near_discs(items, grid[0]))
+    np.cumsum(np.bincount(item_cell, minlength=nx * ny), out=item_start[1:])
+    return item_start, item_idx.astype(np.int32)
+
+
 def _check_steps(**counts: object) -> None:
     """Each count must be an int >= 0 (a clear error naming it otherwise)."""
     for label, value in counts.items():
@@ -400,9 +429,14 @@ class BatchWorld:
             sensor_noise=self.sensor_noise,
             motor_noise=self.motor_noise,
             skin=K.SKIN,
-            **self._senses_model(),
         )
-        self._geo = self._build_grid()
+        senses = self._senses_model()
+        objects = senses["stepped"] or senses["extra"]
+        self._objects, self._stepped = objects, senses["stepped"]
+        self._geo, geo_objects = self._build_grid()
+        if objects:  # the wide bundles of a world with objects (see embevo.sim.kernels)
+            self._model = K.ModelObjects(**self._model._asdict(), **senses)
+            self._geo = K.GeometryObjects(**self._geo._asdict(), **geo_objects)
         self._spec = controller_spec(controller, robot_spec.n_sensors, robot_spec.n_outputs, hidden)
         self.controller = controller
         self.n_genes = spec_genes(self._spec)
@@ -413,20 +447,22 @@ class BatchWorld:
             rng=np.zeros(self.n_robots, dtype=np.uint64),
             start=np.zeros((self.n_robots, 3)),
             memory=np.zeros((self.n_robots, context_width(self._spec))),
-            rays=robot_spec.n_rays,
-            clock=np.zeros(self.n_robots, dtype=np.int64),
-            energy=np.full(self.n_robots, self._initial_energy),
-            gained=np.zeros(self.n_robots),
-            light=np.zeros(self.n_robots),
-            fresh=np.zeros(self.n_robots),
-            item_back=np.zeros(
-                (1 if self.shared else self.n_robots, self.arena.items.shape[0]), dtype=np.int64
-            ),
-            visited=np.zeros(
-                (self.n_robots, self._geo.cov_nx * self._geo.cov_ny if self._coverage else 0),
-                dtype=np.uint8,
-            ),
         )
+        if objects:
+            n, cells = self.n_robots, geo_objects["cov_nx"] * geo_objects["cov_ny"]
+            self._state = K.StateObjects(
+                **self._state._asdict(),
+                rays=robot_spec.n_rays,
+                clock=np.zeros(n, dtype=np.int64),
+                energy=np.full(n, self._initial_energy),
+                gained=np.zeros(n),
+                light=np.zeros(n),
+                fresh=np.zeros(n),
+                item_back=np.zeros(
+                    (1 if self.shared else n, self.arena.items.shape[0]), dtype=np.int64
+                ),
+                visited=np.zeros((n, cells), dtype=np.uint8),
+            )
         self.seed_noise(noise_seeds)
         self._crowd = self._build_crowd()
         self._rewards = np.zeros(self.n_robots)
@@ -435,14 +471,20 @@ class BatchWorld:
         self._is_reset = False
         self._steps = 0  # step(): steps since the last reset, the reward's `step`
         reward = None if fitness is not None else self.task.reward
-        self._drivers = drivers_for(self._spec, fitness, reward) if drivers is None else drivers
+        if drivers is None:
+            drivers = drivers_for(self._spec, fitness, reward, objects)
+        self._drivers = drivers
+        self._sense_all = K.sense_all_objects if objects else K.sense_all
+        self._sense_some = K.sense_some_objects if objects else K.sense_some
         self.parallel = parallel
         self._entries: dict[Any, Any] = {}  # kernel -> its compiled entry (see _call)
 
     # -- set-up --------------------------------------------------------------------------------
 
-    def _build_grid(self) -> K.Geometry:
-        """The broad phase: per grid cell, the walls and obstacles within reach of the cell."""
+    def _build_grid(self) -> tuple[K.Geometry, dict[str, Any]]:
+        """The broad phase: per grid cell, the walls and obstacles within reach of the cell;
+        and the fields of a world with objects (`K.GeometryObjects`): its energy items,
+        listed per cell of the same grid, its lights and its coverage grid."""
         robot = self.robot
         walls = self.arena.walls
         ex, ey = walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]
@@ -459,52 +501,16 @@ class BatchWorld:
         def near_wall(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
             return _segment_rect_distance(walls[item], *rect) <= reach
 
-        def near_disc(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
-            x0, y0, x1, y1 = rect
-            ox, oy, r = obs[item, 0], obs[item, 1], obs[item, 2]
-            dx = np.maximum(np.maximum(x0 - ox, ox - x1), 0)
-            dy = np.maximum(np.maximum(y0 - oy, oy - y1), 0)
-            return np.hypot(dx, dy) - r <= reach
-
         grid = (reach, float(xmin), float(ymin), h, nx, ny)
         walls_near = _cells_near(wall_boxes, *grid, near_wall)
-        discs_near = _cells_near(disc_boxes, *grid, near_disc)
+        discs_near = _cells_near(disc_boxes, *grid, _near_discs(obs, reach))
         cell_list, lists, seg_idx, circ_idx = _distinct_lists(nx * ny, walls_near, discs_near)
         self.grid_cell = h
         self.grid_shape = (ny, nx)
         items = np.ascontiguousarray(self.arena.items, dtype=np.float64).reshape(-1, 5)
-
-        def near_item(item: np.ndarray, *rect: np.ndarray) -> np.ndarray:
-            x0, y0, x1, y1 = rect
-            ox, oy, r = items[item, 0], items[item, 1], items[item, 2]
-            dx = np.maximum(np.maximum(x0 - ox, ox - x1), 0)
-            dy = np.maximum(np.maximum(y0 - oy, oy - y1), 0)
-            return np.hypot(dx, dy) - r <= reach
-
-        item_boxes = np.column_stack(
-            [items[:, 0] - items[:, 2], items[:, 1] - items[:, 2],
-             items[:, 0] + items[:, 2], items[:, 1] + items[:, 2]]
-        ).reshape(-1, 4)  # fmt: skip
-        empty = np.zeros(0, dtype=np.int64)
-        item_cell, item_idx = (
-            _cells_near(item_boxes, *grid, near_item) if len(items) else (empty, empty)
-        )
-        item_start = np.zeros(nx * ny + 1, dtype=np.int32)
-        np.cumsum(np.bincount(item_cell, minlength=nx * ny), out=item_start[1:])
-        cov_h = float(getattr(self.task, "coverage_cell", COVERAGE_CELL))
-        if not (math.isfinite(cov_h) and cov_h > 0):
-            raise EmbevoError(
-                f"task {self.task.name!r}: coverage_cell: expected metres > 0, got {cov_h!r}"
-            )
-        xmax, ymax = self.arena.bounds[2:]
-        cov_nx = max(1, math.ceil((xmax - xmin) / cov_h)) if self._coverage else 0
-        cov_ny = max(1, math.ceil((ymax - ymin) / cov_h)) if self._coverage else 0
-        if cov_nx * cov_ny > _COVERAGE_CELLS_CAP:
-            raise EmbevoError(
-                f"task {self.task.name!r}: coverage_cell {cov_h:g} m makes {cov_nx * cov_ny:,}"
-                f" cells in arena {self.arena.name!r}, expected at most {_COVERAGE_CELLS_CAP:,}"
-            )
-        return K.Geometry(
+        item_start, item_idx = _item_lists(items, grid)
+        cov_h, cov_nx, cov_ny = self._coverage_grid()
+        geo = K.Geometry(
             segs=segs,
             circs=obs,
             cell_list=cell_list,
@@ -516,14 +522,35 @@ class BatchWorld:
             inv_h=1.0 / h,
             nx=int(nx),
             ny=int(ny),
-            items=items,
-            item_start=item_start,
-            item_idx=item_idx.astype(np.int32),
-            lights=np.ascontiguousarray(self.arena.lights, dtype=np.float64).reshape(-1, 7),
-            cov_inv_h=1.0 / cov_h,
-            cov_nx=int(cov_nx),
-            cov_ny=int(cov_ny),
         )
+        return geo, {
+            "items": items,
+            "item_start": item_start,
+            "item_idx": item_idx,
+            "lights": np.ascontiguousarray(self.arena.lights, dtype=np.float64).reshape(-1, 7),
+            "cov_inv_h": 1.0 / cov_h,
+            "cov_nx": int(cov_nx),
+            "cov_ny": int(cov_ny),
+        }
+
+    def _coverage_grid(self) -> tuple[float, int, int]:
+        """The coverage grid: ``(cell width, columns, rows)``, no cells without coverage."""
+        cov_h = float(getattr(self.task, "coverage_cell", COVERAGE_CELL))
+        if not (math.isfinite(cov_h) and cov_h > 0):
+            raise EmbevoError(
+                f"task {self.task.name!r}: coverage_cell: expected metres > 0, got {cov_h!r}"
+            )
+        if not self._coverage:
+            return cov_h, 0, 0
+        xmin, ymin, xmax, ymax = self.arena.bounds
+        cov_nx = max(1, math.ceil((xmax - xmin) / cov_h))
+        cov_ny = max(1, math.ceil((ymax - ymin) / cov_h))
+        if cov_nx * cov_ny > _COVERAGE_CELLS_CAP:
+            raise EmbevoError(
+                f"task {self.task.name!r}: coverage_cell {cov_h:g} m makes {cov_nx * cov_ny:,}"
+                f" cells in arena {self.arena.name!r}, expected at most {_COVERAGE_CELLS_CAP:,}"
+            )
+        return cov_h, cov_nx, cov_ny
 
     def _senses_model(self) -> dict[str, Any]:
         """The robot model's fields for the world's objects and the extra senses (see
@@ -647,25 +674,28 @@ class BatchWorld:
         """A copy of the robots' energy levels ``(n,)`` (see `embevo.sim.tasks.EnergyModel`;
         without an energy model every robot stays at 1). Assign ``(n,)`` numbers from 0 to
         the model's maximum to change them (a swarm's exchange rule gives energy so)."""
+        if not self._objects:
+            return np.ones(self.n_robots)
         return self._state.energy.copy()
 
     @energy.setter
     def energy(self, values: np.ndarray) -> None:
         array = np.asarray(values, dtype=np.float64)
-        top = self._model.e_max
+        top = self._energy_model.maximum if self._energy_model is not None else 1.0
         if array.shape != (self.n_robots,) or not np.all((array >= 0) & (array <= top)):
             raise EmbevoError(
                 f"energy: expected {self.n_robots} numbers from 0 to the maximum {top:g},"
                 f" got {values!r}"
             )
-        if self._energy_model is None and not np.all(array == self._state.energy):
+        if self._energy_model is None and not np.all(array == self.energy):
             raise EmbevoError(f"energy: task {self.task.name!r} has no energy model")
-        self._state.energy[:] = array
+        if self._objects:
+            self._state.energy[:] = array
 
     @property
     def alive(self) -> np.ndarray:
         """Which robots ``(n,)`` have energy left (a robot at zero energy stops)."""
-        return self._state.energy > 0.0
+        return self.energy > 0.0
 
     @property
     def energy_model(self) -> EnergyModel | None:
@@ -678,12 +708,16 @@ class BatchWorld:
         if not 0 <= int(robot) < self.n_robots:
             raise EmbevoError(f"robot: expected an index in 0..{self.n_robots - 1}, got {robot!r}")
         st = self._state
+        if not self._objects:
+            return np.zeros(0, dtype=bool)
         copy = 0 if self.shared else int(robot)
         return st.clock[int(robot)] >= st.item_back[copy]
 
     def restore_items(self, robots: Sequence[int] | np.ndarray | None = None) -> None:
         """Every eaten energy item of the arena copies of ``robots`` (None: all) grows back
         at once; robots in a shared arena have one set of items, restored for all."""
+        if not self._objects:
+            return
         back = self._state.item_back
         if self.shared or robots is None:
             back[:] = 0
@@ -702,7 +736,7 @@ class BatchWorld:
     }  # fmt: skip
 
     def _state_keys(self) -> dict[str, str]:
-        return {**self._STATE, **self._OBJECT_STATE} if self._model.stepped else self._STATE
+        return {**self._STATE, **self._OBJECT_STATE} if self._stepped else self._STATE
 
     def get_state(self) -> dict[str, np.ndarray]:
         """A copy of all that changes from step to step (poses, current readings, last
@@ -771,7 +805,7 @@ class BatchWorld:
         self._state.pos[:] = array
         self._restart_objects(np.arange(self.n_robots))
         self.task.reset(self, None)
-        self._call(K.sense_all, *self._bundles())
+        self._call(self._sense_all, *self._bundles())
         self._state.speeds[:] = 0.0
         self._is_reset = True
         self.begin_evaluation()
@@ -807,7 +841,7 @@ class BatchWorld:
         st.memory[index] = 0.0
         self._restart_objects(index)
         self.task.reset(self, index)
-        self._call(K.sense_some, index, *self._bundles())
+        self._call(self._sense_some, index, *self._bundles())
         for i in index.tolist() if self._coverage else ():
             self._call(K.begin_coverage, i, i + 1, self._geo, st)
         return st.readings[index]
@@ -975,6 +1009,8 @@ class BatchWorld:
         """The robots ``robots`` start afresh: clock 0, initial energy, nothing gained,
         no coverage (their items are the task's `reset`)."""
         st = self._state
+        if not self._objects:
+            return
         st.clock[robots] = 0
         st.energy[robots] = self._initial_energy
         st.gained[robots] = 0.0
