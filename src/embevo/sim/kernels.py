@@ -22,6 +22,12 @@ A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo
   a step, cells at least as wide as any neighbour search, so a search reads 3 x 3 cells at
   most) and a scratch list of neighbours.
 
+A world with energy items, lights, an energy model or coverage (:mod:`embevo.sim.senses`)
+has wider bundles (:data:`GeometryObjects`, :data:`ModelObjects`, :data:`StateObjects`: the
+same fields, then the objects') and runs the object variants of the step (``OBJECTS``: the
+same source compiled with the objects' code; ``compile_drivers(..., objects=True)``,
+``sense_all_objects``, ``sense_some_objects``, :data:`OBJECT_DRIVERS`).
+
 The controller and the reward are plugged in as compiled functions (``controller(genomes,
 state, i, out)``, ``reward(state, i, step)``): :func:`compile_drivers`
 compiles the drivers' Python source around them; the module's entry points (and their disk
