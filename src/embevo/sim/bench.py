@@ -128,6 +128,21 @@ def _rate(run: Any, robot_steps: int, min_time: float, repeats: int) -> float:
     return float(np.median(rates))
 
 
+def _slot_run(world: Any, genomes: np.ndarray) -> Callable[[], None]:
+    """One slot of ``world``; with an energy model every robot starts it full, so that none
+    runs out (and stops) as the slots go on: the figure is that of robots that move."""
+    full = (
+        None if world.energy_model is None else np.full(world.n_robots, world.energy_model.maximum)
+    )
+
+    def run() -> None:
+        if full is not None:
+            world.energy = full
+        world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS)
+
+    return run
+
+
 def step_path(world: Any, genomes: np.ndarray, steps: int) -> Callable[[], None]:
     """The step path: ``steps`` calls of ``world.step``, each robot's perceptron computed
     with numpy in Python from the last readings (what a user stepping the world does)."""
@@ -135,7 +150,11 @@ def step_path(world: Any, genomes: np.ndarray, steps: int) -> Callable[[], None]
     weights = genomes.reshape(n, 2, s + 1)
     w_in, bias = weights[:, :, :s], weights[:, :, s]
 
+    full = None if world.energy_model is None else np.full(n, world.energy_model.maximum)
+
     def run() -> None:
+        if full is not None:
+            world.energy = full
         readings = world.readings
         for _ in range(steps):
             outputs = np.tanh(np.einsum("nos,ns->no", w_in, readings) + bias)
@@ -195,14 +214,7 @@ def run_bench(
         else:
             world.reset(_free_poses(the_arena, spec.radius, n, rng))
         genomes = rng.uniform(-4.0, 4.0, (n, spec.n_genes))
-        result[f"slot.{n}"] = round(
-            _rate(
-                lambda w=world, g=genomes: w.run_slot(g, RECOVERY_STEPS, EVALUATION_STEPS),
-                n * steps,
-                min_time,
-                repeats,
-            )  # fmt: skip
-        )
+        result[f"slot.{n}"] = round(_rate(_slot_run(world, genomes), n * steps, min_time, repeats))
         step_run = step_path(world, genomes, steps)
         result[f"step.{n}"] = round(_rate(step_run, n * steps, min_time, repeats))
     result["ns_per_robot_step"] = {

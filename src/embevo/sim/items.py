@@ -90,7 +90,7 @@ def random_layout(arena: Any, count: int, radius: float, seed: int) -> np.ndarra
     Raises ``ValueError`` when the free space is too scarce for them."""
     rng = np.random.default_rng(seed)
     xmin, ymin, xmax, ymax = arena.bounds
-    points: list[np.ndarray] = []
+    points: list[np.ndarray] = [np.zeros((0, 2))]
     have = 0
     for _ in range(_TRIES):
         if have >= count:

@@ -32,6 +32,9 @@ from numba import njit
 
 NEVER = 2**62  # item_back of an item that never grows back
 kernel = njit(cache=True, error_model="numpy")
+# A robot-step's parts are inlined into the object variants of the step (numba IR): a call
+# would hand over the wide bundles, some two hundred words, twice per robot-step.
+inlined = njit(inline="always", cache=True, error_model="numpy")
 
 
 @kernel
@@ -119,7 +122,7 @@ def brightness(geo, x: float, y: float, clock: int) -> float:  # noqa: ANN001
     return total if total < 1.0 else 1.0
 
 
-@kernel
+@inlined
 def sense_extra(
     i: int,
     x: float,
@@ -148,9 +151,14 @@ def sense_extra(
         if geo.items.shape[0] > 0:
             items = geo.items
             cell = cell_index(x, y, geo.x0, geo.y0, geo.inv_h, geo.nx, geo.ny)
+            far = radius + sensors[0, 2]
+            for k in range(1, n_rays):
+                far = max(far, radius + sensors[k, 2])
             for q in range(geo.item_start[cell], geo.item_start[cell + 1]):
                 j = geo.item_idx[q]
-                if clock >= state.item_back[copy, j]:
+                reach = far + items[j, 2]  # an item out of every ray's reach is skipped once
+                near = (items[j, 0] - x) ** 2 + (items[j, 1] - y) ** 2 <= reach * reach
+                if near and clock >= state.item_back[copy, j]:
                     rays_circle(
                         best, i, base, x, y, ch, sh, model.ray_cos, model.ray_sin,
                         items[j, 0], items[j, 1], items[j, 2],
@@ -173,7 +181,7 @@ def sense_extra(
         best[i, model.ground_col] = 1.0 - state.fresh[i]
 
 
-@kernel
+@inlined
 def after_move(i: int, geo, model, state, copy: int) -> None:  # noqa: ANN001
     """What robot ``i``'s move did to the world and to it: its clock goes on, it eats the
     first item present that its body touches (gone for its ``regrow`` steps), its energy
