@@ -38,6 +38,18 @@ TASK_MODULE = (
 class NoReward(Task):
     name = "no-reward"
     fitness_name = "nothing"
+
+
+class Attribute(Task):  # the reward as a class attribute (docs/sim.md's way)
+    name = "attribute"
+    fitness_name = "the front ray's reading summed over the evaluation steps"
+    reward = clear_ahead
+
+
+class NotCompiled(Task):  # a plain function
+    name = "not-compiled"
+    fitness_name = "nothing"
+    reward = staticmethod(lambda state, i, step: 0.0)
 """
 )
 SMALL = {
@@ -181,6 +193,9 @@ def test_a_task_class_that_lacks_something_is_named_with_its_module(plugins, cap
     assert main(["check", "--task", "clear_task:ClearAhead"]) == 0
     out = capsys.readouterr().out
     assert "ok    slot: 2 slots of 20 steps scored" in out and "all 4 checks passed" in out
+    assert validate({**SMALL, "task": "clear_task:Attribute"})["arena"] == "maze"
+    with pytest.raises(EmbevoError, match="'reward' is function; expected a numba function"):
+        validate({**SMALL, "task": "clear_task:NotCompiled"})
 
 
 def test_the_envs_take_the_same_task(plugins):

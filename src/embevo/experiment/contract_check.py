@@ -370,6 +370,7 @@ def _check_task_attributes(task: Any) -> str:
     if energy is not None and not isinstance(energy, sim_tasks.EnergyModel):
         raise _Broken(f"'energy' is {energy!r}; expected {_TASK_TEXT['energy']}")
     reward = _task_attribute(task, "reward")
+    reward = getattr(reward, "__func__", reward)  # a class attribute reads as a bound method
     if not isinstance(reward, numba.core.registry.CPUDispatcher):
         raise _Broken(
             f"'reward' is {type(reward).__name__}; expected {_TASK_TEXT['reward']}"
