@@ -17,7 +17,7 @@ import numpy as np
 
 from embevo.errors import EmbevoError
 from embevo.experiment import algorithms, seeding
-from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig
+from embevo.experiment.config import CONTROLLER_KEYS, EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig
 from embevo.experiment.schema import ClosedEntry
 
 
@@ -119,13 +119,17 @@ def slot_row(run_id: int, slot: int, kind: str, fitness: float, event: str, algo
 
 
 def brain(config: ExperimentConfig | dict[str, Any]) -> dict[str, Any]:
-    """The BatchWorld keywords of a config's controller and fitness (older databases hold
-    neither key: the paper's perceptron and fitness)."""
+    """The BatchWorld keywords of a config's controller, fitness and task (older databases
+    hold none of these keys: the paper's perceptron and fitness, the task 'avoid'). The
+    paper's fitness is given as None, so that the task's reward scores (for 'avoid', the
+    same fitness)."""
     data = config.data if isinstance(config, ExperimentConfig) else config
+    fitness = data.get("fitness")
     return {
         "controller": data.get("controller", "perceptron"),
         "hidden": data.get("hidden") or None,
-        "fitness": data.get("fitness"),
+        "fitness": None if fitness == CONTROLLER_KEYS[2].default else fitness,
+        "task": data.get("task", "avoid"),
     }
 
 
@@ -151,12 +155,19 @@ def make_world(config: ExperimentConfig, chunks: list[RunChunk], *, shared: bool
     state = world.get_state()
     for i, chunk in enumerate(chunks):
         for key, value in chunk.state.get("world", {}).items():
-            if key not in state or np.shape(value) != state[key][i].shape:
+            # a row per robot, or (a swarm's shared arena: its items) the rows of all,
+            # which every robot's checkpoint holds alike: taken from the first
+            whole = key in state and len(state[key]) != len(chunks)
+            shape = state.get(key, state["poses"])[() if whole else i].shape
+            if key not in state or np.shape(value) != shape:
                 raise EmbevoError(
                     f"run {chunk.run_id}: its checkpoint's world state {key!r} is not one of"
-                    f" {sorted(state)} with the shape {state.get(key, state['poses'])[i].shape}"
+                    f" {sorted(state)} with the shape {shape}"
                 )
-            state[key][i] = value
+            if not whole:
+                state[key][i] = value
+            elif i == 0:
+                state[key][...] = value
     world.set_state(state)
     return world
 

@@ -128,6 +128,21 @@ def _rate(run: Any, robot_steps: int, min_time: float, repeats: int) -> float:
     return float(np.median(rates))
 
 
+def _slot_run(world: Any, genomes: np.ndarray) -> Callable[[], None]:
+    """One slot of ``world``; with an energy model every robot starts it full, so that none
+    runs out (and stops) as the slots go on: the figure is that of robots that move."""
+    full = (
+        None if world.energy_model is None else np.full(world.n_robots, world.energy_model.maximum)
+    )
+
+    def run() -> None:
+        if full is not None:
+            world.energy = full
+        world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS)
+
+    return run
+
+
 def step_path(world: Any, genomes: np.ndarray, steps: int) -> Callable[[], None]:
     """The step path: ``steps`` calls of ``world.step``, each robot's perceptron computed
     with numpy in Python from the last readings (what a user stepping the world does)."""
@@ -135,7 +150,11 @@ def step_path(world: Any, genomes: np.ndarray, steps: int) -> Callable[[], None]
     weights = genomes.reshape(n, 2, s + 1)
     w_in, bias = weights[:, :, :s], weights[:, :, s]
 
+    full = None if world.energy_model is None else np.full(n, world.energy_model.maximum)
+
     def run() -> None:
+        if full is not None:
+            world.energy = full
         readings = world.readings
         for _ in range(steps):
             outputs = np.tanh(np.einsum("nos,ns->no", w_in, readings) + bias)
@@ -149,17 +168,23 @@ def run_bench(
     min_time: float = 0.5,
     repeats: int = 3,
     arena: str = DEFAULT_ARENA,
-    robot: str = DEFAULT_ROBOT,
+    robot: str | None = None,
     seed: int = 0,
     shared: bool = False,
+    task: str | None = None,
+    items: int | None = None,
 ) -> dict[str, Any]:
     """Robot-steps per second for each size on both paths, plus the conditions.
 
     ``shared``: all robots of a size in one arena (a swarm) rather than each in its own copy.
+    ``task``: the task the robots are scored on (default ``avoid``); ``robot`` defaults to
+    its robot. ``items``: the arena's energy items laid anew, this many at random (in a
+    swarm's copies of the field, this many in each copy).
     """
     import numba
 
     from embevo.sim.radio import free_start_poses
+    from embevo.sim.tasks import get_task
     from embevo.sim.world import (
         HASH_MIN_ROBOTS,
         PARALLEL_MIN_ROBOTS,
@@ -169,46 +194,47 @@ def run_bench(
     )
 
     compile_info = first_calls()
+    the_task = get_task(task)
     the_arena = load_arena(arena)
-    spec = get_robot(robot)
+    if items is not None:
+        the_arena = with_items(the_arena, items, seed)
+    spec = get_robot(robot or the_task.robot)
     rng = np.random.default_rng(seed)
     steps = RECOVERY_STEPS + EVALUATION_STEPS
     result: dict[str, Any] = {}
     arenas = {}
     for n in sizes:
         size_arena = swarm_arena(n) if shared and arena == SWARM_ARENA else the_arena
+        if size_arena is not the_arena and items is not None:
+            size_arena = with_items(size_arena, items * swarm_tiles(n), seed)
         arenas[n] = size_arena.name
-        world = BatchWorld(size_arena, spec, n, shared=shared)
+        world = BatchWorld(size_arena, spec, n, shared=shared, task=the_task)
         if shared:
             world.reset(free_start_poses(size_arena, n, rng, spec.radius, 2.5 * spec.radius))
         else:
             world.reset(_free_poses(the_arena, spec.radius, n, rng))
         genomes = rng.uniform(-4.0, 4.0, (n, spec.n_genes))
-        result[f"slot.{n}"] = round(
-            _rate(
-                lambda w=world, g=genomes: w.run_slot(g, RECOVERY_STEPS, EVALUATION_STEPS),
-                n * steps,
-                min_time,
-                repeats,
-            )  # fmt: skip
-        )
+        result[f"slot.{n}"] = round(_rate(_slot_run(world, genomes), n * steps, min_time, repeats))
         step_run = step_path(world, genomes, steps)
         result[f"step.{n}"] = round(_rate(step_run, n * steps, min_time, repeats))
     result["ns_per_robot_step"] = {
         key: round(1e9 / value, 1) for key, value in result.items() if value > 0
     }
-    if not shared:  # the floor is that of a robot alone in its arena copy
+    if not shared and task is None:  # the floor: a paper-sim robot alone in a maze copy
         floor_ns = floor(min_time, repeats)
         result["floor_ns_per_robot_step"] = floor_ns
         result["vs_floor"] = {
             key: round(ns / floor_ns["scalar"], 2)
             for key, ns in result["ns_per_robot_step"].items()
         }
-    world = BatchWorld(the_arena, spec, 1)
+    world = BatchWorld(the_arena, spec, 1, task=the_task)
     result["conditions"] = {
         "arena": the_arena.name,
+        "task": the_task.name,
         "walls": the_arena.n_walls,
         "obstacles": int(the_arena.obstacles.shape[0]),
+        "items": int(the_arena.items.shape[0]),
+        "lights": int(the_arena.lights.shape[0]),
         "walls_per_grid_cell": round(world.mean_walls_per_cell, 2),
         "robot": spec.name,
         "sensors": spec.n_sensors,
@@ -294,11 +320,28 @@ def floor(
 SWARM_ROBOTS_PER_FIELD = 50  # the density of ``embevo bench --swarm``: 50 robots in the field
 
 
+def swarm_tiles(n_robots: int) -> int:
+    """How many copies of the field :func:`swarm_arena` puts side by side."""
+    return max(1, round(n_robots / SWARM_ROBOTS_PER_FIELD))
+
+
+def with_items(arena: Arena, count: int, seed: int = 0) -> Arena:
+    """``arena`` with ``count`` energy items laid at random (seed ``seed``) instead of its
+    own, of its first item's radius, energy and regrow delay (or the forage arena's)."""
+    from embevo.sim.items import random_layout
+
+    template = arena.items[0, 2:] if arena.items.shape[0] else np.array([0.03, 0.25, 400.0])
+    rows = np.empty((count, 5))
+    rows[:, :2] = random_layout(arena, count, float(template[0]), seed)
+    rows[:, 2:] = template
+    return dataclasses.replace(arena, name=f"{arena.name}+{count} items", items=rows)
+
+
 def swarm_arena(n_robots: int) -> Arena:
     """The field for up to 75 robots; beyond, copies of it side by side (closed rooms), about
     :data:`SWARM_ROBOTS_PER_FIELD` robots to each, so that a swarm keeps the field's density."""
     field = load_arena(SWARM_ARENA)
-    tiles = max(1, round(n_robots / SWARM_ROBOTS_PER_FIELD))
+    tiles = swarm_tiles(n_robots)
     if tiles == 1:
         return field
     rows = math.isqrt(tiles)

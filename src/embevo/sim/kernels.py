@@ -22,6 +22,12 @@ A world reaches the kernels as four bundles (named tuples, built by :mod:`embevo
   a step, cells at least as wide as any neighbour search, so a search reads 3 x 3 cells at
   most) and a scratch list of neighbours.
 
+A world with energy items, lights, an energy model or coverage (:mod:`embevo.sim.senses`)
+has wider bundles (:data:`GeometryObjects`, :data:`ModelObjects`, :data:`StateObjects`: the
+same fields, then the objects') and runs the object variants of the step (``OBJECTS``: the
+same source compiled with the objects' code; ``compile_drivers(..., objects=True)``,
+``sense_all_objects``, ``sense_some_objects``, :data:`OBJECT_DRIVERS`).
+
 The controller and the reward are plugged in as compiled functions (``controller(genomes,
 state, i, out)``, ``reward(state, i, step)``): :func:`compile_drivers`
 compiles the drivers' Python source around them; the module's entry points (and their disk
@@ -31,7 +37,10 @@ everywhere: a float division never checks for zero (none here can divide by zero
 
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import namedtuple
+from pathlib import Path
 from types import FunctionType
 from typing import Any, NamedTuple
 
@@ -40,6 +49,10 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.core.datamodel import models
 from numba.extending import intrinsic, register_model
+
+from embevo.sim import senses
+from embevo.sim.senses import after_move, begin_coverage, rays_circle, sense_extra
+from embevo.sim.senses import cell_index as _cell
 
 SKIN = 1e-7  # metres: the gap a stopped robot keeps from what it touched
 AROUND = 7  # neighbours a robot's move keeps for its rays (more: its rays search anew)
@@ -179,6 +192,34 @@ class State(NamedTuple):
     memory: np.ndarray
 
 
+# A world with objects (energy items, lights, energy, coverage: `embevo.sim.senses`) has
+# bundles of these wider types, the same fields first; a distance-only world keeps the narrow
+# ones, so its kernels pass no more words from call to call than before (a 1-robot slot's
+# step costs some 15% more with the wide bundles).
+# Geometry: then the energy items ``items (I, 5)``, listed per cell of the same grid
+# (``item_idx[item_start[c]:item_start[c + 1]]``), the lights ``(L, 7)``, the coverage grid.
+GeometryObjects = namedtuple(
+    "GeometryObjects",
+    (*Geometry._fields, "items", "item_start", "item_idx", "lights", "cov_inv_h", "cov_nx",
+     "cov_ny"),
+)  # fmt: skip
+# Model: then whether a step changes the world (``stepped``: items, lights, energy or
+# coverage) and whether there are readings beyond the rays or a light (``extra``), the extra
+# senses' first columns (-1: none) and the energy model.
+ModelObjects = namedtuple(
+    "ModelObjects",
+    (*Model._fields, "stepped", "extra", "item_rays", "light_cos", "light_sin", "light_col",
+     "energy_col", "ground_col", "energy_on", "e_max", "cost_step", "cost_speed"),
+)  # fmt: skip
+# State: then ``rays`` (how many of the first readings are the distance rays) and per robot
+# its clock, energy, meal, light, coverage, and per arena copy when each item is back.
+StateObjects = namedtuple(
+    "StateObjects",
+    (*State._fields, "rays", "clock", "energy", "gained", "light", "fresh", "item_back",
+     "visited"),
+)  # fmt: skip
+
+
 class Crowd(NamedTuple):
     """Robots sharing one arena: who sees and bumps into whom.
 
@@ -293,11 +334,11 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
 
 
 @kernel
-def obstacle_avoidance(state: State, i: int, step: int) -> float:
-    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and readings."""
+def _avoidance(state: Any, i: int, n_rays: int) -> float:
+    """:func:`fitness` of robot ``i``'s measured speeds and its first ``n_rays`` readings."""
     readings = state.readings
     nearest = 1.0
-    for k in range(readings.shape[1]):
+    for k in range(n_rays):
         if readings[i, k] < nearest:
             nearest = readings[i, k]
     if nearest < 0.0:
@@ -305,17 +346,21 @@ def obstacle_avoidance(state: State, i: int, step: int) -> float:
     return _unit(state.speeds[i, 0]) * (1.0 - _unit(state.speeds[i, 1])) * nearest
 
 
-# ---------------------------------------------------------------------------------------------
-# Grids: the walls' broad phase and the robots' cell list
+@kernel
+def obstacle_avoidance(state: State, i: int, step: int) -> float:
+    """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and readings."""
+    return _avoidance(state, i, state.readings.shape[1])
 
 
 @kernel
-def _cell(x: float, y: float, x0: float, y0: float, inv_h: float, nx: int, ny: int) -> int:
-    ix = int(math.floor((x - x0) * inv_h))
-    iy = int(math.floor((y - y0) * inv_h))
-    ix = 0 if ix < 0 else (nx - 1 if ix >= nx else ix)
-    iy = 0 if iy < 0 else (ny - 1 if iy >= ny else iy)
-    return iy * nx + ix
+def obstacle_avoidance_rays(state: Any, i: int, step: int) -> float:
+    """:func:`obstacle_avoidance` over the distance rays only, the first ``state.rays``
+    readings (the reward hook of a world with objects, whose robots may sense more)."""
+    return _avoidance(state, i, state.rays)
+
+
+# ---------------------------------------------------------------------------------------------
+# Grids: the walls' broad phase and the robots' cell list
 
 
 @kernel
@@ -399,29 +444,9 @@ def near_robots(crowd: Crowd, i: int, x: float, y: float, reach: float, pos: np.
 # Sensors
 
 
-@kernel
-def _rays_circle(
-    best: np.ndarray, i: int, x: float, y: float, ch: float, sh: float, ray_cos: np.ndarray,
-    ray_sin: np.ndarray, cx: float, cy: float, r: float,
-) -> None:  # fmt: skip
-    """Shorten ``best[i, k]`` to the distance along each ray ``k`` to a circle's near side
-    where the ray meets it (0 from inside); the rays in one vector, without branches."""
-    mx = cx - x
-    my = cy - y
-    mm = mx * mx + my * my - r * r
-    for k in range(ray_cos.shape[0]):
-        dx = ch * ray_cos[k] - sh * ray_sin[k]
-        dy = sh * ray_cos[k] + ch * ray_sin[k]
-        b = mx * dx + my * dy
-        disc = b * b - mm
-        t = b - math.sqrt(disc if disc > 0.0 else 0.0)
-        t = t if t > 0.0 else 0.0
-        hit = (not disc < 0.0) & (not (b < 0.0) & (mm > 0.0)) & (t < best[i, k])
-        best[i, k] = t if hit else best[i, k]
-
-
-@inlined
-def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool) -> None:
+def _sense_one(
+    i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, moved: bool
+) -> None:
     """Robot ``i``'s readings at its pose: rays vs walls, obstacles and (shared) other robots.
 
     ``moved``: every robot just moved (:func:`move_one`), so the others that robot ``i``'s
@@ -477,10 +502,13 @@ def sense_one(i: int, geo: Geometry, model: Model, state: State, crowd: Crowd, m
     for j in range(c0, c1):
         o = geo.circ_idx[j]
         circ = geo.circs
-        _rays_circle(best, i, x, y, ch, sh, ray_cos, ray_sin, circ[o, 0], circ[o, 1], circ[o, 2])
+        rays_circle(best, i, 0, x, y, ch, sh, ray_cos, ray_sin, circ[o, 0], circ[o, 1], circ[o, 2])
     for q in range(m):
         j = crowd.near[q]
-        _rays_circle(best, i, x, y, ch, sh, ray_cos, ray_sin, pos[j, 0], pos[j, 1], radius)
+        rays_circle(best, i, 0, x, y, ch, sh, ray_cos, ray_sin, pos[j, 0], pos[j, 1], radius)
+    if OBJECTS:  # noqa: SIM102 (a compile-time constant: numba prunes the branch, see below)
+        if model.extra:
+            sense_extra(i, x, y, ch, sh, geo, model, state, 0 if crowd.shared else i)
     noise = model.sensor_noise
     for k in range(n_sensors):
         value = (best[i, k] - radius) / sensors[k, 2]
@@ -621,8 +649,7 @@ def clearance(
     return gap
 
 
-@inlined
-def move_one(
+def _move_one(
     i: int, out0: float, out1: float, geo: Geometry, model: Model, state: State, crowd: Crowd
 ) -> None:
     """Drive robot ``i`` by its two outputs for one dt; record the speeds it actually moved."""
@@ -633,6 +660,10 @@ def move_one(
         out1 += noise * normal(state.rng, i)
     out0 = -1.0 if out0 < -1.0 else (1.0 if out0 > 1.0 else out0)
     out1 = -1.0 if out1 < -1.0 else (1.0 if out1 > 1.0 else out1)
+    if OBJECTS:  # noqa: SIM102
+        if model.energy_on and not state.energy[i] > 0.0:  # out of energy: it stops
+            out0 = 0.0
+            out1 = 0.0
     v_max = model.v_max
     w_max = model.w_max
     dt = model.dt
@@ -709,6 +740,18 @@ def move_one(
     moved = math.sqrt((x - x0) ** 2 + (y - y0) ** 2)
     state.speeds[i, 0] = moved / dt / v_max
     state.speeds[i, 1] = abs(w) / w_max
+    if OBJECTS:  # noqa: SIM102
+        if model.stepped:
+            after_move(i, geo, model, state, 0 if crowd.shared else i)
+
+
+# The distance-only step, and the step of a world with objects (items, lights, energy,
+# coverage: `embevo.sim.senses`): the same source, ``OBJECTS`` a constant of each. The object
+# variants live in a namespace of their own, where the drivers of such worlds are compiled.
+# (The namespace, OBJECT_SPACE, is made at the end of this module, once all is defined.)
+OBJECTS = False
+sense_one = inlined(_sense_one)
+move_one = inlined(_move_one)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -720,8 +763,7 @@ def move_one(
 # passed as an argument instead, it would be a run-time address that numba cannot cache).
 
 
-@kernel
-def sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
+def _sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
     """The readings of every robot at its current pose (used by reset)."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
     if crowd.hashed:
@@ -730,8 +772,9 @@ def sense_all(geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
         sense_one(i, geo, model, state, crowd, False)
 
 
-@kernel
-def sense_some(robots: np.ndarray, geo: Geometry, model: Model, state: State, crowd: Crowd) -> None:
+def _sense_some(
+    robots: np.ndarray, geo: Geometry, model: Model, state: State, crowd: Crowd
+) -> None:
     """The readings of robots ``robots`` (each in its own arena copy) at their poses."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
     for q in range(robots.shape[0]):
@@ -837,6 +880,8 @@ def _slot_independent(
     for step in range(first, last):
         if step == recovery:
             _evaluation_begins(lo, hi, state)
+            if OBJECTS:  # its coverage starts anew
+                begin_coverage(lo, hi, geo, state)
         for i in range(lo, hi):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -868,6 +913,8 @@ def _slot_shared(
     for step in range(first, last):
         if step == recovery:
             _evaluation_begins(0, n, state)
+            if OBJECTS:
+                begin_coverage(0, n, geo, state)
         for i in range(n):
             controller(genomes, state, i, out)  # noqa: F821
             outputs[i, 0] = out[0]
@@ -880,6 +927,23 @@ def _slot_shared(
                 _record(traj, i, step + 1 - first, state.pos)
 
 
+def _jit_copy(function: FunctionType, name: str, space: dict, cache: bool, suffix: str) -> Any:
+    """``function`` compiled as ``name + suffix`` (the name its cache is kept under) with the
+    globals ``space``, where it is kept as ``name``."""
+    copy = FunctionType(function.__code__, space, name + suffix)
+    copy.__qualname__ = name + suffix  # numba's cache tells compilations apart by name
+    copy.__doc__ = function.__doc__
+    space[name] = njit(cache=cache, error_model="numpy", nogil=True)(copy)
+    return space[name]
+
+
+# numba's disk cache notices a change of a kernel's own file only, not of senses.py whose
+# functions the step compiles in: the kernels that sense carry a digest of it in their names.
+SENSES_DIGEST = "_" + hashlib.sha256(Path(senses.__file__).read_bytes()).hexdigest()[:12]
+sense_all = _jit_copy(_sense_all, "sense_all", globals(), True, SENSES_DIGEST)
+sense_some = _jit_copy(_sense_some, "sense_some", globals(), True, SENSES_DIGEST)
+
+
 class Drivers(NamedTuple):
     """The compiled entry points for one controller and one reward."""
 
@@ -888,21 +952,21 @@ class Drivers(NamedTuple):
     slot_shared: Any
 
 
-def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = "") -> Drivers:
+def compile_drivers(
+    controller: Any, reward: Any, *, cache: bool, suffix: str = "", objects: bool = False
+) -> Drivers:
     """The drivers with ``controller(genomes, state, i, out)`` (robot ``i``'s two outputs
     into ``out``) and ``reward(state, i, step)`` (the reward of robot ``i``'s step ``step``
     of the slot's evaluation period, 0 first; in :func:`step_batch` the steps since the
     world's reset; read from ``state``: new readings, measured speeds, pose, ``start``) plugged in, both numba-compiled functions. Each driver is compiled on its first call.
     ``cache``: keep the machine code on disk; only for functions of this package, since
     numba's cache does not notice when a hook defined elsewhere changes."""
-    namespace = dict(globals(), controller=controller, reward=reward)
+    space = OBJECT_SPACE if objects else globals()
+    namespace = dict(space, controller=controller, reward=reward)
+    suffix = suffix + ("_objects" if objects else "")
 
     def jit(function: FunctionType, name: str, space: dict) -> Any:
-        copy = FunctionType(function.__code__, space, name + suffix)
-        copy.__qualname__ = name + suffix  # numba's cache tells compilations apart by name
-        copy.__doc__ = function.__doc__
-        space[name] = njit(cache=cache, error_model="numpy", nogil=True)(copy)
-        return space[name]
+        return _jit_copy(function, name, space, cache, suffix)
 
     jit(_steps_independent, "_steps_independent", namespace)
     jit(_step_all, "_step_all", namespace)
@@ -913,7 +977,9 @@ def compile_drivers(controller: Any, reward: Any, *, cache: bool, suffix: str = 
     )
 
 
-DEFAULT_DRIVERS = compile_drivers(perceptron_controller, obstacle_avoidance, cache=True)
+DEFAULT_DRIVERS = compile_drivers(
+    perceptron_controller, obstacle_avoidance, cache=True, suffix=SENSES_DIGEST
+)
 step_batch, slot_independent, slot_shared = DEFAULT_DRIVERS
 
 
@@ -925,3 +991,22 @@ def perceptron_batch(genomes: np.ndarray, readings: np.ndarray) -> np.ndarray:
     for i in range(n):
         perceptron(genomes[i], readings[i], readings.shape[1], outputs[i])
     return outputs
+
+
+# The object variants (see OBJECTS): their namespace, their sensing entry points and the
+# default drivers of a world with objects (each compiled on its first call).
+OBJECT_SPACE = dict(globals(), OBJECTS=True)
+for _name, _function in (("sense_one", _sense_one), ("move_one", _move_one)):
+    _copy = FunctionType(_function.__code__, OBJECT_SPACE, _name)
+    _copy.__doc__ = _function.__doc__
+    OBJECT_SPACE[_name] = inlined(_copy)
+_OBJECT_SUFFIX = "_objects" + SENSES_DIGEST
+sense_all_objects = _jit_copy(_sense_all, "sense_all", dict(OBJECT_SPACE), True, _OBJECT_SUFFIX)
+sense_some_objects = _jit_copy(_sense_some, "sense_some", dict(OBJECT_SPACE), True, _OBJECT_SUFFIX)
+OBJECT_DRIVERS = compile_drivers(
+    perceptron_controller,
+    obstacle_avoidance_rays,
+    cache=True,
+    suffix=SENSES_DIGEST,
+    objects=True,
+)
