@@ -1,8 +1,9 @@
 """Compiled (numba) kernels of the world's objects: energy items, lights, energy, coverage.
 
-:mod:`embevo.sim.kernels` calls these from a robot's step only when its world has any of
-them (``Model.stepped``, ``Model.extra``), so the distance-only path pays two tests per
-robot-step. They read the bundles of :mod:`embevo.sim.kernels`:
+:mod:`embevo.sim.kernels` calls these from the object variants of a robot's step only
+(``kernels.OBJECTS``; a distance-only world's step is compiled without them), when its world
+has any of them (``stepped``, ``extra``). They read the wide bundles of
+:mod:`embevo.sim.kernels` (``GeometryObjects``, ``ModelObjects``, ``StateObjects``):
 
 * ``Geometry``: ``items (I, 5)`` (``x, y, radius, energy, regrow``), their broad phase on
   the walls' grid (cell ``c`` lists the items ``item_idx[item_start[c]:item_start[c + 1]]``
