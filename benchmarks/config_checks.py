@@ -4,7 +4,7 @@ Runs `embevo run` (then `embevo run --resume` of the finished folder) in-process
 cProfile on a small config and counts the calls of `embevo.experiment.config.validate` and of
 `embevo.experiment.algorithms.make` (each a whole optimizer for `cma-es` or `nevergrad`):
 
-    python -P benchmarks/config_checks.py [--jobs N]   (-P: not benchmarks/coverage.py as coverage)
+    python benchmarks/config_checks.py [--jobs N]
 
 With --jobs N the worker processes are not counted here (each receives the checked config).
 """

@@ -26,7 +26,6 @@ import argparse
 import json
 import os
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -35,9 +34,6 @@ from typing import Any
 import numpy as np
 
 HERE = str(Path(__file__).resolve().parent)
-# benchmarks/ holds a coverage.py, which numba would import for the coverage package: this
-# folder leaves the path (embevo imports RandomGenomes from it by name, as a script's folder)
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != HERE]
 GENE_RANGE = (-4.0, 4.0)  # the core algorithms' default gene range
 
 

@@ -38,8 +38,6 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
-if sys.path and Path(sys.path[0]).resolve() == ROOT / "benchmarks":
-    del sys.path[0]  # benchmarks/coverage.py would shadow the coverage package numba imports
 CLI = [sys.executable, "-m", "embevo.cli.main"]
 STEPS_PER_SLOT = 120  # examples/paper.toml: recovery 60 + evaluation 60
 

@@ -102,8 +102,6 @@ def child(interval: float, argv: list[str], out: str) -> None:
     import threading
     import time
 
-    here = os.path.dirname(os.path.abspath(__file__))  # benchmarks/coverage.py is no `coverage`
-    sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != here]
     main_id = threading.get_ident()
     clock = time.pthread_getcpuclockid(main_id)
     totals = dict.fromkeys(CATEGORIES, 0.0)

@@ -75,7 +75,7 @@ def test_it_follows_a_run_in_another_process_and_exits_when_it_ends(tmp_path):
     finally:
         run.kill()
         run.wait()
-    assert time.monotonic() - ended < 5  # it left by itself, as the run ended
+    assert time.monotonic() - ended < 20  # it left by itself, as the run ended (a loaded machine)
     assert view.finished and view.done == 4 * 3000
     assert view.first_done < view.done and view.frames >= 2  # it saw the run go
     text = out.getvalue()
@@ -135,6 +135,23 @@ def test_bad_interval_is_refused(value, capsys):
     assert "expected a positive number of seconds" in capsys.readouterr().err
 
 
+def _wait_until_watching(watcher: subprocess.Popen, folder, timeout: float = 60.0) -> None:
+    """Until the watcher has the run's database open, then a second more: a Ctrl-C sent
+    before (during its imports, which take seconds on a loaded machine) interrupts the
+    command itself (exit 130), not the view."""
+    deadline = time.monotonic() + timeout
+    fds = f"/proc/{watcher.pid}/fd"
+    while time.monotonic() < deadline and watcher.poll() is None:
+        try:
+            targets = [os.readlink(os.path.join(fds, fd)) for fd in os.listdir(fds)]
+        except OSError:
+            targets = []
+        if any(t.startswith(str(folder)) and t.endswith(".sqlite") for t in targets):
+            time.sleep(1.0)
+            return
+        time.sleep(0.05)
+
+
 def test_ctrl_c_ends_it_quietly(tmp_path):
     import signal
 
@@ -152,7 +169,7 @@ def test_ctrl_c_ends_it_quietly(tmp_path):
             text=True,
             env={**os.environ, "COLUMNS": "200"},
         )
-        time.sleep(2.0)
+        _wait_until_watching(watcher, folder)
         assert watcher.poll() is None  # still watching a locked, unfinished run
         watcher.send_signal(signal.SIGINT)
         out, err = watcher.communicate(timeout=20)

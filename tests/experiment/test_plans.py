@@ -71,16 +71,16 @@ def test_a_plan_beyond_the_limits_is_refused_at_once(config, tmp_path, capsys, a
     argv = [str(config) if a == "CONFIG" else str(tmp_path) if a == "DIR" else a for a in args]
     if argv[0] != "validate":
         argv += ["--out", str(out)]
-    start = time.perf_counter()
+    start = time.process_time()  # CPU: a shared machine's load does not count
     try:
         code = main(argv)
     except SystemExit as stop:  # argparse's usage error
         code = stop.code
-    took = time.perf_counter() - start
+    took = time.process_time() - start
     err = capsys.readouterr().err
     assert code == 2 and message in err and "Traceback" not in err
     assert not out.exists()
-    assert took < 5  # well under a second on an idle machine (this one is shared)
+    assert took < 5  # CPU seconds: well under one
 
 
 def test_a_sweep_too_big_for_the_disk_is_refused_all_together(

@@ -13,7 +13,7 @@ the pooled one (across seeds), (a) on synthetic clustered data with a known effe
     seeds would (by the finite-population factor 20/29 in variance), and a right 95%
     interval covers about 98%; drawn with replacement they vary as 10 new seeds would.
 Goal (issue 23): 0.94 to 0.96. Numbers only: no scientific outcome is asserted.
-Usage: python benchmarks/coverage.py [--quick] [--only synthetic|real] [--dir DIR]
+Usage: python benchmarks/interval_coverage.py [--quick] [--only synthetic|real] [--dir DIR]
 """
 
 import argparse
