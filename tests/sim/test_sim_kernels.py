@@ -185,7 +185,7 @@ def test_a_slot_run_in_pieces_ends_as_one_run(shared: bool, parallel: bool) -> N
 @pytest.mark.slow
 def test_warm_fills_the_cache_that_a_later_process_loads(tmp_path: Path) -> None:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    command = [sys.executable, "-m", "embevo.sim.warm"]
+    command = [sys.executable, "-m", "embevo.sim.warm", "--no-tasks"]  # the tasks': tests/sim
     first = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
     again = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
     assert "compiled and cached" in first.stdout
