@@ -45,7 +45,10 @@ def main(argv: list[str] | None = None) -> int:
     ``--no-tasks``: the distance-only simulator's kernels alone (the tasks' take some 50 s of CPU to compile)."""
     argv = sys.argv[1:] if argv is None else argv
     if any(a != "--no-tasks" for a in argv):
-        print(f"embevo.sim.warm: unknown option {argv}; expected nothing or --no-tasks", file=sys.stderr)
+        print(
+            f"embevo.sim.warm: unknown option {argv}; expected nothing or --no-tasks",
+            file=sys.stderr,
+        )
         return 2
     from embevo.sim.bench import first_calls
 
