@@ -85,7 +85,8 @@ def test_the_twin_is_the_core_slot_by_slot(seed):
 @pytest.mark.parametrize("merged", [False, True])
 def test_a_batch_of_runs_goes_as_each_alone(merged):
     algos = [cls(seed=3 + k, **params) for k, (cls, params) in enumerate(CASES)]
-    side_by_side(algos, 200, 11, take_every=10, merged=merged)
+    events = side_by_side(algos, 200, 11, take_every=10, merged=merged)  # asserts each slot
+    assert events == set(EVENTS)  # the batch went through every kind of slot
 
 
 def test_more_closed_reigns_than_the_first_buffer_holds():
