@@ -1,10 +1,10 @@
 """Several robots per run: shared arena, island model, mEDEA, lineages, resume, report."""
 
-import contextlib
 import sqlite3
 from pathlib import Path
 
 import pytest
+from run_helpers import execute_until
 
 from embevo.cli.main import main
 from embevo.errors import EmbevoError
@@ -50,15 +50,7 @@ def tables(folder: Path) -> dict:
 
 def run(folder: Path, jobs: int = 1, stop_after: int | None = None, **changes) -> dict:
     with new_experiment(folder, validate({**SWARM, **changes})) as store:
-        calls = []
-
-        def progress(*_):
-            calls.append(1)
-            if stop_after is not None and len(calls) >= stop_after:
-                raise KeyboardInterrupt
-
-        with contextlib.suppress(KeyboardInterrupt):  # an interruption, as by Ctrl-C
-            execute(store, jobs=jobs, progress=progress)
+        execute_until(store, jobs=jobs, stop_after=stop_after)
     return tables(folder)
 
 

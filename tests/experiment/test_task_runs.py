@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import re
 import sqlite3
@@ -12,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from run_helpers import execute_until
 
 from embevo.analysis.compare import build_comparison, comparison_markdown
 from embevo.cli.main import main
@@ -94,15 +94,7 @@ def tables(folder: Path) -> dict:
 
 def run(folder: Path, config, jobs: int = 1, stop_after: int | None = None) -> dict:
     with new_experiment(folder, config) as store:
-        calls = []
-
-        def progress(*_):
-            calls.append(1)
-            if stop_after is not None and len(calls) >= stop_after:
-                raise KeyboardInterrupt
-
-        with contextlib.suppress(KeyboardInterrupt):  # an interruption, as by Ctrl-C
-            execute(store, jobs=jobs, progress=progress)
+        execute_until(store, jobs=jobs, stop_after=stop_after)
     return tables(folder)
 
 
