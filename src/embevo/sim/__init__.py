@@ -47,6 +47,7 @@ __all__ = [
 ]
 
 GYM_ID = "embevo/Maze-v0"
+DEFAULT_MAX_STEPS = 500  # an episode's steps in the Gymnasium and PettingZoo envs
 
 
 def __getattr__(name: str) -> Any:
@@ -66,8 +67,6 @@ def _register_gym() -> None:
         import gymnasium
     except ImportError:  # pragma: no cover - gymnasium is a dependency
         return
-    from embevo.sim.gym_env import DEFAULT_MAX_STEPS
-
     if GYM_ID not in gymnasium.registry:
         gymnasium.register(
             id=GYM_ID,
@@ -78,44 +77,35 @@ def _register_gym() -> None:
 
 
 class _RegisterOnImport(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """An import hook, asked first for Gymnasium and for :mod:`.gym_env` only: it finds each
-    as Python would and lets its own loader run it whole; once Gymnasium is imported and
-    neither is still running (:mod:`.gym_env` imports Gymnasium before it defines what the
-    registration reads), it registers the env and leaves the import system as it was."""
-
-    NAMES = ("gymnasium", "embevo.sim.gym_env")
+    """An import hook, asked first for Gymnasium only: it finds it as Python would and lets
+    its own loader run it whole; then it registers the env and leaves the import system as
+    it was."""
 
     def __init__(self) -> None:
-        self._loaders: dict[str, importlib.abc.Loader] = {}
-        self._running: set[str] = set()
+        self._loader: importlib.abc.Loader | None = None
 
     def find_spec(
         self, name: str, path: Sequence[str] | None, target: ModuleType | None = None
     ) -> importlib.machinery.ModuleSpec | None:
-        if name not in self.NAMES or name in self._loaders:
+        if name != "gymnasium" or self._loader is not None:
             return None
         spec = importlib.machinery.PathFinder.find_spec(name, path)
         if spec is None or spec.loader is None:
             return None
-        self._loaders[name], spec.loader = spec.loader, self
+        self._loader, spec.loader = spec.loader, self
         return spec
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType | None:
-        return self._loaders[spec.name].create_module(spec)
+        return self._loader.create_module(spec)
 
     def exec_module(self, module: ModuleType) -> None:
-        name = module.__spec__.name
-        loader = self._loaders[name]
-        self._running.add(name)
         try:
-            loader.exec_module(module)
+            self._loader.exec_module(module)
         finally:
-            self._running.discard(name)
-            module.__spec__.loader = module.__loader__ = loader
-        if "gymnasium" in sys.modules and not self._running:
-            if self in sys.meta_path:
-                sys.meta_path.remove(self)
-            _register_gym()
+            module.__spec__.loader = module.__loader__ = self._loader
+        if self in sys.meta_path:
+            sys.meta_path.remove(self)
+        _register_gym()
 
 
 def _register_when_gym_is_imported() -> None:

@@ -30,10 +30,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from embevo.errors import EmbevoError
+from embevo.sim import DEFAULT_MAX_STEPS
 from embevo.sim.arena import Arena, load_arena
 from embevo.sim.robot import RobotSpec, get_robot
-
-DEFAULT_MAX_STEPS = 500
 
 
 def _positive(label: str, value: Any) -> int:

@@ -26,13 +26,13 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from embevo.errors import EmbevoError
+from embevo.sim import DEFAULT_MAX_STEPS
 from embevo.sim.arena import Arena
 from embevo.sim.radio import free_start_poses
 from embevo.sim.robot import RobotSpec
 
 DEFAULT_SWARM_ARENA = "field"
 DEFAULT_N_ROBOTS = 10
-DEFAULT_MAX_STEPS = 500
 START_SEPARATION_RADII = 2.5  # random starts: centres at least 2.5 radii apart (a gap between rims)
 
 
