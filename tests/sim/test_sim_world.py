@@ -123,9 +123,17 @@ def test_noise_is_deterministic_under_a_seed_and_changes_with_it() -> None:
     quiet = BatchWorld(MAZE, PAPER, 4)
     quiet.reset(free_poses(4, 8))
     assert not np.array_equal(quiet.run_slot(genomes(4, 9), 30, 30, trajectory=True)[1], a[1])
-    # Default streams (noise_seeds=None) are reproducible too.
+    # Default streams (noise_seeds=None) are reproducible too, and robot i's is that of
+    # SeedSequence(0).spawn(n)[i] whatever the world's size (made once per process).
     worlds = [BatchWorld(MAZE, PAPER, 2, sensor_noise=0.1) for _ in range(2)]
     assert np.array_equal(worlds[0].reset(MAZE.poses[:2]), worlds[1].reset(MAZE.poses[:2]))
+    spawned = [s.generate_state(1, dtype=np.uint64)[0] for s in np.random.SeedSequence(0).spawn(9)]
+    for n in (9, 3):
+        assert np.array_equal(BatchWorld(MAZE, PAPER, n).get_state()["noise"], spawned[:n])
+    some = BatchWorld(MAZE, PAPER, 9, noise_seeds=list(range(9)))
+    some.seed_noise(None, [4, 7])
+    state = some.get_state()["noise"]
+    assert state[4] == spawned[4] and state[7] == spawned[7] and state[0] != spawned[0]
 
 
 def test_sensor_noise_is_gaussian_with_the_given_sigma_and_clipped() -> None:

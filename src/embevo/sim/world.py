@@ -137,6 +137,24 @@ def _run_ranges(entry: Any, n_robots: int, run: tuple) -> None:
         raise errors[0]
 
 
+_default_states = np.empty(0, dtype=np.uint64)
+
+
+def _default_noise_states(n: int) -> np.ndarray:
+    """Robot ``i``'s default noise state for ``i < n``: the first word of
+    ``SeedSequence(0).spawn(n)[i]`` (the same for any ``n``). Made once per process, as
+    validations build many worlds of thousands of robots (about 10 us a robot)."""
+    global _default_states
+    have = len(_default_states)
+    if n > have:
+        more = [
+            np.random.SeedSequence(0, spawn_key=(i,)).generate_state(1, dtype=np.uint64)[0]
+            for i in range(have, n)
+        ]
+        _default_states = np.concatenate([_default_states, np.array(more, dtype=np.uint64)])
+    return _default_states[:n]
+
+
 def grid_layout(arena: Arena, robot: RobotSpec) -> tuple[float, float, int, int]:
     """The walls' grid of ``arena`` for ``robot``: ``(reach, cell width, columns, rows)``;
     a cell lists what lies within ``reach`` of it (the sensors' range or a move beyond the
@@ -631,29 +649,26 @@ class BatchWorld:
     ) -> None:
         """(Re)start the per-robot noise streams from one seed per robot (``robots``: of
         those robots only, one seed each)."""
-        chosen = range(self.n_robots) if robots is None else [int(i) for i in robots]
-        if any(not 0 <= i < self.n_robots for i in chosen):
+        chosen = np.arange(self.n_robots) if robots is None else [int(i) for i in robots]
+        if robots is not None and any(not 0 <= i < self.n_robots for i in chosen):
             raise EmbevoError(f"robots: expected indices in 0..{self.n_robots - 1}, got {robots!r}")
         if noise_seeds is None:
-            seqs = np.random.SeedSequence(0).spawn(self.n_robots)
-            seqs = [seqs[i] for i in chosen]
-        else:
-            if len(noise_seeds) != len(chosen):
+            self._state.rng[chosen] = _default_noise_states(self.n_robots)[chosen]
+            return
+        if len(noise_seeds) != len(chosen):
+            raise EmbevoError(
+                f"noise_seeds: expected {len(chosen)} seeds (one per robot), got {len(noise_seeds)}"
+            )
+        seqs = []
+        for k, seed in enumerate(noise_seeds):
+            if isinstance(seed, np.random.SeedSequence):
+                seqs.append(seed)
+            elif isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0:
+                seqs.append(np.random.SeedSequence(int(seed)))
+            else:
                 raise EmbevoError(
-                    f"noise_seeds: expected {len(chosen)} seeds (one per robot), got {len(noise_seeds)}"
+                    f"noise_seeds[{k}]: expected an int >= 0 or a numpy SeedSequence, got {seed!r}"
                 )
-            seqs = []
-            for k, seed in enumerate(noise_seeds):
-                if isinstance(seed, np.random.SeedSequence):
-                    seqs.append(seed)
-                elif (
-                    isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
-                ):
-                    seqs.append(np.random.SeedSequence(int(seed)))
-                else:
-                    raise EmbevoError(
-                        f"noise_seeds[{k}]: expected an int >= 0 or a numpy SeedSequence, got {seed!r}"
-                    )
         for i, seq in zip(chosen, seqs, strict=True):
             self._state.rng[i] = seq.generate_state(1, dtype=np.uint64)[0]
 
