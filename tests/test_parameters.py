@@ -46,6 +46,16 @@ def test_each_core_algorithm_has_the_table_s_parameters_and_defaults(kind: str) 
     assert cls().get_params() == table
 
 
+def test_the_peers_gene_range_defaults_are_the_table_s() -> None:
+    from embevo.peers.cma_es import CMAES
+    from embevo.peers.nevergrad_opt import Nevergrad
+
+    for cls in (CMAES, Nevergrad):
+        signature = _signature_defaults(cls)
+        for name in ("gene_min", "gene_max"):
+            assert _same(signature[name], P.PARAMETERS[name].default), (cls, name)
+
+
 def _below(key: P.Key) -> float | int:
     return key.minimum - 1 if key.kind is int else key.minimum - abs(key.minimum) * 1e-9 - 1e-12
 

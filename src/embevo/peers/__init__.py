@@ -15,8 +15,12 @@ import importlib
 from types import ModuleType
 
 from embevo.errors import EmbevoError
+from embevo.parameters import PARAMETERS
 
 INSTALL = "pip install 'embevo[peers]'"
+# The gene range's defaults are the parameter table's (the core's), not restated here.
+GENE_MIN: float = PARAMETERS["gene_min"].default
+GENE_MAX: float = PARAMETERS["gene_max"].default
 
 
 def require(module: str, type_name: str) -> ModuleType:

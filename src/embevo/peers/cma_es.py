@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from embevo.peers import BestSoFar, require
+from embevo.peers import GENE_MAX, GENE_MIN, BestSoFar, require
 
 TYPE = "cma-es"
 
@@ -40,8 +40,8 @@ class CMAES:
         seed: int,
         sigma0: float = 1.0,
         popsize: int | None = None,
-        gene_min: float = -4.0,
-        gene_max: float = 4.0,
+        gene_min: float = GENE_MIN,
+        gene_max: float = GENE_MAX,
         **options: Any,
     ) -> None:
         cma = require("cma", TYPE)

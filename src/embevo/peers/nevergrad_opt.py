@@ -11,7 +11,7 @@ import warnings
 
 import numpy as np
 
-from embevo.peers import BestSoFar, require
+from embevo.peers import GENE_MAX, GENE_MIN, BestSoFar, require
 
 TYPE = "nevergrad"
 # NGOpt picks scipy's COBYLA for some budgets, which warns about its own settings at every
@@ -29,8 +29,8 @@ class Nevergrad:
         seed: int,
         budget: int,
         optimizer: str = "NGOpt",
-        gene_min: float = -4.0,
-        gene_max: float = 4.0,
+        gene_min: float = GENE_MIN,
+        gene_max: float = GENE_MAX,
     ) -> None:
         ng = require("nevergrad", TYPE)
         registry = ng.optimizers.registry
