@@ -56,11 +56,13 @@ def import_old(base: str, folder: Path) -> Any:
     if hasattr(old_world, "drivers_for"):  # else the old world would run today's drivers
         new_drivers_for = old_world.drivers_for
 
-        def drivers_for(spec: np.ndarray, fitness: Any = None) -> Any:
-            drivers = new_drivers_for(spec, fitness)
-            if drivers is not new_drivers_for(spec):
+        def drivers_for(spec: np.ndarray, *args: Any, objects: bool = False, **kw: Any) -> Any:
+            if len(args) > 2:  # (fitness, reward, objects)
+                *args, objects = args
+            drivers = new_drivers_for(spec, *args, objects=objects, **kw)
+            if drivers is not new_drivers_for(spec, objects=objects):
                 raise SystemExit("compare_kernels: only the default controller and fitness")
-            return old_kernels.DEFAULT_DRIVERS
+            return old_kernels.OBJECT_DRIVERS if objects else old_kernels.DEFAULT_DRIVERS
 
         old_world.drivers_for = drivers_for
     return old_world.BatchWorld

@@ -333,7 +333,7 @@ def fitness(translational: float, rotational: float, readings: np.ndarray) -> fl
     return _unit(translational) * (1.0 - _unit(rotational)) * nearest
 
 
-@kernel
+@inlined
 def _avoidance(state: Any, i: int, n_rays: int) -> float:
     """:func:`fitness` of robot ``i``'s measured speeds and its first ``n_rays`` readings."""
     readings = state.readings
@@ -346,13 +346,13 @@ def _avoidance(state: Any, i: int, n_rays: int) -> float:
     return _unit(state.speeds[i, 0]) * (1.0 - _unit(state.speeds[i, 1])) * nearest
 
 
-@kernel
+@inlined
 def obstacle_avoidance(state: State, i: int, step: int) -> float:
     """The reward hook: :func:`fitness` of robot ``i``'s measured speeds and readings."""
     return _avoidance(state, i, state.readings.shape[1])
 
 
-@kernel
+@inlined
 def obstacle_avoidance_rays(state: Any, i: int, step: int) -> float:
     """:func:`obstacle_avoidance` over the distance rays only, the first ``state.rays``
     readings (the reward hook of a world with objects, whose robots may sense more)."""
@@ -555,7 +555,7 @@ def _contact_normal(x: float, y: float, dx: float, dy: float, t: float, cx: floa
     return (hx / hl if hl > 0.0 else 0.0), (hy / hl if hl > 0.0 else 0.0)
 
 
-@kernel
+@inlined
 def _earliest_contact(
     x: float, y: float, dx: float, dy: float, cell: tuple[int, int, int, int], geo: Geometry,
     radius: float, pos: np.ndarray, near: np.ndarray, m: int,
@@ -616,7 +616,7 @@ def _earliest_contact(
     return best, bnx, bny
 
 
-@kernel
+@inlined
 def clearance(
     x: float, y: float, cell: tuple[int, int, int, int], geo: Geometry, radius: float,
     pos: np.ndarray, near: np.ndarray, m: int,
@@ -839,18 +839,26 @@ def _step_batch(
     _step_all(borrow(outputs), borrow(rewards), geo, model, state, crowd, step)  # noqa: F821
 
 
-def _steps_independent(
-    lo: int, hi: int, outputs: np.ndarray, rewards: np.ndarray, geo: Geometry, model: Model,
-    state: State, crowd: Crowd, step: int, scored: bool,
+def _robot_slot(
+    i: int, genomes: np.ndarray, recovery: int, first: int, last: int, geo: Geometry,
+    model: Model, state: State, crowd: Crowd, traj: np.ndarray, record: bool, fit: np.ndarray,
+    out: np.ndarray,
 ) -> None:  # fmt: skip
-    """One step of robots ``lo`` to ``hi - 1``, each in its own arena copy, by their
-    ``outputs``: all move, then all sense and (``scored``) get the reward of step ``step``."""
-    for i in range(lo, hi):
-        move_one(i, outputs[i, 0], outputs[i, 1], geo, model, state, crowd)
-    for i in range(lo, hi):
+    """Steps ``first`` to ``last - 1`` of robot ``i``'s slot in its own arena copy (see
+    :func:`_slot_independent`): each step it decides, moves, senses and (from step
+    ``recovery`` on) adds its reward to ``fit[i]``."""
+    for step in range(first, last):
+        if step == recovery:
+            _evaluation_begins(i, i + 1, state)
+            if OBJECTS:  # its coverage starts anew
+                begin_coverage(i, i + 1, geo, state)
+        controller(genomes, state, i, out)  # noqa: F821
+        move_one(i, out[0], out[1], geo, model, state, crowd)
         sense_one(i, geo, model, state, crowd, False)
-        if scored:
-            rewards[i] = reward(state, i, step)  # noqa: F821
+        if step >= recovery:
+            fit[i] += reward(state, i, step - recovery)  # noqa: F821
+        if record:
+            _record(traj, i, step + 1 - first, state.pos)
 
 
 def _slot_independent(
@@ -863,38 +871,21 @@ def _slot_independent(
     added one by one to ``fit``, so that a slot run in pieces sums exactly as in one. The
     controllers' memory is cleared where the slot, and its recovery period, begin.
 
-    Each step, all the range's robots decide, then :func:`_steps_independent` moves and
-    senses them (a function of its own, not inlined: one robot's step depends on its last,
-    and the machine code LLVM makes of the range's robots one after the other, each with
-    its own loop, runs 1.2-1.6x faster than that of one robot's steps all inlined into the
-    slot's loop, for the same operations in the same order per robot, hence the same
-    results bit for bit). Such robots never interact, so threads may run disjoint ranges
-    at once (the GIL is released)."""
+    Such robots never interact, so each runs its whole slot before the next one
+    (:func:`_robot_slot`, a function of its own, not inlined), which does for each robot
+    the same operations in the same order as a step of all the robots at a time, hence
+    the same results bit for bit, from a robot's own rows only, which stay in the
+    nearest cache whatever the batch's size (1.1x faster at 1024 robots than step by
+    step over all of them), and threads may run disjoint ranges at once (the GIL is
+    released)."""
     geo, model, state, crowd = borrow(geo), borrow(model), borrow(state), borrow(crowd)
     genomes, traj, fit = borrow(genomes), borrow(traj), borrow(fit)
-    n = state.pos.shape[0]
-    outputs = np.empty((n, 2))
-    rewards = np.empty(n)
     out = np.empty(2)
     _slot_begins(lo, hi, first, state, traj, record)
-    for step in range(first, last):
-        if step == recovery:
-            _evaluation_begins(lo, hi, state)
-            if OBJECTS:  # its coverage starts anew
-                begin_coverage(lo, hi, geo, state)
-        for i in range(lo, hi):
-            controller(genomes, state, i, out)  # noqa: F821
-            outputs[i, 0] = out[0]
-            outputs[i, 1] = out[1]
-        scored = step >= recovery
-        _steps_independent(  # noqa: F821
-            lo, hi, outputs, rewards, geo, model, state, crowd, step - recovery, scored
+    for i in range(lo, hi):
+        _robot_slot(  # noqa: F821
+            i, genomes, recovery, first, last, geo, model, state, crowd, traj, record, fit, out
         )
-        for i in range(lo, hi):
-            if scored:
-                fit[i] += rewards[i]
-            if record:
-                _record(traj, i, step + 1 - first, state.pos)
 
 
 def _slot_shared(
@@ -968,7 +959,7 @@ def compile_drivers(
     def jit(function: FunctionType, name: str, space: dict) -> Any:
         return _jit_copy(function, name, space, cache, suffix)
 
-    jit(_steps_independent, "_steps_independent", namespace)
+    jit(_robot_slot, "_robot_slot", namespace)
     jit(_step_all, "_step_all", namespace)
     return Drivers(
         step_batch=jit(_step_batch, "step_batch", namespace),

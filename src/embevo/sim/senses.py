@@ -48,7 +48,7 @@ def cell_index(x: float, y: float, x0: float, y0: float, inv_h: float, nx: int, 
     return iy * nx + ix
 
 
-@kernel
+@inlined
 def rays_circle(
     best: np.ndarray, i: int, base: int, x: float, y: float, ch: float, sh: float,
     ray_cos: np.ndarray, ray_sin: np.ndarray, cx: float, cy: float, r: float,

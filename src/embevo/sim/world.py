@@ -369,6 +369,12 @@ def _check_steps(**counts: object) -> None:
             raise EmbevoError(f"{label}: expected an int >= 0, got {value!r}")
 
 
+def _is_count(value: object) -> bool:
+    """Whether ``value`` is a plain Python int >= 0 (what callers pass: the quick test
+    before :func:`_check_steps`, which also takes numpy's ints, or names what is wrong)."""
+    return type(value) is int and value >= 0
+
+
 class BatchWorld:
     """``n_robots`` robots of one spec in an arena, stepped together by compiled code.
 
@@ -485,6 +491,7 @@ class BatchWorld:
         self._crowd = self._build_crowd()
         self._rewards = np.zeros(self.n_robots)
         self._fit = np.zeros(self.n_robots)
+        self._genome_shape = (self.n_robots, self.n_genes)
         self._no_traj = np.zeros((1, 1, 3))
         self._is_reset = False
         self._steps = 0  # step(): steps since the last reset, the reward's `step`
@@ -905,9 +912,10 @@ class BatchWorld:
         """
         self._require_reset()
         g = self._genomes(genomes)
-        _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
+        if not (_is_count(recovery_steps) and _is_count(evaluation_steps)):
+            _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
         steps = int(recovery_steps) + int(evaluation_steps)
-        self._fit[:] = 0.0
+        self._fit.fill(0.0)
         return self._slot(g, int(recovery_steps), 0, steps, trajectory)
 
     def run_slot_part(
@@ -928,7 +936,8 @@ class BatchWorld:
         """
         self._require_reset()
         g = self._genomes(genomes)
-        _check_steps(recovery_steps=recovery_steps, start=start, stop=stop)
+        if not (_is_count(recovery_steps) and _is_count(start) and _is_count(stop)):
+            _check_steps(recovery_steps=recovery_steps, start=start, stop=stop)
         if stop < start:
             raise EmbevoError(f"stop: expected at least start = {start}, got {stop!r}")
         sums = np.asarray(fitness, dtype=np.float64)
@@ -984,13 +993,19 @@ class BatchWorld:
         if self.parallel is not None:
             return self.parallel
         return (
-            thread_count() >= 2
-            and self.n_robots >= PARALLEL_MIN_ROBOTS
+            self.n_robots >= PARALLEL_MIN_ROBOTS
             and self.n_robots * steps >= THREADS_MIN_WORK
+            and thread_count() >= 2
         )
 
     def _genomes(self, genomes: np.ndarray) -> np.ndarray:
-        g = np.require(genomes, dtype=np.float64, requirements=["C", "W"])  # one numba type
+        """``genomes`` as C-contiguous writable float64 (one numba type), of this world's
+        shape (an error naming the shape otherwise)."""
+        if type(genomes) is np.ndarray and genomes.shape == self._genome_shape:  # the usual
+            flags = genomes.flags
+            if genomes.dtype == np.float64 and flags.c_contiguous and flags.writeable:
+                return genomes
+        g = np.require(genomes, dtype=np.float64, requirements=["C", "W"])
         if g.shape != (self.n_robots, self.n_genes):
             raise EmbevoError(
                 f"genomes: expected shape ({self.n_robots}, {self.n_genes}) for the"
