@@ -26,6 +26,7 @@ def _pairs_per_cell(monkeypatch: pytest.MonkeyPatch, arena: object, robot: objec
         return seen[-1]
 
     monkeypatch.setattr(world_module, "_cells_near", spy)
+    monkeypatch.setattr(world_module, "_GRIDS", {})  # built anew, not the process's
     return BatchWorld(arena, robot, 1), seen
 
 

@@ -67,6 +67,45 @@ _S31 = np.uint64(31)
 _S11 = np.uint64(11)
 _TWO_PI = 2.0 * math.pi
 
+
+def _probe_blas_lazily() -> None:
+    """Let numba's start-up look for scipy's BLAS without importing ``scipy.linalg``.
+
+    Why: the first kernel of a process, compiled or loaded from the cache, makes numba
+    import its array functions (``numba.np.arraymath``), which check at import that a BLAS
+    is available by importing ``scipy.linalg.cython_blas``: all of ``scipy.linalg``, about
+    0.2 s of CPU (half a cached kernel's first call) in every process, for functions these
+    kernels never call. Here that check asks only whether scipy is installed; a function
+    that uses the BLAS (``np.dot``) still imports it, with numba's own check, when it is
+    compiled. Nothing is done if numba's array functions or ``scipy.linalg`` are loaded
+    already, or if numba has changed."""
+    import importlib.util
+    import sys
+
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        return
+    try:
+        from numba.np import linalg
+    except ImportError:  # pragma: no cover - another numba
+        return
+    full = getattr(linalg, "ensure_blas", None)
+    if full is None:  # pragma: no cover - another numba
+        return
+
+    def installed() -> None:
+        if importlib.util.find_spec("scipy") is None:
+            raise ImportError("scipy 0.16+ is required for linear algebra")
+
+    linalg.ensure_blas = installed
+    try:
+        from numba.np import arraymath
+    finally:
+        linalg.ensure_blas = full
+    if getattr(arraymath, "ensure_blas", None) is installed:
+        arraymath.ensure_blas = full
+
+
+_probe_blas_lazily()
 _OPTIONS = {"cache": True, "error_model": "numpy"}
 kernel = njit(**_OPTIONS)
 # The two big steps of a robot-step (sense_one, move_one) are inlined into their callers

@@ -18,6 +18,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
+from numba._dispatcher import compute_fingerprint as _fingerprint
 
 from embevo.errors import EmbevoError
 from embevo.sim import kernels as K
@@ -45,6 +46,10 @@ _GRID_CELLS_CAP = 150_000
 _GRID_BATCH = 1_000_000
 _COVERAGE_CELLS_CAP = 1_000_000  # a coverage grid's cells: a byte per robot and cell
 _CHUNKS_PER_THREAD = 8  # robot ranges per thread and slot: a slow range delays less
+_GRIDS: dict[tuple, tuple] = {}  # the walls' grids built in this process (see _build_grid)
+_GRIDS_KEPT = 4  # (a big arena's grid takes megabytes)
+# (kernel, its arguments' numba fingerprints) -> the compiled entry (see BatchWorld._call)
+_ENTRIES: dict[tuple, Any] = {}
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
 
@@ -509,7 +514,29 @@ class BatchWorld:
     def _build_grid(self) -> tuple[K.Geometry, dict[str, Any]]:
         """The broad phase: per grid cell, the walls and obstacles within reach of the cell;
         and the fields of a world with objects (`K.GeometryObjects`): its energy items,
-        listed per cell of the same grid, its lights and its coverage grid."""
+        listed per cell of the same grid, its lights and its coverage grid.
+
+        The same arena, robot and coverage give the same grid (which no kernel writes):
+        it is built once per process and shared (a validation or a batch of runs builds a
+        world per batch of robots; the build took some 2-4 ms)."""
+        arena, robot = self.arena, self.robot
+        key = (
+            *(np.ascontiguousarray(a).tobytes() for a in (arena.walls, arena.obstacles,
+              arena.items, arena.lights)),
+            arena.bounds, robot.radius, robot.sensor_ranges, robot.v_max, robot.dt,
+            getattr(self.task, "coverage_cell", COVERAGE_CELL), self._coverage,
+        )  # fmt: skip
+        built = _GRIDS.get(key)
+        if built is None:
+            built = (*self._new_grid(), self.grid_cell, self.grid_shape)
+            if len(_GRIDS) >= _GRIDS_KEPT:
+                _GRIDS.clear()
+            _GRIDS[key] = built
+        geo, geo_objects, self.grid_cell, self.grid_shape = built
+        return geo, geo_objects
+
+    def _new_grid(self) -> tuple[K.Geometry, dict[str, Any]]:
+        """:meth:`_build_grid`'s grid, built."""
         robot = self.robot
         walls = self.arena.walls
         ex, ey = walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]
@@ -972,18 +999,32 @@ class BatchWorld:
         a 1-robot slot. A world hands a kernel arguments of the same types every time (its
         own arrays, C-contiguous writable float64 genomes, Python ints and bools), so the
         entry the dispatcher chose the first time (after compiling, with its checks) is
-        kept and called directly; if numba lists no such entry, the dispatcher stays."""
+        kept and called directly; if numba lists no such entry, the dispatcher stays. The
+        entries are also kept per process under numba's fingerprint of the arguments' types,
+        so that a new world of the same types skips the look-up (some 0.3 ms a world)."""
         entry = self._entries.get(kernel)
         if entry is not None:
             entry(*args)
+            return
+        try:  # numba's own key of the arguments' types (what its dispatcher looks up)
+            key: tuple | None = (kernel, *map(_fingerprint, args))
+        except (TypeError, ValueError):  # pragma: no cover - an argument numba cannot key
+            key = None
+        entry = _ENTRIES.get(key) if key is not None else None
+        if entry is not None:  # another world of the same types found it: no look-up
+            entry(*args)
+            self._entries[kernel] = entry
             return
         with compile_lock(kernel):
             kernel(*args)
         try:
             signature = tuple(kernel.typeof_pyval(a) for a in args)
-            self._entries[kernel] = kernel.overloads[signature].entry_point
+            entry = kernel.overloads[signature].entry_point
         except (KeyError, AttributeError):  # pragma: no cover - another numba
-            self._entries[kernel] = kernel
+            entry = kernel
+        self._entries[kernel] = entry
+        if key is not None:
+            _ENTRIES[key] = entry
 
     def _use_threads(self, steps: int) -> bool:
         """Whether a slot of ``steps`` steps runs on the threads (see ``parallel`` in the
