@@ -655,7 +655,7 @@ def _earliest_contact(
     return best, bnx, bny
 
 
-@inlined
+@kernel  # called only after a contact: not inlined (inlined, each driver took 1.7 s more to compile)
 def clearance(
     x: float, y: float, cell: tuple[int, int, int, int], geo: Geometry, radius: float,
     pos: np.ndarray, near: np.ndarray, m: int,
