@@ -18,6 +18,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
+from numba._dispatcher import compute_fingerprint as _fingerprint
 
 from embevo.errors import EmbevoError
 from embevo.sim import kernels as K
@@ -45,6 +46,10 @@ _GRID_CELLS_CAP = 150_000
 _GRID_BATCH = 1_000_000
 _COVERAGE_CELLS_CAP = 1_000_000  # a coverage grid's cells: a byte per robot and cell
 _CHUNKS_PER_THREAD = 8  # robot ranges per thread and slot: a slow range delays less
+_GRIDS: dict[tuple, tuple] = {}  # the walls' grids built in this process (see _build_grid)
+_GRIDS_KEPT = 4  # (a big arena's grid takes megabytes)
+# (kernel, its arguments' numba fingerprints) -> the compiled entry (see BatchWorld._call)
+_ENTRIES: dict[tuple, Any] = {}
 _pool: ThreadPoolExecutor | None = None
 _pool_lock = threading.Lock()
 
@@ -369,6 +374,12 @@ def _check_steps(**counts: object) -> None:
             raise EmbevoError(f"{label}: expected an int >= 0, got {value!r}")
 
 
+def _is_count(value: object) -> bool:
+    """Whether ``value`` is a plain Python int >= 0 (what callers pass: the quick test
+    before :func:`_check_steps`, which also takes numpy's ints, or names what is wrong)."""
+    return type(value) is int and value >= 0
+
+
 class BatchWorld:
     """``n_robots`` robots of one spec in an arena, stepped together by compiled code.
 
@@ -485,6 +496,7 @@ class BatchWorld:
         self._crowd = self._build_crowd()
         self._rewards = np.zeros(self.n_robots)
         self._fit = np.zeros(self.n_robots)
+        self._genome_shape = (self.n_robots, self.n_genes)
         self._no_traj = np.zeros((1, 1, 3))
         self._is_reset = False
         self._steps = 0  # step(): steps since the last reset, the reward's `step`
@@ -502,7 +514,29 @@ class BatchWorld:
     def _build_grid(self) -> tuple[K.Geometry, dict[str, Any]]:
         """The broad phase: per grid cell, the walls and obstacles within reach of the cell;
         and the fields of a world with objects (`K.GeometryObjects`): its energy items,
-        listed per cell of the same grid, its lights and its coverage grid."""
+        listed per cell of the same grid, its lights and its coverage grid.
+
+        The same arena, robot and coverage give the same grid (which no kernel writes):
+        it is built once per process and shared (a validation or a batch of runs builds a
+        world per batch of robots; the build took some 2-4 ms)."""
+        arena, robot = self.arena, self.robot
+        key = (
+            *(np.ascontiguousarray(a).tobytes() for a in (arena.walls, arena.obstacles,
+              arena.items, arena.lights)),
+            arena.bounds, robot.radius, robot.sensor_ranges, robot.v_max, robot.dt,
+            getattr(self.task, "coverage_cell", COVERAGE_CELL), self._coverage,
+        )  # fmt: skip
+        built = _GRIDS.get(key)
+        if built is None:
+            built = (*self._new_grid(), self.grid_cell, self.grid_shape)
+            if len(_GRIDS) >= _GRIDS_KEPT:
+                _GRIDS.clear()
+            _GRIDS[key] = built
+        geo, geo_objects, self.grid_cell, self.grid_shape = built
+        return geo, geo_objects
+
+    def _new_grid(self) -> tuple[K.Geometry, dict[str, Any]]:
+        """:meth:`_build_grid`'s grid, built."""
         robot = self.robot
         walls = self.arena.walls
         ex, ey = walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]
@@ -905,9 +939,10 @@ class BatchWorld:
         """
         self._require_reset()
         g = self._genomes(genomes)
-        _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
+        if not (_is_count(recovery_steps) and _is_count(evaluation_steps)):
+            _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
         steps = int(recovery_steps) + int(evaluation_steps)
-        self._fit[:] = 0.0
+        self._fit.fill(0.0)
         return self._slot(g, int(recovery_steps), 0, steps, trajectory)
 
     def run_slot_part(
@@ -928,7 +963,8 @@ class BatchWorld:
         """
         self._require_reset()
         g = self._genomes(genomes)
-        _check_steps(recovery_steps=recovery_steps, start=start, stop=stop)
+        if not (_is_count(recovery_steps) and _is_count(start) and _is_count(stop)):
+            _check_steps(recovery_steps=recovery_steps, start=start, stop=stop)
         if stop < start:
             raise EmbevoError(f"stop: expected at least start = {start}, got {stop!r}")
         sums = np.asarray(fitness, dtype=np.float64)
@@ -963,18 +999,32 @@ class BatchWorld:
         a 1-robot slot. A world hands a kernel arguments of the same types every time (its
         own arrays, C-contiguous writable float64 genomes, Python ints and bools), so the
         entry the dispatcher chose the first time (after compiling, with its checks) is
-        kept and called directly; if numba lists no such entry, the dispatcher stays."""
+        kept and called directly; if numba lists no such entry, the dispatcher stays. The
+        entries are also kept per process under numba's fingerprint of the arguments' types,
+        so that a new world of the same types skips the look-up (some 0.3 ms a world)."""
         entry = self._entries.get(kernel)
         if entry is not None:
             entry(*args)
+            return
+        try:  # numba's own key of the arguments' types (what its dispatcher looks up)
+            key: tuple | None = (kernel, *map(_fingerprint, args))
+        except (TypeError, ValueError):  # pragma: no cover - an argument numba cannot key
+            key = None
+        entry = _ENTRIES.get(key) if key is not None else None
+        if entry is not None:  # another world of the same types found it: no look-up
+            entry(*args)
+            self._entries[kernel] = entry
             return
         with compile_lock(kernel):
             kernel(*args)
         try:
             signature = tuple(kernel.typeof_pyval(a) for a in args)
-            self._entries[kernel] = kernel.overloads[signature].entry_point
+            entry = kernel.overloads[signature].entry_point
         except (KeyError, AttributeError):  # pragma: no cover - another numba
-            self._entries[kernel] = kernel
+            entry = kernel
+        self._entries[kernel] = entry
+        if key is not None:
+            _ENTRIES[key] = entry
 
     def _use_threads(self, steps: int) -> bool:
         """Whether a slot of ``steps`` steps runs on the threads (see ``parallel`` in the
@@ -984,13 +1034,19 @@ class BatchWorld:
         if self.parallel is not None:
             return self.parallel
         return (
-            thread_count() >= 2
-            and self.n_robots >= PARALLEL_MIN_ROBOTS
+            self.n_robots >= PARALLEL_MIN_ROBOTS
             and self.n_robots * steps >= THREADS_MIN_WORK
+            and thread_count() >= 2
         )
 
     def _genomes(self, genomes: np.ndarray) -> np.ndarray:
-        g = np.require(genomes, dtype=np.float64, requirements=["C", "W"])  # one numba type
+        """``genomes`` as C-contiguous writable float64 (one numba type), of this world's
+        shape (an error naming the shape otherwise)."""
+        if type(genomes) is np.ndarray and genomes.shape == self._genome_shape:  # the usual
+            flags = genomes.flags
+            if genomes.dtype == np.float64 and flags.c_contiguous and flags.writeable:
+                return genomes
+        g = np.require(genomes, dtype=np.float64, requirements=["C", "W"])
         if g.shape != (self.n_robots, self.n_genes):
             raise EmbevoError(
                 f"genomes: expected shape ({self.n_robots}, {self.n_genes}) for the"
