@@ -1,6 +1,5 @@
 """Algorithms from outside the core: a user's class from a module, CMA-ES and nevergrad."""
 
-import json
 import re
 import sqlite3
 import sys
@@ -14,6 +13,7 @@ from embevo.errors import EmbevoError
 from embevo.experiment.algorithms import External, rebuild
 from embevo.experiment.config import validate
 from embevo.experiment.runner import execute, new_experiment
+from embevo.experiment.schema import decode_genome
 
 HILL = '''
 import random
@@ -346,7 +346,7 @@ def test_a_user_algorithm_fitness_and_controller_in_one_embevo_run(tmp_path, use
     finally:
         sys.modules.pop("user_fitness_mod", None)
     db = sqlite3.connect(tmp_path / "out" / "results.sqlite")
-    genomes = [json.loads(g) for (g,) in db.execute("SELECT genome FROM hall_of_fame")]
+    genomes = [decode_genome(g) for (g,) in db.execute("SELECT genome FROM hall_of_fame")]
     fitness = [f for (f,) in db.execute("SELECT fitness FROM slots")]
     validated = db.execute("SELECT COUNT(*) FROM validation").fetchone()[0]
     db.close()
@@ -374,4 +374,4 @@ def test_mlp_and_elman_runs_are_equal_across_jobs(tmp_path, controller, hidden, 
     assert one == two
     slots, hall = one
     assert len(slots) == 2 * 3 * 16 and any(row[4] > 0 for row in slots)
-    assert {len(json.loads(h[5])) for h in hall} == {n_genes}
+    assert {len(decode_genome(h[5])) for h in hall} == {n_genes}

@@ -6,6 +6,7 @@ import sqlite3
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import embevo
@@ -97,9 +98,8 @@ def test_parquet_keeps_the_types(sweep, tmp_path):
     # the run's seeds are those the databases hold, as integers
     db = sqlite3.connect(experiments(sweep)[0][3] / "results.sqlite")
     stored = [int(s) for (s,) in db.execute("SELECT seed FROM runs ORDER BY run_id")]
-    genome = json.loads(
-        db.execute("SELECT genome FROM hall_of_fame ORDER BY entry_id").fetchone()[0]
-    )
+    stored_genome = db.execute("SELECT genome FROM hall_of_fame ORDER BY entry_id").fetchone()[0]
+    genome = np.frombuffer(stored_genome, dtype="<f8").tolist()  # its float64 bytes
     db.close()
     assert runs.column("run_seed").to_pylist()[: len(stored)] == stored
     assert hall.column("genome")[0].as_py() == genome

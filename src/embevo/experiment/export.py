@@ -17,7 +17,6 @@ the same tables as pandas (or polars) data frames, straight from the databases.
 from __future__ import annotations
 
 import csv
-import json
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -26,12 +25,14 @@ from pathlib import Path
 from typing import Any
 
 from embevo.errors import EmbevoError
+from embevo.experiment.schema import decode_genome
 from embevo.experiment.store import Store
 
 TABLES = ("runs", "slots", "hall_of_fame", "validation", "lineage")
 BATCH = 50_000  # rows read at once
 # Columns whose SQLite text holds something typed: a run's seed (an unsigned 64-bit
-# integer, stored as text as SQLite's integers are signed) and the genome (JSON).
+# integer, stored as text as SQLite's integers are signed) and the genome (float64 bytes,
+# or JSON text: `schema.decode_genome`; a CSV gets its JSON text).
 _UNSIGNED = {("runs", "seed")}
 _GENOMES = {("hall_of_fame", "genome")}
 
@@ -133,7 +134,7 @@ def _typed(table: str, column: str, values: tuple, where: Path) -> list[Any]:
         if (table, column) in _UNSIGNED:
             return [None if v is None else int(v) for v in values]
         if (table, column) in _GENOMES:
-            return [None if v is None else [float(g) for g in json.loads(v)] for v in values]
+            return [None if v is None else [float(g) for g in decode_genome(v)] for v in values]
     except (ValueError, TypeError) as error:
         raise EmbevoError(
             f"{where}: column {table}.{column} holds a value that is not "
@@ -146,7 +147,7 @@ def arrow_batches(store: Store, name: str, member: Member, schema: Any) -> Itera
     """Table `name` of one experiment as record batches of `schema`, `BATCH` rows at a time."""
     import pyarrow as pa
 
-    columns, batches = store.table_batches(name, BATCH)
+    columns, batches = store.table_batches(name, BATCH, raw=True)
     lead = list(member.lead.values())
     types = [f.type for f in schema]
     for rows in batches:

@@ -11,7 +11,6 @@ validation. In a swarm experiment every robot of the swarm is replayed, sharing 
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -55,13 +54,13 @@ def _entry(store: Store, entry_id: int) -> dict[str, Any] | None:
         " FROM hall_of_fame h JOIN runs r USING (run_id) WHERE h.entry_id = ?",
         (entry_id,),
     ).fetchone()
-    return None if row is None else _entry_dict(row)
+    return None if row is None else _entry_dict(store, row)
 
 
-def _entry_dict(row: tuple) -> dict[str, Any]:
+def _entry_dict(store: Store, row: tuple) -> dict[str, Any]:
     keys = ("entry_id", "run_id", "algorithm", "score", "adopted_at", "genome")
     entry = dict(zip(keys, row, strict=True))
-    entry["genome"] = json.loads(entry["genome"])
+    entry["genome"] = store.genome(entry["genome"], entry["entry_id"])
     return entry
 
 
@@ -105,7 +104,7 @@ def champion_at(store: Store, run_id: int, slot: int | None) -> dict[str, Any]:
             " not in the hall of fame (it keeps each run's best `hall_of_fame_size`, once"
             " every run has ended); give --entry ID of one that is"
         )
-    return _entry_dict(found)
+    return _entry_dict(store, found)
 
 
 def best_validated(store: Store, rank: int) -> dict[str, Any]:

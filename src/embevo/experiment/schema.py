@@ -5,11 +5,15 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from collections.abc import Iterable
+import struct
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 DB_NAME = "results.sqlite"
-SCHEMA_VERSION = 1
+# 2: a genome (`hall_of_fame`, `closed_reigns`) is stored as the little-endian float64 bytes
+# of its genes (a BLOB), or as JSON text where a gene is not a float; version 1 (no
+# `schema_version` in `meta`) stored JSON text only, and reads the same.
+SCHEMA_VERSION = 2
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -70,15 +74,46 @@ SlotRow = tuple[int, int, str, float, str, float | None, float, int]
 ClosedEntry = tuple[float, int, int, str, list[float]]
 
 
+def encode_genome(genome: Sequence[Any]) -> bytes | str:
+    """A genome as the database stores it: its genes' float64 bytes (exact, and some 40x
+    cheaper to write than JSON's shortest round-trip text), or JSON text if a gene is not
+    a float (an external algorithm's integer genes stay integers)."""
+    if all(isinstance(x, float) for x in genome):
+        return struct.pack(f"<{len(genome)}d", *genome)
+    return json.dumps(list(genome))
+
+
+def decode_genome(value: bytes | str) -> list[Any]:
+    """The genome `encode_genome` stored (or a version-1 database's JSON text); ValueError
+    if it is neither."""
+    if isinstance(value, bytes):
+        if len(value) % 8:
+            raise ValueError(f"a genome of {len(value)} bytes, not a whole number of float64s")
+        return list(struct.unpack(f"<{len(value) // 8}d", value))
+    genome = json.loads(value)
+    if not isinstance(genome, list):
+        raise ValueError(f"a genome that is not a JSON list: {value[:40]!r}")
+    return genome
+
+
+def genome_text(value: bytes | str) -> str:
+    """A stored genome as the JSON text a version-1 database held for it (exports)."""
+    return value if isinstance(value, str) else json.dumps(decode_genome(value))
+
+
 def create_schema(db: sqlite3.Connection, *, wal: bool) -> None:
-    """The tables (those missing: an older database gains the new ones)."""
-    if not db.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchone():
+    """The tables (those missing: an older database gains the new ones). A new database
+    records its `schema_version` in `meta`; an older one has none (version 1)."""
+    new = not db.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchone()
+    if new:
         db.execute("PRAGMA auto_vacuum = INCREMENTAL")  # a new database: before any table
     if wal:
         db.execute("PRAGMA journal_mode=WAL")
         db.execute("PRAGMA synchronous=NORMAL")
     with db:
         db.executescript(SCHEMA)
+        if new:
+            db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
 
 
 def register_runs(

@@ -20,7 +20,17 @@ from typing import Any
 
 from embevo.errors import EmbevoError
 from embevo.experiment.lock import FolderLock
-from embevo.experiment.schema import DB_NAME, NATURAL_KEYS, RUN_COLUMNS, SlotRow, create_schema
+from embevo.experiment.schema import (
+    DB_NAME,
+    NATURAL_KEYS,
+    RUN_COLUMNS,
+    SCHEMA_VERSION,
+    SlotRow,
+    create_schema,
+    decode_genome,
+    encode_genome,
+    genome_text,
+)
 
 # The chunks of a run are committed together (`Store.save_progress`): once they hold this
 # many slot rows, or this many seconds after the last commit.
@@ -74,9 +84,23 @@ class Store:
             self.foreign = bool(tables) and "meta" not in tables
             if not self.foreign:
                 create_schema(self.db, wal=True)
+                self._check_version()
         except sqlite3.DatabaseError as error:
             self.release_lock()
             raise EmbevoError(f"{self.path}: not a readable embevo database ({error})") from None
+
+    def _check_version(self) -> None:
+        """Refuse a database of a newer schema than this embevo reads (one line, what to do)."""
+        row = self.db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        text = "1" if row is None else str(row[0])
+        if text.isdigit() and 1 <= int(text) <= SCHEMA_VERSION:
+            return
+        self.db.close()
+        self.release_lock()
+        raise EmbevoError(
+            f"{self.path}: its schema_version is {text[:20]!r}, but this embevo reads versions"
+            f" 1 to {SCHEMA_VERSION}: read it with the newer embevo that made it, or upgrade"
+        )
 
     def __enter__(self) -> Store:
         return self
@@ -239,7 +263,7 @@ class Store:
                         e["evaluations"],
                         e["adopted_at"],
                         e["ended_by"],
-                        json.dumps(e["genome"]),
+                        encode_genome(e["genome"]),
                     )
                     for e in hall_of_fame
                 ],
@@ -264,38 +288,39 @@ class Store:
         of fame and `close()` commit at once."""
         db = self.db
         state_bytes = 0
-        finished = False
         chunks = list(chunks)
         try:  # each table's rows of every chunk in one statement
             slot_rows = chain.from_iterable(c.slot_rows for c in chunks)
             db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", slot_rows)
             self._rows += sum(len(c.slot_rows) for c in chunks)
-            lineage = chain.from_iterable(c.lineage_rows for c in chunks)
-            db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage)
+            if any(c.lineage_rows for c in chunks):
+                lineage = chain.from_iterable(c.lineage_rows for c in chunks)
+                db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage)
+            closed = [
+                (c.run_id, s, n, a, e, encode_genome(g))
+                for c in chunks
+                for s, n, a, e, g in c.closed
+            ]
+            if closed:
+                db.executemany("INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)", closed)
+            checkpoints = [
+                (c.run_id, c.slot, json.dumps(c.state), json.dumps(c.pose)) for c in chunks
+            ]
+            state_bytes = sum(len(state) + len(pose) for _, _, state, pose in checkpoints)
+            db.executemany("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)", checkpoints)
+            ended = [c for c in chunks if c.finished]
+            for c in ended:
+                self._keep_best(c.run_id, c.hall_of_fame_size)
             db.executemany(
-                "INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)",
-                [
-                    (c.run_id, s, n, a, e, json.dumps(g))
-                    for c in chunks
-                    for s, n, a, e, g in c.closed
-                ],
+                "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
+                [(c.slot, int(c.finished), c.run_id) for c in chunks],
             )
-            for c in chunks:
-                state, pose = json.dumps(c.state), json.dumps(c.pose)
-                state_bytes += len(state) + len(pose)
-                db.execute(
-                    "INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)",
-                    (c.run_id, c.slot, state, pose),
-                )
-                if c.finished:
-                    self._keep_best(c.run_id, c.hall_of_fame_size)
-                    finished = True
-                db.execute(
-                    "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
-                    (c.slot, int(c.finished), c.run_id),
-                )
-            unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
-            made = unfinished is None and self._make_hall_of_fame()
+            finished = bool(ended)
+            # Every run can have ended only if one ended here (or, with no chunks, before).
+            made = False
+            if finished or not chunks:
+                unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
+                made = unfinished is None and self._make_hall_of_fame()
         except BaseException:
             db.rollback()  # back to the last commit: whole chunks only
             self._rows = 0
@@ -365,8 +390,17 @@ class Store:
         keys = ("entry_id", "run_id", "score", "evaluations", "adopted_at", "ended_by", "genome")
         entries = [dict(zip(keys, row, strict=True)) for row in cur.fetchall()]
         for e in entries:
-            e["genome"] = json.loads(e["genome"])
+            e["genome"] = self.genome(e["genome"], e["entry_id"])
         return entries
+
+    def genome(self, value: bytes | str, entry_id: int) -> list[Any]:
+        """A hall-of-fame entry's stored genome, decoded (a clear error if it is damaged)."""
+        try:
+            return decode_genome(value)
+        except (ValueError, TypeError) as error:
+            raise EmbevoError(
+                f"{self.path}: the genome of hall-of-fame entry {entry_id} is not readable ({error})"
+            ) from None
 
     def hall_of_fame_ids(self, algorithm: str, *, top: int | None = None) -> list[int]:
         """The entry ids of `hall_of_fame(algorithm, top=top)`, in its order (reads no genome)."""
@@ -438,22 +472,33 @@ class Store:
         return rows
 
     def table_batches(
-        self, name: str, size: int
+        self, name: str, size: int, *, raw: bool = False
     ) -> tuple[list[str], Iterator[list[tuple[Any, ...]]]]:
-        """Column names and the rows of a table in natural-key order, `size` at a time."""
+        """Column names and the rows of a table in natural-key order, `size` at a time. A
+        genome is given as its JSON text (what every schema version exports), or as stored
+        with `raw` (`decode_genome` reads either)."""
         if name not in NATURAL_KEYS:
             raise EmbevoError(f"unknown table {name!r}")
         cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {NATURAL_KEYS[name]}")
+        columns = [d[0] for d in cur.description]
+        at = columns.index("genome") if "genome" in columns and not raw else None
 
         def batches() -> Iterator[list[tuple[Any, ...]]]:
             while rows := cur.fetchmany(size):
-                yield rows
+                yield rows if at is None else [self._genome_as_text(row, at) for row in rows]
 
-        return [d[0] for d in cur.description], batches()
+        return columns, batches()
+
+    def _genome_as_text(self, row: tuple[Any, ...], at: int) -> tuple[Any, ...]:
+        try:
+            text = genome_text(row[at])
+        except (ValueError, TypeError) as error:
+            raise EmbevoError(
+                f"{self.path}: the genome of hall-of-fame entry {row[0]} is not readable ({error})"
+            ) from None
+        return (*row[:at], text, *row[at + 1 :])
 
     def table(self, name: str) -> tuple[list[str], list[tuple[Any, ...]]]:
-        """Column names and rows of a table, for export."""
-        if name not in NATURAL_KEYS:
-            raise EmbevoError(f"unknown table {name!r}")
-        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {NATURAL_KEYS[name]}")
-        return [d[0] for d in cur.description], cur.fetchall()
+        """Column names and rows of a table, for export (genomes as JSON text)."""
+        columns, batches = self.table_batches(name, 50_000)
+        return columns, [row for rows in batches for row in rows]
