@@ -74,11 +74,14 @@ SlotRow = tuple[int, int, str, float, str, float | None, float, int]
 ClosedEntry = tuple[float, int, int, str, list[float]]
 
 
+_FLOAT = {float}
+
+
 def encode_genome(genome: Sequence[Any]) -> bytes | str:
     """A genome as the database stores it: its genes' float64 bytes (exact, and some 40x
     cheaper to write than JSON's shortest round-trip text), or JSON text if a gene is not
     a float (an external algorithm's integer genes stay integers)."""
-    if all(isinstance(x, float) for x in genome):
+    if set(map(type, genome)) <= _FLOAT or all(isinstance(x, float) for x in genome):
         return struct.pack(f"<{len(genome)}d", *genome)
     return json.dumps(list(genome))
 
