@@ -59,6 +59,7 @@ class Store:
         self._config = config  # the checked config, once read (or the one it was made with)
         self._committed = time.monotonic()  # when chunks were last committed
         self._rows = 0  # slot rows saved since
+        self._memo: dict[tuple[Any, ...], tuple[tuple[int, int], Any]] = {}  # `_remembered`
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
         if self.path.is_symlink():
@@ -402,17 +403,37 @@ class Store:
                 f"{self.path}: the genome of hall-of-fame entry {entry_id} is not readable ({error})"
             ) from None
 
+    def _remembered(self, key: tuple[Any, ...], read: Any) -> Any:
+        """`read()`, or what it gave last time if the database has not changed since: no
+        row changed through this connection (`total_changes`) and no other connection
+        committed (`PRAGMA data_version`). A report asks for the same validation and
+        hall-of-fame ids several times; each query costs milliseconds on a large hall.
+        Inside a transaction (which may yet be rolled back) it always reads."""
+        if self.db.in_transaction:
+            return read()
+        stamp = (self.db.total_changes, self.db.execute("PRAGMA data_version").fetchone()[0])
+        held = self._memo.get(key)
+        if held is not None and held[0] == stamp:
+            return held[1]
+        value = read()
+        self._memo[key] = (stamp, value)
+        return value
+
     def hall_of_fame_ids(self, algorithm: str, *, top: int | None = None) -> list[int]:
         """The entry ids of `hall_of_fame(algorithm, top=top)`, in its order (reads no genome)."""
         limit = -1 if not top else int(top)
-        return [
-            row[0]
-            for row in self.db.execute(
-                "SELECT h.entry_id FROM hall_of_fame h JOIN runs r USING (run_id)"
-                " WHERE r.algorithm = ? ORDER BY h.score DESC, h.run_id, h.adopted_at LIMIT ?",
-                (algorithm, limit),
-            )
-        ]
+
+        def read() -> list[int]:
+            return [
+                row[0]
+                for row in self.db.execute(
+                    "SELECT h.entry_id FROM hall_of_fame h JOIN runs r USING (run_id)"
+                    " WHERE r.algorithm = ? ORDER BY h.score DESC, h.run_id, h.adopted_at LIMIT ?",
+                    (algorithm, limit),
+                )
+            ]
+
+        return list(self._remembered(("hall_of_fame_ids", algorithm, limit), read))
 
     def hall_of_fame_size(self, algorithm: str) -> int:
         """How many entries the hall of fame of `algorithm` holds (reads no genome)."""
@@ -460,16 +481,20 @@ class Store:
         the current validation covers. A database from before validations replaced each
         other may hold rows of an earlier, larger `--top`: only the best `top` of the last
         validation are read from it."""
-        rows = self.db.execute(
-            "SELECT v.entry_id, AVG(v.fitness) FROM validation v JOIN hall_of_fame h USING (entry_id)"
-            " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY v.entry_id ORDER BY AVG(v.fitness) DESC",
-            (algorithm,),
-        ).fetchall()
-        meta = self.get_meta("validation")
-        if isinstance(meta, dict) and "covers" not in meta and meta.get("top"):
-            covered = set(self.hall_of_fame_ids(algorithm, top=meta["top"]))
-            rows = [row for row in rows if row[0] in covered]
-        return rows
+
+        def read() -> list[tuple[int, float]]:
+            rows = self.db.execute(
+                "SELECT v.entry_id, AVG(v.fitness) FROM validation v JOIN hall_of_fame h USING (entry_id)"
+                " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY v.entry_id ORDER BY AVG(v.fitness) DESC",
+                (algorithm,),
+            ).fetchall()
+            meta = self.get_meta("validation")
+            if isinstance(meta, dict) and "covers" not in meta and meta.get("top"):
+                covered = set(self.hall_of_fame_ids(algorithm, top=meta["top"]))
+                rows = [row for row in rows if row[0] in covered]
+            return rows
+
+        return list(self._remembered(("validation", algorithm), read))
 
     def table_batches(
         self, name: str, size: int, *, raw: bool = False

@@ -191,15 +191,15 @@ def _entries_to_validate(
     `top` and its final champion; in the hall of fame's order."""
     if need["all"]:
         return store.hall_of_fame(label)
-    entries = store.hall_of_fame(label, top=top)
     if not (need["per_run_top"] or need["final"]):
-        return entries
-    wanted = {e["entry_id"] for e in entries}
+        return store.hall_of_fame(label, top=top)
+    every = store.hall_of_fame(label)  # read once: the best `top` are its first (a total order)
+    wanted = {e["entry_id"] for e in (every[:top] if top else every)}
     if need["per_run_top"]:
         wanted |= set(store.hall_of_fame_ids_per_run(label, top=top))
     if need["final"]:
         wanted |= set(store.final_champion_ids(label))
-    return [e for e in store.hall_of_fame(label) if e["entry_id"] in wanted]
+    return [e for e in every if e["entry_id"] in wanted]
 
 
 def validated_ids(store: Store, label: str, top: int) -> list[int]:
