@@ -91,3 +91,29 @@ def test_a_damaged_stored_genome_names_the_file_and_entry(finished):
     db.close()
     with Store(finished) as store, pytest.raises(EmbevoError, match=r"sqlite: .*entry 1 .*bytes"):
         store.hall_of_fame("online")
+
+
+def test_opening_a_whole_database_writes_nothing_and_an_older_one_gains_its_tables(
+    finished, monkeypatch
+):
+    with Store(finished):
+        pass
+    seen = []
+    real = sqlite3.connect
+
+    def traced(*args, **kwargs):
+        db = real(*args, **kwargs)
+        db.set_trace_callback(seen.append)
+        return db
+
+    monkeypatch.setattr(sqlite3, "connect", traced)
+    with Store(finished):
+        pass
+    monkeypatch.undo()
+    assert not [q for q in seen if q.startswith(("CREATE", "INSERT", "BEGIN"))]
+    db = sqlite3.connect(finished / "results.sqlite")
+    with db:
+        db.execute("DROP TABLE lineage")  # as a database from before swarms
+    db.close()
+    with Store(finished) as store:
+        assert store.lineage_rows(1) == []

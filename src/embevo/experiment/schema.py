@@ -4,6 +4,7 @@ registered (`embevo.experiment.store.Store` reads and writes it)."""
 from __future__ import annotations
 
 import json
+import re
 import sqlite3
 import struct
 from collections.abc import Iterable, Sequence
@@ -104,15 +105,26 @@ def genome_text(value: bytes | str) -> str:
     return value if isinstance(value, str) else json.dumps(decode_genome(value))
 
 
-def create_schema(db: sqlite3.Connection, *, wal: bool) -> None:
-    """The tables (those missing: an older database gains the new ones). A new database
-    records its `schema_version` in `meta`; an older one has none (version 1)."""
+# The tables and indexes SCHEMA makes.
+SCHEMA_OBJECTS = frozenset(re.findall(r"CREATE (?:TABLE|INDEX) IF NOT EXISTS (\w+)", SCHEMA))
+
+
+def create_schema(db: sqlite3.Connection, *, wal: bool, existing: Iterable[str] = ()) -> None:
+    """The tables (those missing: an older database gains the new ones; none is made, and
+    no transaction is written, when `existing`, the names already in the database, holds
+    them all). A new database records its `schema_version` in `meta`; an older one has
+    none (version 1)."""
+    if wal:
+        db.execute("PRAGMA synchronous=NORMAL")
+    if set(existing) >= SCHEMA_OBJECTS:
+        if wal:
+            db.execute("PRAGMA journal_mode=WAL")
+        return
     new = not db.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchone()
     if new:
         db.execute("PRAGMA auto_vacuum = INCREMENTAL")  # a new database: before any table
     if wal:
         db.execute("PRAGMA journal_mode=WAL")
-        db.execute("PRAGMA synchronous=NORMAL")
     with db:
         db.executescript(SCHEMA)
         if new:

@@ -84,7 +84,7 @@ class Store:
             # Another program's database is read, never changed: it just holds no experiment.
             self.foreign = bool(tables) and "meta" not in tables
             if not self.foreign:
-                create_schema(self.db, wal=True)
+                create_schema(self.db, wal=True, existing=tables)
                 self._check_version()
         except sqlite3.DatabaseError as error:
             self.release_lock()
