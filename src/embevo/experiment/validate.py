@@ -127,10 +127,11 @@ def _rows(
         noise_seeds=seeds,
         brain=runner_brain(config),
     )
+    names = list(arena.pose_names)
     return [
-        (e["entry_id"], name, float(fitness[i, j]))
-        for i, e in enumerate(entries)
-        for j, name in enumerate(arena.pose_names)
+        (e["entry_id"], name, value)
+        for e, values in zip(entries, fitness.tolist(), strict=True)
+        for name, value in zip(names, values, strict=True)
     ]
 
 
