@@ -20,7 +20,17 @@ from typing import Any
 
 from embevo.errors import EmbevoError
 from embevo.experiment.lock import FolderLock
-from embevo.experiment.schema import DB_NAME, NATURAL_KEYS, RUN_COLUMNS, SlotRow, create_schema
+from embevo.experiment.schema import (
+    DB_NAME,
+    NATURAL_KEYS,
+    RUN_COLUMNS,
+    SCHEMA_VERSION,
+    SlotRow,
+    create_schema,
+    decode_genome,
+    encode_genome,
+    genome_text,
+)
 
 # The chunks of a run are committed together (`Store.save_progress`): once they hold this
 # many slot rows, or this many seconds after the last commit.
@@ -49,6 +59,7 @@ class Store:
         self._config = config  # the checked config, once read (or the one it was made with)
         self._committed = time.monotonic()  # when chunks were last committed
         self._rows = 0  # slot rows saved since
+        self._memo: dict[tuple[Any, ...], tuple[tuple[int, int], Any]] = {}  # `_remembered`
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
         if self.path.is_symlink():
@@ -73,10 +84,24 @@ class Store:
             # Another program's database is read, never changed: it just holds no experiment.
             self.foreign = bool(tables) and "meta" not in tables
             if not self.foreign:
-                create_schema(self.db, wal=True)
+                create_schema(self.db, wal=True, existing=tables)
+                self._check_version()
         except sqlite3.DatabaseError as error:
             self.release_lock()
             raise EmbevoError(f"{self.path}: not a readable embevo database ({error})") from None
+
+    def _check_version(self) -> None:
+        """Refuse a database of a newer schema than this embevo reads (one line, what to do)."""
+        row = self.db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        text = "1" if row is None else str(row[0])
+        if text.isdigit() and 1 <= int(text) <= SCHEMA_VERSION:
+            return
+        self.db.close()
+        self.release_lock()
+        raise EmbevoError(
+            f"{self.path}: its schema_version is {text[:20]!r}, but this embevo reads versions"
+            f" 1 to {SCHEMA_VERSION}: read it with the newer embevo that made it, or upgrade"
+        )
 
     def __enter__(self) -> Store:
         return self
@@ -239,7 +264,7 @@ class Store:
                         e["evaluations"],
                         e["adopted_at"],
                         e["ended_by"],
-                        json.dumps(e["genome"]),
+                        encode_genome(e["genome"]),
                     )
                     for e in hall_of_fame
                 ],
@@ -264,38 +289,39 @@ class Store:
         of fame and `close()` commit at once."""
         db = self.db
         state_bytes = 0
-        finished = False
         chunks = list(chunks)
         try:  # each table's rows of every chunk in one statement
             slot_rows = chain.from_iterable(c.slot_rows for c in chunks)
             db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", slot_rows)
             self._rows += sum(len(c.slot_rows) for c in chunks)
-            lineage = chain.from_iterable(c.lineage_rows for c in chunks)
-            db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage)
+            if any(c.lineage_rows for c in chunks):
+                lineage = chain.from_iterable(c.lineage_rows for c in chunks)
+                db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage)
+            closed = [
+                (c.run_id, s, n, a, e, encode_genome(g))
+                for c in chunks
+                for s, n, a, e, g in c.closed
+            ]
+            if closed:
+                db.executemany("INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)", closed)
+            checkpoints = [
+                (c.run_id, c.slot, json.dumps(c.state), json.dumps(c.pose)) for c in chunks
+            ]
+            state_bytes = sum(len(state) + len(pose) for _, _, state, pose in checkpoints)
+            db.executemany("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)", checkpoints)
+            ended = [c for c in chunks if c.finished]
+            for c in ended:
+                self._keep_best(c.run_id, c.hall_of_fame_size)
             db.executemany(
-                "INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)",
-                [
-                    (c.run_id, s, n, a, e, json.dumps(g))
-                    for c in chunks
-                    for s, n, a, e, g in c.closed
-                ],
+                "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
+                [(c.slot, int(c.finished), c.run_id) for c in chunks],
             )
-            for c in chunks:
-                state, pose = json.dumps(c.state), json.dumps(c.pose)
-                state_bytes += len(state) + len(pose)
-                db.execute(
-                    "INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)",
-                    (c.run_id, c.slot, state, pose),
-                )
-                if c.finished:
-                    self._keep_best(c.run_id, c.hall_of_fame_size)
-                    finished = True
-                db.execute(
-                    "UPDATE runs SET slots_done = ?, finished = ? WHERE run_id = ?",
-                    (c.slot, int(c.finished), c.run_id),
-                )
-            unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
-            made = unfinished is None and self._make_hall_of_fame()
+            finished = bool(ended)
+            # Every run can have ended only if one ended here (or, with no chunks, before).
+            made = False
+            if finished or not chunks:
+                unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
+                made = unfinished is None and self._make_hall_of_fame()
         except BaseException:
             db.rollback()  # back to the last commit: whole chunks only
             self._rows = 0
@@ -365,20 +391,49 @@ class Store:
         keys = ("entry_id", "run_id", "score", "evaluations", "adopted_at", "ended_by", "genome")
         entries = [dict(zip(keys, row, strict=True)) for row in cur.fetchall()]
         for e in entries:
-            e["genome"] = json.loads(e["genome"])
+            e["genome"] = self.genome(e["genome"], e["entry_id"])
         return entries
+
+    def genome(self, value: bytes | str, entry_id: int) -> list[Any]:
+        """A hall-of-fame entry's stored genome, decoded (a clear error if it is damaged)."""
+        try:
+            return decode_genome(value)
+        except (ValueError, TypeError) as error:
+            raise EmbevoError(
+                f"{self.path}: the genome of hall-of-fame entry {entry_id} is not readable ({error})"
+            ) from None
+
+    def _remembered(self, key: tuple[Any, ...], read: Any) -> Any:
+        """`read()`, or what it gave last time if the database has not changed since: no
+        row changed through this connection (`total_changes`) and no other connection
+        committed (`PRAGMA data_version`). A report asks for the same validation and
+        hall-of-fame ids several times; each query costs milliseconds on a large hall.
+        Inside a transaction (which may yet be rolled back) it always reads."""
+        if self.db.in_transaction:
+            return read()
+        stamp = (self.db.total_changes, self.db.execute("PRAGMA data_version").fetchone()[0])
+        held = self._memo.get(key)
+        if held is not None and held[0] == stamp:
+            return held[1]
+        value = read()
+        self._memo[key] = (stamp, value)
+        return value
 
     def hall_of_fame_ids(self, algorithm: str, *, top: int | None = None) -> list[int]:
         """The entry ids of `hall_of_fame(algorithm, top=top)`, in its order (reads no genome)."""
         limit = -1 if not top else int(top)
-        return [
-            row[0]
-            for row in self.db.execute(
-                "SELECT h.entry_id FROM hall_of_fame h JOIN runs r USING (run_id)"
-                " WHERE r.algorithm = ? ORDER BY h.score DESC, h.run_id, h.adopted_at LIMIT ?",
-                (algorithm, limit),
-            )
-        ]
+
+        def read() -> list[int]:
+            return [
+                row[0]
+                for row in self.db.execute(
+                    "SELECT h.entry_id FROM hall_of_fame h JOIN runs r USING (run_id)"
+                    " WHERE r.algorithm = ? ORDER BY h.score DESC, h.run_id, h.adopted_at LIMIT ?",
+                    (algorithm, limit),
+                )
+            ]
+
+        return list(self._remembered(("hall_of_fame_ids", algorithm, limit), read))
 
     def hall_of_fame_size(self, algorithm: str) -> int:
         """How many entries the hall of fame of `algorithm` holds (reads no genome)."""
@@ -426,34 +481,49 @@ class Store:
         the current validation covers. A database from before validations replaced each
         other may hold rows of an earlier, larger `--top`: only the best `top` of the last
         validation are read from it."""
-        rows = self.db.execute(
-            "SELECT v.entry_id, AVG(v.fitness) FROM validation v JOIN hall_of_fame h USING (entry_id)"
-            " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY v.entry_id ORDER BY AVG(v.fitness) DESC",
-            (algorithm,),
-        ).fetchall()
-        meta = self.get_meta("validation")
-        if isinstance(meta, dict) and "covers" not in meta and meta.get("top"):
-            covered = set(self.hall_of_fame_ids(algorithm, top=meta["top"]))
-            rows = [row for row in rows if row[0] in covered]
-        return rows
+
+        def read() -> list[tuple[int, float]]:
+            rows = self.db.execute(
+                "SELECT v.entry_id, AVG(v.fitness) FROM validation v JOIN hall_of_fame h USING (entry_id)"
+                " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY v.entry_id ORDER BY AVG(v.fitness) DESC",
+                (algorithm,),
+            ).fetchall()
+            meta = self.get_meta("validation")
+            if isinstance(meta, dict) and "covers" not in meta and meta.get("top"):
+                covered = set(self.hall_of_fame_ids(algorithm, top=meta["top"]))
+                rows = [row for row in rows if row[0] in covered]
+            return rows
+
+        return list(self._remembered(("validation", algorithm), read))
 
     def table_batches(
-        self, name: str, size: int
+        self, name: str, size: int, *, raw: bool = False
     ) -> tuple[list[str], Iterator[list[tuple[Any, ...]]]]:
-        """Column names and the rows of a table in natural-key order, `size` at a time."""
+        """Column names and the rows of a table in natural-key order, `size` at a time. A
+        genome is given as its JSON text (what every schema version exports), or as stored
+        with `raw` (`decode_genome` reads either)."""
         if name not in NATURAL_KEYS:
             raise EmbevoError(f"unknown table {name!r}")
         cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {NATURAL_KEYS[name]}")
+        columns = [d[0] for d in cur.description]
+        at = columns.index("genome") if "genome" in columns and not raw else None
 
         def batches() -> Iterator[list[tuple[Any, ...]]]:
             while rows := cur.fetchmany(size):
-                yield rows
+                yield rows if at is None else [self._genome_as_text(row, at) for row in rows]
 
-        return [d[0] for d in cur.description], batches()
+        return columns, batches()
+
+    def _genome_as_text(self, row: tuple[Any, ...], at: int) -> tuple[Any, ...]:
+        try:
+            text = genome_text(row[at])
+        except (ValueError, TypeError) as error:
+            raise EmbevoError(
+                f"{self.path}: the genome of hall-of-fame entry {row[0]} is not readable ({error})"
+            ) from None
+        return (*row[:at], text, *row[at + 1 :])
 
     def table(self, name: str) -> tuple[list[str], list[tuple[Any, ...]]]:
-        """Column names and rows of a table, for export."""
-        if name not in NATURAL_KEYS:
-            raise EmbevoError(f"unknown table {name!r}")
-        cur = self.db.execute(f"SELECT * FROM {name} ORDER BY {NATURAL_KEYS[name]}")
-        return [d[0] for d in cur.description], cur.fetchall()
+        """Column names and rows of a table, for export (genomes as JSON text)."""
+        columns, batches = self.table_batches(name, 50_000)
+        return columns, [row for rows in batches for row in rows]
