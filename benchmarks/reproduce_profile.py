@@ -76,7 +76,7 @@ def category(frame) -> str:
         "/matplotlib/" in n or n.endswith(FIGURES) or n.endswith("/sim/render.py") for n in files
     ):
         return "figures"
-    line = linecache.getline(leaf.co_filename, frame.f_lineno)
+    line = linecache.getline(leaf.co_filename, frame.f_lineno or 0)  # None mid-call
     if leaf.co_filename.endswith("/experiment/store.py") or any(s in line for s in SQL):
         return "database"
     if any("/embevo/core/" in n or "/embevo/experiment/" in n for n in files):

@@ -241,16 +241,22 @@ def experiment_figure(store: Any, folder: Path) -> Path | None:
     )
 
 
-def seeds_figure(folders: dict[int, Path], path: Path) -> Path | None:
-    """`learning-curves.png` across the seeds of a reproduce folder (seed -> experiment)."""
+def seeds_figure(
+    folders: dict[int, Path], path: Path, *, known: dict[int, dict[str, Curves]] | None = None
+) -> Path | None:
+    """`learning-curves.png` across the seeds of a reproduce folder (seed -> experiment);
+    `known`: the curves of seeds already read (as each seed ended), not read again."""
     from embevo.experiment.store import Store
 
     per_seed: dict[int, dict[str, Curves]] = {}
     config = None
     for seed, folder in folders.items():
+        if known is not None and seed in known and config is not None:
+            per_seed[seed] = known[seed]
+            continue
         with Store(folder) as store:
             config = store.config()
-            per_seed[seed] = experiment_curves(store)
+            per_seed[seed] = known[seed] if known and seed in known else experiment_curves(store)
     if config is None:
         return None
     return learning_curves_figure(config, per_seed, path)

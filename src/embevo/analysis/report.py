@@ -539,6 +539,38 @@ def judge_plan(
     )
 
 
+class SeedDrafts:
+    """What a reproduce's report takes from one seed alone, made as each seed ends while
+    the workers run the others (`seed_ended`): the first seed's figures and every seed's
+    learning curves. `write_reproduce_report` then draws only what needs every seed; the
+    files are the same as when it draws everything at the end."""
+
+    def __init__(self, folder: Path, plan: dict[str, Any]) -> None:
+        self.folder = folder
+        self.first_seed = plan["seeds"][0]
+        self.first_figures: list[Path] | None = None
+        self.curves: dict[int, dict[str, Any]] = {}
+
+    def seed_ended(self, seed: int) -> None:
+        """Draw what seed `seed`'s finished experiment alone decides (once per seed). Its
+        summary is brought up to date first (`current_summary`: a seed validated again
+        since is summarised anew), so that what is drawn is what the report reports."""
+        from embevo.analysis.learning_curves import experiment_curves
+        from embevo.analysis.plots import all_figures
+        from embevo.analysis.summary import summarise
+        from embevo.experiment.sweep import current_summary
+
+        if seed in self.curves:
+            return
+        where = self.folder / f"seed-{seed}"
+        if current_summary(where, summarise) is None:
+            return
+        with Store(where) as store:
+            if seed == self.first_seed:
+                self.first_figures = all_figures(store, self.folder)
+            self.curves[seed] = experiment_curves(store)
+
+
 def write_reproduce_report(
     folder: Path,
     plan: dict[str, Any],
@@ -547,9 +579,11 @@ def write_reproduce_report(
     wall_seconds: float | None = None,
     started: float | None = None,
     sequential: dict[str, Any] | None = None,
+    drafts: SeedDrafts | None = None,
 ) -> dict[str, Any]:
     """Judge the claims over the finished seeds of a reproduce folder, draw the figures
-    (the first seed's and the two across seeds) and write `report.json` and `report.md`."""
+    (the first seed's and the two across seeds) and write `report.json` and `report.md`;
+    `drafts`: what was drawn as the seeds ended (the rest is drawn here)."""
     from embevo.analysis import claim_figures
     from embevo.analysis.plots import all_figures
 
@@ -576,12 +610,16 @@ def write_reproduce_report(
             plan_pair(plan),
         ),
     ]
-    with Store(folder / f"seed-{seeds[0]}") as store:
-        figures += all_figures(store, folder)
+    if drafts is not None and drafts.first_figures is not None and drafts.first_seed == seeds[0]:
+        figures += drafts.first_figures
+    else:
+        with Store(folder / f"seed-{seeds[0]}") as store:
+            figures += all_figures(store, folder)
     from embevo.analysis.learning_curves import seeds_figure
 
     across = {seed: folder / f"seed-{seed}" for seed in seeds}
-    figures.append(seeds_figure(across, folder / "learning-curves-seeds.png"))
+    known = drafts.curves if drafts is not None else None
+    figures.append(seeds_figure(across, folder / "learning-curves-seeds.png", known=known))
     if started is not None:  # the wall time of the whole command, figures included
         import time
 

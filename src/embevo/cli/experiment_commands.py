@@ -366,7 +366,7 @@ MAX_AUTO_SEEDS = 60
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from embevo.analysis.claims import DEFAULT_MARGIN
-    from embevo.analysis.report import write_reproduce_report
+    from embevo.analysis.report import SeedDrafts, write_reproduce_report
     from embevo.analysis.summary import summarise
     from embevo.cli.set_runs import run_set
     from embevo.experiment import sweep as sets
@@ -416,15 +416,25 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             plan["auto"] = {"batch": min(n, cap), "max_seeds": cap}
         _estimate(args, sets.check_plan(folder, plan), "this reproduce")
         sets.write_plan(folder, plan)
-    if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
-        import threading
+    if len(plan["seeds"]) < args.jobs:  # the workers share one seed's runs: meanwhile
+        import threading  # this process loads what the report needs
 
         threading.Thread(target=_load_report_modules, daemon=True).start()
+    # Each seed's own figures are drawn here as the seed ends, while the workers run the
+    # others (with fewer seeds, the imports above): the end draws only what needs them all.
+    drafts = SeedDrafts(folder, plan)
     sequential = None
     resumable("reproduce", folder)
     with stoppable("reproduce", folder):
         while True:
-            run_set(folder, plan, jobs=args.jobs, backend=args.backend, quiet=args.quiet)
+            run_set(
+                folder,
+                plan,
+                jobs=args.jobs,
+                backend=args.backend,
+                quiet=args.quiet,
+                on_ended=lambda task: drafts.seed_ended(task.seed),
+            )
             summaries = dict(sets.finished_summaries(folder, plan, summarise))[0]
             if "auto" not in plan:
                 break
@@ -435,7 +445,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             sets.write_json(folder / sets.PLAN, plan)
             _say(args, f"undecided at {len(summaries)} seeds: going on to {more}")
         report = write_reproduce_report(
-            folder, plan, summaries, started=start, sequential=sequential
+            folder, plan, summaries, started=start, sequential=sequential, drafts=drafts
         )
     if not args.quiet:
         _print_verdicts(folder, report)

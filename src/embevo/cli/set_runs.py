@@ -3,13 +3,14 @@ with the progress of cells and slots on a terminal."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from embevo.analysis.summary import summarise
 from embevo.cli.progress import SetProgress
 from embevo.experiment.lock import FolderLock
-from embevo.experiment.sweep import Summarise, run_tasks, tasks_of
+from embevo.experiment.sweep import Summarise, Task, run_tasks, tasks_of
 
 
 def run_set(
@@ -20,13 +21,18 @@ def run_set(
     backend: str,
     quiet: bool,
     summarise: Summarise = summarise,
+    on_ended: Callable[[Task], None] | None = None,
 ) -> None:
     """Run every experiment of the plan in `folder` to its summary, showing the progress
     of cells (a cell ends with its last seed) and of slots. The set's folder is locked
-    meanwhile: a second `--resume` is refused, naming the command that goes on."""
+    meanwhile: a second `--resume` is refused, naming the command that goes on.
+    `on_ended(task)` hears of each experiment as it ends (or as found ended), in this
+    process, while the workers go on with the others."""
     lock = FolderLock(folder, resume=f"embevo {plan['kind']} --resume {folder}")
     try:
-        _run_set(folder, plan, summarise, jobs=jobs, backend=backend, quiet=quiet)
+        _run_set(
+            folder, plan, summarise, jobs=jobs, backend=backend, quiet=quiet, on_ended=on_ended
+        )
     finally:
         lock.release()
 
@@ -39,6 +45,7 @@ def _run_set(
     jobs: int,
     backend: str,
     quiet: bool,
+    on_ended: Callable[[Task], None] | None = None,
 ) -> None:
     tasks = tasks_of(folder, plan)
     by_seed = len(plan["cells"]) == 1  # reproduce: count the seeds instead of the one cell
@@ -60,5 +67,7 @@ def _run_set(
             else:
                 ended = sum(1 for n in seeds_left.values() if n == 0)
             progress.update(cells=ended)
+            if on_ended is not None:
+                on_ended(tasks[i])
     finally:
         progress.close()
