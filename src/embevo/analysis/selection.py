@@ -95,40 +95,45 @@ def selected(runs: Runs, rule: str, counts: np.ndarray, top: int) -> tuple[np.nd
         cutoff = np.minimum(total, top) if top else total
     else:
         cutoff = np.maximum(np.ceil(rule_fraction(rule) * total - 1e-9), 1).astype(np.int64)
-    # Only the entries some resample keeps a weight of (the best-scored, up to the furthest
-    # cutoff) are weighed: the others weigh 0 in every row, and an entry of no weight
-    # changes no median nor A12.
-    reach = _reach(runs, counts, cutoff)
+    # Walking the entries best score first, a row keeps each entry's whole weight (its
+    # run's count) until the entry where its weight so far reaches the cutoff (`stop`),
+    # which keeps what the cutoff leaves; the entries after it weigh 0. Only the entries
+    # some row keeps a weight of (up to the furthest stop) are weighed: an entry of no
+    # weight changes no median nor A12.
+    stop, left = _stops(runs, counts, cutoff)
+    reach = min(int(stop.max()) + 1, len(runs.run_of)) if len(stop) else 0
     keep = keep[keep < reach]
-    w = counts[:, runs.run_of[:reach]]
-    # the weight an entry keeps: what the cutoff leaves after the better-scored ones
-    before = np.cumsum(w, axis=1, dtype=np.int32)
-    np.subtract(cutoff[:, None].astype(np.int32), before, out=before)
-    before += w  # cutoff - (weight before this entry)
-    np.clip(before, 0, w, out=before)
-    return runs.value[keep], before[:, keep]
+    weights = counts[:, runs.run_of[keep]]
+    weights[keep[None, :] > stop[:, None]] = 0
+    column = np.full(len(runs.run_of) + 1, -1)  # each weighed entry's column (-1: none)
+    column[keep] = np.arange(len(keep))
+    rows = np.flatnonzero(column[stop] >= 0)
+    weights[rows, column[stop[rows]]] = left[rows]
+    return runs.value[keep], weights
 
 
-def _reach(runs: Runs, counts: np.ndarray, cutoff: np.ndarray) -> int:
-    """How many of the best-scored entries it takes, in the row that takes the most, for
-    their weight (each its run's count) to reach the row's cutoff (all, if it never does)."""
+def _stops(runs: Runs, counts: np.ndarray, cutoff: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row, (the first of the best-scored entries whose weight so far (each its run's
+    count) reaches the row's cutoff, the number of entries if none does; the weight that
+    entry keeps: the cutoff less the weight of the entries before it)."""
     entries = len(runs.run_of)
     if not entries:
-        return 0
-    # so_far[r, j]: the entries of run r among the best j + 1
-    so_far = np.zeros((runs.n_runs, entries), dtype=np.int64)
-    so_far[runs.run_of, np.arange(entries)] = 1
+        return np.zeros(len(counts), dtype=np.intp), np.zeros(len(counts), dtype=np.int64)
+    # so_far[r, j]: the entries of run r among the best j (j = 0..entries)
+    so_far = np.zeros((runs.n_runs, entries + 1), dtype=np.int64)
+    so_far[runs.run_of, np.arange(1, entries + 1)] = 1
     so_far = np.cumsum(so_far, axis=1)
-    if (counts @ so_far[:, -1] < cutoff).any():
-        return entries
-    # per row, the first j whose weight so far reaches the cutoff: a search of all rows at once
+    never = counts @ so_far[:, -1] < cutoff
+    # a search of all rows at once for the first j whose weight up to it reaches the cutoff
     lo, hi = np.zeros(len(counts), dtype=np.intp), np.full(len(counts), entries - 1)
     while (lo < hi).any():
         mid = (lo + hi) // 2
-        reached = np.einsum("br,rb->b", counts, so_far[:, mid]) >= cutoff
+        reached = np.einsum("br,rb->b", counts, so_far[:, mid + 1]) >= cutoff
         hi = np.where(reached, mid, hi)
         lo = np.where(reached | (lo == hi), lo, mid + 1)
-    return int(lo.max()) + 1
+    stop = np.where(never, entries, lo)
+    left = cutoff - np.einsum("br,rb->b", counts, so_far[:, stop])
+    return stop, left
 
 
 def weighted_median(
