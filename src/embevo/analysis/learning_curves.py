@@ -168,7 +168,7 @@ def learning_curves_figure(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from embevo.analysis.plots import colours
+    from embevo.analysis.plots import _save, colours
     from embevo.experiment.comparison import compared_or_reason
 
     labels = [label for label in config.algorithms if any(label in c for c in per_seed.values())]
@@ -211,10 +211,7 @@ def learning_curves_figure(
     axes[0].set_title(
         (title + "\n" if title else "") + across + "\n" + ", ".join(counts), fontsize=9
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def experiment_curves(store: Any) -> dict[str, Curves]:

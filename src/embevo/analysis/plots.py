@@ -48,9 +48,15 @@ def store_colours(store: Store, labels: list[str]) -> dict[str, str]:
     return colours(labels, compared_or_reason(store.config())[0])
 
 
+# zlib's fastest level: the same pixels as its default (6), a PNG some 10-20% larger,
+# written in a fraction of the time (the encoding was about a tenth of a figure's cost)
+PNG = {"compress_level": 1}
+
+
 def _save(fig: plt.Figure, path: Path) -> Path:
+    """Lay the figure out, write it as a PNG at the figures' resolution and free it."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, pil_kwargs=PNG)
     plt.close(fig)
     return path
 
