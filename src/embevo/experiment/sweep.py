@@ -473,7 +473,10 @@ def _pool_tasks(
         if not ended:  # stopped (Ctrl-C, SIGTERM, an error): the running tasks are stopped
             for process in list((pool._processes or {}).values()):
                 process.terminate()  # their last checkpoint is what a resume goes on from
-        pool.shutdown(wait=True, cancel_futures=True)
+        # Every task ended: the idle workers exit (most of a second of interpreter teardown)
+        # while this process goes on to the report; the executor joins them before this
+        # process exits.
+        pool.shutdown(wait=not ended, cancel_futures=True)
 
 
 def _ray_tasks(
