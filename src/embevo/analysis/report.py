@@ -570,6 +570,10 @@ class SeedDrafts:
                 self.first_figures = all_figures(store, self.folder)
             self.curves[seed] = experiment_curves(store)
 
+    def figures_of(self, seed: int) -> list[Path] | None:
+        """The figures drawn of `seed` alone (None if none were)."""
+        return self.first_figures if seed == self.first_seed else None
+
 
 def write_reproduce_report(
     folder: Path,
@@ -591,14 +595,29 @@ def write_reproduce_report(
         from embevo.errors import EmbevoError
 
         raise EmbevoError(f"{folder}: no seed has finished yet (go on with --resume {folder})")
-    claims = judge_plan(plan, summaries)
+    from concurrent.futures import ThreadPoolExecutor
+
+    from embevo.analysis.learning_curves import seeds_figure
+
+    seeds = [s["seed"] for s in summaries]
+    # The claims' resampling (NumPy, which leaves the interpreter's lock to other threads
+    # in its loops) runs beside the drawing of the figures that do not show them.
+    with ThreadPoolExecutor(1) as judging:
+        judged = judging.submit(judge_plan, plan, summaries)
+        own = drafts.figures_of(seeds[0]) if drafts is not None else None
+        if own is None:
+            with Store(folder / f"seed-{seeds[0]}") as store:
+                own = all_figures(store, folder)
+        across = {seed: folder / f"seed-{seed}" for seed in seeds}
+        known = drafts.curves if drafts is not None else None
+        every_seed = seeds_figure(across, folder / "learning-curves-seeds.png", known=known)
+        claims = judged.result()
     if sequential is not None:
         apply_level(claims, sequential["looks"][-1]["level"])
     partial = len(summaries) < len(plan["seeds"])
     report = build_seeds_report(summaries, claims, wall_seconds=wall_seconds, partial=partial)
     if sequential is not None:
         report["sequential"] = sequential
-    seeds = report["seeds"]
     figures = [
         claim_figures.ratio_figure(
             seeds, claims["larger_hall_of_fame"], folder / "ratio-per-seed.png", plan_pair(plan)
@@ -609,17 +628,9 @@ def write_reproduce_report(
             folder / "validation-effect-forest.png",
             plan_pair(plan),
         ),
+        *own,
+        every_seed,
     ]
-    if drafts is not None and drafts.first_figures is not None and drafts.first_seed == seeds[0]:
-        figures += drafts.first_figures
-    else:
-        with Store(folder / f"seed-{seeds[0]}") as store:
-            figures += all_figures(store, folder)
-    from embevo.analysis.learning_curves import seeds_figure
-
-    across = {seed: folder / f"seed-{seed}" for seed in seeds}
-    known = drafts.curves if drafts is not None else None
-    figures.append(seeds_figure(across, folder / "learning-curves-seeds.png", known=known))
     if started is not None:  # the wall time of the whole command, figures included
         import time
 
