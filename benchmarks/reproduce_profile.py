@@ -5,7 +5,8 @@ Each repeat runs `embevo reproduce --jobs 1` (every seed in one process, one num
 so that the process's CPU is one thread's) in a fresh interpreter, after one warm-up run
 that fills the kernel cache. A sampling thread of that interpreter reads, every
 `--interval` ms, the main thread's CPU clock and its Python stack, and charges the CPU time
-since the last sample to the stack's category, the first that applies:
+since the last sample to the stack's category, the first that applies (every thread
+likewise, each with its own CPU clock):
 
 - imports: an import is running (`importlib._bootstrap` on the stack);
 - kernel loading: numba's own Python code (typing the first call, loading the cached
@@ -25,7 +26,13 @@ The sampler's own CPU is `sampler`; what it did not see (the interpreter's start
 its exit) is `unsampled`: the process's CPU (getrusage) minus the rest. Prints per category the median CPU seconds
 and share over the repeats, the median wall and CPU, the load average and the core count;
 `--jobs 2` costs more CPU than `--jobs 1` by each worker's start-up (benchmarks/reproduce_time.py).
+
+Then the wall-clock view (unless --no-wall): the same reproduce with its default --jobs
+(every core), run as many times right after, its median wall and CPU, the cores it kept
+busy (CPU / wall) and its wall over the kernels' CPU above (what the user waits for, in
+units of the work that has to be done: the machine's speed cancels out).
 Usage: python benchmarks/reproduce_profile.py [--repeats 3] [--quick] [--seeds N] [--top N]
+       [--no-wall]
 """
 
 from __future__ import annotations
@@ -103,23 +110,33 @@ def child(interval: float, argv: list[str], out: str) -> None:
     import time
 
     main_id = threading.get_ident()
-    clock = time.pthread_getcpuclockid(main_id)
     totals = dict.fromkeys(CATEGORIES, 0.0)
     places: dict[str, float] = {}  # "category | innermost embevo function": CPU seconds
     sampler_cpu = [0.0]
     stop = threading.Event()
 
     def sample() -> None:
-        last = time.clock_gettime(clock)
+        # every thread but this one (the report's resampling runs in a thread of its own),
+        # each charged its own CPU clock's time since its last sample
+        me = threading.get_ident()
+        clocks = {main_id: time.pthread_getcpuclockid(main_id)}
+        last = {main_id: time.clock_gettime(clocks[main_id])}
         while not stop.wait(interval):
-            frame = sys._current_frames().get(main_id)
-            now = time.clock_gettime(clock)
-            if frame is not None:
+            for ident, frame in sys._current_frames().items():
+                if ident == me:
+                    continue
+                try:
+                    if ident not in clocks:
+                        clocks[ident] = time.pthread_getcpuclockid(ident)
+                        last[ident] = 0.0  # a new thread: all its CPU so far
+                    now = time.clock_gettime(clocks[ident])
+                except OSError:  # the thread ended meanwhile
+                    continue
                 name = category(frame)
-                totals[name] += now - last
+                totals[name] += now - last[ident]
                 key = f"{name} | {place(frame)}"
-                places[key] = places.get(key, 0.0) + now - last
-            last = now
+                places[key] = places.get(key, 0.0) + now - last[ident]
+                last[ident] = now
         sampler_cpu[0] = time.thread_time()
 
     sampler = threading.Thread(target=sample, daemon=True)
@@ -161,6 +178,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, help="reproduce's --seeds (default its own)")
     parser.add_argument("--interval", type=float, default=2.0, help="ms between samples")
     parser.add_argument("--top", type=int, default=0, help="also list the N costliest places")
+    parser.add_argument("--no-wall", action="store_true", help="skip the wall-clock view")
     parser.add_argument("--child", metavar="OUT", help=argparse.SUPPRESS)
     parser.add_argument("argv", nargs="*", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -191,6 +209,23 @@ def main() -> None:
         spent = {k: statistics.median(r["places"].get(k, 0.0) for r in runs) for k in keys}
         for key in sorted(spent, key=spent.get, reverse=True)[: args.top]:
             print(f"  {spent[key]:6.2f} s  {key}")
+    if not args.no_wall:
+        wall_view(extra, args.repeats, statistics.median(r["totals"]["kernels"] for r in runs))
+
+
+def wall_view(extra: list[str], repeats: int, kernels: float) -> None:
+    """The reproduce with every core: wall, CPU, cores busy, wall over the kernels' CPU."""
+    from reproduce_time import once as timed  # this folder's
+
+    load = os.getloadavg()[0]
+    walls, cpus = zip(*(timed(extra) for _ in range(repeats)), strict=True)
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
+    print(
+        f"with every core: wall median {wall:.2f} s (runs {', '.join(f'{w:.2f}' for w in walls)}), "
+        f"CPU median {cpu:.2f} s, {cpu / wall:.2f} cores busy, "
+        f"wall / kernels' CPU {wall / kernels if kernels else float('nan'):.1f}, "
+        f"load {load:.1f} -> {os.getloadavg()[0]:.1f}"
+    )
 
 
 if __name__ == "__main__":
