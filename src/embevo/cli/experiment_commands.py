@@ -416,12 +416,12 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             plan["auto"] = {"batch": min(n, cap), "max_seeds": cap}
         _estimate(args, sets.check_plan(folder, plan), "this reproduce")
         sets.write_plan(folder, plan)
-    if len(plan["seeds"]) < args.jobs:  # the workers share one seed's runs: meanwhile
-        import threading  # this process loads what the report needs
+    if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
+        import threading
 
         threading.Thread(target=_load_report_modules, daemon=True).start()
     # Each seed's own figures are drawn here as the seed ends, while the workers run the
-    # others (with fewer seeds, the imports above): the end draws only what needs them all.
+    # others: the end draws only what needs every seed.
     drafts = SeedDrafts(folder, plan)
     sequential = None
     resumable("reproduce", folder)
