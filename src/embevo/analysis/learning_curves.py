@@ -168,7 +168,7 @@ def learning_curves_figure(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from embevo.analysis.plots import colours
+    from embevo.analysis.plots import _save, colours
     from embevo.experiment.comparison import compared_or_reason
 
     labels = [label for label in config.algorithms if any(label in c for c in per_seed.values())]
@@ -211,10 +211,7 @@ def learning_curves_figure(
     axes[0].set_title(
         (title + "\n" if title else "") + across + "\n" + ", ".join(counts), fontsize=9
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def experiment_curves(store: Any) -> dict[str, Curves]:
@@ -241,16 +238,22 @@ def experiment_figure(store: Any, folder: Path) -> Path | None:
     )
 
 
-def seeds_figure(folders: dict[int, Path], path: Path) -> Path | None:
-    """`learning-curves.png` across the seeds of a reproduce folder (seed -> experiment)."""
+def seeds_figure(
+    folders: dict[int, Path], path: Path, *, known: dict[int, dict[str, Curves]] | None = None
+) -> Path | None:
+    """`learning-curves.png` across the seeds of a reproduce folder (seed -> experiment);
+    `known`: the curves of seeds already read (as each seed ended), not read again."""
     from embevo.experiment.store import Store
 
     per_seed: dict[int, dict[str, Curves]] = {}
     config = None
     for seed, folder in folders.items():
+        if known is not None and seed in known and config is not None:
+            per_seed[seed] = known[seed]
+            continue
         with Store(folder) as store:
             config = store.config()
-            per_seed[seed] = experiment_curves(store)
+            per_seed[seed] = known[seed] if known and seed in known else experiment_curves(store)
     if config is None:
         return None
     return learning_curves_figure(config, per_seed, path)

@@ -539,6 +539,42 @@ def judge_plan(
     )
 
 
+class SeedDrafts:
+    """What a reproduce's report takes from one seed alone, made as each seed ends while
+    the workers run the others (`seed_ended`): the first seed's figures and every seed's
+    learning curves. `write_reproduce_report` then draws only what needs every seed; the
+    files are the same as when it draws everything at the end."""
+
+    def __init__(self, folder: Path, plan: dict[str, Any]) -> None:
+        self.folder = folder
+        self.first_seed = plan["seeds"][0]
+        self.first_figures: list[Path] | None = None
+        self.curves: dict[int, dict[str, Any]] = {}
+
+    def seed_ended(self, seed: int) -> None:
+        """Draw what seed `seed`'s finished experiment alone decides (once per seed). Its
+        summary is brought up to date first (`current_summary`: a seed validated again
+        since is summarised anew), so that what is drawn is what the report reports."""
+        from embevo.analysis.learning_curves import experiment_curves
+        from embevo.analysis.plots import all_figures
+        from embevo.analysis.summary import summarise
+        from embevo.experiment.sweep import current_summary
+
+        if seed in self.curves:
+            return
+        where = self.folder / f"seed-{seed}"
+        if current_summary(where, summarise) is None:
+            return
+        with Store(where) as store:
+            if seed == self.first_seed:
+                self.first_figures = all_figures(store, self.folder)
+            self.curves[seed] = experiment_curves(store)
+
+    def figures_of(self, seed: int) -> list[Path] | None:
+        """The figures drawn of `seed` alone (None if none were)."""
+        return self.first_figures if seed == self.first_seed else None
+
+
 def write_reproduce_report(
     folder: Path,
     plan: dict[str, Any],
@@ -547,9 +583,11 @@ def write_reproduce_report(
     wall_seconds: float | None = None,
     started: float | None = None,
     sequential: dict[str, Any] | None = None,
+    drafts: SeedDrafts | None = None,
 ) -> dict[str, Any]:
     """Judge the claims over the finished seeds of a reproduce folder, draw the figures
-    (the first seed's and the two across seeds) and write `report.json` and `report.md`."""
+    (the first seed's and the two across seeds) and write `report.json` and `report.md`;
+    `drafts`: what was drawn as the seeds ended (the rest is drawn here)."""
     from embevo.analysis import claim_figures
     from embevo.analysis.plots import all_figures
 
@@ -557,14 +595,29 @@ def write_reproduce_report(
         from embevo.errors import EmbevoError
 
         raise EmbevoError(f"{folder}: no seed has finished yet (go on with --resume {folder})")
-    claims = judge_plan(plan, summaries)
+    from concurrent.futures import ThreadPoolExecutor
+
+    from embevo.analysis.learning_curves import seeds_figure
+
+    seeds = [s["seed"] for s in summaries]
+    # The claims' resampling (NumPy, which leaves the interpreter's lock to other threads
+    # in its loops) runs beside the drawing of the figures that do not show them.
+    with ThreadPoolExecutor(1) as judging:
+        judged = judging.submit(judge_plan, plan, summaries)
+        own = drafts.figures_of(seeds[0]) if drafts is not None else None
+        if own is None:
+            with Store(folder / f"seed-{seeds[0]}") as store:
+                own = all_figures(store, folder)
+        across = {seed: folder / f"seed-{seed}" for seed in seeds}
+        known = drafts.curves if drafts is not None else None
+        every_seed = seeds_figure(across, folder / "learning-curves-seeds.png", known=known)
+        claims = judged.result()
     if sequential is not None:
         apply_level(claims, sequential["looks"][-1]["level"])
     partial = len(summaries) < len(plan["seeds"])
     report = build_seeds_report(summaries, claims, wall_seconds=wall_seconds, partial=partial)
     if sequential is not None:
         report["sequential"] = sequential
-    seeds = report["seeds"]
     figures = [
         claim_figures.ratio_figure(
             seeds, claims["larger_hall_of_fame"], folder / "ratio-per-seed.png", plan_pair(plan)
@@ -575,13 +628,9 @@ def write_reproduce_report(
             folder / "validation-effect-forest.png",
             plan_pair(plan),
         ),
+        *own,
+        every_seed,
     ]
-    with Store(folder / f"seed-{seeds[0]}") as store:
-        figures += all_figures(store, folder)
-    from embevo.analysis.learning_curves import seeds_figure
-
-    across = {seed: folder / f"seed-{seed}" for seed in seeds}
-    figures.append(seeds_figure(across, folder / "learning-curves-seeds.png"))
     if started is not None:  # the wall time of the whole command, figures included
         import time
 
