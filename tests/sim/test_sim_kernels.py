@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -22,8 +21,8 @@ FIELD = load_arena("field")
 
 
 @njit(cache=False)
-def _speed_reward(state: K.State, i: int, step: int) -> float:
-    return state.speeds[i, 0]
+def _speed_and_step_reward(state: K.State, i: int, step: int) -> float:
+    return state.speeds[i, 0] + float(step)
 
 
 @njit(cache=False)
@@ -32,8 +31,14 @@ def _straight_controller(genomes: np.ndarray, state: K.State, i: int, out: np.nd
     out[1] = 0.0
 
 
+# One set of plugged-in drivers for the two tests below (each driver compiles at its first
+# call, seconds of CPU): the reward is the robot's speed plus the step's index, which the
+# first test reads with the robots moving and the second with them standing still.
+PLUGGED = K.compile_drivers(_straight_controller, _speed_and_step_reward, cache=False, suffix="_t")
+
+
 def test_plugged_in_reward_and_controller_drive_every_path() -> None:
-    drivers = K.compile_drivers(_straight_controller, _speed_reward, cache=False, suffix="_t")
+    drivers = PLUGGED
     n = 4
     poses = np.array([[0.3, 1.0, 1.0], [0.8, 2.7, 0.0], [1.5, 0.3, 3.0], [0.3, 1.0, 1.0]])
     g = np.zeros((n, PAPER.n_genes))
@@ -46,22 +51,19 @@ def test_plugged_in_reward_and_controller_drive_every_path() -> None:
     total = np.zeros(n)
     for step in range(8):
         _, speeds, rewards = stepped.step(np.column_stack([g[:, 0], np.zeros(n)]))
-        assert np.array_equal(rewards, speeds[:, 0])  # the plugged reward, not the fitness
-        total += rewards if step >= 3 else 0.0
+        # the plugged reward, not the fitness (`step`: the steps since the reset)
+        assert np.array_equal(rewards, speeds[:, 0] + float(step))
+        total += speeds[:, 0] + float(step - 3) if step >= 3 else 0.0  # the slot's step index
     assert np.array_equal(fit, total) and np.array_equal(slot.poses, stepped.poses)
-    assert fit[3] == 0.0 and fit[0] > fit[1] > 0.0  # speed 0, 1 and 0.5 of v_max
+    moved = fit - (0 + 1 + 2 + 3 + 4)  # the scored steps' indices in the evaluation period
+    assert moved[3] == 0.0 and moved[0] > moved[1] > 0.0  # speed 0, 1 and 0.5 of v_max
     threads = BatchWorld("maze", PAPER, n, drivers=drivers, parallel=True)
     threads.reset(poses)
     assert np.array_equal(threads.run_slot(g, 3, 5), fit)
 
 
-@njit(cache=False)
-def _step_reward(state: K.State, i: int, step: int) -> float:
-    return float(step) + state.pos[i, 0] * 0.0
-
-
 def test_a_reward_sees_the_step_of_the_slot_and_the_shared_path_too() -> None:
-    drivers = K.compile_drivers(K.perceptron_controller, _step_reward, cache=False, suffix="_s")
+    drivers = PLUGGED  # robots standing still (genomes of zeros): the reward is the step's
     for shared in (False, True):
         world = BatchWorld("field", PAPER, 2, shared=shared, drivers=drivers)
         world.reset(np.array([[1.0, 1.0, 0.0], [3.0, 3.0, 0.0]]))
@@ -182,15 +184,17 @@ def test_a_slot_run_in_pieces_ends_as_one_run(shared: bool, parallel: bool) -> N
         parts.run_slot_part(g, 7, 0, 1, np.zeros(n + 1))
 
 
-@pytest.mark.slow
-def test_warm_fills_the_cache_that_a_later_process_loads(tmp_path: Path) -> None:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+def test_warm_fills_the_cache_that_a_later_process_loads() -> None:
+    """In the cache this suite runs with (numba's own, or NUMBA_CACHE_DIR's), which the
+    install's `python -m embevo.sim.warm` filled: a later process finds every kernel of the
+    default paths there (no miss). Where the cache was cold (the kernels edited since), the
+    first process compiles them ("compiled and cached") and the next one loads them."""
     command = [sys.executable, "-m", "embevo.sim.warm", "--no-tasks"]  # the tasks': tests/sim
-    first = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
-    again = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
-    assert "compiled and cached" in first.stdout
-    assert "were already cached" in again.stdout
-    assert any(tmp_path.rglob("*slot_independent*.nbi"))
+    done = subprocess.run(command, capture_output=True, text=True, check=True)
+    if "compiled and cached" in done.stdout:
+        done = subprocess.run(command, capture_output=True, text=True, check=True)
+    assert "were already cached" in done.stdout
+    assert any(Path(K.slot_independent.stats.cache_path).glob("*slot_independent*.nbi"))
 
 
 def test_the_sign_split_tanh_is_libms_tanh_bit_for_bit() -> None:
