@@ -109,13 +109,15 @@ def test_the_slot_kernel_drives_the_robot_as_the_core_controller_does(kind, hidd
     """Two slots in compiled code, then the same two slots stepped from Python with the core's
     controller (MicroPython's code, run by CPython): the same poses and fitness, bit for bit.
     The core's network is set at each slot's start, as the on-board adapter does: so the
-    compiled Elman network clears its context there too."""
+    compiled Elman network clears its context there too. (The stepped world is given the
+    core's outputs: its step, which calls no controller, is the default world's, compiled
+    by the install.)"""
     from embevo.sim import BatchWorld
 
     rng = np.random.default_rng(5)
     poses = [[0.3, 1.0, 1.0], [0.8, 2.7, 0.0]]
     slot = BatchWorld("maze", "paper-sim", 2, controller=kind, hidden=hidden, motor_noise=0.05)
-    stepped = BatchWorld("maze", "paper-sim", 2, controller=kind, hidden=hidden, motor_noise=0.05)
+    stepped = BatchWorld("maze", "paper-sim", 2, motor_noise=0.05)
     slot.reset(poses)
     stepped.reset(poses)
     nets = [make_controller(kind, 8, 2, hidden) for _ in range(2)]
