@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 import embevo.sim
 from embevo.cli.main import main
 from embevo.sim import load_arena
+from embevo.sim.bench import PROFILE_PARTS
 from embevo.sim.gym_env import MazeEnv
 from embevo.sim.render import draw_arena, render_array, save_picture
 
@@ -139,3 +140,8 @@ def test_cli_bench_json_has_the_specified_keys(capsys: pytest.CaptureFixture[str
     out = capsys.readouterr().out
     assert "robot-steps/s" in out and " ns " in out
     assert "where a step goes" in out and "rays" in out and "collision" in out
+    # the profile names every part of a step, each timed (`other`: the whole less the parts)
+    line = next(text for text in out.splitlines() if text.startswith("where a step goes"))
+    parts = dict(item.rsplit(" ", 1) for item in line.split(": ", 1)[1].split(", "))
+    assert set(parts) == {"whole_step", "other", *PROFILE_PARTS}
+    assert all(float(parts[p]) > 0 for p in ("whole_step", *PROFILE_PARTS))

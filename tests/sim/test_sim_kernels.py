@@ -148,14 +148,6 @@ def test_swarm_arena_keeps_the_fields_density() -> None:
         ]
 
 
-def test_profile_names_every_part_of_a_step() -> None:
-    from embevo.sim.bench import PROFILE_PARTS, profile
-
-    parts = profile(n_robots=4, repeats=1)
-    assert set(parts) == {"whole_step", "other", *PROFILE_PARTS}
-    assert all(parts[p] > 0 for p in ("whole_step", *PROFILE_PARTS))
-
-
 @pytest.mark.parametrize(("shared", "parallel"), [(False, False), (False, True), (True, False)])
 def test_a_slot_run_in_pieces_ends_as_one_run(shared: bool, parallel: bool) -> None:
     n = 10
