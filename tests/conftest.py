@@ -33,6 +33,7 @@ FIRST = [
     "experiment/test_survivors.py",  # makes the session's reproduce (experiment/conftest.py)
     "experiment/test_integrity.py",
     "experiment/test_sweep.py",
+    "experiment/test_task_runs.py",
     "experiment/test_runs.py",
     "experiment/test_ray_backend.py",
     "experiment/test_algorithms.py",
@@ -40,6 +41,9 @@ FIRST = [
     "experiment/test_reproduce_options.py",
     "microbit/test_qemu_faults.py",
     "microbit/test_emulate.py",
+    "fuzz/test_input_fuzz.py",
+    "sim/test_sim_objects.py",
+    "experiment/test_templates.py",
     "hil/test_fault_matrix.py",
     "analysis/test_report_partial.py",
 ]
