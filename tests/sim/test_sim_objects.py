@@ -10,7 +10,7 @@ import pytest
 from embevo.sim import senses
 from embevo.sim.arena import ArenaError, parse_ascii_arena, parse_toml_arena
 from embevo.sim.items import light_on
-from embevo.sim.robot import RobotSpec
+from embevo.sim.robot import RobotSpec, get_robot
 from embevo.sim.tasks import EnergyModel, Task, get_task
 from embevo.sim.world import BatchWorld
 
@@ -148,13 +148,19 @@ def test_items_eaten_in_a_shared_arena_are_gone_for_every_robot():
 
 
 def test_explore_rewards_each_new_cell_once():
-    world = BatchWorld(box(), PROBE, 1, task=get_task("explore"))
+    # The task's own robot (its slot kernel compiled by the install): PROBE's radius, speed
+    # and dt, eight rays (out of reach of the walls here) and the ground sensor.
+    task = get_task("explore")
+    robot = get_robot(task.robot)
+    assert (robot.radius, robot.v_max, robot.dt) == (PROBE.radius, PROBE.v_max, PROBE.dt)
+    world = BatchWorld(box(), robot, 1, task=task)
     world.reset([(0.55, 1.05, 0.0)])
     genome = np.zeros((1, world.n_genes))
-    genome[0, PROBE.n_sensors] = 30.0  # output 0's bias: tanh(30) = 1, full speed east
+    genome[0, robot.n_sensors] = 30.0  # output 0's bias: tanh(30) = 1, full speed east
     fitness = world.run_slot(genome, 0, 30)  # 0.02 m a step: from x 0.55 to 1.15
     assert fitness[0] == 6.0  # cells 0.6-0.7, ..., 1.1-1.2: six new ones
-    assert world.readings[0, 4] == 1.0  # ground: the cell under it was already visited
+    ground = robot.columns["ground"]
+    assert world.readings[0, ground] == 1.0  # the cell under it was already visited
     again = world.run_slot(-genome, 0, 30)  # back west over cells it covered last slot
     assert again[0] == 6.0  # a new evaluation: coverage starts anew
 
