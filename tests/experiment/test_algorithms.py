@@ -9,6 +9,7 @@ import textwrap
 import numpy as np
 import pytest
 
+import user_fitnesses
 from embevo.cli.main import main
 from embevo.errors import EmbevoError
 from embevo.experiment.algorithms import External, rebuild
@@ -310,17 +311,9 @@ def test_cma_generation_spans_popsize_slots():
     assert changes == [4, 9, 14]
 
 
-FITNESS = """
-import math
-
-
-def covered(readings, speeds, pose, start, step):
-    return math.hypot(pose[0] - start[0], pose[1] - start[1])
-"""
-
-
 def test_a_user_algorithm_fitness_and_controller_in_one_embevo_run(tmp_path, user_module):
-    (tmp_path / "user_fitness_mod.py").write_text(FITNESS)
+    # the fitness `distance` of tests/user_fitnesses.py (test_controllers runs it too)
+    (tmp_path / f"{user_fitnesses.NAME}.py").write_text(user_fitnesses.SOURCE)
     (tmp_path / "c.toml").write_text(
         textwrap.dedent(
             """
@@ -329,7 +322,7 @@ def test_a_user_algorithm_fitness_and_controller_in_one_embevo_run(tmp_path, use
             recovery_steps = 3
             evaluation_steps = 4
             controller = "elman"
-            fitness = "user_fitness_mod:covered"
+            fitness = "my_fitnesses:distance"
             [validation]
             top = 2
             steps = 5
@@ -344,7 +337,7 @@ def test_a_user_algorithm_fitness_and_controller_in_one_embevo_run(tmp_path, use
         assert main(["run", "c.toml", "--out", "out", "--quiet"]) == 0
         assert main(["validate", "out", "--quiet"]) == 0
     finally:
-        sys.modules.pop("user_fitness_mod", None)
+        sys.modules.pop(user_fitnesses.NAME, None)
     db = sqlite3.connect(tmp_path / "out" / "results.sqlite")
     genomes = [json.loads(g) for (g,) in db.execute("SELECT genome FROM hall_of_fame")]
     fitness = [f for (f,) in db.execute("SELECT fitness FROM slots")]

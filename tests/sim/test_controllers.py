@@ -1,8 +1,11 @@
 """The compiled controllers against the core's, bit for bit; a user fitness compiled or refused."""
 
+import sys
+
 import numpy as np
 import pytest
 
+import user_fitnesses
 from embevo.core.networks import make_controller
 from embevo.errors import EmbevoError
 from embevo.sim.controllers import context_width, control_batch, controller_spec, spec_genes
@@ -42,37 +45,14 @@ def test_bad_controllers_are_refused(kind, hidden, message):
         controller_spec(kind, 8, 2, hidden)
 
 
-FITNESSES = """
-import math
-
-from numba import njit
-
-
-def distance(readings, speeds, pose, start, step):
-    return math.hypot(pose[0] - start[0], pose[1] - start[1])
-
-
-@njit
-def late(readings, speeds, pose, start, step):
-    return float(step)
-
-
-def untyped(readings, speeds, pose, start, step):
-    return {"a": readings}.get("a").nothing
-
-
-def wordy(readings, speeds, pose, start, step):
-    return "far"
-"""
-
-
 @pytest.fixture
 def fitness_module(tmp_path, monkeypatch):
-    (tmp_path / "my_fitnesses.py").write_text(FITNESSES)
+    (tmp_path / f"{user_fitnesses.NAME}.py").write_text(user_fitnesses.SOURCE)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("EMBEVO_PLUGINS", str(tmp_path))  # never searched unasked
-    yield "my_fitnesses"
+    yield user_fitnesses.NAME
     load_fitness.cache_clear()
+    sys.modules.pop(user_fitnesses.NAME, None)
 
 
 def test_a_user_fitness_is_compiled(fitness_module):
@@ -153,16 +133,18 @@ def test_a_user_fitness_drives_the_slot_path_and_the_gymnasium_face(fitness_modu
     from embevo.sim import BatchWorld
 
     poses = [[0.3, 1.0, 1.0], [1.5, 0.3, 3.0]]
-    genomes = np.random.default_rng(1).uniform(-4, 4, (2, 18))
-    world = BatchWorld("maze", "paper-sim", 2, fitness="my_fitnesses:distance")
+    # an Elman network: the pair of test_algorithms' user run, compiled once for both
+    world = BatchWorld("maze", "paper-sim", 2, controller="elman", fitness="my_fitnesses:distance")
+    genomes = np.random.default_rng(1).uniform(-4, 4, (2, world.n_genes))
     world.reset(poses)
     fit, trajectory = world.run_slot(genomes, 3, 5, trajectory=True)
     start = trajectory[:, 3, :2]  # where the evaluation period began
     expected = np.hypot(*(trajectory[:, 4:, :2] - start[:, None, :]).transpose(2, 0, 1)).sum(axis=1)
-    assert np.allclose(fit, expected, rtol=0, atol=1e-12)
+    assert np.allclose(fit, expected, rtol=0, atol=1e-12) and np.all(fit > 0)
     late = BatchWorld("maze", "paper-sim", 2, fitness="my_fitnesses:late")
     late.reset(poses)
-    assert late.run_slot(genomes, 3, 5).tolist() == [sum(range(5))] * 2  # step counts from 0
+    still = np.zeros((2, late.n_genes))
+    assert late.run_slot(still, 3, 5).tolist() == [sum(range(5))] * 2  # step counts from 0
     env = gymnasium.make("embevo/Maze-v0", start="4", fitness="my_fitnesses:distance")
     _, info = env.reset(seed=0)
     origin = info["pose"][:2]
