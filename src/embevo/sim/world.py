@@ -519,25 +519,29 @@ class BatchWorld:
         The same arena, robot and coverage give the same grid (which no kernel writes):
         it is built once per process and shared (a validation or a batch of runs builds a
         world per batch of robots; the build took some 2-4 ms)."""
-        arena, robot = self.arena, self.robot
+        arena = self.arena
+        layout = grid_layout(arena, self.robot)  # all the grid takes of the robot
+        coverage = self._coverage_grid()
+        _, h, nx, ny = layout
+        self.grid_cell, self.grid_shape = h, (ny, nx)
         key = (
             *(np.ascontiguousarray(a).tobytes() for a in (arena.walls, arena.obstacles,
               arena.items, arena.lights)),
-            arena.bounds, robot.radius, robot.sensor_ranges, robot.v_max, robot.dt,
-            getattr(self.task, "coverage_cell", COVERAGE_CELL), self._coverage,
+            arena.bounds, layout, coverage,
         )  # fmt: skip
         built = _GRIDS.get(key)
         if built is None:
-            built = (*self._new_grid(), self.grid_cell, self.grid_shape)
+            built = self._new_grid(layout, coverage)
             if len(_GRIDS) >= _GRIDS_KEPT:
                 _GRIDS.clear()
             _GRIDS[key] = built
-        geo, geo_objects, self.grid_cell, self.grid_shape = built
-        return geo, geo_objects
+        return built
 
-    def _new_grid(self) -> tuple[K.Geometry, dict[str, Any]]:
-        """:meth:`_build_grid`'s grid, built."""
-        robot = self.robot
+    def _new_grid(
+        self, layout: tuple[float, float, int, int], coverage: tuple[float, int, int]
+    ) -> tuple[K.Geometry, dict[str, Any]]:
+        """:meth:`_build_grid`'s grid on ``layout`` (:func:`grid_layout`) and ``coverage``
+        (:meth:`_coverage_grid`), built."""
         walls = self.arena.walls
         ex, ey = walls[:, 2] - walls[:, 0], walls[:, 3] - walls[:, 1]
         length = np.hypot(ex, ey)
@@ -546,7 +550,7 @@ class BatchWorld:
             dtype=np.float64,
         ).reshape(-1, 7)
         obs = np.ascontiguousarray(self.arena.obstacles, dtype=np.float64).reshape(-1, 3)
-        reach, h, nx, ny = grid_layout(self.arena, robot)
+        reach, h, nx, ny = layout
         xmin, ymin = self.arena.bounds[:2]
         wall_boxes, disc_boxes = _item_boxes(self.arena)
 
@@ -557,11 +561,9 @@ class BatchWorld:
         walls_near = _cells_near(wall_boxes, *grid, near_wall)
         discs_near = _cells_near(disc_boxes, *grid, _near_discs(obs, reach))
         cell_list, lists, seg_idx, circ_idx = _distinct_lists(nx * ny, walls_near, discs_near)
-        self.grid_cell = h
-        self.grid_shape = (ny, nx)
         items = np.ascontiguousarray(self.arena.items, dtype=np.float64).reshape(-1, 5)
         item_start, item_idx = _item_lists(items, grid)
-        cov_h, cov_nx, cov_ny = self._coverage_grid()
+        cov_h, cov_nx, cov_ny = coverage
         geo = K.Geometry(
             segs=segs,
             circs=obs,
@@ -1047,7 +1049,7 @@ class BatchWorld:
             if genomes.dtype == np.float64 and flags.c_contiguous and flags.writeable:
                 return genomes
         g = np.require(genomes, dtype=np.float64, requirements=["C", "W"])
-        if g.shape != (self.n_robots, self.n_genes):
+        if g.shape != self._genome_shape:
             raise EmbevoError(
                 f"genomes: expected shape ({self.n_robots}, {self.n_genes}) for the"
                 f" {self.controller} of robot {self.robot.name!r}, got {g.shape}"
