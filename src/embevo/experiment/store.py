@@ -394,10 +394,11 @@ class Store:
             e["genome"] = self.genome(e["genome"], e["entry_id"])
         return entries
 
-    def genome(self, value: bytes | str, entry_id: int) -> list[Any]:
-        """A hall-of-fame entry's stored genome, decoded (a clear error if it is damaged)."""
+    def genome(self, value: bytes | str, entry_id: int, *, as_text: bool = False) -> Any:
+        """A hall-of-fame entry's stored genome, decoded (with `as_text`: as the JSON text of
+        a version-1 database, for exports); a clear error if it is damaged."""
         try:
-            return decode_genome(value)
+            return genome_text(value) if as_text else decode_genome(value)
         except (ValueError, TypeError) as error:
             raise EmbevoError(
                 f"{self.path}: the genome of hall-of-fame entry {entry_id} is not readable ({error})"
@@ -515,13 +516,8 @@ class Store:
         return columns, batches()
 
     def _genome_as_text(self, row: tuple[Any, ...], at: int) -> tuple[Any, ...]:
-        try:
-            text = genome_text(row[at])
-        except (ValueError, TypeError) as error:
-            raise EmbevoError(
-                f"{self.path}: the genome of hall-of-fame entry {row[0]} is not readable ({error})"
-            ) from None
-        return (*row[:at], text, *row[at + 1 :])
+        """A `hall_of_fame` row (entry id first) with its genome at `at` as JSON text."""
+        return (*row[:at], self.genome(row[at], row[0], as_text=True), *row[at + 1 :])
 
     def table(self, name: str) -> tuple[list[str], list[tuple[Any, ...]]]:
         """Column names and rows of a table, for export (genomes as JSON text)."""
