@@ -11,6 +11,7 @@ defaults.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,7 +36,9 @@ MAX_DEPTH = 8  # tables within tables, and arrays: a config needs 3
 MAX_NAME_LENGTH = 100
 SAFE_NAME = re.compile(r"\w[\w.+-]*")
 # The shipped tasks (`embevo.sim.tasks`), by name; any other `task` is a "module:Class".
-BUILTIN_TASKS = ("avoid", "forage", "phototaxis", "explore")
+DEFAULT_TASK = "avoid"  # the paper's task
+PAPER_FITNESS = "obstacle-avoidance"  # the paper's fitness, the default of `fitness`
+BUILTIN_TASKS = (DEFAULT_TASK, "forage", "phototaxis", "explore")
 
 
 @dataclass(frozen=True)
@@ -99,7 +102,7 @@ TOP_LEVEL = [
     Key(
         "task",
         str,
-        "avoid",
+        DEFAULT_TASK,
         "What the robots learn (docs/tasks.md): 'avoid' (the paper's obstacle avoidance),"
         " 'forage' (energy gathered), 'phototaxis' (light reached), 'explore' (new cells"
         " covered per slot), or 'module:Class', a task of your own. Unset `arena` and `robot`"
@@ -231,12 +234,21 @@ CONTROLLER_KEYS = [
     Key(
         "fitness",
         str,
-        "obstacle-avoidance",
+        PAPER_FITNESS,
         "The fitness of a scored step: 'obstacle-avoidance' (the paper's) or 'module:function',"
         " a numba-compilable function of (readings, speeds, pose, start, step) (docs/platform.md).",
     ),
 ]
 CONTROLLER_NAMES = tuple(k.name for k in CONTROLLER_KEYS)
+
+
+def setting(data: Mapping[str, Any], name: str) -> Any:
+    """Top-level or controller key `name` of a stored config's data, or the key's default
+    where the config predates the key (an older database's)."""
+    return data[name] if name in data else _SETTINGS[name].default
+
+
+_SETTINGS = {k.name: k for k in TOP_LEVEL + CONTROLLER_KEYS}
 
 VALIDATION = [
     Key(

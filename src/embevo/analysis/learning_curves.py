@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from embevo.analysis.series import BINS, bin_width
+from embevo.parameters import PAPER_FITNESS, setting
 from embevo.text import plural
 
 
@@ -138,7 +139,7 @@ def quartiles(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def fitness_label(config: Any, what: str = "champion fitness") -> str:
     """An axis label saying what the fitness is summed over, and its maximum when known."""
     steps = config["evaluation_steps"]
-    if config.data.get("fitness", "obstacle-avoidance") == "obstacle-avoidance":
+    if setting(config.data, "fitness") == PAPER_FITNESS:
         return f"{what}\n(sum over {steps:,} scored steps, max {steps:,})"
     return f"{what}\n(sum over {steps:,} steps of {config['fitness']})"
 
@@ -146,7 +147,7 @@ def fitness_label(config: Any, what: str = "champion fitness") -> str:
 def validation_label(config: Any) -> str:
     """The validation fitness's axis label: a mean over the poses of sums over their steps."""
     steps = config["validation"]["steps"]
-    if config.data.get("fitness", "obstacle-avoidance") == "obstacle-avoidance":
+    if setting(config.data, "fitness") == PAPER_FITNESS:
         return (
             f"validation fitness (mean over the poses of the sum over {steps:,} steps,"
             f" max {steps:,})"

@@ -100,6 +100,7 @@ def run_config(
     checks a config); then what a HIL run cannot do (several robots, a fitness of one's own,
     a task other than 'avoid', an algorithm a board does not run) is refused. It holds the one run (runs = 1)."""
     from embevo.experiment.config import apply_overrides, check_option, load_config, validate
+    from embevo.parameters import DEFAULT_TASK, PAPER_FITNESS
 
     for name in (*TOP_OPTIONS, "hall_of_fame_size"):  # each named as the option it is
         if getattr(args, name, None) is not None:
@@ -133,15 +134,15 @@ def run_config(
     kind = config.algorithms[label]["type"]
     if config["robots"] != 1:
         raise EmbevoError(f"{where}: key 'robots' is {config['robots']}: a HIL run has one robot")
-    if config["fitness"] != "obstacle-avoidance":
+    if config["fitness"] != PAPER_FITNESS:
         raise EmbevoError(
             f"{where}: key 'fitness' is {config['fitness']!r}: the board scores the paper's"
-            " fitness, 'obstacle-avoidance'"
+            f" fitness, {PAPER_FITNESS!r}"
         )
-    if config["task"] != "avoid":
+    if config["task"] != DEFAULT_TASK:
         raise EmbevoError(
             f"{where}: key 'task' is {config['task']!r}: the board scores the paper's"
-            " obstacle avoidance, task 'avoid' (other tasks run in `embevo run`)"
+            f" obstacle avoidance, task {DEFAULT_TASK!r} (other tasks run in `embevo run`)"
         )
     if kind not in BOARD_ALGORITHMS:
         raise EmbevoError(

@@ -17,8 +17,9 @@ import numpy as np
 
 from embevo.errors import EmbevoError
 from embevo.experiment import algorithms, seeding
-from embevo.experiment.config import CONTROLLER_KEYS, EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig
+from embevo.experiment.config import EXPERIMENT_ALGORITHM_KEYS, ExperimentConfig
 from embevo.experiment.schema import ClosedEntry
+from embevo.parameters import PAPER_FITNESS, setting
 
 
 @dataclass
@@ -124,12 +125,12 @@ def brain(config: ExperimentConfig | dict[str, Any]) -> dict[str, Any]:
     paper's fitness is given as None, so that the task's reward scores (for 'avoid', the
     same fitness)."""
     data = config.data if isinstance(config, ExperimentConfig) else config
-    fitness = data.get("fitness")
+    fitness = setting(data, "fitness")
     return {
-        "controller": data.get("controller", "perceptron"),
+        "controller": setting(data, "controller"),
         "hidden": data.get("hidden") or None,
-        "fitness": None if fitness == CONTROLLER_KEYS[2].default else fitness,
-        "task": data.get("task", "avoid"),
+        "fitness": None if fitness == PAPER_FITNESS else fitness,
+        "task": setting(data, "task"),
     }
 
 

@@ -24,6 +24,7 @@ from embevo.parameters import BUILTIN_TASKS as BUILTIN_TASKS
 from embevo.parameters import COMPARE as COMPARE
 from embevo.parameters import CONTROLLER_KEYS as CONTROLLER_KEYS
 from embevo.parameters import CONTROLLER_NAMES as CONTROLLER_NAMES
+from embevo.parameters import DEFAULT_TASK, PAPER_FITNESS
 from embevo.parameters import EXPERIMENT_ALGORITHM_KEYS as EXPERIMENT_ALGORITHM_KEYS
 from embevo.parameters import ISLAND_TYPES as ISLAND_TYPES
 from embevo.parameters import MAX_CONFIG_BYTES as MAX_CONFIG_BYTES
@@ -219,7 +220,7 @@ def _controller_and_fitness(where: str, raw: dict[str, Any], load_code: bool) ->
         controller_spec(out["controller"], 1, 1, out["hidden"])
     except EmbevoError as error:
         raise EmbevoError(f"{where}: key 'hidden': {error}") from None
-    if out["fitness"] != CONTROLLER_KEYS[2].default and load_code:
+    if out["fitness"] != PAPER_FITNESS and load_code:
         from embevo.sim.user_fitness import load_fitness
 
         try:
@@ -242,8 +243,8 @@ def _task(where: str, raw: dict[str, Any], data: dict[str, Any], load_code: bool
     """The `task` key checked, in place: a user's task class imported and checked now
     (unless `load_code` is off); `arena` and `robot` left unset are the task's."""
     name = data["task"]
-    fitness = raw.get("fitness", CONTROLLER_KEYS[2].default)
-    if name != "avoid" and fitness != CONTROLLER_KEYS[2].default:
+    fitness = raw.get("fitness", PAPER_FITNESS)
+    if name != DEFAULT_TASK and fitness != PAPER_FITNESS:
         raise EmbevoError(
             f"{where}: key 'fitness' ({_show(fitness)}) replaces the fitness of the"
             f" task 'avoid' only; task {name!r} scores with its own reward (a task of your"

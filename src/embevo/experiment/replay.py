@@ -20,6 +20,7 @@ import numpy as np
 from embevo.errors import EmbevoError
 from embevo.experiment import seeding
 from embevo.experiment.store import Store
+from embevo.parameters import PAPER_FITNESS, setting
 
 MAX_STEPS = 100_000  # a replay's frames are held in memory and drawn
 
@@ -233,7 +234,7 @@ def replay_of(
     names = [f"entry {e['entry_id']}" for e in choice.entries] if n == 1 else [
         f"robot {k}" for k in range(n)
     ]  # fmt: skip
-    default_fitness = config.data.get("fitness", "obstacle-avoidance") == "obstacle-avoidance"
+    default_fitness = setting(config.data, "fitness") == PAPER_FITNESS
     place = f"pose {pose}" if pose is not None else ("start pose" if start else "")
     title = f"{config['name']}: {choice.label}, {choice.what}; {arena.name}" + (
         f", {place}" if place else ""

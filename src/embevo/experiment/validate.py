@@ -16,6 +16,7 @@ import numpy as np
 from embevo.errors import EmbevoError
 from embevo.experiment import seeding
 from embevo.experiment.store import Store
+from embevo.parameters import BUILTIN_TASKS, PAPER_FITNESS, setting
 
 BATCH = 4096  # robots stepped at once
 
@@ -142,10 +143,11 @@ def task_summary(config: Any) -> dict[str, Any]:
     from embevo.sim.tasks import get_task
 
     data = config.data if hasattr(config, "data") else config
-    task = get_task(data.get("task", "avoid"))
-    user_fitness = data.get("fitness", "obstacle-avoidance") != "obstacle-avoidance"
+    name = setting(data, "task")
+    task = get_task(name)
+    user_fitness = setting(data, "fitness") != PAPER_FITNESS
     return {
-        "name": data.get("task", "avoid"),
+        "name": name,
         "description": task.description,
         "fitness": f"the user fitness {data['fitness']}" if user_fitness else task.fitness_name,
         "slot_range": None if user_fitness else list(task.fitness_range(data["evaluation_steps"])),
@@ -162,8 +164,7 @@ def stored_task(store: Store) -> dict[str, Any]:
     if isinstance(meta, dict) and isinstance(meta.get("task"), dict):
         return meta["task"]
     data = store.config().data
-    name = data.get("task", "avoid")
-    from embevo.parameters import BUILTIN_TASKS
+    name = setting(data, "task")
 
     if name in BUILTIN_TASKS:
         try:
