@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from run_helpers import results
 
 from embevo.cli.main import main
 from embevo.experiment.config import validate
@@ -33,21 +34,6 @@ SMALL = {
         "restart": {"type": "restart", "restart_after": 2},
     },
 }
-
-
-def results(folder: Path) -> dict:
-    db = sqlite3.connect(folder / "results.sqlite")
-    out = {
-        "slots": db.execute("SELECT * FROM slots ORDER BY run_id, slot").fetchall(),
-        "hall": db.execute(
-            "SELECT run_id, score, evaluations, adopted_at, ended_by, genome FROM hall_of_fame ORDER BY run_id, adopted_at"
-        ).fetchall(),
-        "runs": db.execute(
-            "SELECT algorithm, run_index, seed, start_x, start_y, start_heading, slots_done, finished FROM runs ORDER BY run_id"
-        ).fetchall(),
-    }
-    db.close()
-    return out
 
 
 def run_small(folder: Path, jobs: int, **changes) -> dict:

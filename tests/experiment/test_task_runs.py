@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import json
 import re
-import sqlite3
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from run_helpers import execute_until
+from run_helpers import execute_until, results
 
 from embevo.analysis.compare import build_comparison, comparison_markdown
 from embevo.cli.main import main
@@ -78,24 +77,10 @@ def plugins(plugin_dir, monkeypatch) -> Path:
     return plugin_dir
 
 
-def tables(folder: Path) -> dict:
-    db = sqlite3.connect(folder / "results.sqlite")
-    out = {
-        "slots": db.execute("SELECT * FROM slots ORDER BY run_id, slot").fetchall(),
-        "hall": db.execute(
-            "SELECT run_id, score, evaluations, adopted_at, ended_by, genome FROM hall_of_fame"
-            " ORDER BY run_id, adopted_at"
-        ).fetchall(),
-        "runs": db.execute("SELECT algorithm, run_index, slots_done FROM runs").fetchall(),
-    }
-    db.close()
-    return out
-
-
 def run(folder: Path, config, jobs: int = 1, stop_after: int | None = None) -> dict:
     with new_experiment(folder, config) as store:
         execute_until(store, jobs=jobs, stop_after=stop_after)
-    return tables(folder)
+    return results(folder)
 
 
 @pytest.mark.parametrize(
@@ -133,7 +118,7 @@ def test_a_users_task_runs_with_its_arena_and_is_resumed_alike(plugins, tmp_path
     assert run(tmp_path / "cut", config, stop_after=2)["slots"] != reference["slots"]
     with Store(tmp_path / "cut") as store:
         execute(store)
-    assert tables(tmp_path / "cut") == reference
+    assert results(tmp_path / "cut") == reference
     fitness = np.array([row[3] for row in reference["slots"]])
     assert np.all((fitness >= 0.0) & (fitness <= 6.0))  # 6 steps of a reading in [0, 1]
     avoid = run(tmp_path / "avoid", validate({**SMALL, "arena": "field"}))
@@ -240,10 +225,10 @@ def test_each_shipped_task_is_the_same_across_jobs_and_a_resume(name, tmp_path):
     assert run(tmp_path / "two", config, jobs=2) == reference
     partial = run(tmp_path / "cut", config, stop_after=2)
     planned = len(config.algorithms) * config["runs"] * config["robots"] * config["slots"]
-    assert 0 < sum(r[2] for r in partial["runs"]) < planned
+    assert 0 < sum(slots_done for *_, slots_done, _finished in partial["runs"]) < planned
     with Store(tmp_path / "cut") as store:
         execute(store)
-    assert tables(tmp_path / "cut") == reference
+    assert results(tmp_path / "cut") == reference
     fitness = np.array([row[3] for row in reference["slots"]])
     lo, hi = get_task(name).fitness_range(config["evaluation_steps"])
     assert np.all((fitness >= lo) & (fitness <= hi)) and fitness.max() > lo
