@@ -119,21 +119,33 @@ def _stops(runs: Runs, counts: np.ndarray, cutoff: np.ndarray) -> tuple[np.ndarr
     entries = len(runs.run_of)
     if not entries:
         return np.zeros(len(counts), dtype=np.intp), np.zeros(len(counts), dtype=np.int64)
-    # so_far[r, j]: the entries of run r among the best j (j = 0..entries)
-    so_far = np.zeros((runs.n_runs, entries + 1), dtype=np.int64)
-    so_far[runs.run_of, np.arange(1, entries + 1)] = 1
-    so_far = np.cumsum(so_far, axis=1)
+    so_far = _entries_among_first(runs.run_of, runs.n_runs)
     never = counts @ so_far[:, -1] < cutoff
-    # a search of all rows at once for the first j whose weight up to it reaches the cutoff
-    lo, hi = np.zeros(len(counts), dtype=np.intp), np.full(len(counts), entries - 1)
-    while (lo < hi).any():
-        mid = (lo + hi) // 2
-        reached = np.einsum("br,rb->b", counts, so_far[:, mid + 1]) >= cutoff
-        hi = np.where(reached, mid, hi)
-        lo = np.where(reached | (lo == hi), lo, mid + 1)
-    stop = np.where(never, entries, lo)
+    stop = np.where(never, entries, _first_exceeding(counts, so_far, cutoff - 1))
     left = cutoff - np.einsum("br,rb->b", counts, so_far[:, stop])
     return stop, left
+
+
+def _entries_among_first(run_of: np.ndarray, n_runs: int) -> np.ndarray:
+    """(runs, entries + 1): [r, j], how many of the first j entries (in `run_of`'s order)
+    are of run r."""
+    table = np.zeros((n_runs, len(run_of) + 1), dtype=np.int64)
+    table[run_of, np.arange(1, len(run_of) + 1)] = 1
+    return np.cumsum(table, axis=1)
+
+
+def _first_exceeding(counts: np.ndarray, table: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Per row of `counts` (B, runs), the first entry j whose weight up to and with it,
+    `counts @ table[:, j + 1]` (`table` of `_entries_among_first`), exceeds the row's
+    `limit` (the last entry if none does): a search of all rows at once."""
+    lo = np.zeros(len(counts), dtype=np.intp)
+    hi = np.full(len(counts), table.shape[1] - 2)
+    while (lo < hi).any():
+        mid = (lo + hi) // 2
+        above = np.einsum("br,rb->b", counts, table[:, mid + 1]) > limit
+        hi = np.where(above, mid, hi)
+        lo = np.where(above | (lo == hi), lo, mid + 1)
+    return lo
 
 
 def weighted_median(
@@ -199,9 +211,7 @@ class AllRule:
         self.values = runs.value[keep]
         self.run_of = runs.run_of[keep]
         # below[r, m]: the entries of run r among the m lowest values
-        below = np.zeros((runs.n_runs, len(keep) + 1), dtype=np.int64)
-        below[self.run_of, np.arange(1, len(keep) + 1)] = 1
-        self.below = np.cumsum(below, axis=1)
+        self.below = _entries_among_first(self.run_of, runs.n_runs)
 
     def weight(self, counts: np.ndarray) -> np.ndarray:
         """(B,) each resample's total weight."""
@@ -215,22 +225,10 @@ class AllRule:
         ok = n > 0
         if not m or not ok.any():
             return out
-        lo = self._first_above(counts, (n - 1) // 2)
-        hi = self._first_above(counts, n // 2)
+        lo = _first_exceeding(counts, self.below, (n - 1) // 2)
+        hi = _first_exceeding(counts, self.below, n // 2)
         out[ok] = ((self.values[lo] + self.values[hi]) / 2)[ok]
         return out
-
-    def _first_above(self, counts: np.ndarray, limit: np.ndarray) -> np.ndarray:
-        """Per row, the first value position whose cumulative weight exceeds `limit` (the
-        last position if none does: a row of no weight)."""
-        m = len(self.values)
-        lo, hi = np.zeros(len(counts), dtype=np.intp), np.full(len(counts), m - 1)
-        while (lo < hi).any():
-            mid = (lo + hi) // 2
-            above = np.einsum("br,rb->b", counts, self.below[:, mid + 1]) > limit
-            hi = np.where(above, mid, hi)
-            lo = np.where(above | (lo == hi), lo, mid + 1)
-        return lo
 
     def a12(self, counts: np.ndarray, chal: AllRule, chal_counts: np.ndarray) -> np.ndarray:
         """`weighted_a12` of `chal` (resampled by `chal_counts`) against these runs."""
