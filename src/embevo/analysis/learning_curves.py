@@ -246,15 +246,16 @@ def seeds_figure(
     `known`: the curves of seeds already read (as each seed ended), not read again."""
     from embevo.experiment.store import Store
 
+    known = known or {}
     per_seed: dict[int, dict[str, Curves]] = {}
     config = None
     for seed, folder in folders.items():
-        if known is not None and seed in known and config is not None:
+        if seed in known and config is not None:  # read already: not opened again
             per_seed[seed] = known[seed]
             continue
-        with Store(folder) as store:
+        with Store(folder) as store:  # (the first seed's gives the config)
             config = store.config()
-            per_seed[seed] = known[seed] if known and seed in known else experiment_curves(store)
+            per_seed[seed] = known[seed] if seed in known else experiment_curves(store)
     if config is None:
         return None
     return learning_curves_figure(config, per_seed, path)
