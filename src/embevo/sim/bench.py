@@ -128,16 +128,26 @@ def _rate(run: Any, robot_steps: int, min_time: float, repeats: int) -> float:
     return float(np.median(rates))
 
 
+def _refill(world: Any) -> Callable[[], None]:
+    """What starts each timed run of ``world`` with every robot's energy full (nothing
+    without an energy model), so that none runs out (and stops) as the runs go on: the
+    figure is that of robots that move."""
+    if world.energy_model is None:
+        return lambda: None
+    full = np.full(world.n_robots, world.energy_model.maximum)
+
+    def refill() -> None:
+        world.energy = full
+
+    return refill
+
+
 def _slot_run(world: Any, genomes: np.ndarray) -> Callable[[], None]:
-    """One slot of ``world``; with an energy model every robot starts it full, so that none
-    runs out (and stops) as the slots go on: the figure is that of robots that move."""
-    full = (
-        None if world.energy_model is None else np.full(world.n_robots, world.energy_model.maximum)
-    )
+    """One slot of ``world`` (its robots' energy full: :func:`_refill`)."""
+    refill = _refill(world)
 
     def run() -> None:
-        if full is not None:
-            world.energy = full
+        refill()
         world.run_slot(genomes, RECOVERY_STEPS, EVALUATION_STEPS)
 
     return run
@@ -145,16 +155,15 @@ def _slot_run(world: Any, genomes: np.ndarray) -> Callable[[], None]:
 
 def step_path(world: Any, genomes: np.ndarray, steps: int) -> Callable[[], None]:
     """The step path: ``steps`` calls of ``world.step``, each robot's perceptron computed
-    with numpy in Python from the last readings (what a user stepping the world does)."""
+    with numpy in Python from the last readings (what a user stepping the world does; its
+    robots' energy full: :func:`_refill`)."""
     n, s = world.n_robots, world.robot.n_sensors
     weights = genomes.reshape(n, 2, s + 1)
     w_in, bias = weights[:, :, :s], weights[:, :, s]
-
-    full = None if world.energy_model is None else np.full(n, world.energy_model.maximum)
+    refill = _refill(world)
 
     def run() -> None:
-        if full is not None:
-            world.energy = full
+        refill()
         readings = world.readings
         for _ in range(steps):
             outputs = np.tanh(np.einsum("nos,ns->no", w_in, readings) + bias)
