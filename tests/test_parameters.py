@@ -46,6 +46,17 @@ def test_each_core_algorithm_has_the_table_s_parameters_and_defaults(kind: str) 
     assert cls().get_params() == table
 
 
+def test_the_paper_s_task_and_fitness_are_the_simulator_s_names() -> None:
+    from embevo.sim.tasks import DEFAULT_TASK, list_tasks
+    from embevo.sim.user_fitness import DEFAULT
+
+    assert (P.DEFAULT_TASK, P.PAPER_FITNESS) == (DEFAULT_TASK, DEFAULT)
+    assert set(P.BUILTIN_TASKS) == set(list_tasks())
+    # a stored config without the keys (an older database's) reads as the paper's
+    assert (P.setting({}, "task"), P.setting({}, "fitness")) == (DEFAULT_TASK, DEFAULT)
+    assert P.setting({"task": "forage"}, "task") == "forage"
+
+
 def test_the_peers_gene_range_defaults_are_the_table_s() -> None:
     from embevo.peers.cma_es import CMAES
     from embevo.peers.nevergrad_opt import Nevergrad

@@ -36,8 +36,11 @@ MAX_DEPTH = 8  # tables within tables, and arrays: a config needs 3
 MAX_NAME_LENGTH = 100
 SAFE_NAME = re.compile(r"\w[\w.+-]*")
 # The shipped tasks (`embevo.sim.tasks`), by name; any other `task` is a "module:Class".
-DEFAULT_TASK = "avoid"  # the paper's task
-PAPER_FITNESS = "obstacle-avoidance"  # the paper's fitness, the default of `fitness`
+# The paper's task and fitness, the defaults of `task` and `fitness`: the simulator's own
+# names (`embevo.sim.tasks.DEFAULT_TASK`, `embevo.sim.user_fitness.DEFAULT`), restated so
+# that reading this table loads no simulator (a test holds them equal).
+DEFAULT_TASK = "avoid"
+PAPER_FITNESS = "obstacle-avoidance"
 BUILTIN_TASKS = (DEFAULT_TASK, "forage", "phototaxis", "explore")
 
 
