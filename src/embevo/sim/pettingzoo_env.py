@@ -30,6 +30,7 @@ from embevo.sim import DEFAULT_MAX_STEPS
 from embevo.sim.arena import Arena
 from embevo.sim.radio import free_start_poses
 from embevo.sim.robot import RobotSpec
+from embevo.sim.tasks import DEFAULT_TASK
 
 DEFAULT_SWARM_ARENA = "field"
 DEFAULT_N_ROBOTS = 10
@@ -72,7 +73,7 @@ class MultiMazeEnv(ParallelEnv):
                 raise EmbevoError(f"{label}: expected a positive int, got {value!r}")
         from embevo.sim.gym_env import task_world
 
-        if arena is None and (task is None or task == "avoid"):
+        if arena is None and (task is None or task == DEFAULT_TASK):
             arena = DEFAULT_SWARM_ARENA  # the paper's maze is small for a swarm
         self.task, self.arena, self.robot = task_world(arena, robot, task)
         self.n_robots = int(n_robots)

@@ -23,7 +23,7 @@ def warm_tasks() -> float:
     import numpy as np
 
     from embevo.sim import BatchWorld, get_robot, load_arena
-    from embevo.sim.tasks import Avoid, EnergyModel, get_task, list_tasks
+    from embevo.sim.tasks import DEFAULT_TASK, Avoid, EnergyModel, get_task, list_tasks
 
     class AvoidWithEnergy(Avoid):
         """The paper's reward in a world with objects (a user's task built on `avoid`)."""
@@ -31,7 +31,9 @@ def warm_tasks() -> float:
         energy = EnergyModel(initial=1.0, maximum=1.0, cost_step=0.0, cost_speed=0.0)
 
     cpu = time.process_time()
-    for task in [get_task(name) for name in list_tasks() if name != "avoid"] + [AvoidWithEnergy()]:
+    for task in [get_task(name) for name in list_tasks() if name != DEFAULT_TASK] + [
+        AvoidWithEnergy()
+    ]:
         arena, robot = load_arena(task.arena), get_robot(task.robot)
         for n, shared in ((1, False), (2, True)):
             world = BatchWorld(arena, robot, n, shared=shared, task=task)
