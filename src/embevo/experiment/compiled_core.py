@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from embevo.core.checkpoint import _entry_dict as entry_dict  # the core state's own form
 from embevo.core.online import HallOfFameEntry, OnePlusOneOnline, RestartOnline, insert_entry
 
 # Columns of the integer state (one row per run).
@@ -418,8 +419,10 @@ class CompiledAlgorithms:
             pending = self.genomes[b, row].tolist()
         reign = None
         if ints[_HAS_REIGN]:
-            reign = _entry_dict(
-                champion, floats[_REIGN_SCORE], ints[_REIGN_EVALUATIONS], ints[_REIGN_AT], None
+            reign = entry_dict(
+                HallOfFameEntry(
+                    champion, floats[_REIGN_SCORE], ints[_REIGN_EVALUATIONS], ints[_REIGN_AT], None
+                )
             )
         return {
             **self.states[b],
@@ -433,7 +436,7 @@ class CompiledAlgorithms:
             "pending_kind": kind,
             "pending": pending,
             "proposal": None,
-            "hall_of_fame": [_entry_dict(*e) for e in self.hall(b)],
+            "hall_of_fame": [entry_dict(e) for e in self.hall(b)],
             "reigning": reign,
         }
 
@@ -495,16 +498,6 @@ def _entry(d: dict[str, Any]) -> HallOfFameEntry:
     return HallOfFameEntry(
         list(d["genome"]), d["score"], d["evaluations"], d["adopted_at"], d["ended_by"]
     )
-
-
-def _entry_dict(genome: list[float], score: float, evaluations: int, at: int, ended: Any) -> dict:
-    return {
-        "genome": list(genome),
-        "score": score,
-        "evaluations": evaluations,
-        "adopted_at": at,
-        "ended_by": ended,
-    }
 
 
 def slot_rows(run_id: int, start: int, rows_f: np.ndarray, rows_i: np.ndarray) -> list[tuple]:
