@@ -190,6 +190,5 @@ def _run_broadcasting(
         _, _, reward = world.step(outputs)
         if step >= recovery:
             fitness += np.where(active, reward, 0.0)
-        alive = world.alive  # a robot out of energy neither sends nor hears
-        heard |= neighbours(world.poses, radio) & (active & alive)[:, None] & alive[None, :]
+        heard |= _hears(world, radio, neighbours) & active[:, None]  # an active robot sends
     return fitness, heard
