@@ -135,13 +135,32 @@ def test_report_on_a_sweep_rebuilds_the_same_sweep(config, tmp_path):
 
 
 @pytest.mark.slow
+def slots_run(folder: Path) -> int:
+    """The slots every experiment of a sweep folder has checkpointed so far."""
+    total = 0
+    for path in folder.glob("cells/*/seed-*/results.sqlite"):
+        try:
+            db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1.0)
+            try:
+                total += db.execute("SELECT COALESCE(SUM(slots_done), 0) FROM runs").fetchone()[0]
+            finally:
+                db.close()
+        except sqlite3.Error:
+            continue
+    return total
+
+
 def test_a_killed_sweep_resumed_is_the_uninterrupted_sweep(config, tmp_path):
-    text = TINY.replace("slots = 24", "slots = 90").replace(
-        "checkpoint_every = 5", "checkpoint_every = 3"
+    # Long enough that the kill, polled from the databases' checkpoints, lands mid-sweep on
+    # any machine: the parent writes the summaries only after its own start-up, so counting
+    # them would race the workers.
+    text = TINY.replace("slots = 24", "slots = 3000").replace(
+        "checkpoint_every = 5", "checkpoint_every = 100"
     )
     config.write_text(text)
     reference = tmp_path / "reference"
     assert sweep(config, reference, "--jobs", "2") == 0
+    total = slots_run(reference)
     killed = tmp_path / "killed"
     command = [sys.executable, "-m", "embevo.cli.main", "sweep", str(config), *GRID]
     command += ["--seeds", "2", "--out", str(killed), "--jobs", "2", "--quiet"]
@@ -150,7 +169,7 @@ def test_a_killed_sweep_resumed_is_the_uninterrupted_sweep(config, tmp_path):
     below = set()
     while time.monotonic() < deadline and proc.poll() is None:  # kill once work is under way
         below |= descendants(proc.pid)
-        if len(list(killed.glob("cells/*/seed-*/summary.json"))) >= 2:
+        if slots_run(killed) >= total // 3:
             break
         time.sleep(0.05)
     assert proc.poll() is None, "the sweep ended before it could be killed"
@@ -158,7 +177,7 @@ def test_a_killed_sweep_resumed_is_the_uninterrupted_sweep(config, tmp_path):
     proc.wait()
     wait_for(lambda: not any(alive(p) for p in below), timeout=2)
     assert not (killed / "sweep.json").exists()
-    assert len(list(killed.glob("cells/*/seed-*/summary.json"))) < 8
+    assert slots_run(killed) < total, "the kill should land before the last slot"
     assert main(["sweep", "--resume", str(killed), "--quiet"]) == 0
     assert sweep_json(killed) == sweep_json(reference)
     assert databases(killed) == databases(reference)
