@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from rich.console import Console
@@ -135,21 +136,34 @@ def test_bad_interval_is_refused(value, capsys):
     assert "expected a positive number of seconds" in capsys.readouterr().err
 
 
+def _sleeps(pid: int) -> int:
+    """How many times process `pid` has given up the CPU of its own accord (a sleep)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("voluntary_ctxt_switches:"):
+            return int(line.split()[1])
+    raise AssertionError(f"/proc/{pid}/status has no voluntary_ctxt_switches")
+
+
 def _wait_until_watching(watcher: subprocess.Popen, folder, timeout: float = 60.0) -> None:
-    """Until the watcher has the run's database open, then a second more: a Ctrl-C sent
-    before (during its imports, which take seconds on a loaded machine) interrupts the
-    command itself (exit 130), not the view."""
+    """Until the watcher has the run's database open and then has slept between refreshes
+    five times: in its view's loop. A Ctrl-C sent before (during its imports or its first
+    refresh, which take seconds on a loaded machine) interrupts the command itself (exit
+    130), not the view. Imports and refreshes read cached files and do not sleep."""
     deadline = time.monotonic() + timeout
     fds = f"/proc/{watcher.pid}/fd"
+    opened = None
     while time.monotonic() < deadline and watcher.poll() is None:
-        try:
-            targets = [os.readlink(os.path.join(fds, fd)) for fd in os.listdir(fds)]
-        except OSError:
-            targets = []
-        if any(t.startswith(str(folder)) and t.endswith(".sqlite") for t in targets):
-            time.sleep(1.0)
+        if opened is None:
+            try:
+                targets = [os.readlink(os.path.join(fds, fd)) for fd in os.listdir(fds)]
+            except OSError:
+                targets = []
+            if any(t.startswith(str(folder)) and t.endswith(".sqlite") for t in targets):
+                opened = _sleeps(watcher.pid)
+        elif _sleeps(watcher.pid) >= opened + 5:
             return
         time.sleep(0.05)
+    raise AssertionError("the watcher never settled into its view")
 
 
 def test_ctrl_c_ends_it_quietly(tmp_path):
@@ -168,6 +182,9 @@ def test_ctrl_c_ends_it_quietly(tmp_path):
             stderr=subprocess.PIPE,
             text=True,
             env={**os.environ, "COLUMNS": "200"},
+            # Ctrl-C as a terminal sends it, even when pytest runs as a background job (whose
+            # children inherit SIGINT ignored)
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         )
         _wait_until_watching(watcher, folder)
         assert watcher.poll() is None  # still watching a locked, unfinished run
