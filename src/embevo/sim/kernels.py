@@ -339,9 +339,11 @@ def perceptron(genome: np.ndarray, readings: np.ndarray, n_sensors: int, out: np
         base += n_sensors + 1
 
 
-@kernel
+@inlined
 def perceptron_controller(genomes: np.ndarray, state: State, i: int, out: np.ndarray) -> None:
-    """The controller hook: robot ``i``'s perceptron outputs into ``out[0:2]`` (no views)."""
+    """The controller hook: robot ``i``'s perceptron outputs into ``out[0:2]`` (no views).
+    Inlined: called, it took the state bundle's six arrays as some 66 words pushed on the
+    stack at every step."""
     readings = state.readings
     n_sensors = readings.shape[1]
     base = 0
@@ -491,6 +493,17 @@ def _sense_one(
     ``moved``: every robot just moved (:func:`move_one`), so the others that robot ``i``'s
     rays may see are among those its move kept in ``crowd.around`` (else, and when it
     kept too few, they are searched in the cell list, which must be up to date)."""
+    heading = state.pos[i, 2]
+    sense_at(i, math.cos(heading), math.sin(heading), geo, model, state, crowd, moved)  # noqa: F821
+
+
+def _sense_at(
+    i: int, ch: float, sh: float, geo: Geometry, model: Model, state: State, crowd: Crowd,
+    moved: bool,
+) -> None:  # fmt: skip
+    """:func:`sense_one` given ``ch, sh``, the cosine and sine of the robot's heading (as
+    :func:`move_one` returns them: the same numbers, computed before its contact tests, so
+    that the maths library's call overlaps them instead of waiting for the move's end)."""
     pos = state.pos
     best = state.readings  # row i is scratch: the nearest hit distance of each ray so far
     sensors = model.sensors
@@ -498,8 +511,6 @@ def _sense_one(
     radius = model.radius
     x = pos[i, 0]
     y = pos[i, 1]
-    ch = math.cos(pos[i, 2])
-    sh = math.sin(pos[i, 2])
     s0, s1, c0, c1 = cell_items(geo, x, y, crowd.seen, i)
     n_sensors = sensors.shape[0]
     ray_cos = model.ray_cos
@@ -690,8 +701,9 @@ def clearance(
 
 def _move_one(
     i: int, out0: float, out1: float, geo: Geometry, model: Model, state: State, crowd: Crowd
-) -> None:
-    """Drive robot ``i`` by its two outputs for one dt; record the speeds it actually moved."""
+) -> tuple[float, float]:
+    """Drive robot ``i`` by its two outputs for one dt; record the speeds it actually moved.
+    Returns the cosine and sine of its new heading (for :func:`sense_at`)."""
     pos = state.pos
     noise = model.motor_noise
     if noise > 0.0:
@@ -721,6 +733,15 @@ def _move_one(
     mid = heading + 0.5 * w * dt
     dx = v * dt * math.cos(mid)
     dy = v * dt * math.sin(mid)
+    heading += w * dt
+    while heading > math.pi:
+        heading -= _TWO_PI
+    while heading <= -math.pi:
+        heading += _TWO_PI
+    # The new heading's cosine and sine for the rays (sense_at), here: the call need not wait
+    # for the contact tests, which need only the move's (the two run side by side).
+    ch = math.cos(heading)
+    sh = math.sin(heading)
     cell = cell_items(geo, x0, y0, crowd.seen, i)
     m = 0
     near = crowd.near
@@ -768,11 +789,6 @@ def _move_one(
         if gap < 0.0 and gap < clearance(x0, y0, cell, geo, radius, pos, near, m):
             x = x0  # never end deeper than we started (rounding guard)
             y = y0
-    heading += w * dt
-    while heading > math.pi:
-        heading -= _TWO_PI
-    while heading <= -math.pi:
-        heading += _TWO_PI
     pos[i, 0] = x
     pos[i, 1] = y
     pos[i, 2] = heading
@@ -782,6 +798,7 @@ def _move_one(
     if OBJECTS:  # noqa: SIM102
         if model.stepped:
             after_move(i, geo, model, state, 0 if crowd.shared else i)
+    return ch, sh
 
 
 # The distance-only step, and the step of a world with objects (items, lights, energy,
@@ -790,6 +807,7 @@ def _move_one(
 # (The namespace, OBJECT_SPACE, is made at the end of this module, once all is defined.)
 OBJECTS = False
 sense_one = inlined(_sense_one)
+sense_at = inlined(_sense_at)
 move_one = inlined(_move_one)
 
 
@@ -892,8 +910,8 @@ def _robot_slot(
             if OBJECTS:  # its coverage starts anew
                 begin_coverage(i, i + 1, geo, state)
         controller(genomes, state, i, out)  # noqa: F821
-        move_one(i, out[0], out[1], geo, model, state, crowd)
-        sense_one(i, geo, model, state, crowd, False)
+        ch, sh = move_one(i, out[0], out[1], geo, model, state, crowd)
+        sense_at(i, ch, sh, geo, model, state, crowd, False)
         if step >= recovery:
             fit[i] += reward(state, i, step - recovery)  # noqa: F821
         if record:
@@ -1026,7 +1044,11 @@ def perceptron_batch(genomes: np.ndarray, readings: np.ndarray) -> np.ndarray:
 # The object variants (see OBJECTS): their namespace, their sensing entry points and the
 # default drivers of a world with objects (each compiled on its first call).
 OBJECT_SPACE = dict(globals(), OBJECTS=True)
-for _name, _function in (("sense_one", _sense_one), ("move_one", _move_one)):
+for _name, _function in (
+    ("sense_one", _sense_one),
+    ("sense_at", _sense_at),
+    ("move_one", _move_one),
+):
     _copy = FunctionType(_function.__code__, OBJECT_SPACE, _name)
     _copy.__doc__ = _function.__doc__
     OBJECT_SPACE[_name] = inlined(_copy)
