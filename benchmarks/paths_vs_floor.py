@@ -6,7 +6,8 @@
 keeps busy, CPU time (the process's, which a wait for a core does not inflate) compares
 them better. For each size: the slot path on one thread (``run_slot``, 60 + 60 steps), the
 step path (``step`` with a numpy perceptron, as in ``embevo bench``) and the floor
-(``embevo.sim.floor.scalar_floor`` at the poses of a real slot), interleaved, medians of
+(``embevo.sim.floor.scalar_floor`` at the poses of a real slot) and the chained floor (the
+same work, each step waiting for the one before, as a robot's do), interleaved, medians of
 ``--repeats`` rounds; the load average is printed with them.
 """
 
@@ -33,7 +34,8 @@ def main() -> None:
     maze, robot = load_arena("maze"), get_robot("paper-sim")
     inputs = floor_inputs()
     runs: dict[str, tuple[Callable[[], object], int]] = {
-        "floor": (lambda: scalar_floor(**inputs), len(inputs["poses"]))
+        "floor": (lambda: scalar_floor(**inputs), len(inputs["poses"])),
+        "chained": (lambda: scalar_floor(**inputs, chained=True), len(inputs["poses"])),
     }
     for n in (int(x) for x in args.sizes.split(",")):
         rng = np.random.default_rng(n)

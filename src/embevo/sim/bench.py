@@ -310,20 +310,21 @@ def floor(
     """The floor of a robot-step (:func:`embevo.sim.floor.scalar_floor`: the counted work
     alone, one robot-step after the other, one thread), in ns per robot-step (wall clock,
     as the paths, median of ``repeats``), at the poses of a real slot (``walls_per_step``:
-    how many walls their cells list on average)."""
+    how many walls their cells list on average); ``chained``: the same work, each step
+    waiting for the one before, as a robot's steps do."""
     from embevo.sim.floor import scalar_floor
 
     inputs = floor_inputs(arena, seed)
-
-    def run() -> None:
-        scalar_floor(**inputs)
-
-    run()  # compile or load
     n = len(inputs["poses"])
-    return {
-        "scalar": round(1e9 / _rate(run, n, min_time, repeats), 1),
-        "walls_per_step": round(float(np.mean(inputs["hi"] - inputs["lo"])), 2),
-    }
+    ns = {}
+    for key, chained in (("scalar", False), ("chained", True)):
+
+        def run(chained: bool = chained) -> None:
+            scalar_floor(**inputs, chained=chained)
+
+        run()  # compile or load
+        ns[key] = round(1e9 / _rate(run, n, min_time, repeats), 1)
+    return {**ns, "walls_per_step": round(float(np.mean(inputs["hi"] - inputs["lo"])), 2)}
 
 
 SWARM_ROBOTS_PER_FIELD = 50  # the density of ``embevo bench --swarm``: 50 robots in the field

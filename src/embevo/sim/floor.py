@@ -15,8 +15,12 @@ floating-point operations, 2 sin/cos pairs, 2 tanh and about 30 divisions.
 noise, no bookkeeping), one robot-step after the other with the standard maths library,
 each from a pose recorded in a real slot, so that its walls are the real ones and no step
 waits for the one before (the work of consecutive robot-steps overlaps in the core, which
-a real robot's steps cannot: each needs the last one's pose). ``benchmarks/vector_floor.py``
-tries the same work across SIMD lanes.
+a real robot's steps cannot: each needs the last one's pose). With ``chained=True`` each
+step waits for the one before, as a robot's do: its pose is the recorded one plus zero times
+the last step's move and nearest reading (a product the compiler must compute, so the work
+is the same, in a chain): the least a robot-step costs when its steps cannot overlap, which
+is where the slot path runs one robot's steps. ``benchmarks/vector_floor.py`` tries the same
+work across SIMD lanes.
 """
 
 from __future__ import annotations
@@ -31,18 +35,21 @@ from numba import njit
 def scalar_floor(
     poses: np.ndarray, lo: np.ndarray, hi: np.ndarray, segs: np.ndarray, seg_idx: np.ndarray,
     sensors: np.ndarray, genome: np.ndarray, radius: float, v_max: float, w_max: float,
-    dt: float,
+    dt: float, chained: bool = False,
 ) -> float:  # fmt: skip
     """The counted work of one robot-step at each pose ``poses[r]`` (walls
-    ``seg_idx[lo[r]:hi[r]]``); returns a sum of the results (so that none is left out)."""
+    ``seg_idx[lo[r]:hi[r]]``); returns a sum of the results (so that none is left out).
+    ``chained``: each step depends on the one before (see the module's doc)."""
     n_sensors = sensors.shape[0]
     best = np.empty(n_sensors)
     total = 0.0
+    dep = 0.0  # chained: zero, computed from the last step's results
     for r in range(poses.shape[0]):
-        x = poses[r, 0]
-        y = poses[r, 1]
-        ch = math.cos(poses[r, 2])
-        sh = math.sin(poses[r, 2])
+        x = poses[r, 0] + dep
+        y = poses[r, 1] + dep
+        heading = poses[r, 2] + dep
+        ch = math.cos(heading)
+        sh = math.sin(heading)
         far = 0.0
         for k in range(n_sensors):
             best[k] = radius + sensors[k, 2]
@@ -76,7 +83,7 @@ def scalar_floor(
             out1 += genome[n_sensors + 1 + k] * value
         v = math.tanh(out0) * v_max
         turn = math.tanh(out1) * w_max
-        mid = poses[r, 2] + 0.5 * turn * dt
+        mid = heading + 0.5 * turn * dt
         mx = v * dt * math.cos(mid)
         my = v * dt * math.sin(mid)
         gap = math.inf
@@ -85,4 +92,6 @@ def scalar_floor(
             s = (x + mx - segs[w, 0]) * segs[w, 4] + (y + my - segs[w, 1]) * segs[w, 5]
             gap = min(gap, abs(s))
         total += gap + abs(v) / v_max * (1.0 - abs(turn) / w_max) * nearest
+        if chained:
+            dep = (mx + my + nearest) * 0.0
     return total
