@@ -8,8 +8,11 @@ after the other, with the standard maths library. :func:`lane_floor` does the sa
 sines, cosines and tanh by branch-free polynomials (as a vector maths library computes
 them: their last bits differ from the standard library's, so a kernel built on them would
 no longer give bit-identical results). Printed: ns per robot-step of each (CPU time, median
-of the repeats, interleaved), the load average, and how many of the lane kernel's divisions
-the compiler made vector instructions (``vdivpd``) rather than scalar ones (``vdivsd``).
+of the repeats, interleaved), the load average, how many of the lane kernel's divisions
+the compiler made vector instructions (``vdivpd``) rather than scalar ones (``vdivsd``), and
+the transcendentals alone: a sin/cos pair and a tanh of the standard library against the
+polynomials in a loop that LLVM does make vector code of (how many results differ, by how
+much), and what the floor would cost with the lanes' ones.
 """
 
 from __future__ import annotations
@@ -79,18 +82,13 @@ def _sincos(a: float) -> tuple[float, float]:
             )
         )
     )
-    quadrant = int(q) & 3
-    sin_a = (
-        sin_r
-        if quadrant == 0
-        else (cos_r if quadrant == 1 else (-sin_r if quadrant == 2 else -cos_r))
-    )
-    cos_a = (
-        cos_r
-        if quadrant == 0
-        else (-sin_r if quadrant == 1 else (-cos_r if quadrant == 2 else sin_r))
-    )
-    return sin_a, cos_a  # fmt: skip
+    quadrant = q - 4.0 * math.floor(q * 0.25)  # 0, 1, 2 or 3, as a float: no integer lanes
+    odd = (quadrant == 1.0) | (quadrant == 3.0)
+    sin_a = cos_r if odd else sin_r
+    cos_a = sin_r if odd else cos_r
+    sin_a = -sin_a if quadrant >= 2.0 else sin_a
+    cos_a = -cos_a if (quadrant == 1.0) | (quadrant == 2.0) else cos_a
+    return sin_a, cos_a
 
 
 @njit(inline="always", error_model="numpy", fastmath=True)
@@ -185,6 +183,63 @@ def lane_floor(
     return total
 
 
+@njit(error_model="numpy")
+def _libm_sincos(x: np.ndarray, s: np.ndarray, c: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        s[i] = math.sin(x[i])
+        c[i] = math.cos(x[i])  # with the sine: one sincos call
+
+
+@njit(error_model="numpy")
+def _libm_tanh(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        out[i] = math.tanh(x[i])
+
+
+@njit(error_model="numpy", fastmath=True)
+def _lane_sincos(x: np.ndarray, s: np.ndarray, c: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        s[i], c[i] = _sincos(x[i])
+
+
+@njit(error_model="numpy", fastmath=True)
+def _lane_tanh(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        out[i] = _tanh(x[i])
+
+
+def transcendentals(repeats: int) -> dict[str, float]:
+    """CPU ns per call of a sin/cos pair and of tanh, the standard library's (one at a
+    time) and the polynomials' (a loop over an array, which LLVM makes vector code of), at
+    a robot-step's headings (uniform in (-pi, pi]) and perceptron sums (normal, sd 7); and
+    how many results differ from the standard library's in any bit, and by how much at most."""
+    rng = np.random.default_rng(0)
+    angles = rng.uniform(-math.pi, math.pi, 4096)
+    sums = rng.normal(0.0, 7.0, 4096)
+    s, c, t = np.empty(4096), np.empty(4096), np.empty(4096)
+    s2, c2, t2 = np.empty(4096), np.empty(4096), np.empty(4096)
+    runs = {
+        "sincos.libm": lambda: _libm_sincos(angles, s, c),
+        "sincos.lanes": lambda: _lane_sincos(angles, s2, c2),
+        "tanh.libm": lambda: _libm_tanh(sums, t),
+        "tanh.lanes": lambda: _lane_tanh(sums, t2),
+    }
+    times: dict[str, list[float]] = {key: [] for key in runs}
+    for run in runs.values():
+        run()
+    for _ in range(max(1, repeats)):
+        for key, run in runs.items():
+            start = time.process_time()
+            for _ in range(200):
+                run()
+            times[key].append((time.process_time() - start) / (200 * 4096) * 1e9)
+    out = {key: float(np.median(value)) for key, value in times.items()}
+    for name, (a, b) in {"sin": (s, s2), "cos": (c, c2), "tanh": (t, t2)}.items():
+        out[f"{name}.differ"] = float(np.mean(a != b))
+        out[f"{name}.error"] = float(np.max(np.abs(a - b)))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
@@ -227,6 +282,26 @@ def main() -> None:
     asm = "".join(lane_floor.inspect_asm().values())
     packed, scalar = len(re.findall(r"vdivpd", asm)), len(re.findall(r"vdivsd", asm))
     print(f"lane kernel's divisions in its machine code: {packed} vector, {scalar} scalar")
+    calls = transcendentals(args.repeats)
+    print("transcendentals, CPU ns per call (median; lanes: a vectorised loop over 4096):")
+    for name in ("sincos", "tanh"):
+        libm, lanes_ns = calls[f"{name}.libm"], calls[f"{name}.lanes"]
+        print(
+            f"  {name:7s} standard library {libm:6.2f}  lanes {lanes_ns:5.2f}  ({libm / lanes_ns:.0f}x)"
+        )
+    for name in ("sin", "cos", "tanh"):
+        print(
+            f"  {name:5s} lanes differ from the standard library in {100 * calls[f'{name}.differ']:.0f}%"
+            f" of results, by at most {calls[f'{name}.error']:.1e}"
+        )
+    scalar_ns = float(np.median(times["scalar (standard maths library)"]))
+    libm = 2 * calls["sincos.libm"] + 2 * calls["tanh.libm"]
+    lanes_ns = 2 * calls["sincos.lanes"] + 2 * calls["tanh.lanes"]
+    print(
+        f"the scalar floor's 2 sin/cos pairs and 2 tanh cost {libm:.1f} ns of its {scalar_ns:.1f};"
+        f" in lanes {lanes_ns:.1f}: with the rest unchanged, {scalar_ns - libm + lanes_ns:.1f} ns"
+        f" a robot-step ({scalar_ns / (scalar_ns - libm + lanes_ns):.1f}x less)"
+    )
 
 
 if __name__ == "__main__":
