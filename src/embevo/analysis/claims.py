@@ -143,9 +143,9 @@ def pooled_ci(estimates: np.ndarray, variances: np.ndarray, *, level: float = 0.
 
 def quantile(level: float, df: int | None) -> float:
     """The two-sided `level` quantile of Student's t with `df` degrees of freedom (None: normal)."""
-    from scipy.stats import norm, t
+    from embevo.analysis.light_stats import normal_ppf, t_ppf
 
-    return float(norm.ppf(0.5 + level / 2) if df is None else t.ppf(0.5 + level / 2, df))
+    return normal_ppf(0.5 + level / 2) if df is None else t_ppf(0.5 + level / 2, df)
 
 
 def spending_levels(
@@ -156,13 +156,13 @@ def spending_levels(
     information t = seeds / max_seeds; look k spends alpha(t_k) - alpha(t_k-1). The spent
     alphas add up to at most `alpha`, so (union bound) the chance that any look's interval
     misses is at most `alpha` whatever look the design stops at."""
-    from scipy.stats import norm
+    from embevo.analysis.light_stats import normal_cdf, normal_ppf
 
-    z = norm.ppf(1 - alpha / 2)
+    z = normal_ppf(1 - alpha / 2)
     spent, levels = 0.0, []
     for n in seeds_at_looks:
         t = min(n / max_seeds, 1.0)
-        total = float(2 - 2 * norm.cdf(z / math.sqrt(t)))
+        total = 2 - 2 * normal_cdf(z / math.sqrt(t))
         levels.append(1 - max(total - spent, 1e-12))
         spent = max(spent, total)
     return levels

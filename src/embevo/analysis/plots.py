@@ -116,8 +116,7 @@ def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0")
 
 def validation_density_figure(store: Store, labels: list[str], path: Path) -> Path | None:
     """Fig. 6 of the current validation's best `top` entries (the paper's selection)."""
-    from scipy.stats import gaussian_kde
-
+    from embevo.analysis.light_stats import gaussian_density
     from embevo.experiment.validate import current_validation
 
     palette = store_colours(store, labels)
@@ -132,7 +131,7 @@ def validation_density_figure(store: Store, labels: list[str], path: Path) -> Pa
         if np.ptp(values) > 0:
             ax.plot(
                 grid,
-                gaussian_kde(values)(grid),
+                gaussian_density(values, grid),
                 color=palette[label],
                 label=f"{label} (n={len(values)})",
             )

@@ -69,9 +69,9 @@ def build_report(store: Store, *, wall_seconds: float | None = None) -> dict[str
             else None
         )
         if len(values[base]) and len(values[chal]):
-            from scipy.stats import mannwhitneyu  # once validated: before, no SciPy
+            from embevo.analysis.light_stats import mann_whitney_p  # SciPy's p, no scipy.stats
 
-            report["mann_whitney_p"] = float(mannwhitneyu(values[chal], values[base]).pvalue)
+            report["mann_whitney_p"] = mann_whitney_p(values[chal], values[base])
         else:
             report["mann_whitney_p"] = None
     report["wall_seconds"] = wall_seconds

@@ -512,7 +512,7 @@ def _say_if_done(args: argparse.Namespace, folder: Path, plan: dict) -> None:
 
 
 def _load_report_modules() -> None:
-    import scipy.stats  # noqa: F401
+    import scipy.special  # noqa: F401  (the report's statistics: embevo.analysis.light_stats)
 
     import embevo.analysis.claim_figures  # noqa: F401  (matplotlib)
     import embevo.analysis.plots  # noqa: F401
