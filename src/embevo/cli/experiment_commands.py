@@ -374,6 +374,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from embevo.experiment.preflight import check_out_path
 
     start = time.perf_counter()
+    given_jobs = args.jobs
     if args.resume:
         given = (args.out, args.quick, args.seeds, args.margin, args.margin_abs, args.selection)
         if any(g is not None and g is not False for g in given) or args.max_seeds is not None:
@@ -383,6 +384,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             )
         folder = Path(_usable(args.resume, "--resume"))
         plan = sets.load_plan(folder, "reproduce")
+        args.jobs = jobs_for_work(given_jobs, plan)
         _say_if_done(args, folder, plan)
     else:
         if args.margin is not None and args.margin_abs is not None:
@@ -414,6 +416,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         }
         if auto:
             plan["auto"] = {"batch": min(n, cap), "max_seeds": cap}
+        args.jobs = jobs_for_work(given_jobs, plan)
         _estimate(args, sets.check_plan(folder, plan), "this reproduce")
         sets.write_plan(folder, plan)
     if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
@@ -443,6 +446,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                 break
             plan["seeds"] = sets.seed_list(plan["seeds"][0], more)
             sets.write_json(folder / sets.PLAN, plan)
+            args.jobs = jobs_for_work(given_jobs, plan)
             _say(args, f"undecided at {len(summaries)} seeds: going on to {more}")
         report = write_reproduce_report(
             folder, plan, summaries, started=start, sequential=sequential, drafts=drafts
@@ -590,13 +594,41 @@ def default_jobs() -> int:
         return os.cpu_count() or 1
 
 
-def _add_execution(p: argparse.ArgumentParser, *, all_cores: bool = False) -> None:
+# A worker's start-up (spawn, imports, the kernels' loading) in CPU seconds: `embevo
+# reproduce --seeds 1 --jobs 2` cost 1.1 s of CPU more than --jobs 1 in its two workers'.
+WORKER_START_SECONDS = 1.0
+
+
+def jobs_for_work(given: int | None, plan: dict) -> int:
+    """--jobs as given; by default every core when the plan's compute (its runs' estimate,
+    `preflight.compute_seconds`) is at least a worker's start-up per worker, else 1: one
+    process, no pool (`--quick`'s three seeds are about 0.05 s of runs, a tenth of what
+    each worker costs to start). The results are the same whatever the choice."""
+    from embevo.experiment.config import ExperimentConfig
+    from embevo.experiment.preflight import compute_seconds
+
+    if given is not None:
+        return given
+    jobs = min(default_jobs(), MAX_JOBS)
+    work = len(plan["seeds"]) * sum(
+        compute_seconds(ExperimentConfig(cell["config"])) for cell in plan["cells"]
+    )
+    return jobs if work >= jobs * WORKER_START_SECONDS else 1
+
+
+def _add_execution(
+    p: argparse.ArgumentParser, *, all_cores: bool = False, by_work: bool = False
+) -> None:
+    """--jobs, --backend, --quiet; `by_work`: --jobs defaults to None, resolved by
+    `jobs_for_work` once the plan is known."""
     default = default_jobs() if all_cores else 1
     shown = "every core this process may use" if all_cores else "1"
+    if by_work:
+        shown += " when the work pays for the workers' start-up, else 1"
     p.add_argument(
         "--jobs",
         type=_count(1, MAX_JOBS),
-        default=min(default, MAX_JOBS),
+        default=None if by_work else min(default, MAX_JOBS),
         help=f"processes (or Ray CPUs) to use (default {shown}, at most {MAX_JOBS})",
     )
     p.add_argument("--backend", choices=("local", "ray"), default="local")
@@ -681,5 +713,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--resume", metavar="DIR", help="finish the unfinished reproduce in DIR, then report"
     )
-    _add_execution(p, all_cores=True)
+    _add_execution(p, all_cores=True, by_work=True)
     p.set_defaults(func=cmd_reproduce)
