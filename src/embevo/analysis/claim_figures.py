@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from embevo.analysis.plots import _save  # noqa: E402
+from embevo.analysis.plots import FOREST, RATIO, _save  # noqa: E402
 from embevo.experiment.comparison import DEFAULT  # noqa: E402
 
 PAPER_RATIO = 2158 / 1691
@@ -88,7 +88,7 @@ def ratio_figure(
         f"larger_hall_of_fame: {claim['verdict']} ({claim['holds_in']} of {claim['of']} seeds)"
     )
     ax.legend(fontsize=7, loc="best")
-    return _save(fig, path)
+    return _save(fig, path, RATIO)
 
 
 def forest_figure(
@@ -112,7 +112,7 @@ def forest_figure(
         f"no_validation_loss: {claim['verdict']} ({claim['holds_in']} of {claim['of']} seeds)"
     )
     ax.legend(fontsize=7, loc="best")
-    return _save(fig, path)
+    return _save(fig, path, FOREST)
 
 
 # -- sweeps ---------------------------------------------------------------------------

@@ -169,7 +169,7 @@ def learning_curves_figure(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from embevo.analysis.plots import _save, colours
+    from embevo.analysis.plots import LEARNING_CURVES, _save, colours
     from embevo.experiment.comparison import compared_or_reason
 
     labels = [label for label in config.algorithms if any(label in c for c in per_seed.values())]
@@ -212,7 +212,7 @@ def learning_curves_figure(
     axes[0].set_title(
         (title + "\n" if title else "") + across + "\n" + ", ".join(counts), fontsize=9
     )
-    return _save(fig, path)
+    return _save(fig, path, LEARNING_CURVES)
 
 
 def experiment_curves(store: Any) -> dict[str, Curves]:

@@ -15,6 +15,7 @@ Each algorithm keeps one colour in every figure (`colours`).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -53,12 +54,87 @@ def store_colours(store: Store, labels: list[str]) -> dict[str, str]:
 PNG = {"compress_level": 1}
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
-    """Lay the figure out, write it as a PNG at the figures' resolution and free it."""
-    fig.tight_layout()
-    fig.savefig(path, dpi=110, pil_kwargs=PNG)
+DPI = 110
+
+
+@dataclass(frozen=True)
+class Margins:
+    """A figure kind's fixed layout: the margins in inches (so that a figure whose height
+    follows its rows keeps them) and the space between stacked axes (a share of their
+    height). What `tight_layout` found for the paper's figures, with a little room."""
+
+    left: float
+    right: float
+    bottom: float
+    top: float
+    hspace: float = 0.2
+
+    def apply(self, fig: plt.Figure) -> None:
+        width, height = fig.get_size_inches()
+        fig.subplots_adjust(
+            left=self.left / width,
+            right=1 - self.right / width,
+            bottom=self.bottom / height,
+            top=1 - self.top / height,
+            hspace=self.hspace,
+        )
+
+
+# Each figure kind of a reproduce, laid out as tight_layout lays out the widest of the
+# paper's (10 seeds and --quick): a figure is then as wide whatever its tick labels.
+DYNAMICS = Margins(left=0.96, right=0.15, bottom=0.59, top=0.37, hspace=0.105)
+LEARNING_CURVES = Margins(left=0.96, right=0.15, bottom=0.59, top=0.53, hspace=0.1)
+DENSITY = Margins(left=0.76, right=0.15, bottom=0.59, top=0.15)
+TRAJECTORIES = Margins(left=0.24, right=1.27, bottom=0.59, top=0.37)  # the legend at right
+RATIO = Margins(left=1.47, right=0.16, bottom=0.59, top=0.37)
+FOREST = Margins(left=0.99, right=0.16, bottom=0.59, top=0.37)
+
+
+def _save(fig: plt.Figure, path: Path, margins: Margins | None = None) -> Path:
+    """Lay the figure out, write it as a PNG at the figures' resolution and free it.
+    `margins`: the kind's fixed layout instead of `tight_layout` (a third of a figure's
+    cost), kept if every text lands inside the figure, else the figure is laid out tight
+    and written again."""
+    if margins is None:
+        fig.tight_layout()
+    else:
+        fig.set_dpi(DPI)  # the check then measures the texts as drawn (their cached sizes)
+        margins.apply(fig)
+    fig.savefig(path, dpi=DPI, pil_kwargs=PNG)
+    if margins is not None and not _texts_inside(fig):
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI, pil_kwargs=PNG)
     plt.close(fig)
     return path
+
+
+def _texts_inside(fig: plt.Figure) -> bool:
+    """Whether every text of the figure as just drawn (titles, axis labels, the tick labels
+    in view, legends) lies inside it: read from the artists the drawing placed, without
+    the tick layout that `tight_layout` does again."""
+    renderer = fig.canvas.get_renderer()
+    box = fig.bbox
+    texts: list = []
+    for ax in fig.axes:
+        texts += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label]
+        texts += [ax.xaxis.offsetText, ax.yaxis.offsetText]
+        for axis, (low, high) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+            low, high = min(low, high), max(low, high)
+            for tick in [*axis.majorTicks, *axis.minorTicks]:
+                if low <= tick.get_loc() <= high:
+                    texts += [tick.label1, tick.label2]
+        legend = ax.get_legend()
+        if legend is not None:
+            texts.append(legend)
+    for artist in texts:
+        if not artist.get_visible() or (hasattr(artist, "get_text") and not artist.get_text()):
+            continue
+        extent = artist.get_window_extent(renderer)
+        if extent.x0 < box.x0 - 1 or extent.x1 > box.x1 + 1:
+            return False
+        if extent.y0 < box.y0 - 1 or extent.y1 > box.y1 + 1:
+            return False
+    return True
 
 
 def downward_count(value: float, _position: object = None) -> str:
@@ -111,7 +187,7 @@ def dynamics_figure(store: Store, label: str, path: Path, *, colour: str = "C0")
     bottom.set_ylabel("re-evaluations")
     bottom.set_xlabel("evaluation slot")
     bottom.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(downward_count))
-    return _save(fig, path)
+    return _save(fig, path, DYNAMICS)
 
 
 def validation_density_figure(store: Store, labels: list[str], path: Path) -> Path | None:
@@ -144,7 +220,7 @@ def validation_density_figure(store: Store, labels: list[str], path: Path) -> Pa
     ax.set_xlabel(validation_label(store.config()))
     ax.set_ylabel("density")
     ax.legend()
-    return _save(fig, path)
+    return _save(fig, path, DENSITY)
 
 
 def trajectory_figure(
@@ -179,7 +255,7 @@ def trajectory_figure(
         title="start: validation fitness",
         title_fontsize=8,
     )
-    return _save(fig, path)
+    return _save(fig, path, TRAJECTORIES)
 
 
 def lineage_figure(store: Store, label: str, path: Path) -> Path | None:
