@@ -58,21 +58,31 @@ def algorithm_curves(
     ).fetchall()
     if not runs:
         return None
-    row_of = {run_id: k for k, (run_id, _) in enumerate(runs)}
+    run_ids = np.array([run_id for run_id, _ in runs], dtype=np.float64)
     champion = np.full((len(runs), n_bins), np.nan)
     sigma = np.full((len(runs), n_bins), np.nan)
     crowned = np.zeros((len(runs), n_bins))
     reached = np.full(len(runs), -1)  # each run's last bin
-    # One row per (run, bin): the means over the bin's slots (AVG skips a NULL champion).
-    cursor = db.execute(
-        "SELECT s.run_id, s.slot / ? AS bin, MAX(s.slot), AVG(s.champion_fitness), AVG(s.sigma),"
-        " SUM(s.event IN ('initial', 'adopted')) FROM slots s JOIN runs r USING (run_id)"
-        " WHERE r.algorithm = ? GROUP BY s.run_id, bin",
-        (width, label),
-    )
+    # One row per (run, bin): the means over the bin's slots (AVG skips a NULL champion);
+    # bins of one slot are the slots' own rows, read without grouping (the same values: the
+    # mean of one value is that value), in half the time.
+    if width == 1:
+        cursor = db.execute(
+            "SELECT s.run_id, s.slot, s.slot, s.champion_fitness, s.sigma,"
+            " s.event IN ('initial', 'adopted') FROM slots s JOIN runs r USING (run_id)"
+            " WHERE r.algorithm = ?",
+            (label,),
+        )
+    else:
+        cursor = db.execute(
+            "SELECT s.run_id, s.slot / ? AS bin, MAX(s.slot), AVG(s.champion_fitness),"
+            " AVG(s.sigma), SUM(s.event IN ('initial', 'adopted')) FROM slots s"
+            " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY s.run_id, bin",
+            (width, label),
+        )
     while rows := cursor.fetchmany(65536):
         data = np.array(rows, dtype=np.float64)  # NULL champion: nan
-        k = np.array([row_of[int(r)] for r in data[:, 0]])
+        k = np.searchsorted(run_ids, data[:, 0])  # each row's run (run_ids ascending)
         b = data[:, 1].astype(np.int64)
         keep = b < n_bins
         k, b, data = k[keep], b[keep], data[keep]
