@@ -178,6 +178,7 @@ def learning_curves_figure(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
     from embevo.analysis.plots import LEARNING_CURVES, _save, colours
     from embevo.experiment.comparison import compared_or_reason
@@ -197,9 +198,19 @@ def learning_curves_figure(
             low, mid, high = quartiles(getattr(curves, name))
             ax.fill_between(curves.slots, low, high, color=palette[label], alpha=0.2, lw=0)
             ax.plot(curves.slots, mid, color=palette[label], lw=1.4, label=label)
-            for one in seeds if several else []:
-                seed_median = quartiles(getattr(one, name))[1]
-                ax.plot(curves.slots, seed_median, color=palette[label], lw=0.5, alpha=0.5)
+            if several:  # each seed's median: one collection of thin lines, not a line each
+                medians = [quartiles(getattr(one, name))[1] for one in seeds]
+                ax.add_collection(
+                    LineCollection(
+                        [np.column_stack([curves.slots, m]) for m in medians],
+                        colors=palette[label],
+                        linewidths=0.5,
+                        alpha=0.5,
+                        capstyle="projecting",  # as a line's
+                        joinstyle="round",
+                        zorder=2,
+                    )
+                )
     unit = (
         "swarm" if any(c.unit == "swarm" for s in per_seed.values() for c in s.values()) else "run"
     )
