@@ -58,21 +58,31 @@ def algorithm_curves(
     ).fetchall()
     if not runs:
         return None
-    row_of = {run_id: k for k, (run_id, _) in enumerate(runs)}
+    run_ids = np.array([run_id for run_id, _ in runs], dtype=np.float64)
     champion = np.full((len(runs), n_bins), np.nan)
     sigma = np.full((len(runs), n_bins), np.nan)
     crowned = np.zeros((len(runs), n_bins))
     reached = np.full(len(runs), -1)  # each run's last bin
-    # One row per (run, bin): the means over the bin's slots (AVG skips a NULL champion).
-    cursor = db.execute(
-        "SELECT s.run_id, s.slot / ? AS bin, MAX(s.slot), AVG(s.champion_fitness), AVG(s.sigma),"
-        " SUM(s.event IN ('initial', 'adopted')) FROM slots s JOIN runs r USING (run_id)"
-        " WHERE r.algorithm = ? GROUP BY s.run_id, bin",
-        (width, label),
-    )
+    # One row per (run, bin): the means over the bin's slots (AVG skips a NULL champion);
+    # bins of one slot are the slots' own rows, read without grouping (the same values: the
+    # mean of one value is that value), in half the time.
+    if width == 1:
+        cursor = db.execute(
+            "SELECT s.run_id, s.slot, s.slot, s.champion_fitness, s.sigma,"
+            " s.event IN ('initial', 'adopted') FROM slots s JOIN runs r USING (run_id)"
+            " WHERE r.algorithm = ?",
+            (label,),
+        )
+    else:
+        cursor = db.execute(
+            "SELECT s.run_id, s.slot / ? AS bin, MAX(s.slot), AVG(s.champion_fitness),"
+            " AVG(s.sigma), SUM(s.event IN ('initial', 'adopted')) FROM slots s"
+            " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY s.run_id, bin",
+            (width, label),
+        )
     while rows := cursor.fetchmany(65536):
         data = np.array(rows, dtype=np.float64)  # NULL champion: nan
-        k = np.array([row_of[int(r)] for r in data[:, 0]])
+        k = np.searchsorted(run_ids, data[:, 0])  # each row's run (run_ids ascending)
         b = data[:, 1].astype(np.int64)
         keep = b < n_bins
         k, b, data = k[keep], b[keep], data[keep]
@@ -168,8 +178,9 @@ def learning_curves_figure(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
-    from embevo.analysis.plots import _save, colours
+    from embevo.analysis.plots import LEARNING_CURVES, _save, colours
     from embevo.experiment.comparison import compared_or_reason
 
     labels = [label for label in config.algorithms if any(label in c for c in per_seed.values())]
@@ -187,9 +198,19 @@ def learning_curves_figure(
             low, mid, high = quartiles(getattr(curves, name))
             ax.fill_between(curves.slots, low, high, color=palette[label], alpha=0.2, lw=0)
             ax.plot(curves.slots, mid, color=palette[label], lw=1.4, label=label)
-            for one in seeds if several else []:
-                seed_median = quartiles(getattr(one, name))[1]
-                ax.plot(curves.slots, seed_median, color=palette[label], lw=0.5, alpha=0.5)
+            if several:  # each seed's median: one collection of thin lines, not a line each
+                medians = [quartiles(getattr(one, name))[1] for one in seeds]
+                ax.add_collection(
+                    LineCollection(
+                        [np.column_stack([curves.slots, m]) for m in medians],
+                        colors=palette[label],
+                        linewidths=0.5,
+                        alpha=0.5,
+                        capstyle="projecting",  # as a line's
+                        joinstyle="round",
+                        zorder=2,
+                    )
+                )
     unit = (
         "swarm" if any(c.unit == "swarm" for s in per_seed.values() for c in s.values()) else "run"
     )
@@ -212,7 +233,7 @@ def learning_curves_figure(
     axes[0].set_title(
         (title + "\n" if title else "") + across + "\n" + ", ".join(counts), fontsize=9
     )
-    return _save(fig, path)
+    return _save(fig, path, LEARNING_CURVES)
 
 
 def experiment_curves(store: Any) -> dict[str, Curves]:
