@@ -18,7 +18,8 @@ longest run's database (wall, CPU, peak memory). `--in-process` instead runs eac
 in this process and prints its CPU time per robot-slot from the end of its
 first chunk on (free of the start-up, which weighs most on the shortest run), its ratio
 to the first length's, and the same in each tenth of the run (a ratio within one run), and
-where that CPU time went: the simulator (`run_slot`: the kernel and its call), the
+where that CPU time went, from a second run of the same length with each call timed (the
+timing's own cost, some 4 us a slot, is left out of the first run's figure): the simulator (`run_slot`: the kernel and its call), the
 algorithms (the core's and the compiled twin's ask and tell), the database
 (`Store.save_progress`) and the rest (the batch's loop, a chunk's end); and its cost per robot-step against the kernel's, measured after it in this process
 (one thread, 1024 robots of the same arena and robot, slots of the same length). The load
@@ -71,11 +72,12 @@ def load() -> str:
 
 
 def in_process(
-    slots: int, robots: int, out: Path, runs: int = 1
+    slots: int, robots: int, out: Path, runs: int = 1, *, shares: bool = False
 ) -> tuple[float, list[float], dict[str, float]]:
     """(CPU microseconds per robot-slot, the same in each tenth of the run, the shares of
     that CPU time) of one run made in this process, from the end of its first chunk on (so
-    free of the start-up)."""
+    free of the start-up). The shares only with `shares`: timing each call costs some 4 us
+    a slot (two CPU-clock reads a call), so the cost per slot is measured without them."""
     import numpy as np
 
     from embevo.core.online import OnePlusOneOnline
@@ -104,7 +106,7 @@ def in_process(
         return call
 
     run_slot = timed("simulator", batches.run_slot)
-    patches = [
+    patches: list[tuple[Any, str, Any]] = [
         (batches, "run_slot", run_slot),
         (Store, "save_progress", timed("database", Store.save_progress)),
     ]
@@ -118,6 +120,8 @@ def in_process(
     for owner in owners:
         for name in ("ask", "tell"):
             patches.append((owner, name, timed("algorithms", getattr(owner, name))))
+    if not shares:
+        patches = []
     saved = [(owner, name, getattr(owner, name)) for owner, name, _ in patches]
     for owner, name, value in patches:
         setattr(owner, name, value)
@@ -131,10 +135,11 @@ def in_process(
     edges = np.linspace(done[0], done[-1], 11)
     per_tenth = 1e6 * np.diff(np.interp(edges, done, cpu)) / np.diff(edges)
     total = cpu[-1] - cpu[0]
-    shares = {name: value / total for name, value in spent.items()}
-    shares["rest"] = 1.0 - sum(shares.values())
+    parts = {name: value / total for name, value in spent.items()} if shares else {}
+    if shares:
+        parts["rest"] = 1.0 - sum(parts.values())
     per_slot = 1e6 * total / (done[-1] - done[0])
-    return per_slot, per_tenth.tolist(), shares
+    return per_slot, per_tenth.tolist(), parts
 
 
 def kernel_ns(robots: int = 1024, slots: int = 3) -> float:
@@ -233,7 +238,10 @@ def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
     first = None
     for slots in args.slots:
         out = base / f"here-{slots}"
-        per_slot, tenths, shares = in_process(slots, args.robots, out, args.runs)
+        per_slot, tenths, _ = in_process(slots, args.robots, out, args.runs)
+        timed, _, shares = in_process(
+            slots, args.robots, base / f"timed-{slots}", args.runs, shares=True
+        )
         first = first or per_slot
         size = database_bytes(out) / (robot_runs * slots)
         print(
@@ -246,7 +254,8 @@ def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
         kernel = kernel_ns()
         print(
             f"{'':>10}  per robot-step: {step:.0f} ns all in, the kernel {kernel:.0f} ns (1024"
-            f" robots, one thread): {step / kernel:.2f} x; shares: "
+            f" robots, one thread): {step / kernel:.2f} x; shares (of a second run, each call"
+            f" timed: {timed:.1f} us/slot): "
             + ", ".join(f"{name} {100 * value:.0f}%" for name, value in shares.items())
         )
 
