@@ -21,8 +21,9 @@ to the first length's, and the same in each tenth of the run (a ratio within one
 where that CPU time went, from a second run of the same length with each call timed (the
 timing's own cost, some 4 us a slot, is left out of the first run's figure): the simulator (`run_slot`: the kernel and its call), the
 algorithms (the core's and the compiled twin's ask and tell), the database
-(`Store.save_progress`) and the rest (the batch's loop, a chunk's end); and its cost per robot-step against the kernel's, measured after it in this process
-(one thread, 1024 robots of the same arena and robot, slots of the same length). The load
+(`Store.save_progress`) and the rest (the batch's loop, a chunk's end); and its cost per robot-step against the kernel's, measured around it in this process
+(one thread, 1024 robots of the same arena and robot, slots of the same length: the median
+of five slots before the run and five after). The load
 average is printed with the numbers: the machine may be shared.
 """
 
@@ -142,9 +143,10 @@ def in_process(
     return per_slot, per_tenth.tolist(), parts
 
 
-def kernel_ns(robots: int = 1024, slots: int = 3) -> float:
+def kernel_ns(robots: int = 1024, slots: int = 5) -> list[float]:
     """CPU nanoseconds per robot-step of the paper's slot (recovery and evaluation) for
-    `robots` robots of its arena and robot on one thread, random genomes: the kernel's cost."""
+    `robots` robots of its arena and robot on one thread, random genomes: the kernel's cost
+    in each of `slots` slots."""
     import numpy as np
 
     from embevo.sim import BatchWorld
@@ -160,7 +162,7 @@ def kernel_ns(robots: int = 1024, slots: int = 3) -> float:
         start = time.process_time()
         world.run_slot(genomes, 60, 60)
         costs.append(time.process_time() - start)
-    return 1e9 * statistics.median(costs) / (robots * STEPS_PER_SLOT)
+    return [1e9 * cost / (robots * STEPS_PER_SLOT) for cost in costs]
 
 
 def main() -> None:
@@ -238,6 +240,8 @@ def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
     first = None
     for slots in args.slots:
         out = base / f"here-{slots}"
+        before = kernel_ns()  # the kernel measured before and after the run (the machine's
+        # speed moves): the median of both
         per_slot, tenths, _ = in_process(slots, args.robots, out, args.runs)
         timed, _, shares = in_process(
             slots, args.robots, base / f"timed-{slots}", args.runs, shares=True
@@ -251,7 +255,7 @@ def here(args: argparse.Namespace, base: Path, robot_runs: int) -> None:
             f" {load()}"
         )
         step = 1e3 * per_slot / STEPS_PER_SLOT
-        kernel = kernel_ns()
+        kernel = statistics.median(before + kernel_ns())
         print(
             f"{'':>10}  per robot-step: {step:.0f} ns all in, the kernel {kernel:.0f} ns (1024"
             f" robots, one thread): {step / kernel:.2f} x; shares (of a second run, each call"
