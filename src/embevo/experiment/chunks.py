@@ -87,7 +87,11 @@ def take_closed(algo: Any) -> list[ClosedEntry]:
     The algorithms never read their closed entries to decide anything, so a run goes on
     exactly the same without them; the database keeps them (and keeps a bounded hall's best
     K at the run's end, the same K the algorithm would have kept). An algorithm without
-    `take_closed` keeps its whole hall of fame until `final_entries`."""
+    `take_closed` keeps its whole hall of fame until `final_entries`. A run of the compiled
+    twin gives them as rows already (`take_closed_rows`, its genomes stored as bytes)."""
+    rows = getattr(algo, "take_closed_rows", None)
+    if rows is not None:
+        return rows()
     take = getattr(algo, "take_closed", None)
     return [] if take is None else _entries(take())
 

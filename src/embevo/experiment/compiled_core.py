@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import math
 from itertools import repeat
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
 from embevo.core.checkpoint import _entry_dict as entry_dict  # the core state's own form
 from embevo.core.online import HallOfFameEntry, OnePlusOneOnline, RestartOnline, insert_entry
+from embevo.experiment.schema import decode_genome, encode_genome
 
 # Columns of the integer state (one row per run).
 _KIND = 0  # the pending slot's kind: 0 none, then _KINDS[code]
@@ -66,6 +67,18 @@ ROW_FLOATS, ROW_INTS = 3, 4
 _M32 = 0xFFFFFFFF
 
 _jit = njit(cache=True, error_model="numpy", nogil=True)
+
+
+class Closed(NamedTuple):
+    """A closed reign as the twin keeps it: a `schema.ClosedEntry` whose genome is already
+    stored as the database stores it (`schema.encode_genome`: its float64 bytes), so that
+    a chunk's end makes no list, entry object or packing per closed reign."""
+
+    score: float
+    evaluations: int
+    adopted_at: int
+    ended_by: str
+    genome: bytes | str
 
 
 @_jit
@@ -319,7 +332,7 @@ class CompiledAlgorithms:
         self.floats = np.zeros((n, _N_FLOATS))
         self.genomes = np.zeros((n, 2, n_genes))
         self.out = np.zeros((n, n_genes))
-        self.halls: list[list[HallOfFameEntry]] = []
+        self.halls: list[list[Closed]] = []
         for b, state in enumerate(states):
             self._load(b, state)
         self.counter = np.zeros(1, dtype=np.int64)
@@ -372,13 +385,17 @@ class CompiledAlgorithms:
         count = int(self.counter[0])
         if not count:
             return
-        closed = zip(self.closed_i[:count].tolist(), self.closed_f[:count].tolist(), strict=True)
-        for (b, evaluations, adopted_at, ended_by), row in closed:
-            entry = HallOfFameEntry(row[1:], row[0], evaluations, adopted_at, ENDED_BY[ended_by])
+        width = 8 * self.genomes.shape[2]  # a genome's bytes: all of them in one copy
+        genes = np.ascontiguousarray(self.closed_f[:count, 1:], dtype="<f8").tobytes()
+        scores = self.closed_f[:count, 0].tolist()
+        closed = zip(self.closed_i[:count].tolist(), scores, strict=True)
+        for k, ((b, evaluations, adopted_at, ended_by), score) in enumerate(closed):
+            genome = genes[k * width : (k + 1) * width]
+            entry = Closed(score, evaluations, adopted_at, ENDED_BY[ended_by], genome)
             keep(self.halls[b], entry, self.sizes[b])
         self.counter[0] = 0
 
-    def hall(self, b: int) -> list[HallOfFameEntry]:
+    def hall(self, b: int) -> list[Closed]:
         """Run `b`'s closed entries not yet taken, best first (the core's hall of fame)."""
         self.drain()
         if self.sizes[b] is None:
@@ -436,7 +453,7 @@ class CompiledAlgorithms:
             "pending_kind": kind,
             "pending": pending,
             "proposal": None,
-            "hall_of_fame": [entry_dict(e) for e in self.hall(b)],
+            "hall_of_fame": [entry_dict(_core_entry(e)) for e in self.hall(b)],
             "reigning": reign,
         }
 
@@ -456,6 +473,10 @@ class TwinRun:
 
     def take_closed(self) -> list[HallOfFameEntry]:
         """The entries closed since the last call, best first (the core's `take_closed`)."""
+        return [_core_entry(e) for e in self.take_closed_rows()]
+
+    def take_closed_rows(self) -> list[Closed]:
+        """`take_closed()` as the database's rows (`chunks.take_closed` prefers it)."""
         twin = self.twin
         closed, twin.halls[self.b] = twin.hall(self.b), []
         return closed
@@ -465,14 +486,12 @@ class TwinRun:
         twin, b = self.twin, self.b
         twin.drain()
         if twin.ints[b, _HAS_REIGN]:
-            champion = twin.genomes[b, twin.ints[b, _CHAMPION]].tolist()
+            champion = twin.genomes[b, twin.ints[b, _CHAMPION]].astype("<f8").tobytes()
             score, evaluations = (
                 float(twin.floats[b, _REIGN_SCORE]),
                 int(twin.ints[b, _REIGN_EVALUATIONS]),
             )
-            entry = HallOfFameEntry(
-                champion, score, evaluations, int(twin.ints[b, _REIGN_AT]), "end"
-            )
+            entry = Closed(score, evaluations, int(twin.ints[b, _REIGN_AT]), "end", champion)
             keep(twin.halls[b], entry, self.hall_of_fame_size)
             twin.ints[b, _HAS_REIGN] = 0
 
@@ -480,7 +499,7 @@ class TwinRun:
         return self.twin.state_dict(self.b)
 
 
-def keep(hall: list[HallOfFameEntry], entry: HallOfFameEntry, size: int | None) -> None:
+def keep(hall: list[Closed], entry: Closed, size: int | None) -> None:
     """`entry` into a run's hall: as the core keeps it (`insert_entry`) when bounded; an
     unbounded hall keeps every entry, and is sorted when read (`CompiledAlgorithms.hall`:
     a stable sort by rank is the core's order of insertion)."""
@@ -490,14 +509,20 @@ def keep(hall: list[HallOfFameEntry], entry: HallOfFameEntry, size: int | None) 
         insert_entry(hall, entry, size)
 
 
-def _rank(entry: HallOfFameEntry) -> tuple[float, int]:
+def _rank(entry: Closed) -> tuple[float, int]:
     return -entry.score, entry.adopted_at
 
 
-def _entry(d: dict[str, Any]) -> HallOfFameEntry:
-    return HallOfFameEntry(
-        list(d["genome"]), d["score"], d["evaluations"], d["adopted_at"], d["ended_by"]
-    )
+def _entry(d: dict[str, Any]) -> Closed:
+    """A checkpoint's hall-of-fame entry (`entry_dict`'s form) as the twin keeps it."""
+    genome = encode_genome(d["genome"])
+    return Closed(d["score"], d["evaluations"], d["adopted_at"], d["ended_by"], genome)
+
+
+def _core_entry(entry: Closed) -> HallOfFameEntry:
+    """A closed reign as the core's `HallOfFameEntry` (its genome a list of floats)."""
+    genome = decode_genome(entry.genome)
+    return HallOfFameEntry(genome, entry.score, entry.evaluations, entry.adopted_at, entry.ended_by)
 
 
 def slot_rows(run_id: int, start: int, rows_f: np.ndarray, rows_i: np.ndarray) -> list[tuple]:

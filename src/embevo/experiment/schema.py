@@ -71,17 +71,20 @@ RUN_COLUMNS = (
 
 SlotRow = tuple[int, int, str, float, str, float | None, float, int]
 # A closed hall-of-fame entry as the runner streams it: (score, evaluations, adopted_at,
-# ended_by, genome as a list).
-ClosedEntry = tuple[float, int, int, str, list[float]]
+# ended_by, genome as a list, or as `encode_genome` stores it).
+ClosedEntry = tuple[float, int, int, str, list[float] | bytes]
 
 
 _FLOAT = {float}
 
 
-def encode_genome(genome: Sequence[Any]) -> bytes | str:
+def encode_genome(genome: Sequence[Any] | bytes) -> bytes | str:
     """A genome as the database stores it: its genes' float64 bytes (exact, and some 40x
     cheaper to write than JSON's shortest round-trip text), or JSON text if a gene is not
-    a float (an external algorithm's integer genes stay integers)."""
+    a float (an external algorithm's integer genes stay integers). Bytes are taken as
+    already encoded (the compiled twin's closed reigns)."""
+    if type(genome) is bytes:
+        return genome
     if set(map(type, genome)) <= _FLOAT or all(isinstance(x, float) for x in genome):
         return struct.pack(f"<{len(genome)}d", *genome)
     return json.dumps(list(genome))

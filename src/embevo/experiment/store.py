@@ -36,6 +36,8 @@ from embevo.experiment.schema import (
 # many slot rows, or this many seconds after the last commit.
 COMMIT_ROWS = 1000
 COMMIT_EVERY = 0.25
+# The most rows one INSERT statement of `Store.insert_rows` holds (a power of two).
+STATEMENT_ROWS = 256
 
 
 class Store:
@@ -60,6 +62,7 @@ class Store:
         self._committed = time.monotonic()  # when chunks were last committed
         self._rows = 0  # slot rows saved since
         self._memo: dict[tuple[Any, ...], tuple[tuple[int, int], Any]] = {}  # `_remembered`
+        self._statements: dict[tuple[str, int, int], str] = {}  # `insert_rows`
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
         if self.path.is_symlink():
@@ -276,6 +279,28 @@ class Store:
 
     # -- what a chunk of an `embevo run` changes --------------------------------------
 
+    def insert_rows(self, head: str, width: int, rows: list[tuple[Any, ...]]) -> None:
+        """`head` (``INSERT [OR REPLACE] INTO table``) of every row, in order, by statements
+        of many rows each (``VALUES (?,?),(?,?),...``): one bound statement per row costs
+        SQLite's statement reset and the module's call again, a third of a slot row's
+        cost. The statements hold a power of two of rows (up to `STATEMENT_ROWS`, and
+        within SQLite's limit on parameters), so that a few stay prepared whatever the
+        number of rows."""
+        db = self.db
+        most = STATEMENT_ROWS
+        while most > 1 and most * width > db.getlimit(sqlite3.SQLITE_LIMIT_VARIABLE_NUMBER):
+            most //= 2
+        at, n = 0, len(rows)
+        while at < n:
+            size = min(most, 1 << ((n - at).bit_length() - 1))  # the largest that fits
+            key = (head, width, size)
+            sql = self._statements.get(key)
+            if sql is None:
+                row = "(" + ",".join("?" * width) + ")"
+                sql = self._statements[key] = f"{head} VALUES " + ",".join([row] * size)
+            db.execute(sql, list(chain.from_iterable(rows[at : at + size])))
+            at += size
+
     def save_progress(self, chunks: Iterable[Any]) -> int:
         """Write chunk results (`runner.ChunkResult`): only what changed (the new slot and
         lineage rows, the hall-of-fame entries closed in the chunk, the small live state),
@@ -290,20 +315,19 @@ class Store:
         db = self.db
         state_bytes = 0
         chunks = list(chunks)
-        try:  # each table's rows of every chunk in one statement
-            slot_rows = chain.from_iterable(c.slot_rows for c in chunks)
-            db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", slot_rows)
-            self._rows += sum(len(c.slot_rows) for c in chunks)
+        try:  # each table's rows of every chunk in a few statements of many rows
+            slot_rows = list(chain.from_iterable(c.slot_rows for c in chunks))
+            self.insert_rows("INSERT OR REPLACE INTO slots", 8, slot_rows)
+            self._rows += len(slot_rows)
             if any(c.lineage_rows for c in chunks):
-                lineage = chain.from_iterable(c.lineage_rows for c in chunks)
-                db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage)
+                lineage = list(chain.from_iterable(c.lineage_rows for c in chunks))
+                self.insert_rows("INSERT OR REPLACE INTO lineage", 3, lineage)
             closed = [
                 (c.run_id, s, n, a, e, encode_genome(g))
                 for c in chunks
                 for s, n, a, e, g in c.closed
             ]
-            if closed:
-                db.executemany("INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)", closed)
+            self.insert_rows("INSERT INTO closed_reigns", 6, closed)
             checkpoints = [
                 (c.run_id, c.slot, json.dumps(c.state), json.dumps(c.pose)) for c in chunks
             ]
@@ -472,7 +496,7 @@ class Store:
         """A new validation in place of every earlier one, with its meta, in one transaction."""
         with self.db:
             self.db.execute("DELETE FROM validation")
-            self.db.executemany("INSERT INTO validation VALUES (?,?,?)", rows)
+            self.insert_rows("INSERT INTO validation", 3, rows)
             self.db.execute(
                 "INSERT OR REPLACE INTO meta VALUES (?, ?)", ("validation", json.dumps(meta))
             )
