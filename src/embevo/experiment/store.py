@@ -15,6 +15,7 @@ import sqlite3
 import time
 from collections.abc import Iterable, Iterator
 from itertools import chain
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -493,10 +494,13 @@ class Store:
         ]
 
     def replace_validation(self, rows: list[tuple[int, str, float]], meta: dict[str, Any]) -> None:
-        """A new validation in place of every earlier one, with its meta, in one transaction."""
+        """A new validation in place of every earlier one, with its meta, in one transaction.
+        The rows go in by entry id (each entry's poses in their order: a stable sort), the
+        order of the table's key, where SQLite appends instead of inserting between pages
+        (half the cost; every read goes by that key)."""
         with self.db:
             self.db.execute("DELETE FROM validation")
-            self.insert_rows("INSERT INTO validation", 3, rows)
+            self.insert_rows("INSERT INTO validation", 3, sorted(rows, key=itemgetter(0)))
             self.db.execute(
                 "INSERT OR REPLACE INTO meta VALUES (?, ?)", ("validation", json.dumps(meta))
             )

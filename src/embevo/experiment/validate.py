@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -362,9 +363,8 @@ def validate_elsewhere(
     with store.db:
         store.db.execute(_NAMED_SCHEMA)  # an older database gains the table here
         store.db.execute(f"DELETE FROM {NAMED_TABLE} WHERE name = ?", (name,))
-        store.db.executemany(
-            f"INSERT INTO {NAMED_TABLE} VALUES (?,?,?,?)", [(name, *row) for row in rows]
-        )
+        rows.sort(key=itemgetter(0))  # by entry id, as `Store.replace_validation`
+        store.insert_rows(f"INSERT INTO {NAMED_TABLE}", 4, [(name, *row) for row in rows])
         store.db.execute(
             "INSERT OR REPLACE INTO meta VALUES (?, ?)",
             (f"validation:{name}", json.dumps(description)),
