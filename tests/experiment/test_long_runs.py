@@ -1,5 +1,6 @@
 """Long runs: the work of a chunk does not grow with the run; exports are byte-identical."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,8 @@ from embevo.experiment.store import Store
 
 
 def measure(folder: Path, slots: int, monkeypatch, **changes) -> tuple[int, list[int]]:
-    """(algorithm rebuilds from a state, bytes of live state written per chunk) of one run."""
+    """(algorithm rebuilds from a state, bytes of a run's live state per chunk, as its
+    checkpoint holds it: the store writes the last one of each run at a commit) of one run."""
     rebuilds = []
     state_bytes = []
     original = OnePlusOneOnline.__dict__["from_state_dict"].__func__
@@ -27,10 +29,10 @@ def measure(folder: Path, slots: int, monkeypatch, **changes) -> tuple[int, list
 
     def recording(self, chunks):
         chunks = list(chunks)
-        written = save(self, chunks)
         if chunks:
-            state_bytes.append(written / len(chunks))
-        return written
+            sizes = [len(json.dumps(c.state)) + len(json.dumps(c.pose)) for c in chunks]
+            state_bytes.append(sum(sizes) / len(chunks))
+        return save(self, chunks)
 
     monkeypatch.setattr(OnePlusOneOnline, "from_state_dict", classmethod(counting))
     monkeypatch.setattr(Store, "save_progress", recording)

@@ -89,7 +89,11 @@ class IndependentBatch:
                 f = float(fitness[i])
                 rows[i].append(slot_row(chunks[i].run_id, slot, kind, f, algo.tell(f), algo))
         live = list(self.algorithms)
+        # The twin's states are made afresh (lists of its arrays' values; only the params
+        # dict, never changed, is shared), as is every world state (`robot_state`).
+        own_state = [False] * len(chunks)
         for b, i in enumerate(self.twinned):
+            own_state[i] = True
             rows[i] = compiled_core.slot_rows(chunks[i].run_id, start, rows_f[b], rows_i[b])
             live[i] = twin.run(b)
         self.slot = end
@@ -103,6 +107,7 @@ class IndependentBatch:
                 end == config["slots"],
                 {"world": robot_state(after, i)},
                 after["poses"][i].tolist(),
+                own_state=own_state[i],
             )
             for i, (chunk, algo) in enumerate(zip(chunks, live, strict=True))
         ]

@@ -49,6 +49,9 @@ class ChunkResult:
     finished: bool = False
     hall_of_fame_size: int | None = None  # the run's bound on its hall (None: keeps all)
     lineage_rows: list[tuple[int, int, int]] = field(default_factory=list)
+    # the state and pose are this result's own (made for it; no live algorithm or world
+    # holds a part of them), so the store may encode them later, at its commit
+    own_state: bool = False
 
 
 @lru_cache(maxsize=8)
@@ -196,8 +199,10 @@ def finish_chunk(
     extra_state: dict[str, Any],
     pose: list[float],
     lineage_rows: list[tuple[int, int, int]] | None = None,
+    own_state: bool = False,
 ) -> ChunkResult:
-    """A run's chunk result: its closed entries drained, its small live state taken."""
+    """A run's chunk result: its closed entries drained, its small live state taken
+    (`own_state`: see `ChunkResult`)."""
     if finished:
         algo.finish()
         closed = take_closed(algo) + final_entries(algo)
@@ -213,4 +218,5 @@ def finish_chunk(
         finished,
         getattr(algo, "hall_of_fame_size", None),
         lineage_rows or [],
+        own_state,
     )

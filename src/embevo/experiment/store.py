@@ -64,6 +64,9 @@ class Store:
         self._rows = 0  # slot rows saved since
         self._memo: dict[tuple[Any, ...], tuple[tuple[int, int], Any]] = {}  # `_remembered`
         self._statements: dict[tuple[str, int, int], str] = {}  # `insert_rows`
+        # run id -> its last chunk result since the last commit whose checkpoint is written
+        # at the commit (`save_progress`)
+        self._unwritten: dict[int, Any] = {}
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
         if self.path.is_symlink():
@@ -114,8 +117,8 @@ class Store:
         self.close()
 
     def close(self) -> None:
-        if self.db.in_transaction:  # whole chunks (a failed save rolled its own back)
-            self.commit()
+        if self.db.in_transaction or self._unwritten:  # whole chunks (a failed save rolled
+            self.commit()  # its own back)
         self.db.close()
         self.release_lock()
 
@@ -208,6 +211,7 @@ class Store:
         return int(done), int(finished)
 
     def checkpoint(self, run_id: int) -> tuple[int, dict[str, Any], list[float]] | None:
+        self._write_checkpoints(self._take_unwritten())  # (uncommitted still)
         row = self.db.execute(
             "SELECT slot, state, pose FROM checkpoints WHERE run_id = ?", (run_id,)
         ).fetchone()
@@ -312,7 +316,12 @@ class Store:
         seconds (a chunk takes milliseconds, and its own transaction cost as much as its
         rows): a kill -9 leaves the database as it was after the last commit, every run at a
         checkpoint with its slots, and loses at most that much work. A run's end, the hall
-        of fame and `close()` commit at once."""
+        of fame and `close()` commit at once.
+
+        A chunk result whose state is its own (`ChunkResult.own_state`: no live object
+        shares it) has its checkpoint encoded and written only at the commit, and then only
+        the run's last one: the ones in between would be replaced unread (some 30 us of
+        JSON each)."""
         db = self.db
         state_bytes = 0
         chunks = list(chunks)
@@ -329,11 +338,13 @@ class Store:
                 for s, n, a, e, g in c.closed
             ]
             self.insert_rows("INSERT INTO closed_reigns", 6, closed)
-            checkpoints = [
-                (c.run_id, c.slot, json.dumps(c.state), json.dumps(c.pose)) for c in chunks
-            ]
-            state_bytes = sum(len(state) + len(pose) for _, _, state, pose in checkpoints)
-            db.executemany("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)", checkpoints)
+            now = []  # the checkpoints written in this call, the others at the commit
+            for c in chunks:
+                if c.own_state and not c.finished:
+                    self._unwritten[c.run_id] = c
+                else:
+                    self._unwritten.pop(c.run_id, None)
+                    now.append(c)
             ended = [c for c in chunks if c.finished]
             for c in ended:
                 self._keep_best(c.run_id, c.hall_of_fame_size)
@@ -347,19 +358,36 @@ class Store:
             if finished or not chunks:
                 unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
                 made = unfinished is None and self._make_hall_of_fame()
+            late = time.monotonic() - self._committed >= COMMIT_EVERY
+            due = finished or made or late or self._rows >= COMMIT_ROWS
+            state_bytes = self._write_checkpoints(now + (self._take_unwritten() if due else []))
         except BaseException:
             db.rollback()  # back to the last commit: whole chunks only
             self._rows = 0
+            self._unwritten.clear()
             raise
-        late = time.monotonic() - self._committed >= COMMIT_EVERY
-        if finished or made or late or self._rows >= COMMIT_ROWS:
+        if due:
             self.commit()
         if made:
             db.executescript("PRAGMA incremental_vacuum;")  # give back the staging table's pages
         return state_bytes
 
+    def _take_unwritten(self) -> list[Any]:
+        taken = list(self._unwritten.values())
+        self._unwritten.clear()
+        return taken
+
+    def _write_checkpoints(self, chunks: list[Any]) -> int:
+        """The chunk results' checkpoints (their state and pose as JSON); returns the bytes."""
+        if not chunks:
+            return 0
+        rows = [(c.run_id, c.slot, json.dumps(c.state), json.dumps(c.pose)) for c in chunks]
+        self.db.executemany("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)", rows)
+        return sum(len(state) + len(pose) for _, _, state, pose in rows)
+
     def commit(self) -> None:
         """Commit the chunks saved since the last commit (see `save_progress`)."""
+        self._write_checkpoints(self._take_unwritten())
         self.db.commit()
         self._committed = time.monotonic()
         self._rows = 0
