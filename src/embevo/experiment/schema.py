@@ -116,9 +116,17 @@ def create_schema(db: sqlite3.Connection, *, wal: bool, existing: Iterable[str] 
     """The tables (those missing: an older database gains the new ones; none is made, and
     no transaction is written, when `existing`, the names already in the database, holds
     them all). A new database records its `schema_version` in `meta`; an older one has
-    none (version 1)."""
+    none (version 1).
+
+    `wal=False` is a database being built under a temporary name (`creation`), which is
+    synced once complete and only then renamed, and deleted if its start is killed: it
+    writes no journal file and syncs nothing itself (the syncs of each transaction took
+    about half the CPU and four fifths of the wall time of its making)."""
     if wal:
         db.execute("PRAGMA synchronous=NORMAL")
+    else:
+        db.execute("PRAGMA synchronous=OFF")
+        db.execute("PRAGMA journal_mode=MEMORY")
     if set(existing) >= SCHEMA_OBJECTS:
         if wal:
             db.execute("PRAGMA journal_mode=WAL")
