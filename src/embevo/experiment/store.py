@@ -287,8 +287,8 @@ class Store:
     def insert_rows(self, head: str, width: int, rows: list[tuple[Any, ...]]) -> None:
         """`head` (``INSERT [OR REPLACE] INTO table``) of every row, in order, by statements
         of many rows each (``VALUES (?,?),(?,?),...``): one bound statement per row costs
-        SQLite's statement reset and the module's call again, a third of a slot row's
-        cost. The statements hold a power of two of rows (up to `STATEMENT_ROWS`, and
+        SQLite's statement reset and the module's call again, a quarter of a chunk's
+        inserts. The statements hold a power of two of rows (up to `STATEMENT_ROWS`, and
         within SQLite's limit on parameters), so that a few stay prepared whatever the
         number of rows."""
         db = self.db
