@@ -49,6 +49,9 @@ class ChunkResult:
     finished: bool = False
     hall_of_fame_size: int | None = None  # the run's bound on its hall (None: keeps all)
     lineage_rows: list[tuple[int, int, int]] = field(default_factory=list)
+    # the state and pose are this result's own (made for it; no live algorithm or world
+    # holds a part of them), so the store may encode them later, at its commit
+    own_state: bool = False
 
 
 @lru_cache(maxsize=8)
@@ -87,7 +90,11 @@ def take_closed(algo: Any) -> list[ClosedEntry]:
     The algorithms never read their closed entries to decide anything, so a run goes on
     exactly the same without them; the database keeps them (and keeps a bounded hall's best
     K at the run's end, the same K the algorithm would have kept). An algorithm without
-    `take_closed` keeps its whole hall of fame until `final_entries`."""
+    `take_closed` keeps its whole hall of fame until `final_entries`. A run of the compiled
+    twin gives them as rows already (`take_closed_rows`, its genomes stored as bytes)."""
+    rows = getattr(algo, "take_closed_rows", None)
+    if rows is not None:
+        return rows()
     take = getattr(algo, "take_closed", None)
     return [] if take is None else _entries(take())
 
@@ -192,8 +199,10 @@ def finish_chunk(
     extra_state: dict[str, Any],
     pose: list[float],
     lineage_rows: list[tuple[int, int, int]] | None = None,
+    own_state: bool = False,
 ) -> ChunkResult:
-    """A run's chunk result: its closed entries drained, its small live state taken."""
+    """A run's chunk result: its closed entries drained, its small live state taken
+    (`own_state`: see `ChunkResult`)."""
     if finished:
         algo.finish()
         closed = take_closed(algo) + final_entries(algo)
@@ -209,4 +218,5 @@ def finish_chunk(
         finished,
         getattr(algo, "hall_of_fame_size", None),
         lineage_rows or [],
+        own_state,
     )

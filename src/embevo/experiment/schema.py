@@ -71,17 +71,20 @@ RUN_COLUMNS = (
 
 SlotRow = tuple[int, int, str, float, str, float | None, float, int]
 # A closed hall-of-fame entry as the runner streams it: (score, evaluations, adopted_at,
-# ended_by, genome as a list).
-ClosedEntry = tuple[float, int, int, str, list[float]]
+# ended_by, genome as a list, or as `encode_genome` stores it).
+ClosedEntry = tuple[float, int, int, str, list[float] | bytes]
 
 
 _FLOAT = {float}
 
 
-def encode_genome(genome: Sequence[Any]) -> bytes | str:
+def encode_genome(genome: Sequence[Any] | bytes) -> bytes | str:
     """A genome as the database stores it: its genes' float64 bytes (exact, and some 40x
     cheaper to write than JSON's shortest round-trip text), or JSON text if a gene is not
-    a float (an external algorithm's integer genes stay integers)."""
+    a float (an external algorithm's integer genes stay integers). Bytes are taken as
+    already encoded (the compiled twin's closed reigns)."""
+    if type(genome) is bytes:
+        return genome
     if set(map(type, genome)) <= _FLOAT or all(isinstance(x, float) for x in genome):
         return struct.pack(f"<{len(genome)}d", *genome)
     return json.dumps(list(genome))
@@ -113,9 +116,17 @@ def create_schema(db: sqlite3.Connection, *, wal: bool, existing: Iterable[str] 
     """The tables (those missing: an older database gains the new ones; none is made, and
     no transaction is written, when `existing`, the names already in the database, holds
     them all). A new database records its `schema_version` in `meta`; an older one has
-    none (version 1)."""
+    none (version 1).
+
+    `wal=False` is a database being built under a temporary name (`creation`), which is
+    synced once complete and only then renamed, and deleted if its start is killed: it
+    writes no journal file and syncs nothing itself (the syncs of each transaction took
+    about half the CPU and four fifths of the wall time of its making)."""
     if wal:
         db.execute("PRAGMA synchronous=NORMAL")
+    else:
+        db.execute("PRAGMA synchronous=OFF")
+        db.execute("PRAGMA journal_mode=MEMORY")
     if set(existing) >= SCHEMA_OBJECTS:
         if wal:
             db.execute("PRAGMA journal_mode=WAL")

@@ -15,6 +15,7 @@ import sqlite3
 import time
 from collections.abc import Iterable, Iterator
 from itertools import chain
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +37,8 @@ from embevo.experiment.schema import (
 # many slot rows, or this many seconds after the last commit.
 COMMIT_ROWS = 1000
 COMMIT_EVERY = 0.25
+# The most rows one INSERT statement of `Store.insert_rows` holds (a power of two).
+STATEMENT_ROWS = 256
 
 
 class Store:
@@ -60,6 +63,10 @@ class Store:
         self._committed = time.monotonic()  # when chunks were last committed
         self._rows = 0  # slot rows saved since
         self._memo: dict[tuple[Any, ...], tuple[tuple[int, int], Any]] = {}  # `_remembered`
+        self._statements: dict[tuple[str, int, int], str] = {}  # `insert_rows`
+        # run id -> its last chunk result since the last commit whose checkpoint is written
+        # at the commit (`save_progress`)
+        self._unwritten: dict[int, Any] = {}
         if self.folder.exists() and not self.folder.is_dir():
             raise EmbevoError(f"{self.folder}: is a file, not an experiment folder")
         if self.path.is_symlink():
@@ -110,8 +117,8 @@ class Store:
         self.close()
 
     def close(self) -> None:
-        if self.db.in_transaction:  # whole chunks (a failed save rolled its own back)
-            self.commit()
+        if self.db.in_transaction or self._unwritten:  # whole chunks (a failed save rolled
+            self.commit()  # its own back)
         self.db.close()
         self.release_lock()
 
@@ -204,6 +211,7 @@ class Store:
         return int(done), int(finished)
 
     def checkpoint(self, run_id: int) -> tuple[int, dict[str, Any], list[float]] | None:
+        self._write_checkpoints(self._take_unwritten())  # (uncommitted still)
         row = self.db.execute(
             "SELECT slot, state, pose FROM checkpoints WHERE run_id = ?", (run_id,)
         ).fetchone()
@@ -276,6 +284,28 @@ class Store:
 
     # -- what a chunk of an `embevo run` changes --------------------------------------
 
+    def insert_rows(self, head: str, width: int, rows: list[tuple[Any, ...]]) -> None:
+        """`head` (``INSERT [OR REPLACE] INTO table``) of every row, in order, by statements
+        of many rows each (``VALUES (?,?),(?,?),...``): one bound statement per row costs
+        SQLite's statement reset and the module's call again, a quarter of a chunk's
+        inserts. The statements hold a power of two of rows (up to `STATEMENT_ROWS`, and
+        within SQLite's limit on parameters), so that a few stay prepared whatever the
+        number of rows."""
+        db = self.db
+        most = STATEMENT_ROWS
+        while most > 1 and most * width > db.getlimit(sqlite3.SQLITE_LIMIT_VARIABLE_NUMBER):
+            most //= 2
+        at, n = 0, len(rows)
+        while at < n:
+            size = min(most, 1 << ((n - at).bit_length() - 1))  # the largest that fits
+            key = (head, width, size)
+            sql = self._statements.get(key)
+            if sql is None:
+                row = "(" + ",".join("?" * width) + ")"
+                sql = self._statements[key] = f"{head} VALUES " + ",".join([row] * size)
+            db.execute(sql, list(chain.from_iterable(rows[at : at + size])))
+            at += size
+
     def save_progress(self, chunks: Iterable[Any]) -> int:
         """Write chunk results (`runner.ChunkResult`): only what changed (the new slot and
         lineage rows, the hall-of-fame entries closed in the chunk, the small live state),
@@ -286,29 +316,35 @@ class Store:
         seconds (a chunk takes milliseconds, and its own transaction cost as much as its
         rows): a kill -9 leaves the database as it was after the last commit, every run at a
         checkpoint with its slots, and loses at most that much work. A run's end, the hall
-        of fame and `close()` commit at once."""
+        of fame and `close()` commit at once.
+
+        A chunk result whose state is its own (`ChunkResult.own_state`: no live object
+        shares it) has its checkpoint encoded and written only at the commit, and then only
+        the run's last one: the ones in between would be replaced unread (some 30 us of
+        JSON each)."""
         db = self.db
         state_bytes = 0
         chunks = list(chunks)
-        try:  # each table's rows of every chunk in one statement
-            slot_rows = chain.from_iterable(c.slot_rows for c in chunks)
-            db.executemany("INSERT OR REPLACE INTO slots VALUES (?,?,?,?,?,?,?,?)", slot_rows)
-            self._rows += sum(len(c.slot_rows) for c in chunks)
+        try:  # each table's rows of every chunk in a few statements of many rows
+            slot_rows = list(chain.from_iterable(c.slot_rows for c in chunks))
+            self.insert_rows("INSERT OR REPLACE INTO slots", 8, slot_rows)
+            self._rows += len(slot_rows)
             if any(c.lineage_rows for c in chunks):
-                lineage = chain.from_iterable(c.lineage_rows for c in chunks)
-                db.executemany("INSERT OR REPLACE INTO lineage VALUES (?,?,?)", lineage)
+                lineage = list(chain.from_iterable(c.lineage_rows for c in chunks))
+                self.insert_rows("INSERT OR REPLACE INTO lineage", 3, lineage)
             closed = [
                 (c.run_id, s, n, a, e, encode_genome(g))
                 for c in chunks
                 for s, n, a, e, g in c.closed
             ]
-            if closed:
-                db.executemany("INSERT INTO closed_reigns VALUES (?,?,?,?,?,?)", closed)
-            checkpoints = [
-                (c.run_id, c.slot, json.dumps(c.state), json.dumps(c.pose)) for c in chunks
-            ]
-            state_bytes = sum(len(state) + len(pose) for _, _, state, pose in checkpoints)
-            db.executemany("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)", checkpoints)
+            self.insert_rows("INSERT INTO closed_reigns", 6, closed)
+            now = []  # the checkpoints written in this call, the others at the commit
+            for c in chunks:
+                if c.own_state and not c.finished:
+                    self._unwritten[c.run_id] = c
+                else:
+                    self._unwritten.pop(c.run_id, None)
+                    now.append(c)
             ended = [c for c in chunks if c.finished]
             for c in ended:
                 self._keep_best(c.run_id, c.hall_of_fame_size)
@@ -322,19 +358,36 @@ class Store:
             if finished or not chunks:
                 unfinished = db.execute("SELECT 1 FROM runs WHERE finished = 0 LIMIT 1").fetchone()
                 made = unfinished is None and self._make_hall_of_fame()
+            late = time.monotonic() - self._committed >= COMMIT_EVERY
+            due = finished or made or late or self._rows >= COMMIT_ROWS
+            state_bytes = self._write_checkpoints(now + (self._take_unwritten() if due else []))
         except BaseException:
             db.rollback()  # back to the last commit: whole chunks only
             self._rows = 0
+            self._unwritten.clear()
             raise
-        late = time.monotonic() - self._committed >= COMMIT_EVERY
-        if finished or made or late or self._rows >= COMMIT_ROWS:
+        if due:
             self.commit()
         if made:
             db.executescript("PRAGMA incremental_vacuum;")  # give back the staging table's pages
         return state_bytes
 
+    def _take_unwritten(self) -> list[Any]:
+        taken = list(self._unwritten.values())
+        self._unwritten.clear()
+        return taken
+
+    def _write_checkpoints(self, chunks: list[Any]) -> int:
+        """The chunk results' checkpoints (their state and pose as JSON); returns the bytes."""
+        if not chunks:
+            return 0
+        rows = [(c.run_id, c.slot, json.dumps(c.state), json.dumps(c.pose)) for c in chunks]
+        self.db.executemany("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?,?)", rows)
+        return sum(len(state) + len(pose) for _, _, state, pose in rows)
+
     def commit(self) -> None:
         """Commit the chunks saved since the last commit (see `save_progress`)."""
+        self._write_checkpoints(self._take_unwritten())
         self.db.commit()
         self._committed = time.monotonic()
         self._rows = 0
@@ -469,10 +522,13 @@ class Store:
         ]
 
     def replace_validation(self, rows: list[tuple[int, str, float]], meta: dict[str, Any]) -> None:
-        """A new validation in place of every earlier one, with its meta, in one transaction."""
+        """A new validation in place of every earlier one, with its meta, in one transaction.
+        The rows go in by entry id (each entry's poses in their order: a stable sort), the
+        order of the table's key, where SQLite appends instead of inserting between pages
+        (half the cost; every read goes by that key)."""
         with self.db:
             self.db.execute("DELETE FROM validation")
-            self.db.executemany("INSERT INTO validation VALUES (?,?,?)", rows)
+            self.insert_rows("INSERT INTO validation", 3, sorted(rows, key=itemgetter(0)))
             self.db.execute(
                 "INSERT OR REPLACE INTO meta VALUES (?, ?)", ("validation", json.dumps(meta))
             )
