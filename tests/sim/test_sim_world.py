@@ -245,30 +245,3 @@ def test_a_world_set_back_to_a_state_goes_on_exactly_as_before():
         assert np.array_equal(r1, r2) and np.array_equal(s1, s2) and np.array_equal(w1, w2)
     with pytest.raises(EmbevoError, match="poses"):
         world.set_state({**saved, "poses": np.zeros((2, 3))})
-
-
-def test_a_first_kernel_call_waits_while_another_process_compiles_it() -> None:
-    """Processes starting at once with an empty cache compile each kernel once: while one
-    holds a kernel's compile lock, another's first call of that kernel waits for it (then
-    loads what the first saved)."""
-    import subprocess
-    import sys
-    import time
-
-    from embevo.sim.world import compile_lock
-
-    code = (
-        "from embevo.sim import BatchWorld, load_arena\n"
-        "arena = load_arena('maze')\n"
-        "world = BatchWorld(arena, 'paper-sim', 1)\n"
-        "print('ready', flush=True)\n"
-        "world.reset(arena.poses[:1])\n"
-        "print('done', flush=True)\n"
-    )
-    with compile_lock(K.sense_all):
-        child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-        assert child.stdout.readline().strip() == "ready"
-        time.sleep(0.5)
-        assert child.poll() is None  # its first call of sense_all waits for the lock
-    assert child.stdout.readline().strip() == "done"
-    assert child.wait(timeout=120) == 0

@@ -75,23 +75,27 @@ def _thread_pool() -> ThreadPoolExecutor:
 
 @contextlib.contextmanager
 def compile_lock(kernel: Any) -> Iterator[None]:
-    """Hold, across the processes of this machine and user, the lock of ``kernel``'s numba
-    disk cache while ``kernel`` is first called in this process.
+    """Hold, across the processes of this machine and user, the lock of ``kernel``'s entry
+    in numba's disk cache (its index file) while this process compiles it.
 
     Why: several processes started at once with an empty cache (a runner's workers after a
     fresh install) would each compile the same kernels (seconds of CPU each); under the lock
-    the first compiles and saves each kernel, and the others load it from the cache. A
-    kernel without a disk cache, or a platform without ``fcntl``, takes no lock."""
+    the first compiles and saves each kernel, and the others load it from the cache. One
+    lock a kernel, so that processes compiling different kernels do not wait for each
+    other. A kernel without a disk cache, or a platform without ``fcntl``, takes no lock."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX
         yield
         return
-    folder = getattr(getattr(kernel, "stats", None), "cache_path", None)
-    if not folder:
+    index = getattr(
+        getattr(getattr(kernel, "_cache", None), "_cache_file", None), "_index_path", None
+    )
+    where = index or getattr(getattr(kernel, "stats", None), "cache_path", None)
+    if not where:
         yield
         return
-    digest = hashlib.sha256(str(folder).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(str(where).encode()).hexdigest()[:16]
     path = os.path.join(tempfile.gettempdir(), f"embevo-numba-{os.getuid()}-{digest}.lock")
     with open(path, "a") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -99,6 +103,30 @@ def compile_lock(kernel: Any) -> Iterator[None]:
             yield
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def in_disk_cache(kernel: Any, *args: Any) -> bool:
+    """Whether numba's disk cache holds ``kernel`` compiled for ``args``' types (its index
+    lists their signature, for this machine and the kernel's current source): then a first
+    call loads it and needs no :func:`compile_lock`. False where it cannot tell (a kernel
+    without a disk cache, another numba's internals)."""
+    try:
+        cache = kernel._cache
+        signature = tuple(kernel.typeof_pyval(a) for a in args)
+        key = cache._index_key(signature, kernel.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:  # numba's private API: where it differs, lock as for a compile
+        return False
+
+
+def first_call(kernel: Any, *args: Any) -> Any:
+    """``kernel(*args)`` in a process that has not called it with such arguments yet: under
+    its :func:`compile_lock` only if it must be compiled (a cached kernel loads at once,
+    without waiting for another process's compile)."""
+    if in_disk_cache(kernel, *args):
+        return kernel(*args)
+    with compile_lock(kernel):
+        return kernel(*args)
 
 
 def _run_ranges(entry: Any, n_robots: int, run: tuple) -> None:
@@ -1017,8 +1045,7 @@ class BatchWorld:
             entry(*args)
             self._entries[kernel] = entry
             return
-        with compile_lock(kernel):
-            kernel(*args)
+        first_call(kernel, *args)
         try:
             signature = tuple(kernel.typeof_pyval(a) for a in args)
             entry = kernel.overloads[signature].entry_point
