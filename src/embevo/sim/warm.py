@@ -3,65 +3,148 @@
 ``make venv`` (hence ``make reproduce`` and ``make test``) runs ``python -m embevo.sim.warm``
 right after installing, so that the first ``embevo reproduce`` of a fresh clone loads its
 kernels from the cache (well under a second) instead of compiling them (several seconds).
-It calls every default path once (reset, a slot on one thread and on threads, with and
-without a trajectory, a shared arena, the step path) on a tiny world, then each built-in
-task's slot paths on its own arena and robot (`warm_tasks`); controllers and fitnesses other
-than the defaults are compiled by the run that uses them, as before.
+It calls, on tiny worlds, every path of the shipped code once: for the paper's default
+world and for each built-in task's (on the task's arena and robot, and ``avoid`` in a
+world with objects), a slot alone (with and without a trajectory; on threads it is the same
+kernel), a slot in a shared arena, the step path, a vector env's reset of some robots, and the controllers'
+step-by-step outputs. Controllers and fitnesses of a user's own are compiled by the run
+that uses them, as before.
+
+The paths come as :data:`JOBS` of disjoint kernels (a job's kernels are its own, apart from
+a world's reset that every job of the same kind of world calls). Where two cores are free,
+two processes take the jobs in turn: each kernel is compiled once (by the first process
+that needs it, under its compile lock, `embevo.sim.world.compile_lock`), and two compile
+at once.
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import time
+from typing import Any
+
+# (task, path): task None is the default (the paper's avoid in the maze), "energy" the
+# paper's avoid in a world with objects, else a built-in task's name. The longest first, so
+# that the two processes end together; the two first of different kinds of world (each
+# begins by the reset kernel of its kind).
+PATHS = ("slot", "step", "shared")
+JOBS: tuple[tuple[str | None, str], ...] = tuple(
+    (task, path) for path in PATHS for task in (None, "forage", "phototaxis", "explore", "energy")
+)
 
 
-def warm_tasks() -> float:
-    """One slot of each built-in task other than ``avoid`` (whose kernels `first_calls`
-    warms), and of ``avoid`` in a world with objects, alone and in a shared arena, on the
-    task's arena and robot; returns the CPU seconds."""
-    import time
+def _task(name: str | None) -> Any:
+    """The task object of a job's task name."""
+    from embevo.sim.tasks import DEFAULT_TASK, Avoid, EnergyModel, get_task
 
-    import numpy as np
-
-    from embevo.sim import BatchWorld, get_robot, load_arena
-    from embevo.sim.tasks import DEFAULT_TASK, Avoid, EnergyModel, get_task, list_tasks
+    if name != "energy":
+        return get_task(DEFAULT_TASK if name is None else name)
 
     class AvoidWithEnergy(Avoid):
         """The paper's reward in a world with objects (a user's task built on `avoid`)."""
 
         energy = EnergyModel(initial=1.0, maximum=1.0, cost_step=0.0, cost_speed=0.0)
 
+    return AvoidWithEnergy()
+
+
+def run_job(task_name: str | None, path: str) -> tuple[float, int]:
+    """Call one job's kernels; returns (its CPU seconds, how many functions numba compiled)."""
+    import numpy as np
+    from numba.core import event
+
+    from embevo.sim import BatchWorld, get_robot, load_arena
+
+    class Count(event.Listener):
+        compiled = 0
+
+        def on_start(self, event: Any) -> None:
+            pass
+
+        def on_end(self, event: Any) -> None:
+            Count.compiled += 1
+
     cpu = time.process_time()
-    for task in [get_task(name) for name in list_tasks() if name != DEFAULT_TASK] + [
-        AvoidWithEnergy()
-    ]:
-        arena, robot = load_arena(task.arena), get_robot(task.robot)
-        for n, shared in ((1, False), (2, True)):
-            world = BatchWorld(arena, robot, n, shared=shared, task=task)
-            world.reset(arena.poses[:n])
-            world.run_slot(np.zeros((n, robot.n_genes)), 1, 1)
-    return time.process_time() - cpu
+    task = _task(task_name)
+    arena, robot = load_arena(task.arena), get_robot(task.robot)
+    with event.install_listener("numba:compile", Count()):
+        n = 2 if path == "shared" else 1
+        world = BatchWorld(arena, robot, n, shared=path == "shared", task=task)
+        world.reset(arena.poses[:n])
+        genomes = np.zeros((n, robot.n_genes))
+        if path == "step":
+            world.step(np.zeros((n, 2)))
+        else:
+            world.run_slot(genomes, 1, 1)
+            world.run_slot(genomes, 1, 1, trajectory=True)
+        if path == "slot":
+            world.reset_robots([0], world.poses[:1])  # a vector env's autoreset of some
+            world.controller_outputs(genomes)
+            if task_name is None:
+                world.perceptron_outputs(genomes)
+    return time.process_time() - cpu, Count.compiled
+
+
+def _processes() -> int:
+    """Two where this process may run on two cores or more, else one."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def warm(jobs: tuple[tuple[str | None, str], ...] = JOBS, processes: int | None = None) -> dict:
+    """Run ``jobs`` (in ``processes`` processes, default :func:`_processes`), printing each
+    as it ends; returns the wall and CPU seconds (the jobs' own) and the functions compiled."""
+    processes = _processes() if processes is None else processes
+    start = time.perf_counter()
+    total = {"cpu_s": 0.0, "compiled": 0}
+
+    def done(job: tuple[str | None, str], cpu: float, compiled: int) -> None:
+        total["cpu_s"] += cpu
+        total["compiled"] += compiled
+        what = f"{compiled} functions compiled" if compiled else "from the cache"
+        name = job[0] or "default"
+        print(f"embevo: warmed {name} {job[1]} ({what}, {cpu:.1f} s CPU)", flush=True)
+
+    if processes <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            done(job, *run_job(*job))
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(processes, mp_context=context) as pool:
+            futures = {pool.submit(run_job, *job): job for job in jobs}
+            for future in as_completed(futures):
+                done(futures[future], *future.result())
+    return {"wall_s": time.perf_counter() - start, **total}
 
 
 def main(argv: list[str] | None = None) -> int:
     """Warm the cache; print what it cost and whether the kernels were already there.
-    ``--no-tasks``: the distance-only simulator's kernels alone (the tasks' take some 50 s of CPU to compile)."""
+    ``--no-tasks``: the default world's kernels alone (the tasks' take some 80 s of CPU to
+    compile); ``--processes N``: how many processes (default: two where two cores are free)."""
     argv = sys.argv[1:] if argv is None else argv
-    if any(a != "--no-tasks" for a in argv):
-        print(
-            f"embevo.sim.warm: unknown option {argv}; expected nothing or --no-tasks",
-            file=sys.stderr,
-        )
-        return 2
-    from embevo.sim.bench import first_calls
-
-    calls = first_calls()
-    how = "were already cached" if calls["from_cache"] else "compiled and cached"
+    usage = "expected nothing, --no-tasks and/or --processes N"
+    jobs, processes, rest = JOBS, None, list(argv)
+    while rest:
+        option = rest.pop(0)
+        if option == "--no-tasks":
+            jobs = tuple(job for job in JOBS if job[0] is None)
+        elif option == "--processes" and rest and rest[0].isdigit() and int(rest[0]) >= 1:
+            processes = int(rest.pop(0))
+        else:
+            print(f"embevo.sim.warm: unknown option {option!r}; {usage}", file=sys.stderr)
+            return 2
+    result = warm(jobs, processes)
+    how = "compiled and cached" if result["compiled"] else "were already cached"
     print(
-        f"embevo: simulator kernels {how} ({calls['first_call_s']:.1f} s,"
-        f" {calls['first_call_cpu_s']:.1f} s CPU)"
+        f"embevo: simulator kernels {how} ({result['wall_s']:.1f} s, {result['cpu_s']:.1f} s CPU)"
     )
-    if "--no-tasks" not in argv:
-        print(f"embevo: the tasks' kernels ready ({warm_tasks():.1f} s CPU)")
     return 0
 
 
