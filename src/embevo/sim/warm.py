@@ -5,9 +5,10 @@ right after installing, so that the first ``embevo reproduce`` of a fresh clone 
 kernels from the cache (well under a second) instead of compiling them (several seconds).
 It calls, on tiny worlds, every path of the shipped code once: for the paper's default
 world and for each built-in task's (on the task's arena and robot, and ``avoid`` in a
-world with objects), a slot alone (with and without a trajectory; on threads it is the same
-kernel), a slot in a shared arena, the step path, a vector env's reset of some robots, and the controllers'
-step-by-step outputs. Controllers and fitnesses of a user's own are compiled by the run
+world with objects), a slot alone (with and without a trajectory; on threads it is the
+same kernel), a slot in a shared arena, the step path, a vector env's reset of some robots
+and the controllers' step-by-step outputs; and the slot path of the Elman network and the MLP at their default
+sizes. Other controller sizes, and a user's own tasks and fitnesses, are compiled by the run
 that uses them, as before.
 
 The paths come as :data:`JOBS` of disjoint kernels (a job's kernels are its own, apart from
@@ -24,14 +25,16 @@ import sys
 import time
 from typing import Any
 
-# (task, path): task None is the default (the paper's avoid in the maze), "energy" the
-# paper's avoid in a world with objects, else a built-in task's name. The longest first, so
-# that the two processes end together; the two first of different kinds of world (each
-# begins by the reset kernel of its kind).
+# (world, path): world None is the default (the paper's avoid in the maze, a perceptron),
+# "energy" the paper's avoid in a world with objects, "elman" and "mlp" the default world
+# with that built-in controller (its default size, the paper's fitness: their slot path
+# only), else a built-in task's name. Ordered so that the two processes end about together,
+# and that the first two begin with different worlds' reset kernels.
 PATHS = ("slot", "step", "shared")
 JOBS: tuple[tuple[str | None, str], ...] = tuple(
-    (task, path) for path in PATHS for task in (None, "forage", "phototaxis", "explore", "energy")
-)
+    (world, path) for path in PATHS for world in (None, "forage", "phototaxis", "explore", "energy")
+) + (("elman", "slot"), ("mlp", "slot"))
+CONTROLLERS = ("elman", "mlp")
 
 
 def _task(name: str | None) -> Any:
@@ -39,7 +42,7 @@ def _task(name: str | None) -> Any:
     from embevo.sim.tasks import DEFAULT_TASK, Avoid, EnergyModel, get_task
 
     if name != "energy":
-        return get_task(DEFAULT_TASK if name is None else name)
+        return get_task(DEFAULT_TASK if name is None or name in CONTROLLERS else name)
 
     class AvoidWithEnergy(Avoid):
         """The paper's reward in a world with objects (a user's task built on `avoid`)."""
@@ -70,15 +73,18 @@ def run_job(task_name: str | None, path: str) -> tuple[float, int]:
     arena, robot = load_arena(task.arena), get_robot(task.robot)
     with event.install_listener("numba:compile", Count()):
         n = 2 if path == "shared" else 1
-        world = BatchWorld(arena, robot, n, shared=path == "shared", task=task)
+        controller = task_name if task_name in CONTROLLERS else "perceptron"
+        world = BatchWorld(
+            arena, robot, n, shared=path == "shared", task=task, controller=controller
+        )
         world.reset(arena.poses[:n])
-        genomes = np.zeros((n, robot.n_genes))
+        genomes = np.zeros((n, world.n_genes))
         if path == "step":
             world.step(np.zeros((n, 2)))
         else:
             world.run_slot(genomes, 1, 1)
             world.run_slot(genomes, 1, 1, trajectory=True)
-        if path == "slot":
+        if path == "slot" and controller == "perceptron":
             world.reset_robots([0], world.poses[:1])  # a vector env's autoreset of some
             world.controller_outputs(genomes)
             if task_name is None:
