@@ -51,7 +51,8 @@ class _Count(event.Listener):
         _Count.depth -= 1
         with open(os.environ["EMBEVO_COMPILES"], "a") as f:
             name = e.data["dispatcher"].py_func.__qualname__
-            f.write(json.dumps([os.getpid(), name, _Count.depth]) + "\\n")
+            types = str(e.data["args"])
+            f.write(json.dumps([os.getpid(), name, _Count.depth, types]) + "\\n")
 event.register("numba:compile", _Count())
 """
 
@@ -138,7 +139,7 @@ def run(scenario: str, src: Path, extra: str | None = None) -> dict[str, float]:
 
 def count(scenario: str, src: Path) -> dict[str, object]:
     """Compile events of every process of ``scenario``: how many, and which functions more
-    than one process compiled."""
+    than one process compiled for the same argument types."""
     with tempfile.TemporaryDirectory() as site:
         Path(site, "sitecustomize.py").write_text(COUNTER)
         log = Path(site, "compiles.jsonl")
@@ -148,10 +149,10 @@ def count(scenario: str, src: Path) -> dict[str, object]:
         finally:
             del os.environ["EMBEVO_COMPILES"]
         events = [json.loads(line) for line in log.read_text().splitlines()]
-    by_name: dict[str, set[int]] = {}
-    for pid, name, _depth in events:
-        by_name.setdefault(name, set()).add(pid)
-    twice = sorted(n for n, pids in by_name.items() if len(pids) > 1 and "<locals>" not in n)
+    by_key: dict[tuple[str, str], set[int]] = {}  # (function, argument types): processes
+    for pid, name, _depth, types in events:
+        by_key.setdefault((name, types), set()).add(pid)
+    twice = sorted({n for (n, _), pids in by_key.items() if len(pids) > 1})
     return {
         "processes": len({e[0] for e in events}),
         "compiles": len(events),

@@ -99,3 +99,57 @@ def test_a_first_call_compiles_once_and_waits_only_for_what_it_must_compile(tmp_
         for worker in (one, two):
             worker.process.stdin.close()
             assert worker.process.wait(timeout=60) == 0
+
+
+# Every shipped path, written apart from embevo.sim.warm's jobs: the functions numba
+# compiles for them in a fresh process.
+SHIPPED = """
+import json
+import numpy as np
+from numba.core import event
+from embevo.sim import BatchWorld, get_robot, load_arena
+from embevo.sim.tasks import get_task, list_tasks
+compiled = []
+class Count(event.Listener):
+    def on_start(self, e): pass
+    def on_end(self, e): compiled.append(e.data["dispatcher"].py_func.__qualname__)
+event.register("numba:compile", Count())
+for name in list_tasks():
+    task = get_task(name)
+    arena, robot = load_arena(task.arena), get_robot(task.robot)
+    for n, shared in ((1, False), (3, True)):
+        world = BatchWorld(arena, robot, n, shared=shared, task=task)
+        world.reset(arena.poses[:n])
+        world.run_slot(np.zeros((n, world.n_genes)), 2, 3, trajectory=shared)
+        world.step(np.full((n, 2), 0.5))
+        world.controller_outputs(np.zeros((n, world.n_genes)))
+for controller in ("elman", "mlp"):
+    world = BatchWorld("maze", "paper-sim", 2, controller=controller)
+    world.reset(world.arena.poses[:2])
+    world.run_slot(np.zeros((2, world.n_genes)), 2, 3)
+print(json.dumps(compiled))
+"""
+
+
+def test_the_installs_warm_up_leaves_nothing_to_compile_on_the_shipped_paths() -> None:
+    """After `python -m embevo.sim.warm` (which the install runs; here it finds its kernels
+    cached unless the kernels changed since), a process running each built-in task's
+    slots and steps, alone and in a shared arena, and the built-in controllers' slots
+    compiles nothing."""
+    warm = subprocess.run(
+        [sys.executable, "-m", "embevo.sim.warm"], capture_output=True, text=True, check=True
+    )
+    assert "simulator kernels" in warm.stdout
+    done = subprocess.run(
+        [sys.executable, "-c", SHIPPED], capture_output=True, text=True, check=True
+    )
+    assert json.loads(done.stdout.splitlines()[-1]) == []
+
+
+def test_warm_names_a_wrong_option() -> None:
+    for argv in (["--tasks"], ["--processes"], ["--processes", "0"]):
+        done = subprocess.run(
+            [sys.executable, "-m", "embevo.sim.warm", *argv], capture_output=True, text=True
+        )
+        assert done.returncode == 2 and done.stdout == ""
+        assert done.stderr.count("\n") == 1 and argv[0] in done.stderr

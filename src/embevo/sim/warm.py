@@ -135,16 +135,26 @@ def main(argv: list[str] | None = None) -> int:
     ``--no-tasks``: the default world's kernels alone (the tasks' take some 80 s of CPU to
     compile); ``--processes N``: how many processes (default: two where two cores are free)."""
     argv = sys.argv[1:] if argv is None else argv
-    usage = "expected nothing, --no-tasks and/or --processes N"
     jobs, processes, rest = JOBS, None, list(argv)
     while rest:
         option = rest.pop(0)
         if option == "--no-tasks":
             jobs = tuple(job for job in JOBS if job[0] is None)
-        elif option == "--processes" and rest and rest[0].isdigit() and int(rest[0]) >= 1:
-            processes = int(rest.pop(0))
+        elif option == "--processes":
+            value = rest.pop(0) if rest else None
+            if value is None or not value.isdigit() or int(value) < 1:
+                print(
+                    f"embevo.sim.warm: --processes: expected a whole number >= 1, got {value!r}",
+                    file=sys.stderr,
+                )
+                return 2
+            processes = int(value)
         else:
-            print(f"embevo.sim.warm: unknown option {option!r}; {usage}", file=sys.stderr)
+            print(
+                f"embevo.sim.warm: unknown option {option!r};"
+                " expected --no-tasks and/or --processes N",
+                file=sys.stderr,
+            )
             return 2
     result = warm(jobs, processes)
     how = "compiled and cached" if result["compiled"] else "were already cached"
