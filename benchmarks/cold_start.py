@@ -11,7 +11,8 @@ of ``--repeats`` runs, with the load average.
 
 Scenarios:
 
-- ``warm``: ``python -m embevo.sim.warm`` into an empty cache (the install's warm-up).
+- ``warm``: ``python -m embevo.sim.warm`` into an empty cache (the install's warm-up);
+  ``warm1``: the same in one process (``--processes 1``).
 - ``wait``: a first call of the default kernels, already cached, while another process
   compiles a task's (uncached) kernels: how long the first calls take, against the same
   process alone.
@@ -38,7 +39,7 @@ from collections import Counter
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-SCENARIOS = ("warm", "wait", "quick", "jobs2")
+SCENARIOS = ("warm", "warm1", "wait", "quick", "jobs2")
 
 COUNTER = """
 import json, os
@@ -100,8 +101,8 @@ def _timed(command: list[str], env: dict[str, str], cwd: str) -> tuple[float, fl
 
 def _command(scenario: str, out: str) -> list[str]:
     py = sys.executable
-    if scenario == "warm":
-        return [py, "-m", "embevo.sim.warm"]
+    if scenario.startswith("warm"):
+        return [py, "-m", "embevo.sim.warm", *(["--processes", "1"] if scenario == "warm1" else [])]
     cli = [py, "-c", "import sys; from embevo.cli.main import main; sys.exit(main())"]
     if scenario == "quick":
         return [*cli, "reproduce", "--quick", "--quiet", "--out", out]
