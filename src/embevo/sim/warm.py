@@ -13,9 +13,10 @@ that uses them, as before.
 
 The paths come as :data:`JOBS` of disjoint kernels (a job's kernels are its own, apart from
 a world's reset that every job of the same kind of world calls). Where two cores are free,
-two processes take the jobs in turn: each kernel is compiled once (by the first process
-that needs it, under its compile lock, `embevo.sim.world.compile_lock`), and two compile
-at once.
+two processes take the jobs in turn and compile at once: each entry kernel is compiled once
+(by the first process that needs it, under its compile lock, `embevo.sim.world.first_call`);
+a small helper kernel that two jobs' kernels call (the slot's set-up, the contact test) may
+be compiled by both, as part of their callers.
 """
 
 from __future__ import annotations
