@@ -10,7 +10,7 @@ def _plan(config, seeds: int) -> dict:
 
 
 def test_a_small_plan_runs_in_one_process_a_large_one_on_every_core(monkeypatch) -> None:
-    monkeypatch.setattr(ec, "default_jobs", lambda: 2)
+    monkeypatch.setattr(ec, "usable_cpus", lambda: 2)
     quick = paper_config(name="paper-quick", runs=3, slots=60, validation={"top": 50})
     assert ec.jobs_for_work(None, _plan(quick, 3)) == 1
     assert ec.jobs_for_work(None, _plan(paper_config(), 1)) == 1  # 0.74 s of runs < 2 starts

@@ -12,6 +12,7 @@ from pathlib import Path
 from embevo.cli.stopping import resumable, stoppable
 from embevo.errors import EmbevoError
 from embevo.experiment.limits import MAX_SEEDS, MAX_VALIDATION_TOP
+from embevo.machine import usable_cpus
 from embevo.text import plural
 
 MAX_JOBS = 1024  # worker processes: each holds its own compiled simulator (~200 MB)
@@ -584,16 +585,6 @@ def _add_claim_options(p: argparse.ArgumentParser, baseline: str) -> None:
     )
 
 
-def default_jobs() -> int:
-    """The CPUs this process may use."""
-    import os
-
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
-
-
 # A worker's start-up (spawn, imports, the kernels' loading) in CPU seconds: `embevo
 # reproduce --seeds 1 --jobs 2` cost 1.1 s of CPU more than --jobs 1 in its two workers'.
 WORKER_START_SECONDS = 1.0
@@ -609,7 +600,7 @@ def jobs_for_work(given: int | None, plan: dict) -> int:
 
     if given is not None:
         return given
-    jobs = min(default_jobs(), MAX_JOBS)
+    jobs = min(usable_cpus(), MAX_JOBS)
     work = len(plan["seeds"]) * sum(
         compute_seconds(ExperimentConfig(cell["config"])) for cell in plan["cells"]
     )
@@ -621,7 +612,7 @@ def _add_execution(
 ) -> None:
     """--jobs, --backend, --quiet; `by_work`: --jobs defaults to None, resolved by
     `jobs_for_work` once the plan is known."""
-    default = default_jobs() if all_cores else 1
+    default = usable_cpus() if all_cores else 1
     shown = "every core this process may use" if all_cores else "1"
     if by_work:
         shown += " when the work pays for the workers' start-up, else 1"

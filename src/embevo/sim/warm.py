@@ -21,10 +21,11 @@ be compiled by both, as part of their callers.
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from typing import Any
+
+from embevo.machine import usable_cpus
 
 # (world, path): world None is the default (the paper's avoid in the maze, a perceptron),
 # "energy" the paper's avoid in a world with objects, "elman" and "mlp" the default world
@@ -93,19 +94,10 @@ def run_job(task_name: str | None, path: str) -> tuple[float, int]:
     return time.process_time() - cpu, Count.compiled
 
 
-def _processes() -> int:
-    """Two where this process may run on two cores or more, else one."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
-    return 2 if cores >= 2 else 1
-
-
 def warm(jobs: tuple[tuple[str | None, str], ...] = JOBS, processes: int | None = None) -> dict:
-    """Run ``jobs`` (in ``processes`` processes, default :func:`_processes`), printing each
-    as it ends; returns the wall and CPU seconds (the jobs' own) and the functions compiled."""
-    processes = _processes() if processes is None else processes
+    """Run ``jobs`` (in ``processes`` processes, default two where this process may use two
+    CPUs, else one), printing each as it ends; returns the wall and CPU seconds (the jobs' own) and the functions compiled."""
+    processes = min(2, usable_cpus()) if processes is None else processes
     start = time.perf_counter()
     total = {"cpu_s": 0.0, "compiled": 0}
 
