@@ -89,6 +89,21 @@ def test_embevo_run_imports_no_figures_tables_or_envs(tmp_path):
     assert heavy_after(code, tmp_path) == []
 
 
+def test_the_reports_statistics_load_no_scipy_stats(tmp_path):
+    """A Mann-Whitney p, the claims' quantiles and a density (`analysis.light_stats`) leave
+    scipy.stats unloaded; a small sample without ties loads it (SciPy's exact test), so the
+    check can fail."""
+    code = (
+        "from embevo.analysis import claims, light_stats\n"
+        "light_stats.mann_whitney_p([float(k) for k in range(10)], [k + 0.5 for k in range(12)])\n"
+        "claims.quantile(0.95, 4), claims.quantile(0.95, None), claims.spending_levels([5], 10)\n"
+        "light_stats.gaussian_density([1.0, 2.0, 4.0], [1.5, 3.0])\n"
+    )
+    assert "scipy.stats" not in heavy_after(code, tmp_path)
+    exact = "light_stats.mann_whitney_p([0.5, 1.5], [1.0, 2.0])\n"
+    assert "scipy.stats" in heavy_after(code + exact, tmp_path)
+
+
 def test_the_check_sees_what_is_imported(tmp_path):
     """The two checks above can fail: a figure's or an env's module brings its library."""
     code = "import embevo.analysis.plots\nimport embevo.sim\nimport gymnasium\n"

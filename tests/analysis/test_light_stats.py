@@ -53,23 +53,3 @@ def test_gaussian_density_is_scipys_curve() -> None:
     grid = np.linspace(values.min(), values.max(), 200)
     expected = stats.gaussian_kde(values)(grid)
     np.testing.assert_allclose(light_stats.gaussian_density(values, grid), expected, rtol=1e-12)
-
-
-def test_the_report_statistics_load_no_scipy_stats() -> None:
-    """A p-value, the claims' quantiles and a density in a fresh interpreter leave
-    scipy.stats unloaded (the check can fail: a small sample without ties loads it)."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys\n"
-        "from embevo.analysis import light_stats, claims\n"
-        "light_stats.mann_whitney_p([float(k) for k in range(10)], [k + 0.5 for k in range(12)])\n"
-        "claims.quantile(0.95, 4), claims.quantile(0.95, None), claims.spending_levels([5], 10)\n"
-        "light_stats.gaussian_density([1.0, 2.0, 4.0], [1.5, 3.0])\n"
-        "print('scipy.stats' in sys.modules)\n"
-        "light_stats.mann_whitney_p([0.5, 1.5], [1.0, 2.0])\n"
-        "print('scipy.stats' in sys.modules)\n"
-    )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert done.stdout.split() == ["False", "True"]
