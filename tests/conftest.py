@@ -23,8 +23,7 @@ def frozen_heap():
 # The suite's longest files (seconds on 2 shared cores), started first: `--dist loadfile`
 # hands each worker one file at a time, and a long file started last would keep one worker
 # busy while the other idles. The micro:bit's QEMU files need no simulator kernel, so they
-# run beside the files that compile kernels (under numba's cache lock, which a first call
-# of any kernel in another process waits for).
+# run beside the files that compile kernels.
 FIRST = [
     "microbit/test_long_run.py",
     "sim/test_controllers.py",
