@@ -233,6 +233,8 @@ def figure(groups: list[Group], result: dict[str, Any], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from embevo.analysis.plots import _save
+
     names = [f"{g.name}\n{g.algorithm}" for g in groups]
     fig, (left, right) = plt.subplots(1, 2, figsize=(max(8, 1.6 * len(groups) * 2), 4.5))
     values = [g.selected_values() for g in groups]
@@ -245,7 +247,4 @@ def figure(groups: list[Group], result: dict[str, Any], path: Path) -> Path:
     right.set_title("hall of fame (one value per run)")
     for ax in (left, right):
         ax.tick_params(axis="x", labelsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
