@@ -17,6 +17,7 @@ from test_integrity import alive, descendants, wait_for
 from test_runs import SMALL, results, run_small
 
 from embevo.cli.main import main
+from embevo.experiment import sweep as sets
 from embevo.experiment.config import validate
 from embevo.experiment.runner import execute, new_experiment
 
@@ -136,18 +137,11 @@ def test_report_on_a_sweep_rebuilds_the_same_sweep(config, tmp_path):
 
 @pytest.mark.slow
 def slots_run(folder: Path) -> int:
-    """The slots every experiment of a sweep folder has checkpointed so far."""
-    total = 0
-    for path in folder.glob("cells/*/seed-*/results.sqlite"):
-        try:
-            db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1.0)
-            try:
-                total += db.execute("SELECT COALESCE(SUM(slots_done), 0) FROM runs").fetchone()[0]
-            finally:
-                db.close()
-        except sqlite3.Error:
-            continue
-    return total
+    """The slots the experiments of a sweep folder have run so far (`sweep.slots_done`:
+    their databases' checkpoints, a summarised one whole); 0 before its plan is written."""
+    if not (folder / sets.PLAN).exists():
+        return 0
+    return sum(sets.slots_done(task) for task in sets.tasks_of(folder, sets.load_plan(folder)))
 
 
 def test_a_killed_sweep_resumed_is_the_uninterrupted_sweep(config, tmp_path):
