@@ -22,10 +22,12 @@ likewise, each with its own CPU clock):
   slots, validation's Python side);
 - other: the rest (the CLI, JSON, the interpreter's own modules).
 
-The sampler's own CPU is `sampler`; what it did not see (the interpreter's start before it,
-its exit) is `unsampled`: the process's CPU (getrusage) minus the rest. Prints per category the median CPU seconds
-and share over the repeats, the median wall and CPU, the load average and the core count;
-`--jobs 2` costs more CPU than `--jobs 1` by each worker's start-up (benchmarks/reproduce_time.py).
+The sampler's own CPU is the measurement's and is left out of the shares; what it did not
+see (the interpreter's start before it, its exit) is `unsampled`: the process's CPU
+(getrusage) minus the rest. Prints per category the median CPU seconds and share of the
+reproduce's own CPU (the process's minus the sampler's) over the repeats, the median wall
+and CPU, the load average and the core count; `--jobs 2` costs more CPU than `--jobs 1` by
+each worker's start-up (benchmarks/reproduce_time.py).
 
 Then the wall-clock view (unless --no-wall): the same reproduce with its default --jobs
 (every core), run as many times right after, its median wall and CPU, the cores it kept
@@ -199,10 +201,15 @@ def main() -> None:
     print(
         f"wall median {wall:.2f} s, CPU median {cpu:.2f} s, load {load:.1f} -> {os.getloadavg()[0]:.1f}"
     )
-    for name in (*CATEGORIES, "sampler", "unsampled"):
+    # shares of the reproduce's own CPU: the sampler's is the measurement's, not the reproduce's
+    for name in (*CATEGORIES, "unsampled"):
         seconds = statistics.median(r["totals"][name] for r in runs)
-        share = statistics.median(100 * r["totals"][name] / r["cpu"] for r in runs)
+        share = statistics.median(
+            100 * r["totals"][name] / (r["cpu"] - r["totals"]["sampler"]) for r in runs
+        )
         print(f"  {name:<14} {seconds:6.2f} s CPU  {share:5.1f}%")
+    sampler = statistics.median(r["totals"]["sampler"] for r in runs)
+    print(f"  (the sampler's own CPU, {sampler:.2f} s, is left out of the shares)")
     if args.top:
         print(f"the {args.top} places that cost the most (category | innermost embevo function):")
         keys = {k for r in runs for k in r["places"]}
