@@ -205,17 +205,24 @@ def _statistics(
         median_b = everything_b.median(cb)
         out["all"]["effect"][:] = everything_c.median(cc) - median_b
         out["all"]["a12"][:] = everything_b.a12(cb, everything_c, cc)
+    cutoffs = [r for r in rules if sel.rule_name(r) in ("paper", "fraction")]
+    if cutoffs:  # compiled, every resample at once
+        from embevo.analysis.resampled_rules import cutoff_statistics
+
+        for rule in cutoffs:
+            cut_b = sel.rule_cutoff(base, rule, cb, top)
+            cut_c = sel.rule_cutoff(chal, rule, cc, top)
+            effect, a12 = cutoff_statistics(base, chal, cut_b, cut_c, cb, cc)
+            out[rule]["effect"][:], out[rule]["a12"][:] = effect, a12
     for lo in range(0, len(cb), CHUNK):
         hi = min(lo + CHUNK, len(cb))
         for rule in rules:
-            if rule == "all":
+            if rule == "all" or rule in cutoffs:
                 continue
-            b = sel.selected(base, rule, cb[lo:hi], top)
-            c = sel.selected(chal, rule, cc[lo:hi], top)
-            b_cum = np.cumsum(b[1], axis=1, dtype=np.int32)
-            median_b = sel.weighted_median(*b, cum=b_cum)
-            out[rule]["effect"][lo:hi] = sel.weighted_median(*c) - median_b
-            out[rule]["a12"][lo:hi] = sel.weighted_a12(b, c, base_cum=b_cum)
+            b = sel.select(base, rule, cb[lo:hi], top)
+            c = sel.select(chal, rule, cc[lo:hi], top)
+            out[rule]["effect"][lo:hi] = c.median() - b.median()
+            out[rule]["a12"][lo:hi] = b.a12(c)
     return out
 
 

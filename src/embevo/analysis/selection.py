@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -75,26 +76,44 @@ class Runs:
         v = np.asarray(values, dtype=float)
         return cls(run_of=np.arange(len(v)), value=v, final=v.copy(), best=v.copy(), n_runs=len(v))
 
+    @cached_property
+    def by_value(self) -> np.ndarray:
+        """The validated entries (their indices), lowest value first (ties: store order)."""
+        keep = np.flatnonzero(np.isfinite(self.value))
+        return keep[np.argsort(self.value[keep], kind="stable")]
+
+    @cached_property
+    def so_far(self) -> np.ndarray:
+        """`_entries_among_first` of the entries in the store's order (made once: every
+        block of resamples of the cutoff rules searches it)."""
+        return _entries_among_first(self.run_of, self.n_runs)
+
 
 def selected(runs: Runs, rule: str, counts: np.ndarray, top: int) -> tuple[np.ndarray, np.ndarray]:
     """(values in value order, weights (B, M) int32): the validated entries the rule
     selects in each resample (`counts` (B, R): how often each run was drawn)."""
+    weighed = select(runs, rule, counts, top)
+    return weighed.values, weighed.weights[:, 1:]
+
+
+def select(runs: Runs, rule: str, counts: np.ndarray, top: int) -> Weighed:
+    """`selected`, as a `Weighed` (its medians and A12 then cost one pass over the weights)."""
     name = rule_name(rule)
-    counts = counts.astype(np.int32, copy=False)
+    # counts with a column of zeros last: the weights' column 0 (see `Weighed`) gathers it
+    zero = np.zeros((len(counts), runs.n_runs + 1), dtype=np.int32)
+    zero[:, :-1] = counts
     if name in ("final", "best-per-run"):
         per_run = runs.final if name == "final" else runs.best
         keep = np.flatnonzero(np.isfinite(per_run))
         keep = keep[np.argsort(per_run[keep], kind="stable")]
-        return per_run[keep], counts[:, keep]
-    keep = np.flatnonzero(np.isfinite(runs.value))
-    keep = keep[np.argsort(runs.value[keep], kind="stable")]
+        return Weighed(per_run[keep], zero[:, np.concatenate(([runs.n_runs], keep))])
+    keep = runs.by_value
     if name == "all":
-        return runs.value[keep], counts[:, runs.run_of[keep]]
-    total = counts @ np.bincount(runs.run_of, minlength=runs.n_runs).astype(np.int64)
-    if name == "paper":
-        cutoff = np.minimum(total, top) if top else total
-    else:
-        cutoff = np.maximum(np.ceil(rule_fraction(rule) * total - 1e-9), 1).astype(np.int64)
+        return Weighed(
+            runs.value[keep], zero[:, np.concatenate(([runs.n_runs], runs.run_of[keep]))]
+        )
+    counts = zero[:, :-1]
+    cutoff = rule_cutoff(runs, rule, counts, top)
     # Walking the entries best score first, a row keeps each entry's whole weight (its
     # run's count) until the entry where its weight so far reaches the cutoff (`stop`),
     # which keeps what the cutoff leaves; the entries after it weigh 0. Only the entries
@@ -103,13 +122,87 @@ def selected(runs: Runs, rule: str, counts: np.ndarray, top: int) -> tuple[np.nd
     stop, left = _stops(runs, counts, cutoff)
     reach = min(int(stop.max()) + 1, len(runs.run_of)) if len(stop) else 0
     keep = keep[keep < reach]
-    weights = counts[:, runs.run_of[keep]]
-    weights[keep[None, :] > stop[:, None]] = 0
+    weights = zero[:, np.concatenate(([runs.n_runs], runs.run_of[keep]))]
+    weights[:, 1:] *= keep[None, :] <= stop[:, None]
     column = np.full(len(runs.run_of) + 1, -1)  # each weighed entry's column (-1: none)
-    column[keep] = np.arange(len(keep))
+    column[keep] = np.arange(1, len(keep) + 1)
     rows = np.flatnonzero(column[stop] >= 0)
     weights[rows, column[stop[rows]]] = left[rows]
-    return runs.value[keep], weights
+    return Weighed(runs.value[keep], weights)
+
+
+def rule_cutoff(runs: Runs, rule: str, counts: np.ndarray, top: int) -> np.ndarray:
+    """(B,) how many entries (each its run's count) a cutoff rule keeps in each resample."""
+    total = counts @ np.bincount(runs.run_of, minlength=runs.n_runs).astype(np.int64)
+    if rule_name(rule) == "paper":
+        return np.minimum(total, top) if top else total
+    return np.maximum(np.ceil(rule_fraction(rule) * total - 1e-9), 1).astype(np.int64)
+
+
+class Weighed:
+    """Values (sorted) and their weights in each resample, as `weighted_median` and
+    `weighted_a12` take them, with the running sum they both search: `weights` (B, 1 + M)
+    has a column of zeros first, and `running` is its cumulative sum over the rows laid
+    end to end, so `running[b, 0]` is the weight of the rows before row b and
+    `running[b, k]` that plus the row's first k weights (int32 where the block's sum fits). One binary search over the
+    whole block then finds every row's medians (a row's running sums lie between the
+    rows before and after it), and the integer sums are those of each row's own
+    cumulative sum shifted by `running[b, 0]`: the same numbers, exactly."""
+
+    def __init__(self, values: np.ndarray, weights: np.ndarray) -> None:
+        self.values = values
+        self.weights = weights
+        # int32 where the block's sum fits (a cast to int64 on the way costs 20 times more)
+        fits = not weights.size or int(weights.max()) * weights.size < 2**30  # twice fits too
+        running = np.cumsum(weights, axis=None, dtype=np.int32 if fits else np.int64)
+        self.running = running.reshape(weights.shape)
+
+    def total(self) -> np.ndarray:
+        """(B,) each row's total weight."""
+        return self.running[:, -1] - self.running[:, 0]
+
+    def median(self) -> np.ndarray:
+        """Per row, the median of the values each repeated its weight's times: exactly
+        `np.median` of that sample (NaN for an empty one)."""
+        rows, width = self.running.shape
+        out = np.full(rows, np.nan)
+        m = len(self.values)
+        if not m:
+            return out
+        n = self.total()
+        ok = n > 0
+        if not ok.any():
+            return out
+        # a row's first k values with running weight <= t: its position in the block's
+        # running sums (the rows before, this row's column 0, its k) less width b + 1
+        flat, before = self.running.ravel(), self.running[:, 0]
+        shift = np.arange(rows) * width + 1
+        lo = np.searchsorted(flat, before + (n - 1) // 2, side="right") - shift
+        hi = np.searchsorted(flat, before + n // 2, side="right") - shift
+        lo, hi = np.minimum(lo[ok], m - 1), np.minimum(hi[ok], m - 1)
+        out[ok] = (self.values[lo] + self.values[hi]) / 2
+        return out
+
+    def a12(self, chal: Weighed) -> np.ndarray:
+        """Per row, Vargha-Delaney A12 of `chal` against these values: the chance that a
+        challenger value beats a baseline one, ties counting half (NaN if either is empty)."""
+        out = np.full(len(self.weights), np.nan)
+        if not self.values.size or not chal.values.size:
+            return out
+        nb, nc = self.total(), chal.total()
+        ok = (nb > 0) & (nc > 0)
+        if not ok.any():
+            return out
+        # twice the baseline weight below each challenger value plus the weight tied with
+        # it; column 0 of the challenger (weight 0) takes any column
+        left = np.searchsorted(self.values, chal.values, side="left")
+        right = np.searchsorted(self.values, chal.values, side="right")
+        left, right = np.concatenate(([0], left)), np.concatenate(([0], right))
+        ties = self.running[:, left] + self.running[:, right]
+        twice = np.einsum("ij,ij->i", chal.weights, ties, dtype=np.float64)  # exact integers
+        wins = (twice - 2 * self.running[:, 0].astype(np.int64) * nc) / 2
+        out[ok] = (wins / (nb.astype(float) * nc.astype(float)))[ok]
+        return out
 
 
 def _stops(runs: Runs, counts: np.ndarray, cutoff: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,7 +212,7 @@ def _stops(runs: Runs, counts: np.ndarray, cutoff: np.ndarray) -> tuple[np.ndarr
     entries = len(runs.run_of)
     if not entries:
         return np.zeros(len(counts), dtype=np.intp), np.zeros(len(counts), dtype=np.int64)
-    so_far = _entries_among_first(runs.run_of, runs.n_runs)
+    so_far = runs.so_far
     never = counts @ so_far[:, -1] < cutoff
     stop = np.where(never, entries, _first_exceeding(counts, so_far, cutoff - 1))
     left = cutoff - np.einsum("br,rb->b", counts, so_far[:, stop])
@@ -148,53 +241,23 @@ def _first_exceeding(counts: np.ndarray, table: np.ndarray, limit: np.ndarray) -
     return lo
 
 
-def weighted_median(
-    values: np.ndarray, weights: np.ndarray, cum: np.ndarray | None = None
-) -> np.ndarray:
-    """Per row, the median of `values` (sorted) each repeated its weight's times: exactly
-    `np.median` of that sample (NaN for an empty one). `cum`: the weights' cumulative sum
-    along the row, if already made."""
-    if cum is None:
-        cum = np.cumsum(weights, axis=1, dtype=np.int32)
-    out = np.full(len(weights), np.nan)
-    if not values.size:
-        return out
-    n = cum[:, -1]
-    ok = n > 0
-    if not ok.any():
-        return out
-    lo = (cum <= ((n - 1) // 2)[:, None]).sum(axis=1)
-    hi = (cum <= (n // 2)[:, None]).sum(axis=1)
-    lo, hi = np.minimum(lo, len(values) - 1), np.minimum(hi, len(values) - 1)
-    out[ok] = ((values[lo] + values[hi]) / 2)[ok]
+def _padded(weights: np.ndarray) -> np.ndarray:
+    out = np.zeros((len(weights), weights.shape[1] + 1), dtype=np.int32)
+    out[:, 1:] = weights
     return out
+
+
+def weighted_median(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Per row, the median of `values` (sorted) each repeated its weight's times: exactly
+    `np.median` of that sample (NaN for an empty one)."""
+    return Weighed(values, _padded(weights)).median()
 
 
 def weighted_a12(
-    base: tuple[np.ndarray, np.ndarray],
-    chal: tuple[np.ndarray, np.ndarray],
-    base_cum: np.ndarray | None = None,
+    base: tuple[np.ndarray, np.ndarray], chal: tuple[np.ndarray, np.ndarray]
 ) -> np.ndarray:
-    """Per row, Vargha-Delaney A12 of the challenger against the baseline: the chance that
-    a challenger value beats a baseline one, ties counting half (NaN if either is empty).
-    `base_cum`: the baseline weights' cumulative sum along the row, if already made."""
-    vb, wb = base
-    vc, wc = chal
-    if base_cum is None:
-        base_cum = np.cumsum(wb, axis=1, dtype=np.int32)
-    out = np.full(len(wb), np.nan)
-    if not vb.size or not vc.size:
-        return out
-    nb, nc = base_cum[:, -1].astype(float), wc.sum(axis=1, dtype=np.int64).astype(float)
-    ok = (nb > 0) & (nc > 0)
-    if not ok.any():
-        return out
-    cum = np.concatenate([np.zeros((len(wb), 1), dtype=np.int32), base_cum], axis=1)
-    ties_half = cum[:, np.searchsorted(vb, vc, side="left")]
-    ties_half += cum[:, np.searchsorted(vb, vc, side="right")]
-    wins = np.einsum("ij,ij->i", wc, ties_half, dtype=np.float64) / 2
-    out[ok] = (wins / (nb * nc))[ok]
-    return out
+    """Per row, Vargha-Delaney A12 of the challenger against the baseline (`Weighed.a12`)."""
+    return Weighed(base[0], _padded(base[1])).a12(Weighed(chal[0], _padded(chal[1])))
 
 
 class AllRule:
