@@ -44,8 +44,12 @@ CREATE TABLE IF NOT EXISTS lineage (
     PRIMARY KEY (run_id, slot)) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS validation (
     entry_id INTEGER NOT NULL REFERENCES hall_of_fame, pose TEXT NOT NULL, fitness REAL NOT NULL,
-    PRIMARY KEY (entry_id, pose));
+    PRIMARY KEY (entry_id, pose)) WITHOUT ROWID;
 """
+# A new database's `validation` is kept in its key's order (WITHOUT ROWID; an older one's
+# is a rowid table with a separate key index, kept as it is: every query reads both the
+# same): one B-tree written per row instead of two, and its reads by entry id scan the
+# rows themselves instead of the index and then the table.
 
 # The order rows are exported in: their natural key, so exports are byte-identical.
 NATURAL_KEYS = {
