@@ -4,7 +4,7 @@ Everything a run produces goes here as it is produced: the config, every slot of
 run, a checkpoint per run every `checkpoint_every` slots, the hall-of-fame entries with
 their genomes when a run ends, and the validation results. A process killed at any
 moment leaves a readable database holding every completed transaction (a run's chunks
-are committed together, every thousand slot rows or quarter of a second).
+are committed together, every 4096 slot rows or quarter of a second).
 """
 
 from __future__ import annotations
@@ -34,8 +34,10 @@ from embevo.experiment.schema import (
 )
 
 # The chunks of a run are committed together (`Store.save_progress`): once they hold this
-# many slot rows, or this many seconds after the last commit.
-COMMIT_ROWS = 1000
+# many slot rows, or this many seconds after the last commit. (A reproduce's chunk holds
+# some 1300 rows of its 28 runs: at 1000 each chunk was its own commit, and rewrote every
+# run's checkpoint.)
+COMMIT_ROWS = 4096
 COMMIT_EVERY = 0.25
 # The most rows one INSERT statement of `Store.insert_rows` holds (a power of two).
 STATEMENT_ROWS = 256
