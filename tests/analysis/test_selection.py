@@ -134,6 +134,31 @@ def test_the_all_rule_in_run_space_gives_the_same_numbers():
         assert np.array_equal(quick_b.a12(cb, quick_c, cc), entrywise, equal_nan=True)
 
 
+def test_the_compiled_cutoff_rules_equal_the_array_code():
+    """`resampled_rules` (paper, fraction) gives the numbers of `select` and `Weighed`
+    bit for bit, in resamples with runs drawn 0 to 4 times and scores tied."""
+    from embevo.analysis.resampled_rules import cutoff_statistics
+
+    rng = np.random.default_rng(11)
+    nan_rows = 0
+    for _ in range(40):
+        base = sel.Runs.from_summary(_random_runs(rng))
+        chal = sel.Runs.from_summary(_random_runs(rng, n_runs=5))
+        cb = rng.multinomial(base.n_runs, np.full(base.n_runs, 1 / base.n_runs), size=30)
+        cc = rng.multinomial(chal.n_runs, np.full(chal.n_runs, 1 / chal.n_runs), size=30)
+        for rule, top in [("paper", 5), ("paper", 0), ("fraction:0.3", 0), ("fraction", 0)]:
+            b, c = sel.select(base, rule, cb, top), sel.select(chal, rule, cc, top)
+            with np.errstate(invalid="ignore"):
+                want_effect, want_a12 = c.median() - b.median(), b.a12(c)
+            cut_b = sel.rule_cutoff(base, rule, cb, top)
+            cut_c = sel.rule_cutoff(chal, rule, cc, top)
+            effect, a12 = cutoff_statistics(base, chal, cut_b, cut_c, cb, cc)
+            assert np.array_equal(effect, want_effect, equal_nan=True)
+            assert np.array_equal(a12, want_a12, equal_nan=True)
+            nan_rows += int(np.isnan(a12).sum())
+    assert nan_rows  # empty resamples were among the cases
+
+
 def test_selection_rules_are_checked():
     assert sel.parse_selection("paper, fraction:0.25,final") == ["paper", "fraction:0.25", "final"]
     for bad, message in [
