@@ -134,9 +134,12 @@ def child(interval: float, argv: list[str], out: str) -> None:
                     now = time.clock_gettime(clocks[ident])
                 except OSError:  # the thread ended meanwhile
                     continue
-                name = category(frame)
+                try:
+                    name, where = category(frame), place(frame)
+                except AttributeError:  # a frame torn down mid-walk (a race of 3.11's frames)
+                    continue  # its time goes to the next sample of that thread
                 totals[name] += now - last[ident]
-                key = f"{name} | {place(frame)}"
+                key = f"{name} | {where}"
                 places[key] = places.get(key, 0.0) + now - last[ident]
                 last[ident] = now
         sampler_cpu[0] = time.thread_time()
