@@ -235,3 +235,19 @@ def test_missing_or_unreadable_files_are_arena_errors(tmp_path: Path) -> None:
     binary.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(ArenaError, match="not UTF-8"):
         load_arena(binary)
+
+
+def test_an_arena_is_parsed_once_and_each_load_is_its_callers_own() -> None:
+    from embevo.sim import arena as arenas
+
+    arenas._parsed.cache_clear()
+    first = arenas.load_arena("maze")
+    first.walls[0, 0] += 1.0  # a caller's change stays its own
+    first.poses.clear()
+    second = arenas.load_arena("maze")
+    assert arenas._parsed.cache_info().hits == 1
+    assert second is not first and second.poses and second.walls[0, 0] != first.walls[0, 0]
+    fresh = arenas.parse_toml_arena(
+        (arenas.resources.files("embevo.sim") / "arenas" / "maze.toml").read_text(), "maze.toml"
+    )
+    assert np.array_equal(second.walls, fresh.walls) and second.poses == fresh.poses

@@ -9,6 +9,7 @@ that `embevo --help` is fast.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import signal
 import sys
@@ -16,6 +17,7 @@ import sys
 from embevo import __version__
 from embevo.cli import stopping
 from embevo.errors import EmbevoError
+from embevo.experiment.lifecycle import fewer_collections
 
 # Subcommand modules, in the order `embevo --help` lists them.
 COMMAND_MODULES = [
@@ -53,12 +55,14 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     stopping.forget()
     previous = signal.signal(signal.SIGTERM, stopping.on_terminate)  # as Ctrl-C, from the start
+    thresholds = fewer_collections()  # restored after: a caller's own process is its own
     try:
         return _command(argv)
     except KeyboardInterrupt:  # before the command began (while the parser was built)
         print("embevo: interrupted", file=sys.stderr)
         return 130
     finally:
+        gc.set_threshold(*thresholds)
         signal.signal(signal.SIGTERM, previous)
 
 

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import signal
 import subprocess
@@ -68,10 +69,28 @@ def child_dies_with_us() -> Any:
     return preexec
 
 
+# The cyclic collector's first threshold in embevo's commands and workers (Python's: 700).
+# A run allocates hundreds of thousands of small objects (rows, genomes, states) that live
+# until a chunk or a validation is written; at 700 the collector scans the whole heap (the
+# numba, NumPy and matplotlib modules' objects) every few thousand rows: `embevo reproduce`
+# spent about 1 s of its 19 s of CPU collecting, 0.1 s at this threshold.
+GC_FIRST_THRESHOLD = 50_000
+
+
+def fewer_collections() -> tuple[int, ...]:
+    """Collect cyclic garbage every GC_FIRST_THRESHOLD allocations (the other thresholds
+    kept); returns the thresholds it replaced. Only when to collect changes: results do not."""
+    before = gc.get_threshold()
+    gc.set_threshold(GC_FIRST_THRESHOLD, *before[1:])
+    return before
+
+
 def worker_init(parent: int) -> None:
     """The initializer of a worker process: it dies with its parent and leaves Ctrl-C and
-    SIGTERM to it (the parent stops its workers and says how to go on)."""
+    SIGTERM to it (the parent stops its workers and says how to go on); it collects
+    garbage as the commands do (`fewer_collections`)."""
     die_with_parent(parent)
+    fewer_collections()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 

@@ -16,7 +16,9 @@ expected.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import math
 import re
 import tomllib
@@ -280,6 +282,14 @@ def _load_text(text: str, suffix: str, display: str) -> Arena:
             f"{display}: {len(text):,} characters, more than the limit of {MAX_ARENA_BYTES:,}"
             " for an arena file"
         )
+    return copy.deepcopy(_parsed(text, suffix, display))  # the caller's own to change
+
+
+@functools.lru_cache(maxsize=4)
+def _parsed(text: str, suffix: str, display: str) -> Arena:
+    """The arena of a text, parsed and checked once per process: an experiment loads its
+    arena for each run's plan, its worlds, its validation and its provenance (about 5 ms
+    each, a tenth of the core's Python in `embevo reproduce`); a copy costs 0.1 ms."""
     if suffix == ".toml":
         return parse_toml_arena(text, display=display)
     return parse_ascii_arena(text, display=display)
