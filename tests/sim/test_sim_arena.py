@@ -251,3 +251,17 @@ def test_an_arena_is_parsed_once_and_each_load_is_its_callers_own() -> None:
         (arenas.resources.files("embevo.sim") / "arenas" / "maze.toml").read_text(), "maze.toml"
     )
     assert np.array_equal(second.walls, fresh.walls) and second.poses == fresh.poses
+
+
+def test_free_mask_tests_each_distinct_point_once_with_the_same_answers() -> None:
+    arena = load_arena("maze")
+    rng = np.random.default_rng(3)
+    xmin, ymin, xmax, ymax = arena.bounds
+    spread = np.column_stack([rng.uniform(xmin, xmax, 40), rng.uniform(ymin, ymax, 40)])
+    poses = np.array([[p.x, p.y] for p in arena.poses])
+    odd = np.array([[np.nan, poses[0, 1]], [poses[0, 0], np.nan], [0.0, -0.0], [-0.0, 0.0]])
+    points = np.concatenate([np.tile(poses, (5, 1)), spread, spread[:7], odd])
+    points = points[rng.permutation(len(points))]
+    one_by_one = np.array([arena._free_mask(p[None, :], 0.035)[0] for p in points])
+    assert np.array_equal(arena.free_mask(points, 0.035), one_by_one)
+    assert one_by_one.any() and not one_by_one.all()

@@ -140,8 +140,19 @@ class Arena:
         return d
 
     def free_mask(self, points: np.ndarray, radius: float) -> np.ndarray:
-        """Which of the points ``(m, 2)`` a disc of ``radius`` fits at without touching a wall."""
+        """Which of the points ``(m, 2)`` a disc of ``radius`` fits at without touching a wall.
+        Each distinct point is tested once: a validation places every entry at the same few
+        reference poses (tens of thousands of robots, six points)."""
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        if len(points) > 1:  # each point as one complex number: a 1-d sort, 15x np.unique's rows
+            as_complex = np.ascontiguousarray(points).view(np.complex128).reshape(-1)
+            distinct, inverse = np.unique(as_complex, return_inverse=True, equal_nan=False)
+            if len(distinct) < len(points):
+                mask = self._free_mask(distinct.view(np.float64).reshape(-1, 2), radius)
+                return mask[inverse.reshape(-1)]
+        return self._free_mask(points, radius)
+
+    def _free_mask(self, points: np.ndarray, radius: float) -> np.ndarray:
         xs, ys = points[:, 0], points[:, 1]
         ok = _points_in_polygon(xs, ys, self.boundary)
         if self.solid_mask is not None:
