@@ -9,6 +9,7 @@ used and a one-line notice says so (the file's new content never judges an old r
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import platform
 import subprocess
@@ -36,8 +37,10 @@ def _arena_source(name: str) -> tuple[str | None, str, str]:
     raise EmbevoError(f"arena {name!r}: not found")
 
 
+@functools.cache
 def _git_commit() -> str | None:
-    """The commit of the checkout embevo runs from (None when installed from a package)."""
+    """The commit of the checkout embevo runs from (None when installed from a package);
+    read once per process (two git commands, 5 ms: each experiment records it)."""
     root = Path(__file__).resolve().parents[3]
     if not (root / ".git").exists():
         return None
