@@ -457,10 +457,16 @@ def _task_label(name: str) -> str:
 def load_task(name: str) -> Any:
     """The task a config's `task` names, built and checked (its attributes, its range): a
     user's class that misses something is refused in one line naming its module and what it
-    lacks. (`check_task` also runs it in a slot.)"""
+    lacks. (`check_task` also runs it in a slot.) A shipped task is built only: the test
+    suite checks each (tests/experiment/test_shipped_tasks.py), and its check would load the
+    simulator's kernels into every process that reads a config (0.1 s of `embevo
+    reproduce`'s start, before it starts its workers)."""
+    from embevo.parameters import BUILTIN_TASKS
     from embevo.sim.tasks import get_task
 
     task = get_task(name)
+    if name in BUILTIN_TASKS:
+        return task
     try:
         _check_task_attributes(task)
         _task_range(task, 60)
