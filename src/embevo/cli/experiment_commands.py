@@ -367,9 +367,6 @@ MAX_AUTO_SEEDS = 60
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from embevo.analysis.claims import DEFAULT_MARGIN
-    from embevo.analysis.report import SeedDrafts, write_reproduce_report
-    from embevo.analysis.summary import summarise
-    from embevo.cli.set_runs import run_set
     from embevo.experiment import sweep as sets
     from embevo.experiment.config import paper_config
     from embevo.experiment.preflight import check_out_path
@@ -420,6 +417,15 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         args.jobs = jobs_for_work(given_jobs, plan)
         _estimate(args, sets.check_plan(folder, plan), "this reproduce")
         sets.write_plan(folder, plan)
+    # The workers start as soon as the plan is known, while this process imports the rest.
+    pool = None
+    if args.jobs > 1 and args.backend == "local":
+        unfinished = [t for t in sets.tasks_of(folder, plan) if not sets.has_summary(t)]
+        pool = sets.start_pool(args.jobs) if len(unfinished) >= args.jobs else None
+    from embevo.analysis.report import SeedDrafts, write_reproduce_report
+    from embevo.analysis.summary import summarise
+    from embevo.cli.set_runs import run_set
+
     if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
         import threading
 
@@ -438,7 +444,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                 backend=args.backend,
                 quiet=args.quiet,
                 on_ended=lambda task: drafts.seed_ended(task.seed),
+                pool=pool,
             )
+            pool = None  # run_set shut it down: a further look starts its own
             summaries = dict(sets.finished_summaries(folder, plan, summarise))[0]
             if "auto" not in plan:
                 break

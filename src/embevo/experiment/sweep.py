@@ -325,6 +325,7 @@ def run_unsummarised(
     return time.perf_counter() - start
 
 
+
 def write_summary(task: Task, summarise: Summarise, seconds: float = 0.0) -> dict[str, Any]:
     """Summarise a run, validated experiment into its `summary.json` (what marks it
     finished); `seconds`: what running it took, to which the summary's own time is added."""
@@ -402,6 +403,36 @@ def slots_done(task: Task) -> int:
         return 0
 
 
+def start_pool(jobs: int) -> ProcessPoolExecutor:
+    """`jobs` worker processes started now, each importing what a task runs with while this
+    process goes on (its plan, the report's imports): what `run_tasks(pool=...)` runs the
+    tasks on. Its interpreter's start and imports take a worker about a second."""
+    import multiprocessing
+
+    lifecycle.quiet_tracker()
+    pool = ProcessPoolExecutor(
+        max_workers=jobs,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=lifecycle.worker_init,  # the workers die with this process
+        initargs=(os.getpid(),),
+    )
+    with lifecycle.spawning():  # the pool starts a worker per call submitted while none idles
+        for _ in range(jobs):
+            pool.submit(_worker_ready)
+    return pool
+
+
+def _worker_ready() -> None:
+    """A worker's first call: the modules its tasks run with, imported before they come."""
+    import embevo.experiment.runner  # noqa: F401
+    import embevo.experiment.validate  # noqa: F401
+
+
+def has_summary(task: Task) -> bool:
+    """Whether the experiment has finished: its summary is written."""
+    return (Path(task.folder) / SUMMARY).exists()
+
+
 def run_tasks(
     tasks: list[Task],
     summarise: Summarise,
@@ -409,13 +440,20 @@ def run_tasks(
     jobs: int,
     backend: str,
     progress: SetProgress | None = None,
+    pool: ProcessPoolExecutor | None = None,
 ) -> Iterator[tuple[int, dict[str, Any]]]:
     """(index, summary) of every task as it ends. With at least `jobs` tasks to run, each
     runs whole in a worker (processes, or Ray tasks); with fewer, one after the other, each
-    spreading its runs over `jobs` (so `--seeds 1 --jobs 2` uses both cores)."""
-    finished = [(Path(t.folder) / SUMMARY).exists() for t in tasks]
+    spreading its runs over `jobs` (so `--seeds 1 --jobs 2` uses both cores). `pool`: the
+    workers `start_pool(jobs)` started for the local backend, used for the tasks (and shut
+    down however they end, or at once if the tasks need none)."""
+    finished = [has_summary(t) for t in tasks]
     done = [i for i, ended in enumerate(finished) if ended]
     todo = [i for i, ended in enumerate(finished) if not ended]
+    pooled = bool(todo) and jobs > 1 and len(todo) >= jobs and backend != "ray"
+    if pool is not None and not pooled:
+        pool.shutdown(wait=False, cancel_futures=True)
+        pool = None
     for i in done:
         yield i, run_task(tasks[i], summarise)
     if not todo:
@@ -433,7 +471,7 @@ def run_tasks(
     if backend == "ray":
         yield from _ray_tasks(tasks, summarise, todo, jobs, progress)
     else:
-        yield from _pool_tasks(tasks, summarise, todo, jobs, progress)
+        yield from _pool_tasks(tasks, summarise, todo, pool or start_pool(jobs), progress)
 
 
 def _watch(tasks: list[Task], running: set[int], progress: SetProgress | None) -> None:
@@ -445,21 +483,12 @@ def _pool_tasks(
     tasks: list[Task],
     summarise: Summarise,
     todo: list[int],
-    jobs: int,
+    pool: ProcessPoolExecutor,
     progress: SetProgress | None,
 ) -> Iterator[tuple[int, dict[str, Any]]]:
-    import multiprocessing
-
-    lifecycle.quiet_tracker()
-    pool = ProcessPoolExecutor(
-        max_workers=jobs,
-        mp_context=multiprocessing.get_context("spawn"),
-        initializer=lifecycle.worker_init,  # the workers die with this process
-        initargs=(os.getpid(),),
-    )
     ended = False
     try:
-        with lifecycle.spawning():  # the pool starts its workers as tasks are submitted
+        with lifecycle.spawning():  # a worker that died is started again on a submit
             futures = {pool.submit(run_unsummarised, tasks[i]): i for i in todo}
         waiting = set(futures)
         while waiting:
