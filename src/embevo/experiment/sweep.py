@@ -325,7 +325,6 @@ def run_unsummarised(
     return time.perf_counter() - start
 
 
-
 def write_summary(task: Task, summarise: Summarise, seconds: float = 0.0) -> dict[str, Any]:
     """Summarise a run, validated experiment into its `summary.json` (what marks it
     finished); `seconds`: what running it took, to which the summary's own time is added."""
