@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import sqlite3
 from pathlib import Path
 
@@ -42,3 +43,13 @@ def execute_until(store: Store, *, jobs: int = 1, stop_after: int | None = None)
 
     with contextlib.suppress(KeyboardInterrupt):
         execute(store, jobs=jobs, progress=progress)
+
+
+def reproduce_report(out: Path) -> dict:
+    """A reproduce folder's report.json without its wall times (the rest is the same
+    whatever ran it)."""
+    data = json.loads((out / "report.json").read_text())
+    data.pop("wall_seconds")
+    for seed in data["per_seed"]:
+        seed.pop("wall_seconds")
+    return data

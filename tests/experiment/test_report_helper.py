@@ -1,18 +1,10 @@
 """A one-process reproduce draws its figures and writes its report in a helper process:
 the same report and the same figures as two workers' reproduce."""
 
-import json
+from run_helpers import reproduce_report
 
 from embevo.cli import experiment_commands, report_helper
 from embevo.cli.main import main
-
-
-def _report(out):
-    data = json.loads((out / "report.json").read_text())
-    data.pop("wall_seconds")
-    for seed in data["per_seed"]:
-        seed.pop("wall_seconds")
-    return data
 
 
 def test_the_helper_writes_the_report_and_figures_two_jobs_write(
@@ -31,7 +23,7 @@ def test_the_helper_writes_the_report_and_figures_two_jobs_write(
     out = tmp_path / "helped"
     assert main([*quick_reproduce.args[:-2], "--out", str(out), "--quiet"]) == 0
     assert len(reports) == 1  # written by the helper
-    assert _report(out) == _report(quick_reproduce.out)
+    assert reproduce_report(out) == reproduce_report(quick_reproduce.out)
     files = sorted(p.relative_to(out) for p in out.rglob("*"))
     assert files == sorted(
         p.relative_to(quick_reproduce.out) for p in quick_reproduce.out.rglob("*")

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from run_helpers import reproduce_report
 from test_integrity import alive, descendants, wait_for
 from test_runs import SMALL, results, run_small
 
@@ -217,18 +218,11 @@ def test_a_malformed_grid_is_refused_with_nothing_written(config, tmp_path, caps
 def test_reproduce_over_seeds_is_the_same_with_one_or_two_jobs_and_resumes(
     tmp_path, quick_reproduce
 ):
-    def report(out):
-        data = json.loads((out / "report.json").read_text())
-        data.pop("wall_seconds")
-        for seed in data["per_seed"]:
-            seed.pop("wall_seconds")
-        return data
-
     assert quick_reproduce.args[-2:] == ["--jobs", "2"]  # (the session's, copied to change)
     shutil.copytree(quick_reproduce.out, tmp_path / "two")
     one_jobs = [*quick_reproduce.args[:-1], "1", "--out", str(tmp_path / "one"), "--quiet"]
     assert main(one_jobs) == 0
-    one, two = report(tmp_path / "one"), report(tmp_path / "two")
+    one, two = reproduce_report(tmp_path / "one"), reproduce_report(tmp_path / "two")
     assert one == two
     assert one["seeds"] == [2009, 2010] and [s["seed"] for s in one["per_seed"]] == [2009, 2010]
     assert one["algorithms"] == one["per_seed"][0]["algorithms"]  # the top describes seed 2009
