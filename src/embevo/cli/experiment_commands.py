@@ -7,9 +7,7 @@ import contextlib
 import statistics
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 from embevo.cli.stopping import resumable, stoppable
 from embevo.errors import EmbevoError
@@ -420,61 +418,23 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         _estimate(args, sets.check_plan(folder, plan), "this reproduce")
         sets.write_plan(folder, plan)
     # The workers start as soon as the plan is known, while this process imports the rest.
-    pool = helper = None
+    pool = None
     if args.jobs > 1 and args.backend == "local":
         unfinished = [t for t in sets.tasks_of(folder, plan) if not sets.has_summary(t)]
         pool = sets.start_pool(args.jobs) if len(unfinished) >= args.jobs else None
-    elif given_jobs is None and usable_cpus() > 1:  # one process by default: the figures and
-        from embevo.cli.report_helper import ReportHelper  # the report on the other core
-
-        helper = ReportHelper(folder, plan)
-    from embevo.analysis.report import SeedDrafts
+    from embevo.analysis.report import SeedDrafts, write_reproduce_report
+    from embevo.analysis.summary import summarise
+    from embevo.cli.set_runs import run_set
 
     if args.jobs > 1:  # the workers compute; meanwhile this process loads what the report needs
         import threading
 
         threading.Thread(target=_load_report_modules, daemon=True).start()
-    # Each seed's own figures are drawn as the seed ends (here, or by the helper), while the
-    # seeds go on: the end draws only what needs every seed.
+    # Each seed's own figures are drawn here as the seed ends, while the workers run the
+    # others: the end draws only what needs every seed.
     drafts = SeedDrafts(folder, plan)
-    seed_ended = helper.seed_ended if helper else drafts.seed_ended
-    resumable("reproduce", folder)
-    try:
-        report = _reproduce(args, folder, plan, pool, seed_ended, given_jobs, start, helper, drafts)
-    finally:
-        if helper is not None:
-            helper.close()
-    if not args.quiet:
-        _print_verdicts(folder, report)
-        if "sequential" in report:
-            sequential = report["sequential"]
-            print(
-                f"  seeds auto: {sequential['seeds_used']} seeds, stopped because "
-                f"{sequential['stopped']}; {sequential['seconds']:.0f} s"
-            )
-        print(f"  wall time {report['wall_seconds']:.1f} s")
-    return 0
-
-
-def _reproduce(
-    args: argparse.Namespace,
-    folder: Path,
-    plan: dict,
-    pool: Any,
-    seed_ended: Callable[[int], None],
-    given_jobs: int | None,
-    start: float,
-    helper: Any,
-    drafts: Any,
-) -> dict:
-    """Run the reproduce's seeds (with `--seeds auto`, look after each batch) and write its
-    report (by the helper process when there is one); the report's dict."""
-    from embevo.analysis.report import write_reproduce_report
-    from embevo.analysis.summary import summarise
-    from embevo.cli.set_runs import run_set
-    from embevo.experiment import sweep as sets
-
     sequential = None
+    resumable("reproduce", folder)
     with stoppable("reproduce", folder):
         while True:
             run_set(
@@ -483,7 +443,7 @@ def _reproduce(
                 jobs=args.jobs,
                 backend=args.backend,
                 quiet=args.quiet,
-                on_ended=lambda task: seed_ended(task.seed),
+                on_ended=lambda task: drafts.seed_ended(task.seed),
                 pool=pool,
             )
             pool = None  # run_set shut it down: a further look starts its own
@@ -497,11 +457,18 @@ def _reproduce(
             sets.write_json(folder / sets.PLAN, plan)
             args.jobs = jobs_for_work(given_jobs, plan)
             _say(args, f"undecided at {len(summaries)} seeds: going on to {more}")
-        if helper is not None:
-            return helper.report(folder, plan, summaries, started=start, sequential=sequential)
-        return write_reproduce_report(
+        report = write_reproduce_report(
             folder, plan, summaries, started=start, sequential=sequential, drafts=drafts
         )
+    if not args.quiet:
+        _print_verdicts(folder, report)
+        if sequential is not None:
+            print(
+                f"  seeds auto: {sequential['seeds_used']} seeds, stopped because "
+                f"{sequential['stopped']}; {sequential['seconds']:.0f} s"
+            )
+        print(f"  wall time {report['wall_seconds']:.1f} s")
+    return 0
 
 
 def _next_look(plan: dict, summaries: list, seconds: float) -> tuple[dict, int]:
