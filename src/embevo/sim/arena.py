@@ -16,7 +16,9 @@ expected.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import math
 import re
 import tomllib
@@ -138,8 +140,19 @@ class Arena:
         return d
 
     def free_mask(self, points: np.ndarray, radius: float) -> np.ndarray:
-        """Which of the points ``(m, 2)`` a disc of ``radius`` fits at without touching a wall."""
+        """Which of the points ``(m, 2)`` a disc of ``radius`` fits at without touching a wall.
+        Each distinct point is tested once: a validation places every entry at the same few
+        reference poses (tens of thousands of robots, six points)."""
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        if len(points) > 1:  # each point as one complex number: a 1-d sort, 15x np.unique's rows
+            as_complex = np.ascontiguousarray(points).view(np.complex128).reshape(-1)
+            distinct, inverse = np.unique(as_complex, return_inverse=True, equal_nan=False)
+            if len(distinct) < len(points):
+                mask = self._free_mask(distinct.view(np.float64).reshape(-1, 2), radius)
+                return mask[inverse.reshape(-1)]
+        return self._free_mask(points, radius)
+
+    def _free_mask(self, points: np.ndarray, radius: float) -> np.ndarray:
         xs, ys = points[:, 0], points[:, 1]
         ok = _points_in_polygon(xs, ys, self.boundary)
         if self.solid_mask is not None:
@@ -280,6 +293,14 @@ def _load_text(text: str, suffix: str, display: str) -> Arena:
             f"{display}: {len(text):,} characters, more than the limit of {MAX_ARENA_BYTES:,}"
             " for an arena file"
         )
+    return copy.deepcopy(_parsed(text, suffix, display))  # the caller's own to change
+
+
+@functools.lru_cache(maxsize=4)
+def _parsed(text: str, suffix: str, display: str) -> Arena:
+    """The arena of a text, parsed and checked once per process: an experiment loads its
+    arena for each run's plan, its worlds, its validation and its provenance (about 5 ms
+    each, a tenth of the core's Python in `embevo reproduce`); a copy costs 0.1 ms."""
     if suffix == ".toml":
         return parse_toml_arena(text, display=display)
     return parse_ascii_arena(text, display=display)
