@@ -65,30 +65,35 @@ def algorithm_curves(
     reached = np.full(len(runs), -1)  # each run's last bin
     # One row per (run, bin): the means over the bin's slots (AVG skips a NULL champion);
     # bins of one slot are the slots' own rows, read without grouping (the same values: the
-    # mean of one value is that value), in half the time.
+    # mean of one value is that value), in half the time. The run and the bin come as one
+    # number (run_id * bins + bin; with one slot a bin, doubled, plus the new-champion flag):
+    # each column read costs a Python object per row, the most of the read.
     if width == 1:
         cursor = db.execute(
-            "SELECT s.run_id, s.slot, s.slot, s.champion_fitness, s.sigma,"
-            " s.event IN ('initial', 'adopted') FROM slots s JOIN runs r USING (run_id)"
-            " WHERE r.algorithm = ?",
-            (label,),
+            "SELECT (s.run_id * ? + s.slot) * 2 + (s.event IN ('initial', 'adopted')),"
+            " s.champion_fitness, s.sigma FROM slots s JOIN runs r USING (run_id)"
+            " WHERE r.algorithm = ? AND s.slot < ?",
+            (n_bins, label, n_bins),
         )
     else:
         cursor = db.execute(
-            "SELECT s.run_id, s.slot / ? AS bin, MAX(s.slot), AVG(s.champion_fitness),"
-            " AVG(s.sigma), SUM(s.event IN ('initial', 'adopted')) FROM slots s"
-            " JOIN runs r USING (run_id) WHERE r.algorithm = ? GROUP BY s.run_id, bin",
-            (width, label),
+            "SELECT s.run_id * ? + s.slot / ? AS bin, AVG(s.champion_fitness), AVG(s.sigma),"
+            " SUM(s.event IN ('initial', 'adopted')) FROM slots s JOIN runs r USING (run_id)"
+            " WHERE r.algorithm = ? AND s.slot < ? GROUP BY bin",
+            (n_bins, width, label, n_bins * width),
         )
     while rows := cursor.fetchmany(65536):
         data = np.array(rows, dtype=np.float64)  # NULL champion: nan
-        k = np.searchsorted(run_ids, data[:, 0])  # each row's run (run_ids ascending)
-        b = data[:, 1].astype(np.int64)
-        keep = b < n_bins
-        k, b, data = k[keep], b[keep], data[keep]
-        champion[k, b] = data[:, 3]
-        sigma[k, b] = data[:, 4]
-        crowned[k, b] = data[:, 5]
+        key = data[:, 0].astype(np.int64)
+        if width == 1:
+            crowned_now, key = key % 2, key // 2
+        else:
+            crowned_now = data[:, 3]
+        k = np.searchsorted(run_ids, key // n_bins)  # each row's run (run_ids ascending)
+        b = key % n_bins
+        champion[k, b] = data[:, 1]
+        sigma[k, b] = data[:, 2]
+        crowned[k, b] = crowned_now
         np.maximum.at(reached, k, b)
     if reached.max() < 0:
         return None
