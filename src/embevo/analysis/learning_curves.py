@@ -257,12 +257,15 @@ def experiment_curves(store: Any) -> dict[str, Curves]:
     return out
 
 
-def experiment_figure(store: Any, folder: Path) -> Path | None:
-    """`learning-curves.png` of one experiment into `folder`."""
+def experiment_figure(
+    store: Any, folder: Path, curves: dict[str, Curves] | None = None
+) -> Path | None:
+    """`learning-curves.png` of one experiment into `folder`; `curves`: its
+    `experiment_curves` when already read."""
     config = store.config()
-    return learning_curves_figure(
-        config, {config["seed"]: experiment_curves(store)}, folder / "learning-curves.png"
-    )
+    if curves is None:
+        curves = experiment_curves(store)
+    return learning_curves_figure(config, {config["seed"]: curves}, folder / "learning-curves.png")
 
 
 def seeds_figure(

@@ -23,6 +23,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.image import imsave  # noqa: E402
+from matplotlib.transforms import Bbox  # noqa: E402
 
 from embevo.analysis.reigns import longest_reign_run  # noqa: E402
 from embevo.analysis.series import dynamics_series, lineage_shares  # noqa: E402
@@ -93,19 +95,85 @@ FOREST = Margins(left=0.99, right=0.16, bottom=0.59, top=0.37)
 def _save(fig: plt.Figure, path: Path, margins: Margins | None = None) -> Path:
     """Lay the figure out, write it as a PNG at the figures' resolution and free it.
     `margins`: the kind's fixed layout instead of `tight_layout` (a third of a figure's
-    cost), kept if every text lands inside the figure, else the figure is laid out tight
-    and written again."""
+    cost), kept if every text lands inside the figure, else the figure is laid out tight.
+    With fixed margins the figure is drawn once, checked, then written from the drawn
+    pixels (as `savefig` writes them), its titles fixed where their automatic placement
+    puts them when nothing rises above the axes (`_fixed_titles`: the placement costs a
+    tenth of the drawing)."""
     if margins is None:
         fig.tight_layout()
+        fig.savefig(path, dpi=DPI, pil_kwargs=PNG)
+        plt.close(fig)
+        return path
+    fig.set_dpi(DPI)  # the check then measures the texts as drawn (their cached sizes)
+    margins.apply(fig)
+    fixed = _fixed_titles(fig)
+    fig.canvas.draw()
+    if not _titles_clear(fig, fixed):  # placed as matplotlib places them, and drawn again
+        for ax in fixed:
+            ax._autotitlepos = True
+        fig.canvas.draw()
+    if _texts_inside(fig):
+        imsave(path, fig.canvas.buffer_rgba(), format="png", dpi=DPI, pil_kwargs=dict(PNG))
     else:
-        fig.set_dpi(DPI)  # the check then measures the texts as drawn (their cached sizes)
-        margins.apply(fig)
-    fig.savefig(path, dpi=DPI, pil_kwargs=PNG)
-    if margins is not None and not _texts_inside(fig):
         fig.tight_layout()
         fig.savefig(path, dpi=DPI, pil_kwargs=PNG)
     plt.close(fig)
     return path
+
+
+def _fixed_titles(fig: plt.Figure) -> list[plt.Axes]:
+    """The axes whose title is fixed at the top of the axes (y = 1) for the drawing: those
+    with a title, their ticks and label below, no twin, child or aligned title. Matplotlib
+    otherwise moves the title up only past what rises above the axes, which
+    `_titles_clear` checks after the drawing."""
+    titles = fig._align_label_groups["title"]
+    fixed = []
+    for ax in fig.axes:
+        if not any(t.get_text() for t in (ax.title, ax._left_title, ax._right_title)):
+            continue
+        if ax._autotitlepos is False or ax.child_axes:  # placed by hand, or has children
+            continue
+        if len(ax._twinned_axes.get_siblings(ax)) > 1 or len(titles.get_siblings(ax)) > 1:
+            continue
+        if not _x_axis_below(ax):
+            continue
+        ax._autotitlepos = False
+        fixed.append(ax)
+    return fixed
+
+
+def _x_axis_below(ax: plt.Axes) -> bool:
+    """Whether nothing of the axes' x axis is drawn at its top (ticks, tick labels, label)."""
+    if ax.xaxis.get_label_position() != "bottom":
+        return False
+    for kw in (ax.xaxis._major_tick_kw, ax.xaxis._minor_tick_kw):
+        if kw.get("tick2On", matplotlib.rcParams["xtick.top"]):
+            return False
+        if kw.get("label2On", matplotlib.rcParams["xtick.labeltop"]):
+            return False
+    return True
+
+
+def _titles_clear(fig: plt.Figure, fixed: list[plt.Axes]) -> bool:
+    """Whether the fixed titles of the figure as just drawn are where matplotlib's own
+    placement puts them: above the axes and clear of the y axis' offset text (else it
+    moves them up)."""
+    renderer = fig.canvas.get_renderer()
+    for ax in fixed:
+        top = ax.get_window_extent(renderer).ymax
+        offset = ax.yaxis.offsetText
+        for title in (ax.title, ax._left_title, ax._right_title):
+            if not title.get_text():
+                continue
+            box = title.get_window_extent(renderer)
+            if box.ymin < top:
+                return False
+            if offset.get_visible() and offset.get_text():
+                below = offset.get_tightbbox(renderer)
+                if Bbox.intersection(below, title.get_tightbbox(renderer)) is not None:
+                    return False
+    return True
 
 
 def _texts_inside(fig: plt.Figure) -> bool:
@@ -333,10 +401,15 @@ def active_robots_figure(store: Store, labels: list[str], path: Path) -> Path:
 
 
 def all_figures(
-    store: Store, folder: Path, *, on_skip: Callable[[str, str], None] | None = None
+    store: Store,
+    folder: Path,
+    *,
+    on_skip: Callable[[str, str], None] | None = None,
+    curves: dict | None = None,
 ) -> list[Path]:
     """Every figure the database allows; `on_skip(figure, why)` hears of each one left out
-    (validation figures before a validation, dynamics of mEDEA, which has no champion)."""
+    (validation figures before a validation, dynamics of mEDEA, which has no champion);
+    `curves`: the experiment's learning curves when already read (not read again)."""
     from embevo.experiment.provenance import experiment_arena
     from embevo.experiment.runner import brain
     from embevo.experiment.validate import current_validation_rows
@@ -361,7 +434,7 @@ def all_figures(
             skip(name, f"no slot of {label} has run yet")
     from embevo.analysis.learning_curves import experiment_figure
 
-    made.append(experiment_figure(store, folder))
+    made.append(experiment_figure(store, folder, curves))
     if made[-1] is None:
         skip("learning-curves.png", "no slot of an algorithm with a champion has run yet")
     if config["robots"] > 1:

@@ -566,9 +566,10 @@ class SeedDrafts:
         if current_summary(where, summarise) is None:
             return
         with Store(where) as store:
-            if seed == self.first_seed:
-                self.first_figures = all_figures(store, self.folder)
-            self.curves[seed] = experiment_curves(store)
+            curves = experiment_curves(store)
+            if seed == self.first_seed:  # its learning curves: those just read
+                self.first_figures = all_figures(store, self.folder, curves=curves)
+            self.curves[seed] = curves
 
     def figures_of(self, seed: int) -> list[Path] | None:
         """The figures drawn of `seed` alone (None if none were)."""
