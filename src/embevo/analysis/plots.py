@@ -400,6 +400,14 @@ def active_robots_figure(store: Store, labels: list[str], path: Path) -> Path:
     return _save(fig, path)
 
 
+def _genome(store: Store, entry_id: int) -> list[float]:
+    """The genome of hall-of-fame entry `entry_id`."""
+    row = store.db.execute(
+        "SELECT genome FROM hall_of_fame WHERE entry_id = ?", (entry_id,)
+    ).fetchone()
+    return store.genome(row[0], entry_id)
+
+
 def all_figures(
     store: Store,
     folder: Path,
@@ -448,9 +456,10 @@ def all_figures(
     for label in labels:
         validated = dict(current_validation_rows(store, label))
         # the paper's selection: the validated best K entries lead the hall of fame
-        for entry in store.hall_of_fame(label, top=len(validated)) if validated else []:
-            if entry["entry_id"] in validated:
-                best.append((validated[entry["entry_id"]], label, entry))
+        # (their ids in the hall's order; only the two drawn have their genome read)
+        for entry_id in store.hall_of_fame_ids(label, top=len(validated)) if validated else []:
+            if entry_id in validated:
+                best.append((validated[entry_id], label, entry_id))
     best.sort(key=lambda t: -t[0])
     if not best:
         skip(
@@ -458,7 +467,7 @@ def all_figures(
             "not validated yet (embevo validate DIR)",
         )
     arena, robot = experiment_arena(store), get_robot(config["robot"])
-    for rank, (value, label, entry) in enumerate(best[:2], start=1):
+    for rank, (value, label, entry_id) in enumerate(best[:2], start=1):
         title = f"best controller #{rank} ({label}, validation {value:.1f})"
         name = f"trajectories-best{rank}.png"
         try:
@@ -466,7 +475,7 @@ def all_figures(
                 trajectory_figure(
                     arena,
                     robot,
-                    entry["genome"],
+                    _genome(store, entry_id),
                     title,
                     folder / name,
                     steps=config["validation"]["steps"],
