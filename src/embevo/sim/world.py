@@ -523,7 +523,6 @@ class BatchWorld:
         self.seed_noise(noise_seeds)
         self._crowd = self._build_crowd()
         self._rewards = np.zeros(self.n_robots)
-        self._fit = np.zeros(self.n_robots)
         self._genome_shape = (self.n_robots, self.n_genes)
         self._no_traj = np.zeros((1, 1, 3))
         self._is_reset = False
@@ -532,6 +531,10 @@ class BatchWorld:
         if drivers is None:
             drivers = drivers_for(self._spec, fitness, reward, objects)
         self._drivers = drivers
+        # The slot kernel and the bundles, looked up once: a 1-robot slot's Python side costs
+        # about 2 us, a tenth of the slot.
+        self._slot_kernel = drivers.slot_shared if self.shared else drivers.slot_independent
+        self._bundle_args = (self._geo, self._model, self._state, self._crowd)
         self._sense_all = K.sense_all_objects if objects else K.sense_all
         self._sense_some = K.sense_some_objects if objects else K.sense_some
         self.parallel = parallel
@@ -927,7 +930,7 @@ class BatchWorld:
 
     def _bundles(self) -> tuple[K.Geometry, K.Model, K.State, K.Crowd]:
         """What every kernel takes: the arena, the robot model, the state, the crowd."""
-        return self._geo, self._model, self._state, self._crowd
+        return self._bundle_args
 
     def _require_reset(self) -> None:
         if not self._is_reset:
@@ -967,13 +970,14 @@ class BatchWorld:
         ``(n, steps + 1, 3)`` from the start pose on. :meth:`run_slot_part` runs a slot in
         pieces with exactly the same results.
         """
-        self._require_reset()
+        if not self._is_reset:
+            self._require_reset()
         g = self._genomes(genomes)
         if not (_is_count(recovery_steps) and _is_count(evaluation_steps)):
             _check_steps(recovery_steps=recovery_steps, evaluation_steps=evaluation_steps)
-        steps = int(recovery_steps) + int(evaluation_steps)
-        self._fit.fill(0.0)
-        return self._slot(g, int(recovery_steps), 0, steps, trajectory)
+            recovery_steps, evaluation_steps = int(recovery_steps), int(evaluation_steps)
+        fit = np.zeros(self.n_robots)  # the caller's: the kernel's sums are returned as they are
+        return self._slot(g, recovery_steps, 0, recovery_steps + evaluation_steps, trajectory, fit)
 
     def run_slot_part(
         self,
@@ -997,28 +1001,33 @@ class BatchWorld:
             _check_steps(recovery_steps=recovery_steps, start=start, stop=stop)
         if stop < start:
             raise EmbevoError(f"stop: expected at least start = {start}, got {stop!r}")
-        sums = np.asarray(fitness, dtype=np.float64)
+        sums = np.array(fitness, dtype=np.float64)  # a copy, C-contiguous: the kernel's sums
         if sums.shape != (self.n_robots,) or not np.all(np.isfinite(sums)):
             raise EmbevoError(f"fitness: expected {self.n_robots} finite numbers, got {fitness!r}")
-        self._fit[:] = sums
-        return self._slot(g, int(recovery_steps), int(start), int(stop), trajectory)
+        return self._slot(g, int(recovery_steps), int(start), int(stop), trajectory, sums)
 
     def _slot(
-        self, g: np.ndarray, recovery_steps: int, start: int, stop: int, trajectory: bool
-    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        self, g: np.ndarray, recovery_steps: int, start: int, stop: int, trajectory: bool,
+        fit: np.ndarray,
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """Steps ``start`` to ``stop - 1`` of a slot (checked arguments), the rewards added
-        to ``self._fit``: :meth:`run_slot_part`'s result."""
-        steps = stop - start
-        traj = np.empty((self.n_robots, steps + 1, 3)) if trajectory else self._no_traj
-        run = (g, recovery_steps, start, stop, *self._bundles(), traj, bool(trajectory), self._fit)
-        kernel = self._drivers.slot_shared if self.shared else self._drivers.slot_independent
+        to ``fit`` (a new array, returned): :meth:`run_slot_part`'s result."""
+        if trajectory:
+            traj = np.empty((self.n_robots, stop - start + 1, 3))
+            run = (g, recovery_steps, start, stop, *self._bundle_args, traj, True, fit)
+        else:
+            run = (g, recovery_steps, start, stop, *self._bundle_args, self._no_traj, False, fit)
+        kernel = self._slot_kernel
         if self.shared:
             self._call(kernel, *run)
-        elif self._use_threads(steps) and kernel in self._entries:  # a first call compiles alone
+        elif self._use_threads(stop - start) and kernel in self._entries:  # compiled already
             _run_ranges(self._entries[kernel], self.n_robots, run)
         else:
-            self._call(kernel, 0, self.n_robots, *run)
-        fit = self._fit.copy()
+            entry = self._entries.get(kernel)
+            if entry is not None:
+                entry(0, self.n_robots, *run)
+            else:
+                self._call(kernel, 0, self.n_robots, *run)
         return (fit, traj) if trajectory else fit
 
     def _call(self, kernel: Any, *args: Any) -> None:
