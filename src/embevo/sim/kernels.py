@@ -317,12 +317,45 @@ def normal(rng: np.ndarray, i: int) -> float:
 # Controller and fitness (twins of embevo.core.controller.Perceptron and core.fitness)
 
 
+_TINY = 2.0**-55  # below this, fdlibm's tanh(x) is x * (1 + x)
+
+
+def _fdlibm_tanh(ax: float) -> float:
+    """fdlibm's ``tanh`` (glibc's, musl's) of ``ax >= 0`` from its ``expm1``, written out."""
+    if ax >= 22.0:
+        return 1.0
+    if ax >= 1.0:
+        return 1.0 - 2.0 / (math.expm1(2.0 * ax) + 2.0)
+    if ax < _TINY:
+        return ax * (1.0 + ax)
+    t = math.expm1(-2.0 * ax)
+    return -t / (t + 2.0)
+
+
+def _tanh_by_expm1() -> bool:
+    """Whether this machine's ``math.tanh`` is :func:`_fdlibm_tanh`, bit for bit, on a
+    spread of arguments (every branch, their edges): then the kernels compute it so."""
+    values = [k / 37.0 for k in range(900)] + [2.0**-k for k in range(1, 80)]
+    values += [math.nextafter(v, d) for v in (1.0, 22.0, _TINY) for d in (0.0, math.inf)]
+    return all(_fdlibm_tanh(v) == math.tanh(v) for v in values)
+
+
+# Computed from expm1 as libm does (measured: a tanh call took a fifth of a robot-step, its
+# own part a quarter of that, and a saturated output none), where libm's tanh is fdlibm's.
+TANH_BY_EXPM1 = _tanh_by_expm1()
+_fdlibm_tanh_kernel = njit(inline="always", **_OPTIONS)(_fdlibm_tanh)
+
+
 @kernel
 def _tanh(x: float) -> float:
     """``math.tanh(x)``, bit for bit: libm's tanh is odd (it works on ``|x|`` and then
-    gives the result ``x``'s sign), so it is called on ``|x|`` here and the sign put back.
+    gives the result ``x``'s sign), so it is computed on ``|x|`` here and the sign put back.
     Why: then the sign test inside it always goes one way; a robot's outputs' signs are a
-    coin toss that the branch predictor keeps missing (about 4 ns a call in a large swarm)."""
+    coin toss that the branch predictor keeps missing (about 4 ns a call in a large swarm).
+    Where libm's tanh is fdlibm's (:data:`TANH_BY_EXPM1`), its formula on ``expm1`` is
+    inlined here: no call of the tanh wrapper, and no call at all for ``|x| >= 22``."""
+    if TANH_BY_EXPM1:
+        return math.copysign(_fdlibm_tanh_kernel(abs(x)), x)
     return math.copysign(math.tanh(abs(x)), x)
 
 
