@@ -1023,11 +1023,7 @@ class BatchWorld:
         elif self._use_threads(stop - start) and kernel in self._entries:  # compiled already
             _run_ranges(self._entries[kernel], self.n_robots, run)
         else:
-            entry = self._entries.get(kernel)
-            if entry is not None:
-                entry(0, self.n_robots, *run)
-            else:
-                self._call(kernel, 0, self.n_robots, *run)
+            self._call(kernel, 0, self.n_robots, *run)
         return (fit, traj) if trajectory else fit
 
     def _call(self, kernel: Any, *args: Any) -> None:
