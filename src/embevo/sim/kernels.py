@@ -340,8 +340,8 @@ def _tanh_by_expm1() -> bool:
     return all(_fdlibm_tanh(v) == math.tanh(v) for v in values)
 
 
-# Computed from expm1 as libm does (measured: a tanh call took a fifth of a robot-step, its
-# own part a quarter of that, and a saturated output none), where libm's tanh is fdlibm's.
+# Computed from expm1 as libm does, where libm's tanh is fdlibm's (sampled with perf: the two
+# tanh calls took a quarter of a 28-robot slot's kernel, tanh's own code 7 points of it).
 TANH_BY_EXPM1 = _tanh_by_expm1()
 _fdlibm_tanh_kernel = njit(inline="always", **_OPTIONS)(_fdlibm_tanh)
 
