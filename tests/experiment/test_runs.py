@@ -82,7 +82,7 @@ def test_hall_of_fame_matches_the_slot_events(tmp_path):
 def test_kill_and_resume_gives_the_uninterrupted_results(tmp_path):
     config = tmp_path / "long.toml"
     config.write_text(
-        'name = "long"\nseed = 3\nruns = 6\nslots = 400\nrecovery_steps = 30\nevaluation_steps = 30\n'
+        'name = "long"\nseed = 3\nruns = 6\nslots = 2000\nrecovery_steps = 30\nevaluation_steps = 30\n'
         'checkpoint_every = 4\n[algorithms.online]\ntype = "online"\n[algorithms.restart]\ntype = "restart"\n'
     )
     reference = tmp_path / "reference"
@@ -110,12 +110,12 @@ def test_kill_and_resume_gives_the_uninterrupted_results(tmp_path):
             db.close()
         except sqlite3.Error:
             continue
-        if done >= 400:  # well into the run, far from its end (12 x 400 slots)
+        if done >= 400:  # the first commit (4096 rows at most), far from the end (12 x 2000)
             break
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     partial = results(killed)
-    assert 0 < sum(r[6] for r in partial["runs"]) < 12 * 400, "the kill should land mid-run"
+    assert 0 < sum(r[6] for r in partial["runs"]) < 12 * 2000, "the kill should land mid-run"
     assert main(["run", "--resume", str(killed), "--quiet"]) == 0
     assert results(killed) == results(reference)
 
