@@ -1,7 +1,8 @@
 # The README's two commands: `make reproduce` (the main job) and `make test`.
 # `reproduce` installs only what the main job needs; `test` adds the test extras. Both then
-# compile the simulator's kernels and the algorithms' compiled twin into numba's cache
-# (`embevo.sim.warm`, `embevo.experiment.compiled_core`), once per install.
+# compile the simulator's kernels, the algorithms' compiled twin and the statistics' compiled
+# rules into numba's cache (`embevo.sim.warm`, `embevo.experiment.compiled_core`,
+# `embevo.analysis.resampled_rules`), once per install.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -18,12 +19,14 @@ $(MAIN_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	$(BIN)/python -m embevo.sim.warm
 	$(BIN)/python -m embevo.experiment.compiled_core
+	$(BIN)/python -m embevo.analysis.resampled_rules
 	touch $(MAIN_STAMP)
 
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	$(BIN)/python -m embevo.sim.warm
 	$(BIN)/python -m embevo.experiment.compiled_core
+	$(BIN)/python -m embevo.analysis.resampled_rules
 	touch $(MAIN_STAMP) $(TEST_STAMP)
 
 venv: $(TEST_STAMP)

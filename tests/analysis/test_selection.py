@@ -1,5 +1,9 @@
 """The selection rules and the run-level statistics, on constructed cases with known answers."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -225,3 +229,42 @@ def test_the_headline_is_the_first_rule_and_every_rule_has_the_same_margin():
     assert claim["selection"] == "all" and claim["margin"] == 0.5
     assert claim["effect"] == claim["by_rule"]["all"]["effect"]
     assert list(claim["per_seed"][0]["by_selection"]) == ["all", "best-per-run"]
+
+
+WARMED_THEN_CALLED = """
+import numpy as np
+from numba.core import event
+from embevo.analysis import selection as sel
+from embevo.analysis.resampled_rules import cutoff_statistics, warm
+
+def starts(recorder):
+    return sum(1 for _, e in recorder.buffer if e.is_start)
+
+with event.install_recorder("numba:compile") as warming:
+    warm()
+rng = np.random.default_rng(5)
+runs = [
+    {"scores": [3.0, 2.0, 1.0], "values": [1.0, None, 2.5], "final": 0},
+    {"scores": [5.0, 4.0, 0.5], "values": [0.5, 0.7, 0.1], "final": 1},
+]
+base = sel.Runs.from_summary(runs)
+counts = rng.multinomial(2, [0.5, 0.5], size=8)
+with event.install_recorder("numba:compile") as calling:
+    for rule in ("paper", "fraction"):
+        cut = sel.rule_cutoff(base, rule, counts, 2)
+        cutoff_statistics(base, base, cut, cut, counts, counts)
+print(starts(warming), starts(calling))
+"""
+
+
+def test_the_install_warm_up_compiles_what_a_report_calls(tmp_path):
+    """`python -m embevo.analysis.resampled_rules` (make venv) compiles the signatures a
+    reproduce's claims call: from an empty cache, after its `warm()` a real call compiles
+    nothing more."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    done = subprocess.run(
+        [sys.executable, "-c", WARMED_THEN_CALLED], env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    warming, calling = map(int, done.stdout.split())
+    assert warming > 0 and calling == 0

@@ -114,3 +114,21 @@ def cutoff_statistics(
     upto = np.searchsorted(vb, vc, side="right").astype(np.int64)
     med_b, med_c, a12 = _rows(vb, eb, rb, cb, sb, lb, vc, ec, rc, cc, sc, lc, below, upto)
     return med_c - med_b, a12
+
+
+def warm() -> None:
+    """Compile the rules' kernels into numba's disk cache (the types every call hands them)."""
+    runs = Runs.of_values([1.0, 2.0])
+    counts = np.ones((1, 2), dtype=np.int64)
+    cutoff = np.ones(1, dtype=np.int64)
+    cutoff_statistics(runs, runs, cutoff, cutoff, counts, counts)
+
+
+if __name__ == "__main__":  # `make venv`: compile into numba's cache now, not at a first report
+    import time
+
+    start = time.process_time()
+    warm()
+    print(
+        f"embevo: the statistics' compiled rules are ready ({time.process_time() - start:.1f} s CPU)"
+    )
