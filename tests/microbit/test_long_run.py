@@ -1,12 +1,12 @@
 """The emulated micro:bit past the length its flash used to allow (about 1,190 slots: its
 journal kept every slot): 1,300 slots of 0 + 1 steps, with a board reset after a snapshot
 (QEMU's system_reset, in the same QEMU: its flash keeps the journal), taking the decisions
-of embevo.core on a scripted fitness (scripted.py), with 2 KB of heap to spare. Skipped
-without qemu-system-arm."""
+of embevo.core on a scripted fitness (scripted.py), with about 2 KB of heap to spare
+(test_qemu.HEAP_TO_SPARE). Skipped without qemu-system-arm."""
 
 import pytest
 from scripted import ResetAt, run_against_core
-from test_qemu import needs_qemu
+from test_qemu import HEAP_TO_SPARE, needs_qemu
 
 from embevo.hil.host import HilSettings
 from embevo.hil.microbit.emulator import EmulatedMicrobit
@@ -37,4 +37,4 @@ def test_a_run_past_the_old_flash_limit_with_a_reset_after_a_snapshot():
     assert result.resets == 1
     assert link.snapshots >= SLOTS // SNAPSHOT_EVERY - 2  # (none while the board resumed)
     assert {r.event for r in result.slots} >= {"adopted", "restart", "rejected"}
-    assert link.min_free_heap >= 2048
+    assert link.min_free_heap >= HEAP_TO_SPARE
