@@ -419,9 +419,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         sets.write_plan(folder, plan)
     # The workers start as soon as the plan is known, while this process imports the rest.
     pool = None
-    if args.jobs > 1 and args.backend == "local":
-        unfinished = [t for t in sets.tasks_of(folder, plan) if not sets.has_summary(t)]
-        pool = sets.start_pool(args.jobs) if len(unfinished) >= args.jobs else None
+    if args.jobs > 1:
+        unfinished = sum(not sets.has_summary(t) for t in sets.tasks_of(folder, plan))
+        if sets.runs_in_pool(unfinished, args.jobs, args.backend):
+            pool = sets.start_pool(args.jobs)
     from embevo.analysis.report import SeedDrafts, write_reproduce_report
     from embevo.analysis.summary import summarise
     from embevo.cli.set_runs import run_set

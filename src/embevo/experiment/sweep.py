@@ -427,6 +427,12 @@ def _worker_ready() -> None:
     import embevo.experiment.validate  # noqa: F401
 
 
+def runs_in_pool(unfinished: int, jobs: int, backend: str) -> bool:
+    """Whether `run_tasks` runs `unfinished` tasks in a local pool of `jobs` workers (at
+    least `jobs` tasks, more than one job, not Ray): when `start_pool` is worth calling."""
+    return jobs > 1 and unfinished >= jobs and backend != "ray"
+
+
 def has_summary(task: Task) -> bool:
     """Whether the experiment has finished: its summary is written."""
     return (Path(task.folder) / SUMMARY).exists()
@@ -449,8 +455,7 @@ def run_tasks(
     finished = [has_summary(t) for t in tasks]
     done = [i for i, ended in enumerate(finished) if ended]
     todo = [i for i, ended in enumerate(finished) if not ended]
-    pooled = bool(todo) and jobs > 1 and len(todo) >= jobs and backend != "ray"
-    if pool is not None and not pooled:
+    if pool is not None and not (todo and runs_in_pool(len(todo), jobs, backend)):
         pool.shutdown(wait=False, cancel_futures=True)
         pool = None
     for i in done:
