@@ -400,14 +400,6 @@ def active_robots_figure(store: Store, labels: list[str], path: Path) -> Path:
     return _save(fig, path)
 
 
-def _genome(store: Store, entry_id: int) -> list[float]:
-    """The genome of hall-of-fame entry `entry_id`."""
-    row = store.db.execute(
-        "SELECT genome FROM hall_of_fame WHERE entry_id = ?", (entry_id,)
-    ).fetchone()
-    return store.genome(row[0], entry_id)
-
-
 def all_figures(
     store: Store,
     folder: Path,
@@ -475,7 +467,7 @@ def all_figures(
                 trajectory_figure(
                     arena,
                     robot,
-                    _genome(store, entry_id),
+                    store.entry_genome(entry_id),
                     title,
                     folder / name,
                     steps=config["validation"]["steps"],

@@ -459,6 +459,13 @@ class Store:
                 f"{self.path}: the genome of hall-of-fame entry {entry_id} is not readable ({error})"
             ) from None
 
+    def entry_genome(self, entry_id: int) -> list[Any]:
+        """The decoded genome of hall-of-fame entry `entry_id` (reads that entry's alone)."""
+        row = self.db.execute(
+            "SELECT genome FROM hall_of_fame WHERE entry_id = ?", (entry_id,)
+        ).fetchone()
+        return self.genome(row[0], entry_id)
+
     def _remembered(self, key: tuple[Any, ...], read: Any) -> Any:
         """`read()`, or what it gave last time if the database has not changed since: no
         row changed through this connection (`total_changes`) and no other connection
