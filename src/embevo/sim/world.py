@@ -1012,11 +1012,8 @@ class BatchWorld:
     ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """Steps ``start`` to ``stop - 1`` of a slot (checked arguments), the rewards added
         to ``fit`` (a new array, returned): :meth:`run_slot_part`'s result."""
-        if trajectory:
-            traj = np.empty((self.n_robots, stop - start + 1, 3))
-            run = (g, recovery_steps, start, stop, *self._bundle_args, traj, True, fit)
-        else:
-            run = (g, recovery_steps, start, stop, *self._bundle_args, self._no_traj, False, fit)
+        traj = np.empty((self.n_robots, stop - start + 1, 3)) if trajectory else self._no_traj
+        run = (g, recovery_steps, start, stop, *self._bundle_args, traj, bool(trajectory), fit)
         kernel = self._slot_kernel
         if self.shared:
             self._call(kernel, *run)
