@@ -96,7 +96,8 @@ def run_job(task_name: str | None, path: str) -> tuple[float, int]:
 
 def warm(jobs: tuple[tuple[str | None, str], ...] = JOBS, processes: int | None = None) -> dict:
     """Run ``jobs`` (in ``processes`` processes, default two where this process may use two
-    CPUs, else one), printing each as it ends; returns the wall and CPU seconds (the jobs' own) and the functions compiled."""
+    CPUs, else one), printing each as it ends; returns the wall and CPU seconds (the jobs'
+    own) and the functions compiled."""
     processes = min(2, usable_cpus()) if processes is None else processes
     start = time.perf_counter()
     total = {"cpu_s": 0.0, "compiled": 0}
